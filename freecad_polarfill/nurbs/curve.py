@@ -1,0 +1,251 @@
+"""NURBS curves in homogeneous form.
+
+A :class:`Curve` of degree ``p`` holds a flat knot vector and homogeneous
+control points ``cpw`` of shape ``(n, d + 1)``: ``(w x, w)`` with ``x`` in R^d.
+A non-rational curve has every weight 1 and ``rational == False``.
+
+Periodic curves
+---------------
+A periodic curve stores its ``m`` distinct poles and the *unwrapped* flat knot
+vector ``t_0 .. t_{m + 2p}`` (length ``m + 2p + 1``) with
+``t_{i + m} - t_i = T`` (the period) for every valid ``i``.  It is the ordinary
+B-spline with poles ``Q_j = P_{j mod m}`` (``j = 0 .. m + p - 1``) on the
+domain ``[t_p, t_{p + m}]``; parameters outside the domain are wrapped modulo
+``T``.  This is OCC's periodic form (see ``freecad/convert.py``) up to
+renaming, so conversion both ways is exact.
+"""
+import numpy as np
+
+from ..errors import KernelError
+from . import basis
+from .tolerances import KNOT_TOL, MIN_WEIGHT
+
+
+def _check_knots(knots, degree, n_ctrl, periodic):
+    knots = np.asarray(knots, dtype=float).ravel()
+    expected = n_ctrl + 2 * degree + 1 if periodic else n_ctrl + degree + 1
+    if knots.size != expected:
+        raise KernelError(
+            f"knot vector has {knots.size} knots; a {'periodic ' if periodic else ''}"
+            f"curve of degree {degree} with {n_ctrl} control points needs {expected}")
+    if not np.all(np.isfinite(knots)):
+        raise KernelError("knot vector contains NaN or infinity; give finite knots")
+    if np.any(np.diff(knots) < 0):
+        raise KernelError("knot vector is decreasing somewhere; sort the knots")
+    lo, hi = knots[degree], knots[-degree - 1]
+    if hi - lo <= KNOT_TOL:
+        raise KernelError("the curve's domain [t_p, t_n] is empty; spread the knots")
+    inner = knots[degree + 1:-degree - 1]
+    if inner.size:
+        _, counts = np.unique(inner, return_counts=True)
+        if counts.max() > degree + (0 if periodic else 1):
+            raise KernelError(
+                f"an interior knot has multiplicity {counts.max()} > degree {degree}"
+                " (+1); lower its multiplicity")
+    if periodic:
+        period = knots[degree + n_ctrl] - knots[degree]
+        if not np.allclose(knots[n_ctrl:] - knots[:-n_ctrl], period,
+                           rtol=0, atol=1e-12 * max(1.0, abs(period))):
+            raise KernelError("periodic knot vector is not periodic: t[i+m] - t[i]"
+                              " must be the same for every i")
+    return knots
+
+
+def homogeneous(points, weights=None):
+    """Homogeneous control points ``(w x, w)`` from points and weights.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, d) or (n,)
+    weights : array_like, shape (n,), optional
+
+    Returns
+    -------
+    ndarray, shape (n, d + 1)
+    """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim == 1:
+        pts = pts[:, None]
+    if weights is None:
+        w = np.ones(pts.shape[:-1])
+    else:
+        w = np.asarray(weights, dtype=float)
+        if w.shape != pts.shape[:-1]:
+            raise KernelError(f"{w.size} weights for {pts.shape[0]} control points;"
+                              " give one weight per control point")
+        if not np.all(np.isfinite(w)) or np.any(w < MIN_WEIGHT):
+            raise KernelError("weights must be finite and positive; got min "
+                              f"{np.nanmin(w)!r}")
+    if not np.all(np.isfinite(pts)):
+        raise KernelError("control points contain NaN or infinity")
+    return np.concatenate([pts * w[..., None], w[..., None]], axis=-1)
+
+
+class Curve:
+    """A NURBS curve, rational or not, open or periodic.
+
+    Parameters
+    ----------
+    degree : int
+    knots : array_like, shape (n + degree + 1,), or (n + 2 degree + 1,) if periodic
+    points : array_like, shape (n, d), any d >= 1 ((n,) means d = 1)
+    weights : array_like, shape (n,), optional
+        Positive weights; the curve is rational when given.
+    periodic : bool
+        See the module docstring for the periodic storage.
+    """
+
+    def __init__(self, degree, knots, points, weights=None, periodic=False):
+        cpw = homogeneous(points, weights)
+        self._init(degree, knots, cpw, weights is not None, periodic)
+
+    def _init(self, degree, knots, cpw, rational, periodic):
+        if int(degree) != degree or degree < 1:
+            raise KernelError(f"degree must be an integer >= 1, got {degree!r}")
+        self.degree = int(degree)
+        n = cpw.shape[0]
+        if n < self.degree + (0 if periodic else 1) or n < 1:
+            raise KernelError(f"{n} control points are too few for degree {degree}")
+        self.periodic = bool(periodic)
+        self.knots = _check_knots(knots, self.degree, n, self.periodic)
+        self.cpw = np.ascontiguousarray(cpw, dtype=float)
+        self.rational = bool(rational)
+
+    @classmethod
+    def from_homogeneous(cls, degree, knots, cpw, rational=None, periodic=False):
+        """Curve from homogeneous control points ``cpw`` of shape (n, d + 1)."""
+        cpw = np.asarray(cpw, dtype=float)
+        if cpw.ndim != 2 or cpw.shape[1] < 2:
+            raise KernelError("homogeneous control points must have shape (n, d + 1)")
+        if np.any(cpw[:, -1] < MIN_WEIGHT) or not np.all(np.isfinite(cpw)):
+            raise KernelError("homogeneous weights must be finite and positive")
+        if rational is None:
+            rational = not np.allclose(cpw[:, -1], 1.0, rtol=0, atol=1e-15)
+        self = cls.__new__(cls)
+        self._init(degree, knots, cpw, rational, periodic)
+        return self
+
+    # -- properties -------------------------------------------------------
+    @property
+    def dim(self):
+        """Dimension d of the points."""
+        return self.cpw.shape[1] - 1
+
+    @property
+    def n_ctrl(self):
+        """Number of stored (distinct) control points."""
+        return self.cpw.shape[0]
+
+    @property
+    def points(self):
+        """Cartesian control points, shape (n, d)."""
+        return self.cpw[:, :-1] / self.cpw[:, -1:]
+
+    @property
+    def weights(self):
+        """Weights, shape (n,)."""
+        return self.cpw[:, -1].copy()
+
+    @property
+    def domain(self):
+        """Parameter interval ``(a, b)``."""
+        p = self.degree
+        return float(self.knots[p]), float(self.knots[-p - 1])
+
+    @property
+    def period(self):
+        a, b = self.domain
+        return b - a
+
+    def unwrapped_cpw(self):
+        """Homogeneous poles of the equivalent open B-spline, shape (n + p, d + 1) if periodic."""
+        if not self.periodic:
+            return self.cpw
+        idx = np.arange(self.n_ctrl + self.degree) % self.n_ctrl
+        return self.cpw[idx]
+
+    def copy(self):
+        return Curve.from_homogeneous(self.degree, self.knots.copy(), self.cpw.copy(),
+                                      self.rational, self.periodic)
+
+    def with_cpw(self, cpw, rational=None):
+        """Same degree, knots and periodicity, new homogeneous poles."""
+        return Curve.from_homogeneous(self.degree, self.knots.copy(), cpw,
+                                      self.rational if rational is None else rational,
+                                      self.periodic)
+
+    # -- evaluation -------------------------------------------------------
+    def wrap(self, t):
+        """Parameters mapped into the domain (modulo the period if periodic)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if self.periodic:
+            a, b = self.domain
+            t = a + np.mod(t - a, b - a)
+        return t
+
+    def homogeneous_derivatives(self, t, n=0):
+        """Derivatives of the homogeneous curve, shape (len(t), n + 1, d + 1)."""
+        t = self.wrap(t)
+        q = self.unwrapped_cpw()
+        p = self.degree
+        span = basis.find_span(self.knots, p, t, q.shape[0])
+        ders = basis.basis_derivatives(self.knots, p, span, t, n)
+        idx = span[:, None] - p + np.arange(p + 1)
+        return np.einsum("mkj,mjd->mkd", ders, q[idx])
+
+    def evaluate(self, t, n=0):
+        """Point and first n derivatives.
+
+        Parameters
+        ----------
+        t : array_like, shape (m,)
+        n : int
+
+        Returns
+        -------
+        ndarray, shape (m, n + 1, d)
+            Rational derivatives exact for any n (NURBS Book A4.2).
+        """
+        h = self.homogeneous_derivatives(t, n)
+        if not self.rational:
+            return h[..., :-1]
+        return basis.rational_derivatives(h)
+
+    def __call__(self, t):
+        """Points at ``t``, shape (m, d)."""
+        return self.evaluate(t, 0)[:, 0]
+
+    # -- operations (each in its own module) ---------------------------------
+    def insert_knot(self, t, times=1):
+        from .knots import insert_knot
+        return insert_knot(self, t, times)
+
+    def refine(self, new_knots):
+        from .knots import refine
+        return refine(self, new_knots)
+
+    def split(self, t):
+        from .knots import split
+        return split(self, t)
+
+    def reverse(self):
+        from .knots import reverse
+        return reverse(self)
+
+    def elevate_degree(self, times=1):
+        from .elevate import elevate_degree
+        return elevate_degree(self, times)
+
+    def reparameterize(self, a, b):
+        """Affine reparameterization onto ``[a, b]``."""
+        from .reparam import affine
+        return affine(self, a, b)
+
+    def mobius(self, alpha):
+        from .reparam import mobius
+        return mobius(self, alpha)
+
+    def __repr__(self):
+        kind = ("periodic " if self.periodic else "") + ("rational " if self.rational else "")
+        return (f"<{kind}Curve degree={self.degree} n={self.n_ctrl} d={self.dim}"
+                f" domain={self.domain}>")

@@ -1,0 +1,17 @@
+"""Named tolerances, in one place.
+
+All comparisons in the kernel, the methods and the analysis use these names.
+"""
+
+#: Two parameter values closer than this are the same knot.
+KNOT_TOL = 1e-12
+#: Smallest admissible weight of a rational control point.
+MIN_WEIGHT = 1e-14
+#: Relative tolerance of exact (symbolic) algorithms, checked by the tests.
+EXACT_RTOL = 1e-12
+#: Distance under which two points (model units, relative to size) coincide.
+POINT_TOL = 1e-9
+#: Default tolerance of least-squares fits, relative to the size of the data.
+FIT_RTOL = 1e-7
+#: Angle (radians) under which two directions are parallel.
+ANGLE_TOL = 1e-10
