@@ -16,6 +16,9 @@ COMMANDS = ["PolarFill_PolarCap", "PolarFill_CoonsFill", "PolarFill_ReplaceFace"
             "PolarFill_CurvatureMap"]
 
 
+LAST_PANEL = None  # the panel opened last (scripts and GUI tests press its buttons)
+
+
 def show_error(title, exc):
     """Report view + message box (suppressed when running GUI tests)."""
     FreeCAD.Console.PrintError(f"PolarFill: {title}: {exc}\n")
@@ -84,7 +87,9 @@ class FillCommand(_Command):
             doc.commitTransaction()
             return
         from .taskpanels import FillTaskPanel
-        FreeCADGui.Control.showDialog(FillTaskPanel(obj))
+        global LAST_PANEL
+        LAST_PANEL = FillTaskPanel(obj)
+        FreeCADGui.Control.showDialog(LAST_PANEL)
 
 
 class PolarCap(FillCommand):
