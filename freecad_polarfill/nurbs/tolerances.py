@@ -15,3 +15,5 @@ POINT_TOL = 1e-9
 FIT_RTOL = 1e-7
 #: Angle (radians) under which two directions are parallel.
 ANGLE_TOL = 1e-10
+VERTEX_RTOL = 1e-6  #: distance (relative to the hole size) under which two hole vertices are the same
+SINGULAR_RTOL = 1e-20  #: |S_u x S_v|^2 / (|S_u|^2 |S_v|^2) under which a surface point is singular (analysis)
