@@ -95,7 +95,7 @@ def _insert_open(U, P, p, u, r):
         L = k - p + j
         n = p - j - s + 1
         i = np.arange(n)
-        alpha = ((u - U[L + i]) / (U[i + k + 1] - U[L + i] + 1e-9))[:, None]
+        alpha = ((u - U[L + i]) / (U[i + k + 1] - U[L + i]))[:, None]
         R[:n] = alpha * R[1:n + 1] + (1.0 - alpha) * R[:n]
         Q[L] = R[0]
         Q[k + r - j - s] = R[n - 1]
