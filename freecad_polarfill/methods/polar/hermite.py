@@ -1,0 +1,80 @@
+"""Radial Hermite interpolation of a polar cap (Shi 2013 §5 last step, SYSP11).
+
+Every column ``i`` of the cap is a Bezier curve in v of degree q whose first
+three control points reproduce the pole data ``(P0, D_v, D_vv)`` at v = 0 and
+whose last three reproduce the boundary data ``(B_o, B_v, B_vv)`` at v = 1
+(NURBS Book eq. 2.8: ``S_v(0) = q (R_1 - R_0)``,
+``S_vv(0) = q (q - 1) (R_2 - 2 R_1 + R_0)``, symmetric at v = 1).  All rows
+are homogeneous u-curves on one common knot vector with a common weight
+function ``w(u)`` (the k-th ring has the same weight as the pole ring, as in
+the paper), so the weight is constant in v and the Cartesian derivatives are
+the given ones even for rational data.
+"""
+import numpy as np
+
+from ...errors import FillError
+
+
+def _start_rows(h0, h1, h2, q):
+    r0 = h0
+    r1 = r0 + h1 / q
+    r2 = 2 * r1 - r0 + h2 / (q * (q - 1))
+    return [r0, r1, r2]
+
+
+def bezier_rows(start, end=None, q=5):
+    """Rows of homogeneous control points of a radial Bezier of degree q.
+
+    Parameters
+    ----------
+    start : tuple of 3 ndarray, each shape (m, 4)
+        ``(w P0, w D_v, w D_vv)`` in homogeneous form (the last coordinate of
+        the derivative rows is 0).
+    end : tuple of 3 ndarray, shape (m, 4), optional
+        ``(w B_o, w B_v, w B_vv)`` at v = 1.  Without it the cap is the cubic
+        Bezier form of the quadratic ``P0 + v D_v + v^2 D_vv / 2`` (q = 3).
+    q : int
+        Radial degree (>= 5 with ``end``).
+
+    Returns
+    -------
+    ndarray, shape (m, q + 1, 4)
+    """
+    if end is None:
+        h0, h1, h2 = start
+        rows = [h0, h0 + h1 / 3, h0 + 2 * h1 / 3 + h2 / 6, h0 + h1 + h2 / 2]
+        return elevate_v(np.stack(rows, axis=1), q)
+    if q < 5:
+        raise FillError(f"radial degree {q} < 5 cannot interpolate G2 data at both"
+                        " ends; use radial_degree >= 5")
+    a = _start_rows(*start, 5)
+    g0, g1, g2 = end
+    b = _start_rows(g0, -g1, g2, 5)[::-1]
+    return elevate_v(np.stack(a + b, axis=1), q)
+
+
+def elevate_v(rows, q):
+    """Bezier degree elevation of every column up to degree q (Farin, eq. 6.3).
+
+    Parameters
+    ----------
+    rows : ndarray, shape (m, k + 1, d)
+    q : int >= k
+
+    Returns
+    -------
+    ndarray, shape (m, q + 1, d)
+    """
+    while rows.shape[1] - 1 < q:
+        n = rows.shape[1]                      # current degree + 1
+        i = np.arange(n + 1)[None, :, None] / n
+        pad = np.zeros_like(rows[:, :1])
+        prev = np.concatenate([pad, rows], axis=1)
+        cur = np.concatenate([rows, pad], axis=1)
+        rows = i * prev + (1 - i) * cur
+    return rows
+
+
+def bezier_knots(q):
+    """Clamped Bezier knot vector on [0, 1], shape (2 q + 2,)."""
+    return np.r_[np.zeros(q + 1), np.ones(q + 1)]
