@@ -1,0 +1,1 @@
+"""FreeCAD adapter: Part <-> kernel conversion, hole finding, jets, features."""
