@@ -1,0 +1,77 @@
+"""Time the extraction of boundary jets (freecad/jets.py: engine_hole).
+
+Usage::
+
+    /usr/bin/python3 bench/bench_jets.py [--repeat 7]
+
+Cases (built in code, tests/freecad/_hole_shapes.py): a hexagonal prism's top
+face replaced (6 planar neighbours, exact jets), the filleted box corner
+(3 cylinders, exact rational jets), a hexagonal hole in a sphere and in a
+B-spline surface (plane-section / boolean edges, fitted jets).  Prints the
+median wall time of ``--repeat`` runs of ``engine_hole`` (ordering, orienting
+and jets; G2, default fit tolerance), split into ordering and jets.
+"""
+import argparse
+import os
+import statistics
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tests", "freecad"))
+if "/usr/lib/freecad-python3/lib" not in sys.path:
+    sys.path.append("/usr/lib/freecad-python3/lib")
+
+import numpy as np  # noqa: E402
+
+import FreeCAD  # noqa: E402,F401  (before Part, or Part crashes)
+import Part  # noqa: E402
+
+import _hole_shapes as hs  # noqa: E402
+from freecad_polarfill.freecad import holes, jets  # noqa: E402
+
+
+def hex_prism_top():
+    prism = hs.polygon_prism(6, 3.0, 0.0, 2.0)
+    top = [f"Face{k + 1}" for k, f in enumerate(prism.Faces)
+           if abs(f.CenterOfMass.z - 2.0) < 1e-9][0]
+    return holes.hole_from_face(prism, top)
+
+
+CASES = {
+    "hex_prism_top (6 planes, exact)": hex_prism_top,
+    "fillet_corner (3 cylinders, exact)": lambda: holes.find_holes(hs.fillet_corner_shell())[0],
+    "sphere_hexagon (fitted)": lambda: holes.find_holes(hs.sphere_ngon_shell(6))[0],
+    "bspline_hexagon (fitted)": lambda: [h for h in holes.find_holes(hs.bspline_ngon_shell(6))
+                                         if len(h) >= 6][0],
+}
+
+
+def _median_ms(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times), out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=7)
+    args = ap.parse_args()
+    print(f"{'case':38s} {'sides':>5s} {'order ms':>9s} {'jets ms':>8s} {'total ms':>9s}"
+          f" {'exact':>6s} {'max fit err':>12s}")
+    for name, make in CASES.items():
+        pairs = make()
+        t_order, ordered = _median_ms(lambda: holes.order_hole(pairs), args.repeat)
+        t_total, hole = _median_ms(lambda: jets.engine_hole(pairs), args.repeat)
+        exact = sum(s.exact for s in hole.sides)
+        err = max(float(np.max(s.fit_error)) for s in hole.sides)
+        print(f"{name:38s} {hole.n:5d} {t_order:9.2f} {t_total - t_order:8.2f} {t_total:9.2f}"
+              f" {exact:3d}/{hole.n:<2d} {err:12.2e}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,337 @@
+"""Holes in FreeCAD shapes: finding, ordering and orienting (edge, face) loops.
+
+A *hole* is a list of (Part.Edge, Part.Face) pairs: the boundary edges of the
+hole, each with the neighbour face whose jets the fill must match.  The
+functions here return :class:`HolePair` objects (2-tuples ``(edge, face)``
+that also carry names for messages and the orientation found here).
+
+Orientation (the contract of :mod:`freecad_polarfill.hole`)
+-----------------------------------------------------------
+The loop runs counter-clockwise seen from outside the material: with ``n``
+the neighbour's outward normal (``face.normalAt``, which honours
+``face.Orientation``) and ``T`` the loop's tangent, the direction ``n x T``
+points into the hole.  Which side of an edge the face's material lies on is
+decided in the face's parameter plane: a point a small step to the left of
+the pcurve is classified with ``face.isPartOfDomain`` (this is independent of
+how OCC stores edge and wire orientations).  ``sense = +1`` means the hole
+runs along the edge's own parameter direction, ``-1`` against it.
+"""
+import numpy as np
+
+import Part  # noqa: F401  (FreeCAD adapter module)
+
+from ..errors import HoleError
+from ..nurbs.tolerances import VERTEX_RTOL
+
+#: Steps (relative to the face's parameter box) tried by the side test.
+_SIDE_STEPS = (1e-6, 1e-4, 1e-2)
+
+
+class HolePair(tuple):
+    """``(edge, face)`` with names and the hole direction along the edge.
+
+    Attributes
+    ----------
+    edge, face : Part.Edge, Part.Face
+    edge_name, face_name : str
+    sense : int
+        +1 if the hole loop runs along the edge's parameter, -1 against it.
+    flipped : bool
+        True when the face's normal had to be reversed to make the loop
+        consistent (faces of inconsistent orientation).
+    """
+
+    def __new__(cls, edge, face, edge_name="edge", face_name="face", sense=None,
+                flipped=False):
+        self = super().__new__(cls, (edge, face))
+        self.edge_name, self.face_name = edge_name, face_name
+        self.sense, self.flipped = sense, flipped
+        return self
+
+    @property
+    def edge(self):
+        return self[0]
+
+    @property
+    def face(self):
+        return self[1]
+
+    @property
+    def name(self):
+        return f"{self.edge_name} ({self.face_name})"
+
+    def endpoints(self):
+        """Start and end point of the side in the hole direction, shape (2, 3)."""
+        a, b = self.edge.ParameterRange
+        pts = np.array([tuple(self.edge.valueAt(a)), tuple(self.edge.valueAt(b))])
+        return pts if self.sense != -1 else pts[::-1]
+
+    def reversed(self):
+        return HolePair(self.edge, self.face, self.edge_name, self.face_name,
+                        -self.sense, not self.flipped)
+
+
+# -- names -------------------------------------------------------------------------
+def _index(shapes):
+    return {s.hashCode(): k for k, s in enumerate(shapes)}
+
+
+def _named_pairs(shape, pairs):
+    """HolePairs named after the shape's ``EdgeN`` / ``FaceN`` sub-elements."""
+    edges, faces = _index(shape.Edges), _index(shape.Faces)
+    out = []
+    for e, f in pairs:
+        en = f"Edge{edges[e.hashCode()] + 1}" if e.hashCode() in edges else "edge"
+        fn = f"Face{faces[f.hashCode()] + 1}" if f.hashCode() in faces else "face"
+        out.append(HolePair(e, f, en, fn))
+    return out
+
+
+def _as_pairs(pairs):
+    """Validate user pairs; keep names of HolePairs, name the others by position."""
+    if pairs is None or len(pairs) == 0:
+        raise HoleError("the hole is empty: give at least one (edge, face) pair,"
+                        " or select the edges or faces around the hole")
+    out = []
+    for k, item in enumerate(pairs):
+        if isinstance(item, HolePair):
+            out.append(HolePair(item.edge, item.face, item.edge_name, item.face_name))
+            continue
+        try:
+            e, f = item
+        except (TypeError, ValueError):
+            raise HoleError(f"hole item {k + 1} is not an (edge, face) pair; give a list"
+                            " of (Part.Edge, Part.Face) tuples") from None
+        if getattr(e, "ShapeType", None) != "Edge" or getattr(f, "ShapeType", None) != "Face":
+            raise HoleError(f"hole item {k + 1} is not an (edge, face) pair of Part shapes;"
+                            " give (Part.Edge, Part.Face)")
+        out.append(HolePair(e, f, f"edge {k + 1}", f"face of edge {k + 1}"))
+    seen = {}
+    for p in out:
+        for q in seen.get(p.edge.hashCode(), []):
+            if q.edge.isSame(p.edge):
+                raise HoleError(f"{p.edge_name} is given twice (also as {q.edge_name});"
+                                " give every hole edge once")
+        seen.setdefault(p.edge.hashCode(), []).append(p)
+    return out
+
+
+# -- which side of an edge is the face ---------------------------------------------
+def pcurve(edge, face, name="edge"):
+    """The edge's pcurve on the face: ``(Geom2d curve, first, last)``.
+
+    Raises HoleError when the edge is not one of the face's edges.
+    """
+    if not any(fe.isSame(edge) for fe in face.Edges):
+        raise HoleError(f"{name} is not an edge of its face; pair every hole edge with"
+                        " the neighbour face it bounds")
+    pc = face.curveOnSurface(edge)
+    if pc is None:
+        raise HoleError(f"{name} has no curve on its face's surface; repair the shape"
+                        " (Part > Check geometry, shape.fix)")
+    return pc
+
+
+def pcurve_tangent(pc, t, h):
+    """Central-difference derivative of a Geom2d curve, shape (2,)."""
+    p1, p0 = pc.value(t + h), pc.value(t - h)
+    return np.array([p1.x - p0.x, p1.y - p0.y]) / (2.0 * h)
+
+
+def edge_sense(edge, face, name="edge"):
+    """+1 if the hole (the side away from the face) is on the left of the
+    face normal times the edge tangent, i.e. the hole loop runs along the
+    edge parameter; -1 otherwise (see the module docstring)."""
+    pc, a, b = pcurve(edge, face, name)
+    tm = 0.5 * (a + b)
+    uv = pc.value(tm)
+    du = pcurve_tangent(pc, tm, 1e-6 * (b - a))
+    left = np.array([-du[1], du[0]]) / np.linalg.norm(du)
+    u0, u1, v0, v1 = face.ParameterRange
+    box = np.hypot(u1 - u0, v1 - v0)
+    side = 0
+    for step in _SIDE_STEPS:
+        q = step * box * left
+        inl = face.isPartOfDomain(uv.x + q[0], uv.y + q[1])
+        inr = face.isPartOfDomain(uv.x - q[0], uv.y - q[1])
+        if inl != inr:
+            side = 1 if inl else -1
+            break
+    if side == 0:
+        raise HoleError(f"cannot tell on which side of {name} its face lies; check that"
+                        " the edge bounds the face (Part > Check geometry)")
+    s = face.Surface
+    su = np.array(tuple(s.getDN(uv.x, uv.y, 1, 0)))
+    sv = np.array(tuple(s.getDN(uv.x, uv.y, 0, 1)))
+    tangent = su * du[0] + sv * du[1]
+    hole_dir = -side * (su * left[0] + sv * left[1])
+    n = np.array(tuple(face.normalAt(uv.x, uv.y)))
+    return 1 if np.dot(np.cross(n, tangent), hole_dir) > 0 else -1
+
+
+# -- ordering --------------------------------------------------------------------
+def _tolerance(pairs):
+    box = pairs[0].edge.BoundBox
+    for p in pairs[1:]:
+        box.add(p.edge.BoundBox)
+    vtol = max(v.Tolerance for p in pairs for v in p.edge.Vertexes) if any(
+        p.edge.Vertexes for p in pairs) else 0.0
+    return max(VERTEX_RTOL * box.DiagonalLength, 2.0 * vtol)
+
+
+def _chain(pool, tol):
+    """Take one closed loop out of ``pool`` (oriented HolePairs), starting at pool[0].
+
+    Sides whose face orientation disagrees with the loop are reversed
+    (``flipped``).  Returns the loop; ``pool`` keeps the unused sides.
+    """
+    loop = [pool.pop(0)]
+    start = loop[0].endpoints()[0]
+    while True:
+        end = loop[-1].endpoints()[1]
+        if np.linalg.norm(end - start) <= tol:
+            return loop
+        best, best_d, best_flip = None, np.inf, False
+        for k, p in enumerate(pool):
+            ends = p.endpoints()
+            for flip, q in ((False, ends[0]), (True, ends[1])):
+                d = np.linalg.norm(q - end) + (0.5 * tol if flip else 0.0)
+                if d < best_d:
+                    best, best_d, best_flip = k, d, flip
+        if best is None or best_d > 1.5 * tol:
+            gap = "" if best is None else f" (nearest other edge end {best_d:.3g} away)"
+            raise HoleError(f"the hole is not closed: nothing starts where {loop[-1].name}"
+                            f" ends, at {np.round(end, 6).tolist()}{gap}; add the missing"
+                            " edges or faces, or sew the faces first")
+        p = pool.pop(best)
+        loop.append(p.reversed() if best_flip else p)
+
+
+def _majority(loop):
+    """Reverse the loop if most of its sides had to be flipped."""
+    if 2 * sum(p.flipped for p in loop) <= len(loop):
+        return loop
+    return [p.reversed() for p in loop[::-1]]
+
+
+def _oriented(pairs):
+    return [HolePair(p.edge, p.face, p.edge_name, p.face_name,
+                     edge_sense(p.edge, p.face, p.name)) for p in pairs]
+
+
+def order_hole(pairs):
+    """Order and orient (edge, face) pairs given in any order and orientation.
+
+    Parameters
+    ----------
+    pairs : sequence of (Part.Edge, Part.Face)
+
+    Returns
+    -------
+    list of HolePair
+        Side k ends where side k + 1 starts; counter-clockwise seen from
+        outside the material (module docstring).
+
+    Raises
+    ------
+    HoleError
+        Empty hole, duplicate edges, an edge not on its face, an open loop,
+        or pairs forming more than one loop.
+    """
+    pool = _oriented(_as_pairs(pairs))
+    tol = _tolerance(pool)
+    loop = _chain(pool, tol)
+    if pool:
+        raise HoleError(f"the edges form more than one loop ({', '.join(p.name for p in pool)}"
+                        " are left over); fill one hole at a time")
+    return _majority(loop)
+
+
+# -- finding -----------------------------------------------------------------------
+def _edge_uses(face):
+    """The face's edges, a seam twice (each wire walked with BRepTools_WireExplorer)."""
+    out = []
+    for w in face.Wires:
+        try:
+            out += w.OrderedEdges
+        except Exception:  # noqa: BLE001 - odd wires: the plain edge list
+            out += w.Edges
+    return out
+
+
+def free_edges(shape):
+    """(edge, face) of every edge used once by exactly one face (no seams, no degenerate)."""
+    count, owner = {}, {}
+    for f in shape.Faces:
+        for e in _edge_uses(f):
+            if e.Degenerated:
+                continue
+            key = e.hashCode()
+            count[key] = count.get(key, 0) + 1
+            owner[key] = (e, f)
+    return [owner[k] for k, c in count.items() if c == 1]
+
+
+def find_holes(shape):
+    """Every loop of free edges of a shape.
+
+    Returns
+    -------
+    list of holes, each a list of HolePair (ordered, oriented); ``[]`` for a
+    closed shell or solid.
+    """
+    if shape is None or shape.isNull():
+        raise HoleError("the shape is empty; select a shape with faces")
+    pool = _oriented(_named_pairs(shape, free_edges(shape)))
+    if not pool:
+        return []
+    tol = _tolerance(pool)
+    holes = []
+    while pool:
+        holes.append(_majority(_chain(pool, tol)))
+    return holes
+
+
+def _face_index(shape, name):
+    n = len(shape.Faces)
+    ok = isinstance(name, str) and name.startswith("Face") and name[4:].isdigit()
+    if not ok or not 1 <= int(name[4:]) <= n:
+        raise HoleError(f"the shape has no face {name!r} (it has Face1 .. Face{n});"
+                        " give existing face names")
+    return int(name[4:]) - 1
+
+
+def hole_from_faces(shape, names):
+    """The free-edge loop next to the named faces (the one touching most of them)."""
+    if isinstance(names, str):
+        names = [names]
+    if not names:
+        raise HoleError("no face names given; name the faces around the hole")
+    faces = [shape.Faces[_face_index(shape, nm)] for nm in names]
+    best, score = None, 0
+    for hole in find_holes(shape):
+        s = sum(any(p.face.isSame(f) for p in hole) for f in faces)
+        if s > score:
+            best, score = hole, s
+    if best is None:
+        raise HoleError(f"there is no hole (loop of free edges) next to {', '.join(names)};"
+                        " select faces that border an open boundary")
+    return best
+
+
+def hole_from_face(shape, name):
+    """The outer wire of one face with its adjacent faces as neighbours.
+
+    Used to replace that face by a fill: the jets come from the faces around it.
+    """
+    face = shape.Faces[_face_index(shape, name)]
+    pairs = []
+    for e in face.OuterWire.Edges:
+        if e.Degenerated:
+            continue
+        nbs = [f for f in shape.ancestorsOfType(e, Part.Face) if not f.isSame(face)]
+        if not nbs:
+            raise HoleError(f"an edge of {name} has no neighbouring face (a free edge or"
+                            " a seam); use hole_from_faces or find_holes instead")
+        pairs.append((e, nbs[0]))
+    return order_hole(_named_pairs(shape, pairs))

@@ -1,0 +1,177 @@
+"""Boundary jets (freecad/jets.py) against the neighbour surfaces' own derivatives."""
+import sys
+
+if "/usr/lib/freecad-python3/lib" not in sys.path:
+    sys.path.append("/usr/lib/freecad-python3/lib")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import Part  # noqa: E402
+from FreeCAD import Vector as V  # noqa: E402
+
+from freecad_polarfill.errors import PolarFillError  # noqa: E402
+from freecad_polarfill.freecad import holes, jets  # noqa: E402
+
+import _hole_shapes as hs  # noqa: E402
+
+T = np.linspace(0.0, 1.0, 13)
+
+
+def _surface_jet(s, u, v):
+    return [np.array(tuple(s.value(u, v)))] + [np.array(tuple(s.getDN(u, v, k, l)))
+                                                for k, l in ((1, 0), (0, 1), (2, 0), (1, 1), (0, 2))]
+
+
+def invariants(side, face):
+    """Max over samples of: distance of C to S, |D.n|/|D|, G2 residual, min orientation.
+
+    G2 residual: |E.n - II(D, D)| / max(|II(D, D)|, |D|^2 / size), II from S's getDN
+    (D = a S_u + b S_v, II(D, D) = a^2 L + 2ab M + b^2 N).  Orientation:
+    (C' x D) . n_face / (|C'| |D|) (must be > 0: counter-clockwise, D into the hole).
+    """
+    s = face.Surface
+    c, d, e = side.C.evaluate(T, 1), side.D(T), side.E(T)
+    size = max(np.ptp(side.C(np.linspace(0, 1, 33)), axis=0).max(), 1e-9)
+    out = []
+    for i in range(T.size):
+        u, v = s.parameter(V(*c[i, 0]))
+        p, su, sv, suu, suv, svv = _surface_jet(s, u, v)
+        n = np.cross(su, sv)
+        n /= np.linalg.norm(n)
+        ab = np.linalg.lstsq(np.stack([su, sv], 1), d[i], rcond=None)[0]
+        ii = ab[0] ** 2 * suu.dot(n) + 2 * ab[0] * ab[1] * suv.dot(n) + ab[1] ** 2 * svv.dot(n)
+        dn = np.linalg.norm(d[i])
+        nf = np.array(tuple(face.normalAt(u, v)))
+        out.append([np.linalg.norm(p - c[i, 0]) / size, abs(d[i].dot(n)) / dn,
+                    abs(e[i].dot(n) - ii) / max(abs(ii), dn ** 2 / size),
+                    -np.cross(c[i, 1], d[i]).dot(nf) / (np.linalg.norm(c[i, 1]) * dn)])
+    out = np.array(out)
+    return out[:, 0].max(), out[:, 1].max(), out[:, 2].max(), -out[:, 3].max()
+
+
+def _hole(shape_or_face, k=0):
+    shape = shape_or_face if shape_or_face.ShapeType != "Face" else Part.Shell([shape_or_face])
+    return holes.find_holes(shape)[k]
+
+
+EXACT_CASES = {
+    "fillet_cylinders": lambda: _hole(hs.fillet_corner_shell()),
+    "sphere_latitude": lambda: _hole(hs.sphere_cap_shell()),
+    "cylinder_trimmed": lambda: _hole(hs.trimmed_cylinder()),
+    "cone_top": lambda: _hole(hs.cone_face(), 0),
+    "cone_bottom": lambda: _hole(hs.cone_face(), 1),
+    "torus_meridian": lambda: _hole(hs.torus_patch()),
+    "bspline": lambda: _hole(hs.bspline_face(1)),
+    "bspline_rational": lambda: _hole(hs.bspline_face(2, rational=True)),
+}
+
+FIT_CASES = {
+    "plane_triangle": lambda: _hole(hs.plane_triangle()),
+    "sphere_oblique": lambda: _hole(hs.oblique_sphere_face()),
+    "sphere_pentagon": lambda: _hole(hs.sphere_ngon_shell(5)),
+    "bspline_trimmed": lambda: _hole(hs.bspline_trimmed_face(4), 1),
+}
+
+
+@pytest.mark.parametrize("name", sorted(EXACT_CASES))
+def test_exact_jets_match_the_neighbour(name):
+    pairs = EXACT_CASES[name]()
+    hole = jets.engine_hole(pairs)
+    assert [s.exact for s in hole.sides] == [True] * len(pairs)
+    for side, pair in zip(hole.sides, pairs):
+        g0, g1, g2, orient = invariants(side, pair.face)
+        assert g0 < 1e-9 and g1 < 1e-9 and g2 < 1e-9, (side.name, g0, g1, g2)
+        assert orient > 0.05, side.name
+        assert np.all(side.fit_error == 0)
+
+
+@pytest.mark.parametrize("rational", [False, True])
+def test_bspline_iso_jets_are_the_partial_derivatives(rational):
+    """On a B-spline face C, D, E are S, +-S_x, S_xx across the edge (same parameters)."""
+    face = hs.bspline_face(7, rational)
+    pairs = _hole(face)
+    hole = jets.engine_hole(pairs)
+    s = face.Surface
+    u0, u1, v0, v1 = s.bounds()
+    for side in hole.sides:
+        c, d, e = side.C(T), side.D(T), side.E(T)
+        uv = np.array([s.parameter(V(*p)) for p in c])
+        across = 0 if np.ptp(uv[:, 0]) < 1e-9 else 1         # the fixed parameter
+        assert np.ptp(uv[:, across]) < 1e-9
+        for i, (u, v) in enumerate(uv):
+            p, su, sv, suu, _, svv = _surface_jet(s, u, v)
+            first, second = (su, suu) if across == 0 else (sv, svv)
+            sign = np.sign(first.dot(d[i]))
+            scale = np.linalg.norm(first)
+            assert np.linalg.norm(c[i] - p) < 1e-9 * 8
+            assert np.linalg.norm(d[i] - sign * first) < 1e-9 * scale
+            assert np.linalg.norm(e[i] - second) < 1e-9 * max(np.linalg.norm(second), scale)
+
+
+@pytest.mark.parametrize("name", sorted(FIT_CASES))
+def test_fitted_jets_match_the_chain_rule(name):
+    """Fitted jets against S(pcurve), the transversal d = (-v', u') and the chain rule."""
+    pairs = FIT_CASES[name]()
+    hole = jets.engine_hole(pairs)
+    assert not any(s.exact for s in hole.sides)
+    for side, pair in zip(hole.sides, pairs):
+        pc, a, b = pair.face.curveOnSurface(pair.edge)
+        t0, t1 = (a, b) if pair.sense == 1 else (b, a)
+        h = 1e-5 * (b - a)
+        scale = np.array([np.ptp(side.C(T), axis=0).max(), np.abs(side.D(T)).max(),
+                          np.abs(side.E(T)).max() + np.abs(side.D(T)).max() ** 2])
+        worst = np.zeros(3)
+        for x in T[1:-1]:
+            tau = t0 + x * (t1 - t0)
+            q0, q1, q2 = pc.value(tau), pc.value(tau + h), pc.value(tau - h)
+            du = np.array([(q1.x - q2.x), (q1.y - q2.y)]) / (2 * h) * (t1 - t0)
+            dd = np.array([-du[1], du[0]])
+            p, su, sv, suu, suv, svv = _surface_jet(pair.face.Surface, q0.x, q0.y)
+            d_ref = su * dd[0] + sv * dd[1]
+            d_got = side.D([x])[0]
+            d_ref *= np.sign(d_ref.dot(d_got))
+            e_ref = suu * dd[0] ** 2 + 2 * suv * dd[0] * dd[1] + svv * dd[1] ** 2
+            got = [side.C([x])[0] - p, d_got - d_ref, side.E([x])[0] - e_ref]
+            worst = np.maximum(worst, [np.linalg.norm(g) for g in got])
+        assert np.all(worst <= 1e-5 * scale + 1e-12), (side.name, worst, scale)
+        assert np.all(side.fit_error <= 1e-6 * scale + 1e-12)
+        g0, g1, g2, orient = invariants(side, pair.face)
+        assert g0 < 1e-6 and g1 < 1e-5 and g2 < 1e-4, (side.name, g0, g1, g2)
+        assert orient > 0.05
+
+
+def test_jets_do_not_depend_on_pair_order_or_edge_orientation():
+    pairs = _hole(hs.fillet_corner_shell())
+    rng = np.random.default_rng(5)
+    mixed = [(e.reversed() if rng.uniform() < 0.5 else e, f) for e, f in pairs]
+    mixed = [mixed[i] for i in rng.permutation(len(mixed))]
+    a, b = jets.engine_hole(pairs), jets.engine_hole(mixed)
+    starts = np.array([s.C([0.0])[0] for s in b.sides])
+    for side in a.sides:
+        k = int(np.argmin(np.linalg.norm(starts - side.C([0.0])[0], axis=1)))
+        other = b.sides[k]
+        for f in ("C", "D", "E"):
+            assert np.abs(getattr(side, f)(T) - getattr(other, f)(T)).max() < 1e-12
+
+
+def test_corner_angles_of_a_box_face_are_right_angles():
+    box = Part.makeBox(3, 4, 5)
+    hole = jets.engine_hole(holes.hole_from_face(box, "Face6"))
+    rep = jets.corner_report(hole)
+    assert hole.n == 4
+    assert np.allclose(rep["corner_angles_deg"], 90.0, atol=1e-9)
+    assert max(rep["corner_gaps"]) < 1e-12
+    assert rep["jets_exact"] == [True] * 4
+
+
+def test_fillet_corner_angles_vanish():
+    hole = jets.engine_hole(_hole(hs.fillet_corner_shell()))
+    assert jets.corner_report(hole)["corner_angle_max_deg"] < 1e-9
+
+
+def test_continuity_one_has_no_second_derivative():
+    hole = jets.engine_hole(_hole(hs.plane_triangle()), continuity=1)
+    assert all(s.E is None for s in hole.sides)
+    with pytest.raises(PolarFillError, match="continuity"):
+        jets.engine_hole(_hole(hs.plane_triangle()), continuity=3)
