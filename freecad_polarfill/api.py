@@ -56,12 +56,27 @@ class FillResult:
     faces : list of Part.Face (untrimmed, one per surface)
     report : dict
         Continuity metrics, the method's own figures, corner angles, ``seconds``.
+        The metrics are measured on first access (they sample every edge with
+        OCC, which costs more than the fill itself), so ``seconds`` is the
+        time of the fill alone and ``seconds_metrics`` that of the metrics.
     hole : freecad_polarfill.hole.Hole
         The engine hole (jets) the method filled.
     """
 
-    def __init__(self, surfaces, faces, report, hole=None):
-        self.surfaces, self.faces, self.report, self.hole = surfaces, faces, report, hole
+    def __init__(self, surfaces, faces, report, hole=None, pairs=None, samples=101):
+        self.surfaces, self.faces, self.hole = surfaces, faces, hole
+        self._base, self._pairs, self._samples = report, pairs, samples
+        self._report = None if pairs is not None else report
+
+    @property
+    def report(self):
+        if self._report is None:
+            t1 = time.perf_counter()
+            report = dict(continuity_metrics(self.faces, self._pairs, self._samples))
+            report.update(self._base)
+            report["seconds_metrics"] = time.perf_counter() - t1
+            self._report = report
+        return self._report
 
     @property
     def shape(self):
@@ -125,14 +140,11 @@ def fill_hole(hole, method="polar", continuity=2, fit_rtol=FIT_RTOL, samples=101
     part_surfaces = [convert.surface_to_part(s) for s in surfaces]
     faces = [s.toShape() for s in part_surfaces]
     seconds = time.perf_counter() - t0
-    t1 = time.perf_counter()
-    report = dict(continuity_metrics(faces, hole, samples))
-    report.update(method_report or {})
+    report = dict(method_report or {})
     report.update(_jets.corner_report(engine))
     report["seconds"] = seconds
-    report["seconds_metrics"] = time.perf_counter() - t1
     report["method"] = method
-    return FillResult(part_surfaces, faces, report, engine)
+    return FillResult(part_surfaces, faces, report, engine, pairs=hole, samples=samples)
 
 
 def continuity_metrics(faces, hole, samples=101):
