@@ -52,10 +52,25 @@ def curvature_grid(face, kind="Gaussian", n=48):
     return ders[:, 0, 0], values, tris
 
 
+def colour_range(values):
+    """Robust colour range: the 1st and 99th percentiles of the finite values.
+
+    A polar cap's corners and pole are singular points of its parameterization,
+    where sampled curvature can blow up; a plain min/max would let one sample
+    wash out the whole map.
+    """
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return 0.0, 0.0
+    return float(np.percentile(finite, 1)), float(np.percentile(finite, 99))
+
+
 def colour_scale(values, lo=None, hi=None):
     """Blue (low) - green - red (high) colours, shape (m, 3), and the range used."""
-    lo = float(np.min(values)) if lo is None else lo
-    hi = float(np.max(values)) if hi is None else hi
+    rlo, rhi = colour_range(values)
+    lo = rlo if lo is None else lo
+    hi = rhi if hi is None else hi
+    values = np.where(np.isfinite(values), values, lo)
     s = np.zeros_like(values) if hi - lo <= 1e-300 else (values - lo) / (hi - lo)
     s = np.clip(s, 0.0, 1.0)
     r = np.clip(2 * s - 1, 0, 1)
@@ -77,7 +92,8 @@ class CurvatureMapFeature:
         obj.addProperty("App::PropertyInteger", "GridSize", "Options", "Samples per direction")
         obj.GridSize = 48
         for name in ("Minimum", "Maximum"):
-            obj.addProperty("App::PropertyFloat", name, "Result", f"{name} curvature")
+            obj.addProperty("App::PropertyFloat", name, "Result",
+                            f"{name} of the colour range (1st / 99th percentile)")
             obj.setEditorMode(name, 1)
 
     def execute(self, obj):
@@ -85,7 +101,7 @@ class CurvatureMapFeature:
         face = base.Shape.getElement(subs[0]) if subs else base.Shape.Faces[0]
         pts, vals, tris = curvature_grid(face, obj.Kind, max(4, obj.GridSize))
         self.data = (pts, vals, tris)
-        obj.Minimum, obj.Maximum = float(vals.min()), float(vals.max())
+        obj.Minimum, obj.Maximum = colour_range(vals)
 
     def onDocumentRestored(self, obj):
         obj.Proxy = self

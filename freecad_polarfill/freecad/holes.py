@@ -102,9 +102,13 @@ def _as_pairs(pairs):
         except (TypeError, ValueError):
             raise HoleError(f"hole item {k + 1} is not an (edge, face) pair; give a list"
                             " of (Part.Edge, Part.Face) tuples") from None
-        if getattr(e, "ShapeType", None) != "Edge" or getattr(f, "ShapeType", None) != "Face":
-            raise HoleError(f"hole item {k + 1} is not an (edge, face) pair of Part shapes;"
-                            " give (Part.Edge, Part.Face)")
+        try:  # a null shape raises on .ShapeType
+            kinds = (None,) if e.isNull() or f.isNull() else (e.ShapeType, f.ShapeType)
+        except Exception:  # noqa: BLE001 - not a Part shape at all
+            kinds = (None,)
+        if kinds != ("Edge", "Face"):
+            raise HoleError(f"hole item {k + 1} is not an (edge, face) pair of Part shapes"
+                            " (or one is a null shape); give (Part.Edge, Part.Face)")
         out.append(HolePair(e, f, f"edge {k + 1}", f"face of edge {k + 1}"))
     seen = {}
     for p in out:

@@ -159,13 +159,23 @@ def run():
 
     @step("screenshot")
     def _():
-        view = FreeCADGui.ActiveDocument.ActiveView
+        gdoc = FreeCADGui.ActiveDocument
+        shown = {"Corner", "PolarCap", "CurvatureMap"}
+        for o in doc.Objects:
+            gdoc.getObject(o.Name).Visibility = o.Name in shown
+        gdoc.getObject("CurvatureMap").Visibility = False
+        view = gdoc.ActiveView
         view.viewIsometric()
         view.fitAll()
         FreeCADGui.updateGui()
         path = os.path.join(OUT, "polarcap.png")
         view.saveImage(path, 800, 600, "White")
-        return dict(path=path, size=os.path.getsize(path))
+        gdoc.getObject("PolarCap").Visibility = False
+        gdoc.getObject("CurvatureMap").Visibility = True
+        FreeCADGui.updateGui()
+        path2 = os.path.join(OUT, "curvature_map.png")
+        view.saveImage(path2, 800, 600, "White")
+        return dict(path=path, size=os.path.getsize(path), size_map=os.path.getsize(path2))
 
     @step("save_reopen")
     def _():

@@ -96,7 +96,7 @@ class ViewProviderCurvatureMap:
         from pivy import coin
         self.legend.removeAllChildren()
         top = pts.max(axis=0)
-        step = 0.06 * float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)) or 1.0)
+        step = 0.3 * float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)) or 1.0)
         for i, (val, rgb) in enumerate(((hi, (1, 0, 0)), (0.5 * (lo + hi), (0, 1, 0)),
                                         (lo, (0, 0, 1)))):
             sep = coin.SoSeparator()
