@@ -76,14 +76,31 @@ def estimate_pole(hole):
     return O, N, (float(H[0, 0]), float(H[0, 1]), float(H[1, 1]))
 
 
-def _space(bnd, spans, coarse):
+def _grading(k, grade):
+    """k fine breaks in [0, 1) of one side, Chebyshev-graded towards the corners if grade.
+
+    The cap's u-parameterization is singular to second order at a corner
+    (smoothstep), so fit errors there are amplified in the G2 figure by
+    ~1/s^4; graded spans (first span ~ 2.5 / k^2) keep them small.
+    """
+    i = np.arange(k)
+    if not grade:
+        return i / k
+    loc = 0.5 - 0.5 * np.cos(np.pi * i / k)
+    loc[i * 2 == k] = 0.5
+    return loc
+
+
+def _space(bnd, spans, coarse, grade=None):
     """Final degree-6 knots: corners and coarse breaks multiplicity 4, fine ones 1."""
+    grade = False if grade is None else grade
     brk, mult = [], []
     for j in range(len(spans)):
         a, b = bnd.breaks[j], bnd.breaks[j + 1]
-        loc = np.arange(spans[j]) / spans[j]
+        loc = _grading(spans[j], grade)
         brk.append(a + (b - a) * loc)
-        mult.append(np.where(np.mod(loc * coarse, 1.0) < 1e-9, 4, 1))
+        frac = np.mod(loc * coarse + 0.5, 1.0) - 0.5
+        mult.append(np.where(np.abs(frac) < 1e-9, 4, 1))
     return space.periodic_knots(np.concatenate(brk), np.concatenate(mult), 6)
 
 
@@ -123,8 +140,8 @@ def fit_boundary(bnd, spans0, coarse):
         spans[bad] *= 2
 
 
-def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_degree=5,
-         curvature_fit="circle", corner_blend=0.1, spans=4):
+def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_degree=6,
+         curvature_fit="circle", corner_blend=0.1, spans=8):
     """Fill a hole with one polar cap, G2 (or G1) to every neighbour and G2 at the pole.
 
     Parameters
@@ -136,6 +153,9 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     curvatures : (L, M, R), optional
         Second fundamental form at the pole in the frame ``frame(normal)``.
     radial_degree : int >= 5
+        With 6 or more (default 6) the normal part of ``S_vvv`` at the pole
+        is set to 0 (:func:`hermite.pole_third`), so the curvature on a ring
+        of radius v differs from the pole's by O(v^2), not O(v).
     curvature_fit : "circle" (default: §7 with the circle through O and B_o
         instead of the parabola, exact on a sphere), "paper" (§7 parabolas) or
         "quadric" (Hessian of :func:`estimate_pole`)
@@ -190,7 +210,8 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     h = lambda p, w: np.c_[p, w]  # noqa: E731
     start = (h(np.tile(O, (m, 1)), one), h(dv, zero), h(dvv, zero))
     end = (h(bo, one), h(bv, zero), h(bvv, zero))
-    rows = hermite.bezier_rows(start, end, radial_degree)
+    third = hermite.pole_third(start, end, N) if radial_degree >= 6 else None
+    rows = hermite.bezier_rows(start, end, radial_degree, third)
     surf = Surface.from_homogeneous(6, radial_degree, knots, hermite.bezier_knots(radial_degree),
                                     rows, rational=False, periodic_u=True)
     k1, k2 = np.linalg.eigvalsh([[L, M], [M, R]])[::-1]

@@ -22,7 +22,33 @@ def _start_rows(h0, h1, h2, q):
     return [r0, r1, r2]
 
 
-def bezier_rows(start, end=None, q=5):
+def _third_row(r, h3, q):
+    """Fourth control point from the first three and ``S_vvv(0) = h3`` (NURBS Book eq. 2.8)."""
+    return 3 * r[2] - 3 * r[1] + r[0] + h3 / (q * (q - 1) * (q - 2))
+
+
+def start_third(rows):
+    """Third v-derivative at v = 0 of radial Bezier rows, shape (m, d)."""
+    q = rows.shape[1] - 1
+    return q * (q - 1) * (q - 2) * (rows[:, 3] - 3 * rows[:, 2] + 3 * rows[:, 1] - rows[:, 0])
+
+
+def pole_third(start, end, normal):
+    """``S_vvv(0)`` of the quintic Hermite with its normal part removed, shape (m, 4).
+
+    The normal part of ``S_vvv`` at the pole is the cubic term of the cap seen
+    as a graph over the pole's tangent plane; any u-dependence of it that is
+    not a cubic form makes the curvature on a ring of radius v vary by O(v)
+    with the direction.  Zeroing it (and keeping the quintic's tangential
+    part, which only enters the graph at order v^4) leaves the curvature on
+    the ring K(pole) + O(v^2): the pole spread converges quadratically.
+    """
+    h3 = start_third(bezier_rows(start, end, 5))
+    n = np.r_[np.asarray(normal, float), 0.0]
+    return h3 - np.outer(h3 @ n, n)
+
+
+def bezier_rows(start, end=None, q=5, third=None):
     """Rows of homogeneous control points of a radial Bezier of degree q.
 
     Parameters
@@ -34,7 +60,10 @@ def bezier_rows(start, end=None, q=5):
         ``(w B_o, w B_v, w B_vv)`` at v = 1.  Without it the cap is the cubic
         Bezier form of the quadratic ``P0 + v D_v + v^2 D_vv / 2`` (q = 3).
     q : int
-        Radial degree (>= 5 with ``end``).
+        Radial degree (>= 5 with ``end``, >= 6 with ``third``).
+    third : ndarray, shape (m, 4), optional
+        ``w S_vvv`` at v = 0 (only with ``end``): one more pole row at the
+        pole end, so the radial Bezier has degree 6 before elevation.
 
     Returns
     -------
@@ -47,9 +76,15 @@ def bezier_rows(start, end=None, q=5):
     if q < 5:
         raise FillError(f"radial degree {q} < 5 cannot interpolate G2 data at both"
                         " ends; use radial_degree >= 5")
-    a = _start_rows(*start, 5)
+    k = 5 if third is None else 6
+    if q < k:
+        raise FillError(f"radial degree {q} < 6 cannot also take the third derivative"
+                        " at the pole; use radial_degree >= 6")
+    a = _start_rows(*start, k)
+    if third is not None:
+        a.append(_third_row(a, third, k))
     g0, g1, g2 = end
-    b = _start_rows(g0, -g1, g2, 5)[::-1]
+    b = _start_rows(g0, -g1, g2, k)[::-1]
     return elevate_v(np.stack(a + b, axis=1), q)
 
 
