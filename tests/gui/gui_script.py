@@ -69,12 +69,11 @@ def run():
     def _():
         FreeCADGui.Selection.clearSelection()
         names = hole_faces()
-        for n in names:                                     # click, click, click
-            FreeCADGui.Selection.addSelection(feat, n)
+        FreeCADGui.Selection.addSelection(feat, names[0])   # click 1: one face at the hole
         active = FreeCADGui.Command.get("PolarFill_PolarCap").isActive()
-        FreeCADGui.runCommand("PolarFill_PolarCap")
+        FreeCADGui.runCommand("PolarFill_PolarCap")         # click 2: the toolbar button
         panel = cmds.LAST_PANEL
-        panel.accept()                                      # OK
+        panel.accept()                                      # click 3: OK
         obj = doc.getObject("PolarCap")
         rep = json.loads(obj.Report)
         return dict(active=active, faces=names, valid=obj.Shape.isValid(),

@@ -51,7 +51,7 @@ def test_all_commands_registered(gui_result):
 def test_polar_cap_three_clicks(gui_result):
     s = gui_result["steps"]["polar_cap"]
     assert s["active"] and s["valid"]
-    assert len(s["faces"]) == 3
+    assert len(s["faces"]) == 3          # the hole's three neighbours; one was clicked
     assert s["g0"] < 1e-6 and s["g1"] < 0.01
     assert s["min_weight"] > 0
 
