@@ -23,8 +23,8 @@ import Part  # noqa: F401  (FreeCAD adapter module)
 from ..errors import HoleError
 from ..nurbs.tolerances import VERTEX_RTOL
 
-#: Steps (relative to the face's parameter box) tried by the side test.
-_SIDE_STEPS = (1e-6, 1e-4, 1e-2)
+#: Step (relative to the face's parameter box) of the side test's probe.
+_SIDE_STEP = 1e-4
 
 
 class HolePair(tuple):
@@ -142,6 +142,23 @@ def pcurve_tangent(pc, t, h):
     return np.array([p1.x - p0.x, p1.y - p0.y]) / (2.0 * h)
 
 
+def _probe_side(face, uv, left):
+    """+1 if the face lies on the ``left`` (a parameter-plane vector) of the point
+    ``uv`` of its boundary, else -1.
+
+    One ``isPartOfDomain`` probe (each costs a face classification, up to
+    milliseconds on boolean-cut faces) a small step to the left decides: the
+    edge bounds the face, so exactly one side is inside there.  A step that
+    leaves the face's parameter box needs no probe.
+    """
+    q = _SIDE_STEP * left
+    u0, u1, v0, v1 = face.ParameterRange
+    pu, pv = uv.x + q[0], uv.y + q[1]
+    if not (u0 <= pu <= u1 and v0 <= pv <= v1):
+        return -1
+    return 1 if face.isPartOfDomain(pu, pv) else -1
+
+
 def edge_sense(edge, face, name="edge"):
     """+1 if the hole (the side away from the face) is on the left of the
     face normal times the edge tangent, i.e. the hole loop runs along the
@@ -153,14 +170,7 @@ def edge_sense(edge, face, name="edge"):
     left = np.array([-du[1], du[0]]) / np.linalg.norm(du)
     u0, u1, v0, v1 = face.ParameterRange
     box = np.hypot(u1 - u0, v1 - v0)
-    side = 0
-    for step in _SIDE_STEPS:
-        q = step * box * left
-        inl = face.isPartOfDomain(uv.x + q[0], uv.y + q[1])
-        inr = face.isPartOfDomain(uv.x - q[0], uv.y - q[1])
-        if inl != inr:
-            side = 1 if inl else -1
-            break
+    side = _probe_side(face, uv, left * box)
     if side == 0:
         raise HoleError(f"cannot tell on which side of {name} its face lies; check that"
                         " the edge bounds the face (Part > Check geometry)")

@@ -33,8 +33,8 @@ Fitted (any other edge)
     ``E = S_uu d_u^2 + 2 S_uv d_u d_v + S_vv d_v^2``.  Samples (Part's
     ``getDN``, or the kernel surface for B-spline faces) are fitted by least
     squares (degree 5, uniform knots plus knots where the pcurve or the face's
-    knot lines make the data less smooth; both ends interpolated), doubling
-    the spans until the max error on the midpoints between the fitting
+    knot lines make the data less smooth; both ends interpolated), splitting
+    the knot intervals that miss it until the max error on the midpoints between the fitting
     samples is below ``fit_rtol`` times the data's scale (C: its bounding-box
     diagonal, D: max |D|, E: max |E| + max |D|^2 / size); the measured error
     is stored in ``Side.fit_error``.
@@ -44,6 +44,7 @@ face's outward normal, so ``C' x D`` is along ``+n``.
 """
 import numpy as np
 from scipy.interpolate import BSpline
+from scipy.linalg import solve_banded
 
 import Part  # noqa: F401
 
@@ -56,8 +57,10 @@ from .holes import order_hole, pcurve
 
 #: Degree of the least-squares jet fits.
 FIT_DEGREE = 5
-#: Largest number of spans tried by the fit before giving up.
+#: Largest number of knot intervals tried by the fit before giving up.
 MAX_SPANS = 512
+#: Uniform spans of the first fit (refined locally where the error is too big).
+FIRST_SPANS = 8
 #: Relative spread of a pcurve coordinate under which it is an iso-line.
 ISO_RTOL = 1e-12
 
@@ -105,16 +108,60 @@ def _net(bs):
 
 
 def _basis_rows(knots, p, n_ctrl, t, n):
-    """Basis derivatives (NURBS Book A2.3) at t as dense rows, shape (m, n+1, n_ctrl)."""
+    """Basis derivatives N_i^(k)(t), k <= n, as dense rows, shape (m, n+1, n_ctrl).
+
+    Evaluated by scipy's compiled de Boor recursion (a B-spline with the
+    identity as coefficients), which for high degrees is much faster than a
+    Python-level A2.3; the result is the same (NURBS Book eq. 2.9).
+    """
     t = np.atleast_1d(np.asarray(t, dtype=float))
-    span = basis.find_span(knots, p, t, n_ctrl)
-    ders = basis.basis_derivatives(knots, p, span, t, n)
-    out = np.zeros((t.size, n + 1, n_ctrl))
-    idx = span[:, None] - p + np.arange(p + 1)
-    rows = np.arange(t.size)[:, None]
-    for k in range(n + 1):
-        out[rows, k, idx] = ders[:, k]
-    return out
+    spl = BSpline(np.asarray(knots, dtype=float), np.eye(n_ctrl), p)
+    return np.stack([spl(t, k) if k <= p else np.zeros((t.size, n_ctrl))
+                     for k in range(n + 1)], axis=1)
+
+
+def _quotient2(hom):
+    """Derivatives of x = a / w from those of (a, w) in two variables (NURBS Book eq. 4.20).
+
+    hom : dict (k, l) -> (m, 4) for k + l <= 2.  Returns (m, 6, 3):
+    S, S_u, S_v, S_uu, S_uv, S_vv.
+    """
+    w = {key: val[:, 3:] for key, val in hom.items()}
+    a = {key: val[:, :3] for key, val in hom.items()}
+    s = a[0, 0] / w[0, 0]
+    su = (a[1, 0] - w[1, 0] * s) / w[0, 0]
+    sv = (a[0, 1] - w[0, 1] * s) / w[0, 0]
+    suu = (a[2, 0] - 2 * w[1, 0] * su - w[2, 0] * s) / w[0, 0]
+    suv = (a[1, 1] - w[1, 0] * sv - w[0, 1] * su - w[1, 1] * s) / w[0, 0]
+    svv = (a[0, 2] - 2 * w[0, 1] * sv - w[0, 2] * s) / w[0, 0]
+    return np.stack([s, su, sv, suu, suv, svv], axis=1)
+
+
+class _NetEvaluator:
+    """S and its derivatives to order 2 on a Part.BSplineSurface, vectorised.
+
+    uv (m, 2) -> (m, 6, 3) (S, S_u, S_v, S_uu, S_uv, S_vv): basis rows of
+    both directions (:func:`_basis_rows`) contracted with the homogeneous
+    net, then the quotient rule.  Periodic directions are wrapped into the
+    open copy's domain.
+    """
+
+    def __init__(self, bs):
+        self.bounds = bs.bounds()
+        self.periodic = (bs.isUPeriodic(), bs.isVPeriodic())
+        self.pu, self.pv, self.ku, self.kv, self.pw = _net(_open_copy(bs))
+
+    def __call__(self, uv):
+        uv = np.array(uv, dtype=float)
+        for axis in (0, 1):
+            if self.periodic[axis]:
+                lo, hi = self.bounds[2 * axis], self.bounds[2 * axis + 1]
+                uv[:, axis] = lo + np.mod(uv[:, axis] - lo, hi - lo)
+        ru = _basis_rows(self.ku, self.pu, self.pw.shape[0], uv[:, 0], 2)
+        rv = _basis_rows(self.kv, self.pv, self.pw.shape[1], uv[:, 1], 2)
+        hom = {(k, l): np.einsum("mi,ijd,mj->md", ru[:, k], self.pw, rv[:, l], optimize=True)
+               for k in range(3) for l in range(3 - k)}
+        return _quotient2(hom)
 
 
 def _iso_rows(bs, direction, c0):
@@ -144,13 +191,30 @@ def _space(p, knots, a, b, q):
     return np.concatenate([np.zeros(q + 1), inner_t, np.ones(q + 1)])
 
 
+def banded_solve(mat, rhs):
+    """Solve ``mat x = rhs`` for a banded square ``mat`` (dense storage), shape (n, n).
+
+    LAPACK's banded LU (``gbsv`` through :func:`scipy.linalg.solve_banded`).
+    Besides being O(n) for the B-spline systems here, it avoids OpenBLAS's
+    threaded dense LU, which costs milliseconds even for a 2 x 2 system when
+    the cores are busy.
+    """
+    n = mat.shape[0]
+    i, j = np.nonzero(mat)
+    lo, up = max(int((i - j).max(initial=0)), 0), max(int((j - i).max(initial=0)), 0)
+    ab = np.zeros((lo + up + 1, n))
+    ab[up + i - j, j] = mat[i, j]
+    return solve_banded((lo, up), ab, rhs, check_finite=False)
+
+
 def _interpolate(flat, q, fn):
     """Coefficients of the spline of degree q on ``flat`` equal to fn (a function
-    known to lie in that space) by interpolation at the Greville abscissae."""
+    known to lie in that space) by interpolation at the Greville abscissae
+    (the collocation matrix is banded: :func:`banded_solve`)."""
     n = flat.size - q - 1
-    g = np.array([flat[i + 1:i + q + 1].mean() for i in range(n)])
+    g = np.lib.stride_tricks.sliding_window_view(flat[1:n + q], q).mean(axis=1)
     mat = BSpline.design_matrix(g, flat, q).toarray()
-    return np.linalg.solve(mat, fn(g))
+    return banded_solve(mat, fn(g))
 
 
 def exact_jets(bs, direction, c0, a, b, sigma, continuity=2):
@@ -210,6 +274,96 @@ def exact_jets(bs, direction, c0, a, b, sigma, continuity=2):
     d = make(2 * p, d_fn, True)
     e = make(3 * p, e_fn, True) if continuity >= 2 else None
     return c, d, e
+
+
+# -- analytic surfaces -------------------------------------------------------------------
+#: Per direction, "lin" (S affine in that parameter) or "trig" (in span{1, cos, sin}).
+_ANALYTIC_KINDS = {"Plane": ("lin", "lin"), "Cylinder": ("trig", "lin"), "Cone": ("trig", "lin"),
+                   "Sphere": ("trig", "trig"), "Toroid": ("trig", "trig")}
+#: Interpolation nodes of the two kinds and the inverse of their basis matrix.
+_NODES = {"lin": (np.array([0.0, 1.0]), np.array([[1.0, 0.0], [-1.0, 1.0]])),
+          "trig": (np.array([0.0, 0.5 * np.pi, np.pi]),
+                   np.array([[0.5, 0.0, 0.5], [0.5, 0.0, -0.5], [-0.5, 1.0, -0.5]]))}
+
+
+def _basis_1d(kind, x, k):
+    """k-th derivative of the basis (1, x) or (1, cos x, sin x) at x, shape (m, 2 or 3)."""
+    x = np.asarray(x, dtype=float)
+    one = np.full(x.size, 1.0 if k == 0 else 0.0)
+    if kind == "lin":
+        return np.column_stack([one, x if k == 0 else np.full(x.size, 1.0 if k == 1 else 0.0)])
+    return np.column_stack([one, np.cos(x + 0.5 * k * np.pi), np.sin(x + 0.5 * k * np.pi)])
+
+
+class _Analytic:
+    """Plane, cylinder, cone, sphere or torus as a tensor sum S = sum c_ij f_i(u) g_j(v).
+
+    OCC's parameterisations of these surfaces are affine or trigonometric
+    (span{1, cos, sin}) in each parameter, so the coefficients c_ij follow
+    exactly from S at 2 or 3 nodes per direction (a few ``value`` calls),
+    and every derivative is then a vectorised closed form.
+    """
+
+    def __init__(self, surface, kinds):
+        self.kinds = kinds
+        (nu, iu), (nv, iv) = _NODES[kinds[0]], _NODES[kinds[1]]
+        vals = np.array([[tuple(surface.value(float(u), float(v))) for v in nv] for u in nu])
+        self.coef = np.einsum("ai,ijd,bj->abd", iu, vals, iv)
+
+    @classmethod
+    def of(cls, surface):
+        kinds = _ANALYTIC_KINDS.get(type(surface).__name__)
+        return None if kinds is None else cls(surface, kinds)
+
+    def derivative(self, u, v, k, l):
+        """d^(k+l) S / du^k dv^l at (u, v), shape (m, 3)."""
+        fu, gv = _basis_1d(self.kinds[0], u, k), _basis_1d(self.kinds[1], v, l)
+        return np.einsum("ma,abd,mb->md", fu, self.coef, gv)
+
+    def jets(self, uv):
+        """(m, 6, 3): S, S_u, S_v, S_uu, S_uv, S_vv (the :func:`_surface_evaluator` form)."""
+        fu = [_basis_1d(self.kinds[0], uv[:, 0], k) for k in range(3)]
+        gv = [_basis_1d(self.kinds[1], uv[:, 1], k) for k in range(3)]
+        rows = [(fu[k] @ self.coef.reshape(self.coef.shape[0], -1)).reshape(uv.shape[0], -1, 3)
+                for k in range(3)]
+        return np.stack([np.einsum("mbd,mb->md", rows[k], gv[l])
+                         for k, l in ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))], axis=1)
+
+    def iso_jets(self, direction, c0, xa, xb, continuity=2):
+        """Exact C, D = S_x, E = S_xx along the iso-line ``direction = c0``, x from xa to xb.
+
+        Each is affine or trigonometric in the along parameter, hence exactly a
+        line (degree 1) or a chain of rational quadratic arcs of at most 90
+        degrees with the common weights (1, cos phi, 1) and the middle point
+        f(a) + tan(phi) f'(a) (NURBS Book A7.1's construction, which holds for
+        every f in span{1, cos, sin}).  Returns Curves on [0, 1].
+        """
+        fix = 0 if direction == "u" else 1
+        kind = self.kinds[1 - fix]
+        orders = range(3 if continuity >= 2 else 2)
+
+        def f(x, j, n_along):
+            k = (j, n_along) if fix == 0 else (n_along, j)     # (u order, v order)
+            uu = np.full(x.size, c0) if fix == 0 else x
+            vv = x if fix == 0 else np.full(x.size, c0)
+            return self.derivative(uu, vv, *k)
+
+        if kind == "lin":
+            x = np.array([xa, xb])
+            return [Curve(1, [0.0, 0.0, 1.0, 1.0], f(x, j, 0)) for j in orders]
+        n_seg = max(1, int(np.ceil(abs(xb - xa) / (0.5 * np.pi) - 1e-9)))
+        x = np.linspace(xa, xb, n_seg + 1)
+        phi = 0.5 * (xb - xa) / n_seg
+        knots = np.r_[0.0, 0.0, 0.0, np.repeat(np.arange(1, n_seg) / n_seg, 2), 1.0, 1.0, 1.0]
+        weights = np.r_[np.tile([1.0, np.cos(phi)], n_seg), 1.0]
+        curves = []
+        for j in orders:
+            ends, slope = f(x, j, 0), f(x[:-1], j, 1)
+            pts = np.empty((2 * n_seg + 1, 3))
+            pts[0::2] = ends
+            pts[1::2] = ends[:-1] + np.tan(phi) * slope
+            curves.append(Curve(2, knots, pts, weights))
+        return curves
 
 
 # -- iso-line detection ----------------------------------------------------------------
@@ -294,11 +448,43 @@ def _iso_params(bs, periods, direction, pc, ta, tb):
     return (c0, (xa, xb)) if abs(xb - xa) > 1e-12 * (b[2 * along + 1] - b[2 * along]) else None
 
 
+def _check_ends(pair, c):
+    """True if C starts and ends at the side's edge end points."""
+    ea, eb = pair.edge.ParameterRange
+    ref = np.array([tuple(pair.edge.valueAt(t)) for t in ((ea, eb) if pair.sense == 1 else (eb, ea))])
+    return np.abs(c(np.array([0.0, 1.0])) - ref).max() <= 1e3 * POINT_TOL * max(pair.edge.Length, 1.0)
+
+
+def _signed(pair, pc, a, b, c, d):
+    """D made to point into the hole (flip the Cartesian part of its homogeneous points)."""
+    if _sigma(pair, pc, 0.5 * (a + b), c, d) < 0:
+        d = d.with_cpw(d.cpw * np.r_[-np.ones(3), 1.0])
+    return d
+
+
+def _analytic_exact(pair, continuity, pc, a, b, direction, cache):
+    """Exact jets of an iso-line edge of an analytic face (:meth:`_Analytic.iso_jets`)."""
+    key = ("analytic", pair.face.hashCode())
+    if key not in cache:
+        cache[key] = _Analytic.of(pair.face.Surface)
+    ta, tb = (a, b) if pair.sense == 1 else (b, a)
+    pa, pb, pm = (_xy(pc.value(t)) for t in (ta, tb, 0.5 * (a + b)))
+    fix = 0 if direction == "u" else 1
+    jets3 = cache[key].iso_jets(direction, pm[fix], pa[1 - fix], pb[1 - fix], continuity)
+    c, d = jets3[0], jets3[1]
+    if not _check_ends(pair, c):
+        return None
+    return c, _signed(pair, pc, a, b, c, d), (jets3[2] if continuity >= 2 else None)
+
+
 def _try_exact(pair, continuity, cache):
     """Exact jets of an iso-line edge, or None (then the caller fits)."""
     pc, a, b = pcurve(pair.edge, pair.face, pair.name)
-    if _iso_direction(pc, a, b) is None:      # iso on S <=> iso on its NURBS form
+    direction = _iso_direction(pc, a, b)
+    if direction is None:                     # iso on S <=> iso on its NURBS form
         return None
+    if type(pair.face.Surface).__name__ in _ANALYTIC_KINDS:
+        return _analytic_exact(pair, continuity, pc, a, b, direction, cache)
     key = pair.face.hashCode()
     if key not in cache:
         cache[key] = nurbs_surface(pair.face)
@@ -317,13 +503,9 @@ def _try_exact(pair, continuity, cache):
         return None
     c0, (xa, xb) = got
     c, d, e = exact_jets(bs, direction, c0, xa, xb, 1.0, continuity)
-    ea, eb = pair.edge.ParameterRange
-    ref = np.array([tuple(pair.edge.valueAt(t)) for t in ((ea, eb) if pair.sense == 1 else (eb, ea))])
-    if np.abs(c(np.array([0.0, 1.0])) - ref).max() > 1e3 * POINT_TOL * max(pair.edge.Length, 1.0):
+    if not _check_ends(pair, c):
         return None
-    if _sigma(pair, pc, 0.5 * (a + b), c, d) < 0:
-        d = d.with_cpw(d.cpw * np.r_[-np.ones(3), 1.0])
-    return c, d, e
+    return c, _signed(pair, pc, a, b, c, d), e
 
 
 def _normal(pair, pc, t):
@@ -343,14 +525,15 @@ def _sigma(pair, pc, t_mid, c, d):
 class _PCurve:
     """A pcurve (Geom2d) on [a, b]: points, exact derivatives, low-continuity breaks.
 
-    Lines are evaluated in closed form, B-splines through the kernel (exact,
-    vectorised), anything else by 4th-order central differences of ``value``.
+    Lines are evaluated in closed form, B-splines by scipy's de Boor on the
+    homogeneous coefficients and the quotient rule (exact, vectorised),
+    anything else by 4th-order central differences of ``value``.
     """
 
     def __init__(self, pc, a, b):
         self.pc, self.a, self.b = pc, a, b
         self.kind = type(pc).__name__
-        self.curve = None
+        self.spline = None
         if self.kind == "BSplineCurve2d":
             bc = pc.copy()
             if bc.isPeriodic():
@@ -358,17 +541,22 @@ class _PCurve:
             flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
             pts = np.array([_xy(q) for q in bc.getPoles()])
             w = np.array(bc.getWeights(), dtype=float)
-            self.curve = Curve(bc.Degree, flat, pts, w if bc.isRational() else None)
+            self.spline = BSpline(flat, np.column_stack([pts * w[:, None], w]), bc.Degree)
+            self.lo, self.hi = flat[0], flat[-1]
+        elif self.kind.startswith("Line2d"):
+            self.p0 = np.array(_xy(pc.value(a)))
+            self.dp = (np.array(_xy(pc.value(b))) - self.p0) / (b - a)
 
     def evaluate(self, t):
         """Points and first derivatives at edge parameters t, each (m, 2)."""
-        if self.curve is not None:
-            jet = self.curve.evaluate(t, 1)
-            return jet[:, 0], jet[:, 1]
+        t = np.asarray(t, dtype=float)
+        if self.spline is not None:
+            h0 = self.spline(np.clip(t, self.lo, self.hi))
+            h1 = self.spline(np.clip(t, self.lo, self.hi), 1)
+            pt = h0[:, :2] / h0[:, 2:]
+            return pt, (h1[:, :2] - h1[:, 2:] * pt) / h0[:, 2:]
         if self.kind.startswith("Line2d"):
-            p0, p1 = np.array(_xy(self.pc.value(self.a))), np.array(_xy(self.pc.value(self.b)))
-            d = (p1 - p0) / (self.b - self.a)
-            return p0 + (t - self.a)[:, None] * d, np.tile(d, (t.size, 1))
+            return self.p0 + (t - self.a)[:, None] * self.dp, np.tile(self.dp, (t.size, 1))
         h = 1e-4 * (self.b - self.a)
 
         def val(x):
@@ -378,7 +566,7 @@ class _PCurve:
 
     def breaks(self):
         """Interior knots of a B-spline pcurve and their continuity C^k: [(t, k)]."""
-        if self.curve is None:
+        if self.spline is None:
             return []
         ks, ms = self.pc.getKnots(), self.pc.getMultiplicities()
         p = self.pc.Degree
@@ -388,18 +576,16 @@ class _PCurve:
 def _surface_evaluator(face):
     """Function uv (m, 2) -> S, S_u, S_v, S_uu, S_uv, S_vv, shape (m, 6, 3).
 
-    B-spline faces: the kernel surface (exact, vectorised); others: Part getDN.
+    B-spline faces: :class:`_NetEvaluator`; planes, cylinders, cones, spheres
+    and tori: :class:`_Analytic` (both exact and vectorised); others: Part
+    getDN point by point.
     """
     s = face.Surface
     if isinstance(s, Part.BSplineSurface):
-        from .convert import surface_from_part
-        surf = surface_from_part(s)
-
-        def ders(uv):
-            d = surf.derivatives(uv[:, 0], uv[:, 1], 2)
-            return np.stack([d[:, 0, 0], d[:, 1, 0], d[:, 0, 1], d[:, 2, 0], d[:, 1, 1],
-                             d[:, 0, 2]], axis=1)
-        return ders
+        return _NetEvaluator(s)
+    analytic = _Analytic.of(s)
+    if analytic is not None:
+        return analytic.jets
 
     def ders_part(uv):
         out = np.empty((uv.shape[0], 6, 3))
@@ -495,27 +681,49 @@ def _fit_knots(spans, breaks):
     return np.r_[np.zeros(k + 1), np.sort(inner), np.ones(k + 1)]
 
 
+def _refine_knots(knots, xc, ratio):
+    """Split the knot intervals whose check error exceeds the tolerance.
+
+    ``ratio`` (m,) is error / tolerance at the check parameters ``xc``.  An
+    interval with worst ratio r > 1 gets ``ceil(1.5 r^(1/(p+1)))`` equal
+    pieces (at least 2): the error of a degree-p least-squares fit falls like
+    h^(p+1), so one or two rounds meet the tolerance.
+    """
+    br = np.unique(knots)
+    cell = np.clip(np.searchsorted(br, xc, side="right") - 1, 0, br.size - 2)
+    worst = np.zeros(br.size - 1)
+    np.maximum.at(worst, cell, ratio)
+    bad = np.nonzero(worst > 1.0)[0]
+    pieces = np.maximum(2, np.ceil(1.5 * worst[bad] ** (1.0 / (FIT_DEGREE + 1)))).astype(int)
+    new = [np.linspace(br[i], br[i + 1], n + 1)[1:-1] for i, n in zip(bad, pieces)]
+    return np.sort(np.concatenate([knots] + new))
+
+
 def _samples(knots):
     """Fitting and check parameters: 2 (FIT_DEGREE + 1) sub-steps per knot interval
     (enough fitting samples even where the knot has multiplicity FIT_DEGREE)."""
     br = np.unique(knots)
     m = 2 * (FIT_DEGREE + 1)
-    x = np.concatenate([np.linspace(a, b, m + 1)[:-1] for a, b in zip(br[:-1], br[1:])] + [[1.0]])
+    x = (br[:-1, None] + np.arange(m)[None, :] / m * np.diff(br)[:, None]).ravel()
+    x = np.r_[x, 1.0]
     return x[0::2], x[1::2]
 
 
 def _lsq_fit(x, y, knots, k):
-    """Least-squares B-spline (QR, ``numpy.linalg.lstsq``) interpolating both ends.
+    """Least-squares B-spline interpolating both ends (banded normal equations).
 
     The clamped ends make ``c_0 = y(0)`` and ``c_{n-1} = y(1)``, so the corners
     of the hole are kept exactly; the inner coefficients solve the reduced
-    least-squares problem.
+    least-squares problem through its normal equations, banded of half
+    bandwidth k (:func:`banded_solve`; the B-spline basis is well conditioned
+    and every knot interval holds k + 1 samples).
     """
     a = BSpline.design_matrix(x, knots, k).toarray()
     c = np.zeros((a.shape[1], y.shape[1]))
     c[0], c[-1] = y[0], y[-1]
+    inner = a[:, 1:-1]
     rhs = y - a[:, :1] @ c[:1] - a[:, -1:] @ c[-1:]
-    c[1:-1] = np.linalg.lstsq(a[:, 1:-1], rhs, rcond=None)[0]
+    c[1:-1] = banded_solve(inner.T @ inner, inner.T @ rhs)
     return BSpline(knots, c, k)
 
 
@@ -542,22 +750,22 @@ def fit_jets(pair, continuity=2, fit_rtol=FIT_RTOL):
     """
     k = FIT_DEGREE
     sampler = _Sampler(pair, continuity)
-    breaks = sampler.breaks()
-    spans = 4
-    while spans <= MAX_SPANS:
-        knots = _fit_knots(spans, breaks)
+    knots = _fit_knots(FIRST_SPANS, sampler.breaks())
+    tol = None
+    while True:
         xf, xc = _samples(knots)
         y = sampler(np.concatenate([xf, xc]))
         yf, yc = y[:xf.size], y[xf.size:]
         spl = _lsq_fit(xf, yf, knots, k)
-        err = np.linalg.norm((spl(xc) - yc).reshape(-1, 3, 3), axis=2).max(axis=0)
-        tol = _tolerances(y, fit_rtol)
+        errs = np.linalg.norm((spl(xc) - yc).reshape(-1, 3, 3), axis=2)   # (m, 3)
+        tol = _tolerances(y, fit_rtol) if tol is None else tol
+        err = errs.max(axis=0)
         if np.all(err <= tol):
             break
-        spans *= 2
-    else:
-        raise HoleError(f"the jets of {pair.name} could not be fitted to the tolerance"
-                        f" (errors {err.tolist()} > {tol.tolist()}); raise fit_rtol")
+        knots = _refine_knots(knots, xc, (errs / tol).max(axis=1))
+        if np.unique(knots).size - 1 > MAX_SPANS:
+            raise HoleError(f"the jets of {pair.name} could not be fitted to the tolerance"
+                            f" (errors {err.tolist()} > {tol.tolist()}); raise fit_rtol")
     c = Curve(k, spl.t, spl.c[:, 0:3])
     d = Curve(k, spl.t, spl.c[:, 3:6])
     e = Curve(k, spl.t, spl.c[:, 6:9]) if continuity >= 2 else None
