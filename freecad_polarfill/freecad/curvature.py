@@ -12,6 +12,7 @@ import Part
 from ..errors import PolarFillError
 from ..nurbs import differential
 from . import convert
+from .proxy import Stateless
 
 KINDS = ("Gaussian", "Mean")
 
@@ -79,7 +80,7 @@ def colour_scale(values, lo=None, hi=None):
     return np.stack([r, g, b], 1), (lo, hi)
 
 
-class CurvatureMapFeature:
+class CurvatureMapFeature(Stateless):
     """``App::FeaturePython`` holding a curvature map of one face."""
 
     Type = "PolarFill::CurvatureMap"
@@ -106,14 +107,6 @@ class CurvatureMapFeature:
     def onDocumentRestored(self, obj):
         obj.Proxy = self
 
-    def __getstate__(self):
-        return None
-
-    def __setstate__(self, state):
-        return None
-
-    dumps = __getstate__
-    loads = __setstate__
 
 
 def make_curvature_map(base, face_name="Face1", kind="Gaussian", doc=None):

@@ -16,6 +16,7 @@ import FreeCAD
 import Part
 
 from ..errors import PolarFillError
+from .proxy import Stateless
 
 FILL_METHODS = ("polar", "coons", "piegl")
 REPORT_FLOATS = (("G0Max", "g0_max"), ("G1MaxDeg", "g1_max_deg"),
@@ -65,7 +66,7 @@ def _output_properties(obj):
         _add(obj, "App::PropertyFloat", prop, "Result", f"Measured {key}", mode=1)
 
 
-class _Proxy:
+class _Proxy(Stateless):
     """Common proxy behaviour: no pickled state, restore on load."""
 
     Type = "PolarFill"
@@ -86,15 +87,6 @@ class _Proxy:
         except Exception as exc:  # shown in the Report view by FreeCAD, kept for callers
             self.last_error = f"{obj.Label}: {exc}"
             raise
-
-    def __getstate__(self):
-        return None
-
-    def __setstate__(self, state):
-        return None
-
-    dumps = __getstate__
-    loads = __setstate__
 
 
 # -- hole from linked sources ------------------------------------------------

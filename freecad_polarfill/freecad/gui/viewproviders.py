@@ -2,9 +2,10 @@
 import numpy as np
 
 from . import icon
+from ..proxy import Stateless
 
 
-class ViewProviderPolarFill:
+class ViewProviderPolarFill(Stateless):
     """View provider of fills: icon, double-click edits options in the task panel."""
 
     def __init__(self, vobj):
@@ -41,17 +42,9 @@ class ViewProviderPolarFill:
         FreeCADGui.ActiveDocument.setEdit(vobj.Object.Name, 0)
         return True
 
-    def __getstate__(self):
-        return None
-
-    def __setstate__(self, state):
-        return None
-
-    dumps = __getstate__
-    loads = __setstate__
 
 
-class ViewProviderCurvatureMap:
+class ViewProviderCurvatureMap(Stateless):
     """Coin rendering of a curvature map: per-vertex colours and a legend."""
 
     def __init__(self, vobj):
@@ -116,11 +109,3 @@ class ViewProviderCurvatureMap:
     def getIcon(self):
         return icon("PolarFill_CurvatureMap")
 
-    def __getstate__(self):
-        return None
-
-    def __setstate__(self, state):
-        return None
-
-    dumps = __getstate__
-    loads = __setstate__
