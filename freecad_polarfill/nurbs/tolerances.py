@@ -17,3 +17,5 @@ FIT_RTOL = 1e-7
 ANGLE_TOL = 1e-10
 VERTEX_RTOL = 1e-6  #: distance (relative to the hole size) under which two hole vertices are the same
 SINGULAR_RTOL = 1e-20  #: |S_u x S_v|^2 / (|S_u|^2 |S_v|^2) under which a surface point is singular (analysis)
+PROJECT_RTOL = 1e-12  #: tangential residual (relative to size) under which a closest-point projection has converged (metrics)
+DERIVATIVE_RTOL = 1e-9  #: |S_u| (relative to size / parameter span) under which a first partial counts as zero, the normal undefined (metrics)

@@ -184,3 +184,73 @@ def test_normal_curvature_and_angle_helpers():
     outward = np.sign(np.einsum("ij,ij->i", n, ders[:, 0, 0]))
     np.testing.assert_allclose(k * outward, -1 / R, rtol=1e-10)
     np.testing.assert_allclose(analysis.g2_relative([1.0, 0.0], [2.0, 0.0], 4.0), [0.5, 0.0])
+
+
+# -- closest points (projected Newton) --------------------------------------------
+def _sphere_points(rng, m, zmin, zmax, dr):
+    """m points at radius R + U(-dr, dr) with z / |p| in [zmin, zmax]."""
+    z = rng.uniform(zmin, zmax, m)
+    a = rng.uniform(0, 2 * np.pi, m)
+    d = np.column_stack([np.sqrt(1 - z * z) * np.cos(a), np.sqrt(1 - z * z) * np.sin(a), z])
+    return d * (R + rng.uniform(-dr, dr, m))[:, None]
+
+
+def test_closest_points_on_the_cap_are_radial():
+    s = _hemisphere()
+    p = _sphere_points(np.random.default_rng(11), 200, 0.05, 0.95, 0.5)
+    uv, ok = analysis.closest_points(s, p, analysis.grid_start(s, p, n=(17, 9)), tol=1e-12)
+    assert ok.all()
+    foot = s.evaluate(uv[:, 0], uv[:, 1])
+    np.testing.assert_allclose(foot, R * p / np.linalg.norm(p, axis=1, keepdims=True),
+                               atol=1e-10)
+
+
+def test_closest_points_clamp_to_the_rim():
+    """Below the equator the nearest point of the upper hemisphere is on the rim."""
+    s = _hemisphere()
+    p = _sphere_points(np.random.default_rng(12), 50, -0.9, -0.1, 0.5)
+    uv, ok = analysis.closest_points(s, p, analysis.grid_start(s, p), tol=1e-12)
+    assert ok.all()
+    np.testing.assert_allclose(uv[:, 1], 1.0, atol=0)
+    rho = np.linalg.norm(p[:, :2], axis=1)
+    want = np.hypot(rho - R, p[:, 2])
+    got = np.linalg.norm(s.evaluate(uv[:, 0], uv[:, 1]) - p, axis=1)
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+def test_pole_start_is_not_converged_but_cell_centres_are():
+    """The pole is stationary for every point (S_u = 0 there): a start on it must not
+    be reported converged; the cell-centre grid starts off it."""
+    s = _hemisphere()
+    # azimuth 0 (u = 0) and pi/2 (u = 1/4), started on the pole at the opposite azimuth,
+    # where the distance grows along v: the pole is then held and a stationary point
+    p = np.array([[0.8, 0.0, 2.85], [0.0, 0.6, 2.9]])
+    _, ok = analysis.closest_points(s, p, np.array([[0.5, 0.0], [0.75, 0.0]]), tol=1e-12)
+    assert not ok.any()
+    uv, ok = analysis.closest_points(s, p, analysis.grid_start(s, p, centres=True), tol=1e-12)
+    assert ok.all()
+    got = np.linalg.norm(s.evaluate(uv[:, 0], uv[:, 1]) - p, axis=1)
+    np.testing.assert_allclose(got, np.abs(np.linalg.norm(p, axis=1) - R), rtol=1e-10)
+
+
+def test_grid_start_is_the_nearest_grid_point():
+    s = _random_polar(seed=5)
+    rng = np.random.default_rng(13)
+    p = rng.uniform(-1, 1, (30, 3))
+    uv = analysis.grid_start(s, p, box=(0.0, 1.0, 0.2, 0.8), n=(9, 7))
+    gu, gv = np.meshgrid(np.linspace(0, 1, 9), np.linspace(0.2, 0.8, 7), indexing="ij")
+    q = s.evaluate(gu.ravel(), gv.ravel())
+    best = np.argmin(np.linalg.norm(p[:, None] - q[None], axis=2), axis=1)
+    np.testing.assert_allclose(uv, np.column_stack([gu.ravel(), gv.ravel()])[best], atol=0)
+
+
+def test_translated_is_exact_and_rational():
+    s = _hemisphere()
+    t = analysis.translated(s, [1.0, -2.0, 0.5])
+    rng = np.random.default_rng(14)
+    u, v = rng.uniform(0, 1, 20), rng.uniform(0, 1, 20)
+    np.testing.assert_allclose(t.evaluate(u, v), s.evaluate(u, v) + [1.0, -2.0, 0.5],
+                               atol=1e-14)
+    np.testing.assert_allclose(t.derivatives(u, v, 2)[:, 1:], s.derivatives(u, v, 2)[:, 1:],
+                               atol=1e-12)
+    assert t.rational and np.array_equal(t.weights, s.weights)

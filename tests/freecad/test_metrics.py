@@ -233,3 +233,65 @@ def test_bad_input_raises():
         metrics.continuity([_sphere_face()], [_sphere_face()])
     with pytest.raises(PolarFillError, match="no edges"):
         metrics.continuity([_sphere_face()], [])
+
+
+# -- the vectorised kernel path: agreement with OCC, no fallbacks, speed ---------
+def test_kernel_path_needs_no_occ_fallback(square, round_hole, filling):
+    holed, cap, pairs = square
+    for faces, hole in ((filling, pairs), (cap.Faces, pairs), (round_hole[1].Faces, round_hole[2]),
+                        (_split_cap(round_hole[1]), round_hole[2])):
+        rep = metrics.continuity(faces, hole, samples=41)
+        assert rep["occ_fallbacks"] == 0
+
+
+def test_kernel_projection_matches_occ_on_bspline_and_analytic(square, filling):
+    """KernelFace.nearest (Newton on the exact NURBS form) against OCC's projection
+    (Surface.parameter) with getDN partials and normalAt, on seeded points near the faces."""
+    rng = np.random.default_rng(21)
+    holed, cap, pairs = square
+    for face in (filling[0], cap.Faces[0]):
+        kf = metrics.KernelFace(face)
+        assert kf.surface is not None and kf.same == (face.Surface.TypeId ==
+                                                    "Part::GeomBSplineSurface")
+        u0, u1, v0, v1 = face.ParameterRange
+        uv = np.column_stack([rng.uniform(u0, u1, 25), rng.uniform(v0, v1, 25)])
+        base = metrics.surface_jet_points(face.Surface, uv)
+        pts = base + 0.05 * rng.normal(size=base.shape)
+        d, ders, nrm = kf.nearest(pts, 2 * R)
+        occ = [metrics._nearest_on_face(face, FreeCAD.Vector(*p)) for p in pts]
+        occ_d, occ_uv = np.array([o[0] for o in occ]), np.array([o[1] for o in occ])
+        # OCC projects on the whole surface and clamps afterwards; Newton minimises on
+        # the box: never farther, and the same where OCC's foot is inside the box
+        assert np.all(d <= occ_d + 1e-12)
+        inside = ((occ_uv[:, 0] > u0) & (occ_uv[:, 0] < u1) & (occ_uv[:, 1] > v0)
+                  & (occ_uv[:, 1] < v1))
+        assert inside.sum() >= 15
+        np.testing.assert_allclose(d[inside], occ_d[inside], rtol=1e-7, atol=1e-12)
+        d, ders, nrm, occ_uv = d[inside], ders[inside], nrm[inside], occ_uv[inside]
+        np.testing.assert_allclose(nrm, metrics.face_normals(face, occ_uv), atol=1e-7)
+        # curvature is parameterisation-free: compare in a seeded tangent direction
+        w = rng.normal(size=(len(d), 3))
+        k_kernel = metrics.analysis.normal_curvature(ders, nrm, w)
+        k_occ = metrics.analysis.normal_curvature(metrics.surface_jet(face.Surface, occ_uv),
+                                                  nrm, w)
+        np.testing.assert_allclose(k_kernel, k_occ, rtol=1e-6, atol=1e-9)
+        assert kf.fallbacks == 0
+
+
+def test_continuity_is_fast(filling, square):
+    """5 edges x 101 samples on a Filling face: was ~12 s with per-point OCC projections."""
+    import time
+    t0 = time.perf_counter()
+    rep = metrics.continuity(filling, square[2])
+    assert time.perf_counter() - t0 < 3.0
+    assert rep["occ_fallbacks"] == 0
+
+
+def test_pole_spread_uses_the_pole_centred_net():
+    """Pole far from the origin: without centring, rounding of the large coincident
+    poles (times large basis derivatives) dominates the r = 1e-4 ring."""
+    face = Part.makeSphere(R, V(300.0, -200.0, 100.0)).toNurbs().Faces[0]
+    ps = metrics.face_pole_spread(face)
+    for r in metrics.POLE_RINGS:
+        assert ps["rings"][r]["scale"] == pytest.approx(1 / R, rel=1e-6)
+        assert ps["spread_rel"][r] < 1e-10      # uncentred: ~3e-8 at r = 1e-4
