@@ -56,6 +56,9 @@ def basis_derivatives(knots, degree, span, t, n):
         ``ders[i, k, j]`` is the k-th derivative of
         ``N_{span[i] - degree + j, degree}`` at ``t[i]``.
     """
+    if not isinstance(n, (int, np.integer)) or n < 0:
+        from ..errors import KernelError
+        raise KernelError(f"derivative order n must be an integer >= 0, got {n!r}")
     p = degree
     m = t.shape[0]
     ndu = np.zeros((p + 1, p + 1, m))

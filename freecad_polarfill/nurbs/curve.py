@@ -15,14 +15,36 @@ domain ``[t_p, t_{p + m}]``; parameters outside the domain are wrapped modulo
 renaming, so conversion both ways is exact.
 """
 import numpy as np
+from scipy.interpolate import BSpline
 
 from ..errors import KernelError
 from . import basis
 from .tolerances import KNOT_TOL, MIN_WEIGHT
 
 
+def _integer(value, what, low=1):
+    """``value`` as an int >= ``low``, else KernelError naming ``what``."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    ok = ok and np.isfinite(value) and float(value) == int(value) and int(value) >= low
+    if not ok:
+        raise KernelError(f"{what} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def _floats(values, what):
+    """``values`` as a real float array, else KernelError naming ``what``."""
+    try:
+        complex_ = np.iscomplexobj(values)
+        out = None if complex_ else np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise KernelError(f"{what} must be an array of numbers ({exc})") from None
+    if complex_:
+        raise KernelError(f"{what} must be real numbers, got complex ones")
+    return out
+
+
 def _check_knots(knots, degree, n_ctrl, periodic):
-    knots = np.asarray(knots, dtype=float).ravel()
+    knots = _floats(knots, "knot vector").ravel()
     expected = n_ctrl + 2 * degree + 1 if periodic else n_ctrl + degree + 1
     if knots.size != expected:
         raise KernelError(
@@ -63,22 +85,44 @@ def homogeneous(points, weights=None):
     -------
     ndarray, shape (n, d + 1)
     """
-    pts = np.asarray(points, dtype=float)
+    pts = _floats(points, "control points")
     if pts.ndim == 1:
         pts = pts[:, None]
     if weights is None:
         w = np.ones(pts.shape[:-1])
     else:
-        w = np.asarray(weights, dtype=float)
+        w = _floats(weights, "weights")
         if w.shape != pts.shape[:-1]:
             raise KernelError(f"{w.size} weights for {pts.shape[0]} control points;"
                               " give one weight per control point")
         if not np.all(np.isfinite(w)) or np.any(w < MIN_WEIGHT):
-            raise KernelError("weights must be finite and positive; got min "
-                              f"{np.nanmin(w)!r}")
+            raise KernelError("weights must be finite and positive; got "
+                              f"{w[~np.isfinite(w) | (w < MIN_WEIGHT)].ravel()[:3]!r}")
     if not np.all(np.isfinite(pts)):
         raise KernelError("control points contain NaN or infinity")
     return np.concatenate([pts * w[..., None], w[..., None]], axis=-1)
+
+
+#: Up to this many parameters, curves are evaluated by scipy's compiled de Boor
+#: routine (the same algorithm; it wins on per-call overhead), above it by the
+#: vectorised A2.3 basis functions.
+SCIPY_EVAL_MAX = 4096
+
+
+def _scipy_derivatives(knots, q, p, t, n):
+    """Homogeneous derivatives by ``scipy.interpolate.BSpline`` (de Boor).
+
+    Same contract as :meth:`Curve.homogeneous_derivatives`; the span of a
+    parameter on a knot is the one to its right, as in A2.1, and parameters
+    outside the domain are extrapolated from the end spans.  Orders above the
+    degree are zero: scipy 1.10 must never be asked for ``nu > k`` (it
+    corrupts the heap).
+    """
+    spline = BSpline(knots, q, p, extrapolate=True)
+    out = np.zeros((t.size, n + 1, q.shape[1]))
+    for k in range(min(n, p) + 1):
+        out[:, k] = spline(t, nu=k)
+    return out
 
 
 class Curve:
@@ -96,13 +140,15 @@ class Curve:
     """
 
     def __init__(self, degree, knots, points, weights=None, periodic=False):
-        cpw = homogeneous(points, weights)
+        pts = _floats(points, "control points")
+        if pts.ndim > 2 or pts.ndim == 0 or (pts.ndim == 2 and pts.shape[1] < 1):
+            raise KernelError(f"curve control points must have shape (n, d) with d >= 1;"
+                              f" got {pts.shape}")
+        cpw = homogeneous(pts, weights)
         self._init(degree, knots, cpw, weights is not None, periodic)
 
     def _init(self, degree, knots, cpw, rational, periodic):
-        if int(degree) != degree or degree < 1:
-            raise KernelError(f"degree must be an integer >= 1, got {degree!r}")
-        self.degree = int(degree)
+        self.degree = _integer(degree, "degree")
         n = cpw.shape[0]
         if n < self.degree + (0 if periodic else 1) or n < 1:
             raise KernelError(f"{n} control points are too few for degree {degree}")
@@ -114,7 +160,7 @@ class Curve:
     @classmethod
     def from_homogeneous(cls, degree, knots, cpw, rational=None, periodic=False):
         """Curve from homogeneous control points ``cpw`` of shape (n, d + 1)."""
-        cpw = np.asarray(cpw, dtype=float)
+        cpw = _floats(cpw, "homogeneous control points")
         if cpw.ndim != 2 or cpw.shape[1] < 2:
             raise KernelError("homogeneous control points must have shape (n, d + 1)")
         if np.any(cpw[:, -1] < MIN_WEIGHT) or not np.all(np.isfinite(cpw)):
@@ -185,9 +231,13 @@ class Curve:
 
     def homogeneous_derivatives(self, t, n=0):
         """Derivatives of the homogeneous curve, shape (len(t), n + 1, d + 1)."""
+        if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 0:
+            raise KernelError(f"derivative order n must be an integer >= 0, got {n!r}")
         t = self.wrap(t)
         q = self.unwrapped_cpw()
         p = self.degree
+        if t.size <= SCIPY_EVAL_MAX:
+            return _scipy_derivatives(self.knots, q, p, t, n)
         span = basis.find_span(self.knots, p, t, q.shape[0])
         ders = basis.basis_derivatives(self.knots, p, span, t, n)
         idx = span[:, None] - p + np.arange(p + 1)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import KernelError
 from . import basis
-from .curve import Curve, _check_knots, homogeneous
+from .curve import Curve, _check_knots, _floats, _integer, homogeneous
 from .tolerances import MIN_WEIGHT
 
 #: Points per evaluation chunk (bounds the gathered (chunk, p+1, q+1, d+1) array).
@@ -77,7 +77,7 @@ class Surface:
 
     def __init__(self, degree_u, degree_v, knots_u, knots_v, points, weights=None,
                  periodic_u=False, periodic_v=False):
-        pts = np.asarray(points, dtype=float)
+        pts = _floats(points, "surface control points")
         if pts.ndim == 2:
             pts = pts[..., None]
         if pts.ndim != 3:
@@ -88,10 +88,8 @@ class Surface:
                    periodic_u, periodic_v)
 
     def _init(self, pu, pv, ku, kv, cpw, rational, periodic_u, periodic_v):
-        for name, p in (("degree_u", pu), ("degree_v", pv)):
-            if int(p) != p or p < 1:
-                raise KernelError(f"{name} must be an integer >= 1, got {p!r}")
-        self.degree_u, self.degree_v = int(pu), int(pv)
+        self.degree_u = pu = _integer(pu, "degree_u")
+        self.degree_v = pv = _integer(pv, "degree_v")
         self.periodic_u, self.periodic_v = bool(periodic_u), bool(periodic_v)
         nu, nv = cpw.shape[:2]
         for name, p, n, per in (("u", pu, nu, periodic_u), ("v", pv, nv, periodic_v)):
@@ -109,7 +107,7 @@ class Surface:
     def from_homogeneous(cls, degree_u, degree_v, knots_u, knots_v, cpw, rational=None,
                          periodic_u=False, periodic_v=False):
         """Surface from homogeneous control points ``cpw`` of shape (nu, nv, d + 1)."""
-        cpw = np.asarray(cpw, dtype=float)
+        cpw = _floats(cpw, "homogeneous surface poles")
         if cpw.ndim != 3 or cpw.shape[2] < 2:
             raise KernelError("homogeneous surface poles must have shape (nu, nv, d + 1)")
         if not np.all(np.isfinite(cpw)) or np.any(cpw[..., -1] < MIN_WEIGHT):
