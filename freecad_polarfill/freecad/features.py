@@ -24,6 +24,35 @@ REPORT_FLOATS = (("G0Max", "g0_max"), ("G1MaxDeg", "g1_max_deg"),
                  ("Seconds", "seconds"))
 
 
+class progress:
+    """FreeCAD's progress indicator (status bar in the GUI) as a context manager.
+
+    ``with progress("Polar cap", 3) as step: ...; step(); ...``.  Falls back to
+    a no-op where the indicator is unavailable.
+    """
+
+    def __init__(self, text, steps):
+        self.text, self.steps = text, steps
+        try:
+            self.bar = FreeCAD.Base.ProgressIndicator()
+        except Exception:  # pragma: no cover - very old or headless builds
+            self.bar = None
+
+    def __enter__(self):
+        if self.bar is not None:
+            self.bar.start(self.text, self.steps)
+        return self.step
+
+    def step(self):
+        if self.bar is not None:
+            self.bar.next()
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.stop()
+        return False
+
+
 def _add(obj, kind, name, group, doc, value=None, mode=0):
     if name not in obj.PropertiesList:
         obj.addProperty(kind, name, group, doc)
@@ -158,7 +187,7 @@ class FillFeature(_Proxy):
         _add(obj, "App::PropertyIntegerConstraint", "Continuity", "Options",
              "1 = G1, 2 = G2 (polar)", (2, 1, 2, 1))
         _add(obj, "App::PropertyIntegerConstraint", "RadialDegree", "Options",
-             "Radial degree of a polar cap (>= 5 for G2)", (5, 3, 9, 1))
+             "Radial degree of a polar cap (>= 5 for G2, 6 for a G2 pole that converges quadratically)", (6, 5, 9, 1))
         _add(obj, "App::PropertyFloat", "AngularTolerance", "Options",
              "Epsilon of the Coons fill (degrees)", 0.1)
         _output_properties(obj)
@@ -170,10 +199,14 @@ class FillFeature(_Proxy):
 
     def compute(self, obj):
         from .. import api
-        hole = hole_from_sources(obj.Sources)
-        r = api.fill_hole(hole, method=obj.Method, **self.options(obj))
-        obj.Shape = Part.Shell(r.faces) if len(r.faces) > 1 else r.faces[0]
-        store_report(obj, r.report)
+        with progress(f"PolarFill: {obj.Label}", 3) as step:
+            hole = hole_from_sources(obj.Sources)
+            step()
+            r = api.fill_hole(hole, method=obj.Method, **self.options(obj))
+            step()
+            obj.Shape = Part.Shell(r.faces) if len(r.faces) > 1 else r.faces[0]
+            store_report(obj, r.report)
+            step()
 
 
 class ReplaceFaceFeature(_Proxy):
@@ -185,7 +218,7 @@ class ReplaceFaceFeature(_Proxy):
         super().__init__(obj)
         _add(obj, "App::PropertyLinkSub", "Base", "Input", "The face to replace")
         _add(obj, "App::PropertyIntegerConstraint", "RadialDegree", "Options",
-             "Radial degree of the cap", (5, 5, 9, 1))
+             "Radial degree of the cap", (6, 5, 9, 1))
         _output_properties(obj)
 
     def compute(self, obj):
@@ -195,12 +228,16 @@ class ReplaceFaceFeature(_Proxy):
             raise PolarFillError("ReplaceFace needs one face of a shape; select a face")
         shape = base.Shape
         name = subs[0]
-        hole = api.hole_from_face(shape, name)
-        r = api.fill_hole(hole, method="polar", radial_degree=obj.RadialDegree)
-        index = int(name[4:]) - 1
-        kept = [f for i, f in enumerate(shape.Faces) if i != index]
-        obj.Shape = sew(kept + list(r.faces))
-        store_report(obj, r.report)
+        with progress(f"PolarFill: {obj.Label}", 3) as step:
+            hole = api.hole_from_face(shape, name)
+            step()
+            r = api.fill_hole(hole, method="polar", radial_degree=obj.RadialDegree)
+            step()
+            index = int(name[4:]) - 1
+            kept = [f for i, f in enumerate(shape.Faces) if i != index]
+            obj.Shape = sew(kept + list(r.faces))
+            store_report(obj, r.report)
+            step()
 
 
 def sew(faces, tolerance=1e-6):
@@ -319,7 +356,7 @@ def make_fill(sources, method="polar", doc=None, name=None, **options):
     return _finish(doc, obj)
 
 
-def make_replace_face(base, face_name, doc=None, radial_degree=5):
+def make_replace_face(base, face_name, doc=None, radial_degree=6):
     """Create a copy of ``base`` whose face ``face_name`` is replaced by a G2 cap."""
     doc, obj = _new(doc, ReplaceFaceFeature, "ReplaceFace")
     obj.Base = (base, [face_name])

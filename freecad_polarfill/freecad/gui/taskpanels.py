@@ -39,7 +39,7 @@ class FillTaskPanel:
         self.continuity.setRange(1, 2)
         self.continuity.setValue(obj.Continuity)
         self.degree = QtGui.QSpinBox()
-        self.degree.setRange(3, 9)
+        self.degree.setRange(5, 9)
         self.degree.setValue(obj.RadialDegree)
         self.tolerance = QtGui.QDoubleSpinBox()
         self.tolerance.setDecimals(3)
