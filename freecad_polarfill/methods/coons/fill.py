@@ -1,0 +1,220 @@
+"""Rational Coons filling of an n-sided hole (Yang 2006 on Piegl & Tiller 1999).
+
+``fill(hole, angular_tolerance=0.1)`` returns one rational bicubically blended
+Coons patch per corner (Lin's homogeneous construction), exact on the
+(rational) boundaries and epsilon-G1 along boundary and inner edges.
+``fill_piegl`` is Piegl's non-rational method: the same construction on the
+hole with every weight set to 1 (Yang §8, Fig. 13), which leaves a gap on
+rational boundaries.
+
+Patch k fills the region at corner k (between side k-1 and side k):
+``S(u, 0)`` = first half of side k, ``S(0, v)`` = second half of side k-1
+reversed, ``S(1, v)`` = inner curve k, ``S(u, 1)`` = inner curve k-1; its
+normal ``S_u x S_v`` is the neighbours' outward normal.
+"""
+import time
+
+import numpy as np
+
+from ...errors import FillError
+from ...nurbs import Curve
+from .boundary import split_halves, weight_margins
+from .center import centre
+from .compat import average_twist, boundary_cross, impose_twists
+from .cross import inner_cross
+from .inner import inner_curves
+from .patch import coons_patch
+from .merge import is_flat
+from .prepare import prepare
+from .splines import angle_deg, at, h4, plane_normals
+
+#: Central point choices: Yang §4 (projected onto the midpoints' plane) or unprojected.
+CENTRE_MODES = ("plane", "raised")
+#: Samples per edge for the report's metrics.
+REPORT_SAMPLES = 101
+#: Samples per side for the nearest-point search of the report, and Newton steps after.
+REF_SAMPLES = 401
+NEWTON_STEPS = 4
+#: Share of epsilon given to each of the two cross derivatives along an edge.
+BUDGET_SHARE = 0.45
+
+
+def _patch(k, out, inn, ci, xa, xb, budget, names):
+    """Patch k with its §7 compatibility steps; returns (Surface, info)."""
+    cip, cik = ci[k - 1], ci[k]
+    where = f"corner between side {names[k - 1]} and side {names[k]}"
+    dl, res_l = boundary_cross(out[k], at(inn[k].edge, 0.0, 1)[1], at(cik, 0.0, 1)[1],
+                               where)
+    dr, res_r = boundary_cross(inn[k], at(out[k].edge, 0.0, 1)[1], at(cip, 0.0, 1)[1],
+                               where)
+    d1, f1 = xb[k - 1], xa[k]
+    d = lambda c, t: at(c, t, 1)[1]                                        # noqa: E731
+    tw = {(0, 0): average_twist(d(dl, 0.0), d(dr, 0.0)),
+          (1, 0): average_twist(d(dl, 1.0), d(f1, 0.0)),
+          (0, 1): average_twist(d(d1, 0.0), d(dr, 1.0)),
+          (1, 1): average_twist(d(d1, 1.0), d(f1, 1.0))}
+    dl, i_dl = impose_twists(out[k].edge, dl, tw[0, 0], tw[1, 0], budget)
+    dr, i_dr = impose_twists(inn[k].edge, dr, tw[0, 0], tw[0, 1], budget)
+    d1, i_d1 = impose_twists(cip, d1, tw[0, 1], tw[1, 1], budget)
+    f1, i_f1 = impose_twists(cik, f1, tw[1, 0], tw[1, 1], budget)
+    surf, lin = coons_patch(out[k].edge, dl, cip, d1, inn[k].edge, dr, cik, f1, tw)
+    knots = i_dl["knots"] + i_dr["knots"] + i_d1["knots"] + i_f1["knots"]
+    return surf, {"knots_inserted": len(knots),
+                  "smallest_inserted_span": float(min(knots)) if knots else None,
+                  "corner_residual": max(res_l, res_r), **lin}
+
+
+def _normals(surf, u, v):
+    d = surf.derivatives(u, v, 1)
+    n = np.cross(d[:, 1, 0], d[:, 0, 1])
+    return d[:, 0, 0], n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+class _Reference:
+    """The given sides (pieces, exact NURBS) for the report's G0/G1: nearest points."""
+
+    def __init__(self, pieces, m=REF_SAMPLES):
+        self.curves = [Curve.from_homogeneous(p.Cw.degree, p.Cw.knots, p.Cw.points)
+                       for p in pieces]
+        self.fields = [p.Fw for p in pieces]
+        self.t = np.linspace(0.0, 1.0, m)
+        self.samples = np.stack([c(self.t) for c in self.curves])          # (k, m, 3)
+
+    def nearest(self, pts):
+        """Distances to the sides and the neighbours' unit normals there."""
+        d = np.linalg.norm(self.samples[:, :, None] - pts[None, None], axis=3)   # (k, m, q)
+        flat = d.reshape(-1, pts.shape[0]).argmin(axis=0)
+        piece, idx = np.divmod(flat, self.t.size)
+        dist, nrm = np.empty(pts.shape[0]), np.empty(pts.shape)
+        for k in np.unique(piece):
+            sel = piece == k
+            c, t = self.curves[k], self.t[idx[sel]]
+            for _ in range(NEWTON_STEPS):
+                e = c.evaluate(t, 2)
+                r = e[:, 0] - pts[sel]
+                den = np.sum(e[:, 1] ** 2, 1) + np.sum(r * e[:, 2], 1)
+                t = np.clip(t - np.sum(r * e[:, 1], 1) / den, 0.0, 1.0)
+            dist[sel] = np.linalg.norm(c(t) - pts[sel], axis=1)
+            nrm[sel] = plane_normals(h4(c), self.fields[k], t)
+        return dist, nrm
+
+
+def flat_corners(sides):
+    """Indices k of corners where sides k-1 and k meet at ~180 degrees (singular points)."""
+    return [k for k, s in enumerate(sides) if is_flat(sides[k - 1], s)]
+
+
+def _metrics(surfs, ref, flat):
+    """Boundary G0 (distance to the given sides), boundary and inner-edge G1 (degrees)."""
+    g0, g1, gi = 0.0, 0.0, 0.0
+    n = len(surfs)
+    full = np.linspace(0.0, 1.0, REPORT_SAMPLES)
+    for k, S in enumerate(surfs):
+        s = full[1:] if k in flat else full      # a flat corner is a singular point
+        zero = np.zeros_like(s)
+        for u, v in ((s, zero), (zero, s)):
+            p, nrm = _normals(S, u, v)
+            dist, m = ref.nearest(p)
+            g0 = max(g0, float(dist.max()))
+            g1 = max(g1, float(angle_deg(nrm, m).max()))
+        one = np.ones_like(full)
+        _, na = _normals(S, one, full)
+        _, nb = _normals(surfs[(k + 1) % n], full, one)
+        gi = max(gi, float(angle_deg(na, nb).max()))
+    return g0, g1, gi
+
+
+def _min_span(surfs):
+    spans = []
+    for S in surfs:
+        for kn in (S.knots_u, S.knots_v):
+            d = np.diff(np.unique(kn))
+            spans.append(d.min())
+    return float(min(spans))
+
+
+def _run(hole, angular_tolerance, rational, method, centre_mode="plane"):
+    if centre_mode not in CENTRE_MODES:
+        raise FillError(f"centre={centre_mode!r}: use one of {', '.join(CENTRE_MODES)}")
+    if not angular_tolerance > 0.0:
+        raise FillError(f"angular_tolerance = {angular_tolerance!r}: give a positive"
+                        " angle in degrees (e.g. 0.1)")
+    t0 = time.perf_counter()
+    sides = prepare(hole, rational=rational)
+    out, inn = split_halves(sides)
+    cen = centre(sides, project=centre_mode == "plane")
+    ci, alphas = inner_curves(cen, sides)
+    xa, xb = inner_cross(ci, out, inn, cen)
+    budget = BUDGET_SHARE * angular_tolerance
+    names = [s.name for s in sides]
+    surfs, info = [], []
+    flat = flat_corners(sides)
+    for k in range(len(sides)):
+        S, inf = _patch(k, out, inn, ci, xa, xb, budget, names)
+        surfs.append(S)
+        info.append(inf)
+    seconds = time.perf_counter() - t0
+    ref_sides = sides if rational else prepare(hole, rational=True)
+    ref = _Reference([p for s in ref_sides for p in s.pieces])
+    g0, g1, gi = _metrics(surfs, ref, flat)
+    report = {
+        "method": method, "sides": len(sides), "side_names": [s.name for s in sides], "angular_tolerance": angular_tolerance,
+        "engine_g0_max": g0, "engine_g1_max_deg": max(g1, gi),
+        "engine_g1_boundary_max_deg": g1, "g1_inner_max_deg": gi,
+        "min_weight": float(min(S.cpw[..., -1].min() for S in surfs)),
+        "degrees": [(S.degree_u, S.degree_v) for S in surfs],
+        "control_points": [tuple(S.cpw.shape[:2]) for S in surfs],
+        "knots_inserted": [i["knots_inserted"] for i in info],
+        "knots_inserted_total": int(sum(i["knots_inserted"] for i in info)),
+        "smallest_knot_span": _min_span(surfs),
+        "corner_residual_max": float(max(i["corner_residual"] for i in info)),
+        "weight_margin_min": float(min(weight_margins(out).min(),
+                                       weight_margins(inn).min())),
+        "lin_points": [i["lin_points"] for i in info],
+        "singular_corners": flat,
+        "alphas": alphas.tolist(), "centre": cen.point.tolist(),
+        "mobius_alphas": [s.alpha for s in sides],
+        "seconds": seconds,
+    }
+    return surfs, report
+
+
+def fill(hole, angular_tolerance=0.1, centre="plane", **options):
+    """Fill a hole with epsilon-G1 rational Coons patches (Yang 2006).
+
+    Parameters
+    ----------
+    hole : Hole
+        3 to 12 sides (1 or 2 sides are split into 3 or 4).
+    angular_tolerance : float
+        epsilon in degrees: the largest angle between tangent planes along
+        boundary and inner edges (away from corners where the neighbours'
+        own normals disagree).
+    centre : {"plane", "raised"}
+        "plane" is Yang §4 (the centre projected onto the least-squares plane
+        of the side midpoints); "raised" keeps the unprojected mean point,
+        closer to a convex surface the hole was cut from.
+    **options
+        Ignored (accepted for a uniform method interface).
+
+    Returns
+    -------
+    surfaces : list of Surface
+        One rational patch per corner, every weight > 0.
+    report : dict
+        ``engine_g0_max`` (parametric distance of the patch edges from the
+        given sides), ``engine_g1_boundary_max_deg``, ``g1_inner_max_deg`` (the
+        inner-edge angle), ``engine_g1_max_deg``, ``min_weight``, ``degrees``,
+        ``control_points``, ``knots_inserted`` (per patch) and total,
+        ``smallest_knot_span``, ``seconds`` and diagnostics.
+    """
+    return _run(hole, float(angular_tolerance), True, "coons", centre)
+
+
+def fill_piegl(hole, angular_tolerance=0.1, centre="plane", **options):
+    """Piegl & Tiller's non-rational fill: ``fill`` on the hole with all weights 1.
+
+    The report's ``engine_g0_max`` and ``engine_g1_*`` are measured against the *given*
+    (rational) hole, so they show the gap of Yang Fig. 13.
+    """
+    return _run(hole, float(angular_tolerance), False, "piegl", centre)

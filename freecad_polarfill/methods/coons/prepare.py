@@ -1,0 +1,279 @@
+"""Input handling of the rational Coons fill (Yang 2006 §2).
+
+Turns a :class:`~freecad_polarfill.hole.Hole` into per-side homogeneous data
+that satisfy Yang's three conditions:
+
+1. consistent homogeneous parameterization around the loop,
+   ``C_k^w(1) = C_{k+1}^w(0)`` (eq. 1): every side gets end weights 1 by a
+   Möbius reparameterization times a constant (:func:`nurbs.reparam.mobius`),
+   which keeps the geometry;
+2. boundary and cross derivative in one homogeneous space: the cross
+   derivative is carried as the 4D field ``(A, 0)`` with ``A = w_D D`` (a
+   positive multiple of ``D``, so the same tangent planes), reparameterized by
+   the same Möbius map; the spaces are merged later by symbolic products;
+3. cross derivatives point into the hole (flipped otherwise).
+
+A hole with 1 or 2 sides is split into 3 or 4 sides first.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import lstsq
+
+from ...errors import FillError, HoleError
+from ...nurbs import Curve, basis
+from ...nurbs import reparam
+from ...nurbs.knots import breaks_and_mults
+from .merge import join_flat
+from .splines import field4, h4
+
+#: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
+MIN_SIDES, MAX_SIDES = 3, 12
+#: Relative gap (to the hole size) above which consecutive sides do not meet.
+CORNER_GAP_RTOL = 1e-6
+#: End weights within this of 1 need no Möbius reparameterization.
+WEIGHT_ONE_TOL = 1e-13
+#: Relative derivative jump under which a knot is smoother than its multiplicity says.
+SMOOTH_JUMP_RTOL = 1e-9
+#: Knots closer than this are one knot (fitted jets store repeated knots inexactly).
+KNOT_GROUP_TOL = 1e-10
+#: Looser jump tolerance tried for fitted jets (accepted only within their fit error).
+LOOSE_JUMP_RTOL = 1e-4
+#: Relative error allowed when re-representing a curve with fewer knots.
+SMOOTH_FIT_RTOL = 1e-11
+
+
+@dataclass
+class SideData:
+    """One side in homogeneous form, end weights 1.
+
+    Attributes
+    ----------
+    name : str
+    C, D : Curve
+        The side's (possibly weight-stripped) 3D boundary and cross derivative.
+    Cw, Fw : Curve
+        4D non-rational: ``C^w`` after the Möbius map and the field ``(A, 0)``.
+    alpha : float
+        Möbius parameter used (1/2 = identity); ``C_new(s) = C(mobius_parameter(alpha, s))``.
+    flipped : bool
+        Whether D was flipped to point into the hole.
+    pieces : list of SideData
+        The prepared sides this one was joined from at flat corners
+        (:mod:`merge`); ``[self]`` otherwise.
+    """
+    name: str
+    C: Curve
+    D: Curve
+    Cw: Curve
+    Fw: Curve
+    alpha: float
+    flipped: bool
+    pieces: list = None
+
+
+def _sub(curve, a, b):
+    """The piece of an open or periodic curve on [a, b], reparameterized onto [0, 1]."""
+    lo, hi = curve.domain
+    piece = curve
+    if a > lo:
+        piece = piece.split(a)[1]
+    if b < hi:
+        piece = piece.split(b)[0]
+    return piece.reparameterize(0.0, 1.0)
+
+
+def _fit_tol(side):
+    return 0.0 if side.exact else 0.5 * float(np.max(side.fit_error[:2]))
+
+
+def split_sides(sides, with_tol=False):
+    """(C, D, name) triples of a hole, with 1- or 2-sided holes split into 3 or 4.
+
+    With ``with_tol`` each triple gets a fourth item: the side's allowed
+    smoothing deviation (half its fit error; 0 for exact jets).
+    """
+    n = len(sides)
+    if n >= MIN_SIDES:
+        return [(s.C, s.D, s.name) + ((_fit_tol(s),) if with_tol else ())
+                for s in sides]
+    cuts = {1: 3, 2: 2}[n]
+    out = []
+    for s in sides:
+        t = np.linspace(0.0, 1.0, cuts + 1)
+        for i in range(cuts):
+            out.append((_sub(s.C, t[i], t[i + 1]), _sub(s.D, t[i], t[i + 1]),
+                        f"{s.name} part {i + 1}/{cuts}") + ((_fit_tol(s),) if with_tol
+                                                             else ()))
+    return out
+
+
+def _check(triples, size):
+    n = len(triples)
+    if n > MAX_SIDES:
+        raise FillError(f"the hole has {n} sides; the Coons fill handles {MIN_SIDES} to"
+                        f" {MAX_SIDES}: merge sides or use method='polar'")
+    one = np.array([1.0])
+    for k, (C, D, name) in enumerate(triples):
+        for c, what in ((C, "boundary"), (D, "cross derivative")):
+            if c.periodic or c.domain != (0.0, 1.0):
+                raise HoleError(f"side {name}: its {what} must be an open curve on [0, 1]"
+                                f" (got domain {c.domain}); rebuild the hole's jets")
+        if C.dim != 3 or D.dim != 3:
+            raise HoleError(f"side {name}: boundary and cross derivative must be 3D curves")
+        prev = triples[k - 1]
+        gap = float(np.linalg.norm(prev[0](one)[0] - C(np.array([0.0]))[0]))
+        if gap > CORNER_GAP_RTOL * size:
+            raise HoleError(f"side {prev[2]} ends {gap:.3g} away from where side {name}"
+                            " starts; order the edges into a closed loop")
+
+
+def _inward(triples):
+    """Flip flags: D(1/2) must point towards the centroid of the side midpoints."""
+    half = np.array([0.5])
+    mids = np.array([C(half)[0] for C, _, _ in triples])
+    centre = mids.mean(axis=0)
+    return [float(np.dot(D(half)[0], centre - m)) < 0.0
+            for (C, D, _), m in zip(triples, mids)]
+
+
+def _collocation(U, p, n, t):
+    span = basis.find_span(U, p, t, n)
+    N = basis.basis_derivatives(U, p, span, t, 0)[:, 0]
+    B = np.zeros((t.size, n))
+    B[np.arange(t.size)[:, None], span[:, None] - p + np.arange(p + 1)] = N
+    return B
+
+
+def _piece_derivatives(H, spans, v):
+    """Derivatives 0..p-1 at ``v[i]`` of the polynomial piece of H on ``spans[i]``.
+
+    Returns
+    -------
+    ndarray, shape (len(v), p, d)
+    """
+    p = H.degree
+    d = basis.basis_derivatives(H.knots, p, spans, v, p - 1)          # (m, p, p + 1)
+    idx = spans[:, None] - p + np.arange(p + 1)
+    return np.einsum("mkj,mjd->mkd", d, H.cpw[idx])
+
+
+def _true_multiplicities(H, vals, mult, rtol):
+    """Multiplicities the homogeneous curve H needs at its knots (derivative jumps).
+
+    Both polynomial pieces meeting at each knot are evaluated exactly there;
+    the continuity is the number of leading derivative orders that agree to
+    ``rtol``.
+    """
+    p, U = H.degree, H.knots
+    first = np.searchsorted(U, vals - KNOT_GROUP_TOL, side="left")
+    last = np.searchsorted(U, vals + KNOT_GROUP_TOL, side="right") - 1
+    left, right = _piece_derivatives(H, first - 1, vals), _piece_derivatives(H, last, vals)
+    nl, nr = np.linalg.norm(left, axis=2), np.linalg.norm(right, axis=2)
+    scale = np.maximum(np.maximum(nl, nr), 1e-12 * nl[:, 1:2])
+    ok = np.linalg.norm(left - right, axis=2) <= rtol * scale                # (m, p)
+    r = np.argmin(np.c_[ok[:, 1:], np.zeros(len(vals), bool)], axis=1)      # smooth orders
+    return np.minimum(mult, np.maximum(p - r, 1))
+
+
+def _refit(H, vals, mult):
+    p, U = H.degree, H.knots
+    U2 = np.r_[U[:p + 1], np.repeat(vals, mult), U[-p - 1:]]
+    brk = np.r_[U[p], vals, U[-p - 1]]
+    t = np.concatenate([np.linspace(a, b, p + 3)[:-1] for a, b in zip(brk[:-1], brk[1:])]
+                       + [brk[-1:]])
+    X = H(t)
+    B = _collocation(U2, p, U2.size - p - 1, t)
+    P = lstsq(B, X, lapack_driver="gelsy", check_finite=False)[0]     # QR: fast, banded B
+    return U2, P, float(np.abs(B @ P - X).max())
+
+
+def smooth_knots(curve, atol=0.0):
+    """The same curve with interior knot multiplicities lowered to its true continuity.
+
+    Fitted jets often come as piecewise Béziers (multiplicity p) although the
+    curve is smooth there up to the fit tolerance.  Where the homogeneous
+    derivatives do not jump (relative ``SMOOTH_JUMP_RTOL``, or
+    ``LOOSE_JUMP_RTOL`` when ``atol > 0``), the multiplicity is lowered and the
+    poles are recomputed by least squares in the smaller spline space; the
+    result is kept only if it stays within ``atol`` (fitted jets: their own fit
+    error) or ``SMOOTH_FIT_RTOL`` relative (exact jets: round-off only).
+    C0 knots make the tangential term of §7.1 discontinuous and the patches
+    only C0 inside, so this matters for fitted jets.
+
+    Parameters
+    ----------
+    curve : Curve
+    atol : float
+        Allowed deviation (homogeneous coordinates, model units).
+    """
+    p, U = curve.degree, curve.knots
+    inner = U[p + 1:-p - 1]
+    if curve.periodic or inner.size == 0:
+        return curve
+    H = Curve(p, U, curve.cpw)
+    vals, cnt = breaks_and_mults(inner, KNOT_GROUP_TOL)
+    scale = np.abs(curve.cpw).max()
+    tries = [(LOOSE_JUMP_RTOL, atol)] if atol > 0 else []
+    for rtol, tol in tries + [(SMOOTH_JUMP_RTOL, SMOOTH_FIT_RTOL * scale)]:
+        new = _true_multiplicities(H, vals, cnt, rtol)
+        if np.array_equal(new, cnt):
+            continue
+        U2, P, err = _refit(H, vals, new)
+        if err <= max(tol, SMOOTH_FIT_RTOL * scale):
+            return Curve.from_homogeneous(p, U2, P, rational=curve.rational)
+    return curve
+
+
+def _strip(curve):
+    """The same control points with every weight set to 1 (Piegl's B-spline hole)."""
+    return Curve(curve.degree, curve.knots, curve.points)
+
+
+def _flip(curve):
+    return curve.with_cpw(np.concatenate([-curve.cpw[:, :-1], curve.cpw[:, -1:]], axis=1))
+
+
+def _unit_end_weights(C, D):
+    """Möbius-reparameterized ``C^w`` with end weights 1, and the field of D mapped alike."""
+    w = C.cpw[:, -1]
+    Cw, Fw = h4(C), field4(D)
+    if abs(w[0] - 1.0) <= WEIGHT_ONE_TOL and abs(w[-1] - 1.0) <= WEIGHT_ONE_TOL:
+        return Cw, Fw, 0.5
+    alpha = reparam.mobius_alpha_for_end_weights(C, 1.0, 1.0)
+    Cm = reparam.mobius(C, alpha)
+    Cm = reparam.scale_weights(Cm, 1.0 / Cm.cpw[-1, -1])
+    A = Curve(D.degree, D.knots, D.cpw[:, :3])
+    Am = reparam.mobius(A, alpha)                   # numerator: mu^p A(phi(s))
+    pts = np.concatenate([Am.cpw[:, :3], np.zeros((Am.n_ctrl, 1))], axis=1)
+    return h4(Cm), Curve(Am.degree, Am.knots, pts), alpha
+
+
+def prepare(hole, rational=True):
+    """Per-side homogeneous data satisfying Yang's conditions 1-3.
+
+    Parameters
+    ----------
+    hole : Hole
+    rational : bool
+        False sets every weight of C and D to 1 first (Piegl's method on the
+        B-spline version of the hole, Yang §8 / Fig. 13).
+
+    Returns
+    -------
+    list of SideData
+    """
+    triples = [(smooth_knots(C, tol), smooth_knots(D, tol), name)
+               for C, D, name, tol in split_sides(hole.sides, with_tol=True)]
+    if not rational:
+        triples = [(_strip(C), _strip(D), name) for C, D, name in triples]
+    _check(triples, hole.size())
+    out = []
+    for (C, D, name), flip in zip(triples, _inward(triples)):
+        if flip:
+            D = _flip(D)
+        Cw, Fw, alpha = _unit_end_weights(C, D)
+        sd = SideData(name, C, D, Cw, Fw, alpha, flip)
+        sd.pieces = [sd]
+        out.append(sd)
+    return join_flat(out)

@@ -1,0 +1,204 @@
+"""4D vector splines for the homogeneous Coons construction.
+
+Every homogeneous quantity of Yang 2006 (boundary curves ``C^w``, cross
+derivatives ``D^w``, inner curves and their cross derivatives) is held here as a
+*non-rational* :class:`~freecad_polarfill.nurbs.Curve` of dimension 4 whose
+points are the homogeneous coordinates ``(w x, w)``.  The kernel's linear
+operations (knot insertion, splitting, reversal, degree elevation,
+:func:`~freecad_polarfill.nurbs.make_compatible`,
+:func:`~freecad_polarfill.nurbs.product.product`) then act on them exactly,
+also on vectors whose fourth coordinate is zero or negative.
+"""
+import numpy as np
+
+from ...nurbs import Curve, make_compatible
+from ...nurbs.product import product
+
+
+def h4(curve):
+    """The homogeneous curve ``C^w`` of a 3D Curve as a non-rational 4D Curve."""
+    return Curve(curve.degree, curve.knots, curve.cpw)
+
+
+def field4(curve):
+    """The 4D field ``(A, 0)``, ``A`` the homogeneous numerator of a 3D Curve ``D``.
+
+    ``A = w_D D`` is a positive multiple of ``D``, so at a point ``C^w`` the
+    3-space ``span(C^w, C^w', (A, 0))`` is the tangent plane spanned by ``C'``
+    and ``D``.
+    """
+    pts = np.concatenate([curve.cpw[:, :3], np.zeros((curve.n_ctrl, 1))], axis=1)
+    return Curve(curve.degree, curve.knots, pts)
+
+
+def hodograph(curve):
+    """Derivative curve of a non-rational clamped Curve (NURBS Book eq. 3.4).
+
+    Returns
+    -------
+    Curve
+        Degree ``p - 1`` on ``U[1:-1]``, poles ``p (P_{i+1} - P_i) / (u_{i+p+1} - u_{i+1})``.
+        A curve of degree 1 is first elevated to degree 2 (result degree 1).
+    """
+    if curve.degree == 1:
+        curve = curve.elevate_degree(1)
+    p, U, P = curve.degree, curve.knots, curve.points
+    den = U[p + 1:p + P.shape[0]] - U[1:P.shape[0]]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Q = np.where(den[:, None] > 0, p * np.diff(P, axis=0) / den[:, None], 0.0)
+    return Curve(p - 1, U[1:-1], Q)
+
+
+def c0_knots(curve, tol=1e-10):
+    """Interior knot values where a curve is only C0 (multiplicity >= degree)."""
+    p, U = curve.degree, curve.knots
+    inner = U[p + 1:-p - 1]
+    vals, cnt = np.unique(np.round(inner / tol) * tol, return_counts=True) if inner.size \
+        else (np.array([]), np.array([], int))
+    return vals[cnt >= p]
+
+
+def corner_term(curve, deriv, lam0):
+    """``lam0 (1 - t/k)^(p+1) C'(t)`` on [0, k], 0 beyond, as an exact spline.
+
+    ``k`` is the first C0 knot of ``curve`` (degree p), where ``C'`` jumps; the
+    factor vanishes there to order p + 1, so the term is C^p at ``k``.  The
+    product is the kernel's symbolic product of the Bézier factor and ``C'``
+    restricted to [0, k], continued by zero (degree 2p, ``k`` of multiplicity p).
+
+    Parameters
+    ----------
+    curve : Curve
+        Clamped, non-rational, with a C0 interior knot.
+    deriv : Curve
+        Its hodograph.
+    lam0 : float
+
+    Returns
+    -------
+    Curve
+    """
+    p = curve.degree
+    k = float(c0_knots(curve)[0])
+    piece = deriv.split(k)[0] if k < 1.0 else deriv
+    q = p + 1
+    lam = Curve(q, np.r_[np.zeros(q + 1), np.full(q + 1, k)],
+                np.r_[lam0, np.zeros(q)][:, None])
+    prod = product(lam, piece)
+    D = prod.degree
+    knots = np.r_[prod.knots[:-(D + 1)], np.full(D - p, k), np.ones(D + 1)]
+    pts = np.concatenate([prod.points, np.zeros((D - p, prod.dim))])
+    return Curve(D, knots, pts)
+
+
+def linear(f0, f1):
+    """Scalar degree-1 Bézier ``(1 - t) f0 + t f1`` on [0, 1]."""
+    return Curve(1, [0.0, 0.0, 1.0, 1.0], np.array([[f0], [f1]], dtype=float))
+
+
+def bezier(points):
+    """Bézier curve on [0, 1] with the given (k + 1, d) poles."""
+    pts = np.asarray(points, dtype=float)
+    k = pts.shape[0] - 1
+    return Curve(k, np.r_[np.zeros(k + 1), np.ones(k + 1)], pts)
+
+
+#: Knots of different curves closer than this are snapped to one value.
+KNOT_SNAP_TOL = 1e-10
+
+
+def snap_knots(curves):
+    """The curves with knot values closer than KNOT_SNAP_TOL made identical.
+
+    Round-off of Möbius maps and splits gives knots that differ in the last
+    bits; merging spaces must see them as one knot.  Moving a knot by
+    ~1e-16 changes a curve by the same order.
+    """
+    canon = []
+    out = []
+    for c in curves:
+        k = c.knots.copy()
+        for i, t in enumerate(k):
+            j = next((v for v in canon if abs(v - t) <= KNOT_SNAP_TOL), None)
+            if j is None:
+                canon.append(t)
+            else:
+                k[i] = j
+        out.append(Curve.from_homogeneous(c.degree, k, c.cpw, c.rational, c.periodic))
+    return out
+
+
+def compatible(curves):
+    """:func:`make_compatible` after :func:`snap_knots`."""
+    return make_compatible(snap_knots(curves))
+
+
+def combine(terms):
+    """Exact sum of ``coef_i(t) * curve_i(t)``.
+
+    Parameters
+    ----------
+    terms : list of (tuple (f0, f1) or None, Curve)
+        Linear scalar factor (None = 1) and a 4D non-rational curve on [0, 1].
+
+    Returns
+    -------
+    Curve
+        The sum, in the smallest common space of the products (symbolic
+        product, then :func:`make_compatible`).
+    """
+    parts = []
+    for coef, c in terms:
+        if coef is None:
+            parts.append(c)
+        elif abs(coef[0]) + abs(coef[1]) > 0.0:
+            parts.append(product(linear(*coef), c))
+    parts = compatible(parts)
+    pts = sum(c.points for c in parts)
+    return Curve(parts[0].degree, parts[0].knots, pts)
+
+
+def at(curve, t, n=0):
+    """Values and derivatives of a 4D curve at scalar ``t``: shape (n + 1, 4)."""
+    return curve.evaluate(np.array([float(t)]), n)[0]
+
+
+def to3(point4, vec4):
+    """3D vectors of 4D vectors at 4D points: ``(y - eta x) / w``.
+
+    Parameters
+    ----------
+    point4, vec4 : ndarray, shape (..., 4)
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The derivative of the projection ``x = X / w`` along ``vec4``.
+    """
+    w = point4[..., 3:]
+    x = point4[..., :3] / w
+    return (vec4[..., :3] - vec4[..., 3:] * x) / w
+
+
+def plane_normals(edge, cross, t):
+    """Unit normals ``C' x X`` (3D) of an edge and a cross-derivative field.
+
+    Parameters
+    ----------
+    edge, cross : Curve (4D, non-rational)
+    t : ndarray, shape (m,)
+
+    Returns
+    -------
+    ndarray, shape (m, 3)
+    """
+    e = edge.evaluate(t, 1)
+    x = cross(t)
+    n = np.cross(to3(e[:, 0], e[:, 1]), to3(e[:, 0], x))
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def angle_deg(a, b):
+    """Angles in degrees between rows of two vector arrays, shape (m,) (atan2: accurate near 0)."""
+    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1),
+                                 np.sum(a * b, axis=-1)))

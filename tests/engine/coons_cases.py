@@ -1,0 +1,132 @@
+"""Analytic test holes for the Coons fill (no FreeCAD).
+
+* ``sphere_hole(n)``: a cap of the unit sphere bounded by n circular arcs
+  (plane sections), each an exact rational quadratic Bézier; the cross
+  derivative is the exact rational field ``D = R^2 z - (P . z) P`` (the pole
+  direction projected into the tangent plane), degree 4.
+* ``paraboloid_hole(n)``: non-rational polynomial boundaries on
+  ``z = -(x^2 + y^2) / 2`` with the polynomial field ``D = -(x, y, x f_x + y f_y)``.
+"""
+import numpy as np
+
+from freecad_polarfill.hole import Hole, Side
+from freecad_polarfill.nurbs import Curve
+from freecad_polarfill.nurbs.product import product
+
+BEZ2 = [0, 0, 0, 1, 1, 1]
+
+
+def arc(q0, q1, base):
+    """Minor arc of the circle through q0, q1 on the unit sphere, in the plane through base."""
+    m = np.cross(q1 - base, q0 - base)
+    m /= np.linalg.norm(m)
+    c0 = np.dot(m, q0) * m
+    a, b = q0 - c0, q1 - c0
+    r = np.linalg.norm(a)
+    gamma = 0.5 * np.arccos(np.clip(np.dot(a, b) / r ** 2, -1, 1))
+    mid = (a + b) / np.linalg.norm(a + b)
+    p1 = c0 + mid * r / np.cos(gamma)
+    return Curve(2, BEZ2, np.array([q0, p1, q1]), np.array([1.0, np.cos(gamma), 1.0]))
+
+
+def sphere_field(C):
+    """Exact rational D = z - (P . z) P along a rational curve on the unit sphere."""
+    X = Curve(C.degree, C.knots, C.cpw[:, :3])
+    w = Curve(C.degree, C.knots, C.cpw[:, 3:])
+    xz = Curve(C.degree, C.knots, C.cpw[:, 2:3])
+    ww = product(w, w)
+    zx = product(xz, X)
+    num = np.outer(ww.points[:, 0], [0, 0, 1.0]) - zx.points
+    return Curve.from_homogeneous(ww.degree, ww.knots,
+                                  np.concatenate([num, ww.points], axis=1), rational=True)
+
+
+def sphere_hole(n, polar_deg=50.0, base_z=-0.4, jitter=0.0, seed=0, elevate=0, refine=None):
+    """n-sided cap of the unit sphere around the north pole, CCW seen from outside."""
+    rng = np.random.default_rng(seed)
+    phi = 2 * np.pi * np.arange(n) / n + jitter * rng.uniform(-1, 1, n) * np.pi / n
+    th = np.radians(polar_deg) * (1 + jitter * rng.uniform(-0.2, 0.2, n))
+    q = np.stack([np.sin(th) * np.cos(phi), np.sin(th) * np.sin(phi), np.cos(th)], 1)
+    base = np.array([0.0, 0.0, base_z])
+    sides = []
+    for k in range(n):
+        C = arc(q[k], q[(k + 1) % n], base)
+        if elevate:
+            C = C.elevate_degree(elevate)
+        if refine is not None:
+            C = C.refine(refine)
+        sides.append(Side(C, sphere_field(C), None, name=f"Edge{k + 1}"))
+    return Hole(sides)
+
+
+def paraboloid_hole(n, radius=1.0, seed=0):
+    """n-sided hole on z = -(x^2 + y^2)/2 with cubic planar boundaries lifted (degree 6)."""
+    rng = np.random.default_rng(seed)
+    phi = 2 * np.pi * np.arange(n) / n + rng.uniform(-0.1, 0.1, n)
+    q = radius * np.stack([np.cos(phi), np.sin(phi)], 1)
+    sides = []
+    for k in range(n):
+        a, b = q[k], q[(k + 1) % n]
+        mid = 0.5 * (a + b) * 1.15
+        ctrl = np.array([a, a + (mid - a) * 0.7, b + (mid - b) * 0.7, b])   # planar cubic
+        xy = Curve(3, [0, 0, 0, 0, 1, 1, 1, 1], ctrl)
+        x = Curve(3, xy.knots, ctrl[:, :1])
+        y = Curve(3, xy.knots, ctrl[:, 1:])
+        r2 = product(x, x).points + product(y, y).points
+        xx = x.elevate_degree(3).points
+        yy = y.elevate_degree(3).points
+        C = Curve(6, [0] * 7 + [1] * 7, np.concatenate([xx, yy, -0.5 * r2], 1))
+        D = Curve(6, C.knots, np.concatenate([-xx, -yy, r2], 1))   # -(x, y, -(x^2+y^2))
+        sides.append(Side(C, D, None, name=f"Edge{k + 1}"))
+    return Hole(sides)
+
+
+def _minor(q0, q1, c0, r):
+    a, b = q0 - c0, q1 - c0
+    gamma = 0.5 * np.arccos(np.clip(np.dot(a, b) / r ** 2, -1, 1))
+    mid = (a + b) / np.linalg.norm(a + b)
+    return c0 + mid * r / np.cos(gamma), np.cos(gamma)
+
+
+def arc3(q0, m, q1):
+    """Circular arc q0 -> m -> q1 as a two-segment rational quadratic (double knot at 1/2)."""
+    nrm = np.cross(m - q0, q1 - q0)
+    nrm /= np.linalg.norm(nrm)
+    # circumcentre in the plane
+    A = np.array([m - q0, q1 - q0, nrm])
+    rhs = np.array([0.5 * (m @ m - q0 @ q0), 0.5 * (q1 @ q1 - q0 @ q0), nrm @ q0])
+    c0 = np.linalg.solve(A, rhs)
+    r = np.linalg.norm(q0 - c0)
+    p1, w1 = _minor(q0, m, c0, r)
+    p3, w3 = _minor(m, q1, c0, r)
+    return Curve(2, [0, 0, 0, 0.5, 0.5, 1, 1, 1], np.array([q0, p1, m, p3, q1]),
+                 np.array([1.0, w1, 1.0, w3, 1.0]))
+
+
+def _on_sphere(polar_deg, phi):
+    th = np.radians(polar_deg)
+    return np.array([np.sin(th) * np.cos(phi), np.sin(th) * np.sin(phi), np.cos(th)])
+
+
+def lens_hole(polar_deg=45.0, bulge_deg=35.0):
+    """2-sided hole on the unit sphere: two arcs between opposite points."""
+    q0, q1 = _on_sphere(polar_deg, 0.0), _on_sphere(polar_deg, np.pi)
+    m0, m1 = _on_sphere(bulge_deg, np.pi / 2), _on_sphere(bulge_deg + 10, -np.pi / 2)
+    sides = []
+    for k, (a, m, b) in enumerate(((q0, m0, q1), (q1, m1, q0))):
+        C = arc3(a, m, b)
+        sides.append(Side(C, sphere_field(C), None, name=f"Edge{k + 1}"))
+    return Hole(sides)
+
+
+def circle_hole(polar_deg=40.0):
+    """1-sided hole: a full small circle of the unit sphere (closed clamped NURBS)."""
+    z = np.cos(np.radians(polar_deg))
+    r = np.sin(np.radians(polar_deg))
+    s = np.sqrt(0.5)
+    xy = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1],
+                   [1, 0]], float) * r
+    pts = np.concatenate([xy, np.full((9, 1), z)], axis=1)
+    w = np.array([1, s, 1, s, 1, s, 1, s, 1])
+    C = Curve(2, [0, 0, 0, .25, .25, .5, .5, .75, .75, 1, 1, 1], pts, w)
+    return Hole([Side(C, sphere_field(C), None, name="Edge1")])

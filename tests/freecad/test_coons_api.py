@@ -1,0 +1,71 @@
+"""api.fill_hole(hole, method="coons" | "piegl") on Part shells with rational boundaries."""
+import sys
+if "/usr/lib/freecad-python3/lib" not in sys.path:
+    sys.path.append("/usr/lib/freecad-python3/lib")
+import os  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+Part = pytest.importorskip("Part")
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _hole_shapes import fillet_corner_shell, sphere_ngon_shell  # noqa: E402
+
+from freecad_polarfill import api  # noqa: E402
+from freecad_polarfill.errors import PolarFillError  # noqa: E402
+
+_CACHE = {}
+
+
+def _shell(name):
+    if name not in _CACHE:
+        _CACHE[name] = {"box": lambda: fillet_corner_shell(),
+                        "sphere5": lambda: sphere_ngon_shell(5)}[name]()
+    return _CACHE[name]
+
+
+def _size(shape):
+    b = shape.BoundBox
+    return float(np.linalg.norm([b.XLength, b.YLength, b.ZLength]))
+
+
+@pytest.mark.parametrize("name,eps", [("box", 1.0), ("box", 0.01), ("sphere5", 0.1)])
+def test_coons_fill_through_api(name, eps):
+    shell = _shell(name)
+    (hole,) = api.find_holes(shell)
+    r = api.fill_hole(hole, method="coons", angular_tolerance=eps)
+    rep = r.report
+    # one patch per corner; sides split by a seam (flat corners) are joined first
+    assert len(r.faces) == rep["sides"] == len(r.surfaces) <= len(hole)
+    assert rep["sides"] == {"box": 3, "sphere5": 5}[name]
+    size = _size(shell)
+    assert rep["g0_max"] <= 1e-8 * size                # exact on the rational arcs
+    assert rep["g1_max_deg"] <= eps
+    assert rep["g1_inner_max_deg"] <= eps
+    assert rep["min_weight"] > 0
+    for s, f in zip(r.surfaces, r.faces):
+        assert isinstance(s, Part.BSplineSurface) and f.isValid()
+        assert min(min(row) for row in s.getWeights()) > 0
+        assert s.isURational() or s.isVRational()
+    assert len(rep["degrees"]) == len(rep["control_points"]) == rep["sides"]
+    # the patches sew with the neighbours into one valid closed-up shell
+    sewn = Part.Shell(list(shell.Faces) + list(r.faces))
+    sewn.sewShape()
+    assert sewn.isValid()
+    assert len(sewn.Faces) == len(shell.Faces) + len(r.faces)
+
+
+def test_knots_reported_per_epsilon_and_piegl_gap():
+    (hole,) = api.find_holes(_shell("box"))
+    knots = [api.fill_hole(hole, method="coons", angular_tolerance=e).report[
+        "knots_inserted_total"] for e in (1.0, 0.01)]
+    assert knots[1] > knots[0]
+    p = api.fill_hole(hole, method="piegl", angular_tolerance=0.1).report
+    assert p["g0_max"] > 1e-4 * _size(_shell("box"))    # all weights 1: a gap (Yang Fig. 13)
+
+
+def test_bad_option_is_a_polarfill_error():
+    (hole,) = api.find_holes(_shell("box"))
+    with pytest.raises(PolarFillError, match="angular_tolerance"):
+        api.fill_hole(hole, method="coons", angular_tolerance=-1.0)
