@@ -102,7 +102,13 @@ def _method_options(fill, method, options):
     return options
 
 
-def fill_hole(hole, method="polar", continuity=2, fit_rtol=FIT_RTOL, samples=101, **options):
+#: Continuity each method aims at when the caller does not say: the polar cap
+#: is G2; the Coons patches are (epsilon-)G1 and need no second-order jets.
+DEFAULT_CONTINUITY = {"polar": 2, "coons": 1, "piegl": 1}
+
+
+def fill_hole(hole, method="polar", continuity=None, fit_rtol=FIT_RTOL, samples=101,
+              **options):
     """Fill a hole with NURBS surfaces that meet its neighbours smoothly.
 
     Parameters
@@ -110,8 +116,9 @@ def fill_hole(hole, method="polar", continuity=2, fit_rtol=FIT_RTOL, samples=101
     hole : list of (Part.Edge, Part.Face)
         Any order and orientation.
     method : {"polar", "coons", "piegl"}
-    continuity : 1 or 2
-        G1 or G2 to the neighbours (2 needs the second-order jets).
+    continuity : 1 or 2, optional
+        G1 or G2 to the neighbours (2 needs the second-order jets); default
+        2 for "polar", 1 for "coons" and "piegl".
     fit_rtol : float
         Tolerance of the jets fitted on non-iso-parametric edges.
     samples : int
@@ -124,6 +131,10 @@ def fill_hole(hole, method="polar", continuity=2, fit_rtol=FIT_RTOL, samples=101
     FillResult
     """
     fill = methods.get(method)
+    if continuity is None:
+        continuity = DEFAULT_CONTINUITY[method]
+    if continuity not in (1, 2):
+        raise PolarFillError(f"continuity must be 1 (G1) or 2 (G2), got {continuity!r}")
     options = _method_options(fill, method, options)
     if "continuity" in inspect.signature(fill).parameters:
         options = dict(options, continuity=continuity)
