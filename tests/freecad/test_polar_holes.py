@@ -68,9 +68,8 @@ def test_g2_whole_edge(name):
     assert m["g2_max_rel"] <= 1e-3
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: fit errors amplified by the corner "
-                   "singularity push G2 to ~2e-3 within ~2% of the sphere n-gon's corners")
 def test_g2_whole_edge_sphere_ngon():
+    """G2 up to the corners (the fit pieces end at the corners and blend ends)."""
     assert _filled("sphere_3gon")[3]["g2_max_rel"] <= 1e-3
 
 
@@ -86,7 +85,7 @@ def test_pole_weights_validity(name):
 
 
 @pytest.mark.parametrize("name", ["box_corner", "sphere_round", pytest.param(
-    "sphere_3gon", marks=pytest.mark.xfail(strict=True, reason="known gap: cap 2.5e-3 from the"
+    "sphere_3gon", marks=pytest.mark.xfail(strict=True, reason="known gap: cap 7.6e-4 from the"
                                            " sphere, Surface::Filling 2.4e-4"))])
 def test_truth_no_worse_than_filling(name):
     _, _, _, m, f = _filled(name)

@@ -1,36 +1,58 @@
 """Hole filling with one G2 polar cap (Shi 2013 §7 with SYSP11, DESIGN.md).
 
 Steps: estimate the pole O and normal N; join the sides' jets into periodic
-B_o, B_v, B_vv (:mod:`join`) and fit them in a periodic degree-6 space with
-exact corner values (adaptive per side until the fit tolerances hold);
-D_v = least-squares cubic periodic fit of eq. (10) (projection of B_o - O
-into the pole's tangent plane); alpha, beta its coordinates; L, M, R by the
-least-squares parabola fit of §7 (or given); D_vv by eq. (5) with exact
-products; radial Hermite of degree >= 5 (:mod:`hermite`).
+B_o, B_v, B_vv (:mod:`join`); D_v = least-squares cubic periodic fit of
+eq. (10) (projection of B_o - O into the pole's tangent plane, knots at the
+corners and side midpoints); alpha, beta its coordinates; L, M, R by the
+least-squares fit of §7 (or given); fit B_o, B_v, B_vv in a periodic
+degree-6 space whose breaks sit where the data need them (:mod:`breaks`),
+with the corner poles fixed and, in the same banded solve, the exact
+representation of alpha^2, alpha beta, beta^2 and D_v (so D_vv by eq. (5)
+is exact); radial Hermite of degree >= 5 (:mod:`hermite`).
 """
 import time
 
 import numpy as np
 
 from ...errors import FillError
-from ...nurbs.product import product
 from ...nurbs.surface import Surface
-from . import hermite, space
+from . import breaks, hermite, space
 from .conditions import fit_lmr
 from .construct import frame
-from .join import Boundary, arc_scale
+from .join import Boundary, _taylor, arc_scale, cross, hole_size
+from .taylor import TaylorSet
 
 #: Relative fit tolerances of B_o (x hole size), B_v (x max |B_v|), B_vv (x max |B_vv|).
-FIT_TOL = (1e-10, 1e-9, 1e-7)
-#: Maximum number of fine spans per side.
-MAX_SPANS = 128
+FIT_TOL = (1e-9, 1e-8, 1e-6)
+#: Fraction of the jets' own relative fit error that the boundary fit may add.
+JET_FRACTION = 0.25
+#: Tolerance factor of a round hole: no corners amplify its fit errors, and every
+#: u-span more raises the float noise of the curvature near the pole (~ (p / h)^2 eps).
+ROUND_RELAX = 30.0
+#: Initial spans: ``spans`` per this many u-periods (a box corner side's pieces).
+PIECE_U = 15.0
+#: Fit points per span (Gauss-Legendre); the fit's residual there is the check.
+FIT_POINTS = 7
+#: Maximum number of spans per piece between two data breaks.
+MAX_SPANS = 64
+#: Assumed convergence order of the degree-6 fit and safety factor of the span prediction.
+RATE, SAFETY = 6.0, 1.2
+#: A refined piece whose error fell by less than this factor is not refined again.
+STALL = 0.25
 
 
 def _samples(hole, m=33):
-    t = np.linspace(0, 1, m)
-    pts = np.concatenate([s.C(t) for s in hole.sides])
-    nrm = np.concatenate([s.normal(t) for s in hole.sides])
-    return pts, nrm
+    """Boundary points and neighbour normals, each (n m, 3).
+
+    m points per side, both ends included (every corner twice, symmetrically);
+    a round hole leaves its end out -- the seam point twice would bias the fit.
+    """
+    t1 = np.arange(m) / m if hole.n == 1 else np.linspace(0, 1, m)
+    k, t = np.repeat(np.arange(hole.n), m), np.tile(t1, hole.n)
+    c = TaylorSet([_taylor(s.C) for s in hole.sides])(k, t, 1)
+    d = TaylorSet([_taylor(s.D) for s in hole.sides])(k, t)[0]
+    nrm = cross(c[1], d)
+    return c[0], nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
 
 
 def estimate_pole(hole):
@@ -56,7 +78,7 @@ def estimate_pole(hole):
                         " normal of the hole; give the pole position and normal")
     sx, sy = -(nrm @ X0) / nz, -(nrm @ Y0) / nz
     one, zero = np.ones_like(x), np.zeros_like(x)
-    size = hole.size()
+    size = hole_size(hole)
     A = np.vstack([np.c_[one, x, y, x * x / 2, x * y, y * y / 2] / size,
                    np.c_[zero, one, zero, x, y, zero],
                    np.c_[zero, zero, one, zero, x, y]])
@@ -76,72 +98,182 @@ def estimate_pole(hole):
     return O, N, (float(H[0, 0]), float(H[0, 1]), float(H[1, 1]))
 
 
-def _grading(k, grade):
-    """k fine breaks in [0, 1) of one side, Chebyshev-graded towards the corners if grade.
+def _coarse_knots(bnd):
+    """Cubic D_v space: simple knots at the corners and ``breaks.DV_SPANS`` - 1 points
+    per side (n > 1), or 8 uniform (round hole); all C2 breaks of the boundary space,
+    so the cubic space and its products nest in it.
 
-    The cap's u-parameterization is singular to second order at a corner
-    (smoothstep), so fit errors there are amplified in the G2 figure by
-    ~1/s^4; graded spans (first span ~ 2.5 / k^2) keep them small.
+    Not at the blend ends: there D_v would follow the smoothstep corners (the
+    direction of ``B_o - O`` turns like h), and rings near the pole would get
+    nearly singular parameterizations.
     """
-    i = np.arange(k)
-    if not grade:
-        return i / k
-    loc = 0.5 - 0.5 * np.cos(np.pi * i / k)
-    loc[i * 2 == k] = 0.5
-    return loc
+    if bnd.hole.n == 1:
+        brk = np.arange(8) / 8
+    else:
+        lo, hi = bnd.breaks[:-1], bnd.breaks[1:]
+        f = np.arange(breaks.DV_SPANS) / breaks.DV_SPANS
+        brk = np.sort((lo[:, None] + (hi - lo)[:, None] * f[None]).ravel())
+    return space.periodic_knots(brk, np.ones(brk.size, int), 3)
 
 
-def _space(bnd, spans, coarse, grade=None):
-    """Final degree-6 knots: corners and coarse breaks multiplicity 4, fine ones 1."""
-    grade = False if grade is None else grade
-    brk, mult = [], []
-    for j in range(len(spans)):
-        a, b = bnd.breaks[j], bnd.breaks[j + 1]
-        loc = _grading(spans[j], grade)
-        brk.append(a + (b - a) * loc)
-        frac = np.mod(loc * coarse + 0.5, 1.0) - 0.5
-        mult.append(np.where(np.abs(frac) < 1e-9, 4, 1))
-    return space.periodic_knots(np.concatenate(brk), np.concatenate(mult), 6)
+def data_breaks(bnd):
+    """Breaks (u, mult) of the boundary space (:mod:`breaks`), for all sides."""
+    parts = [breaks.side_breaks(bnd, k) for k in range(bnd.hole.n)]
+    return breaks.merge(np.concatenate([p[0] for p in parts]),
+                        np.concatenate([p[1] for p in parts]))
 
 
-def fit_boundary(bnd, spans0, coarse):
-    """B_o, B_v, B_vv as degree-6 periodic poles, adaptively refined.
+def _dv_products(k3, ab3, X, Y, cu):
+    """alpha^2, alpha beta, beta^2 and D_v = alpha X + beta Y of the cubic (alpha, beta).
+
+    Returns (values at u -> (k, 6), derivatives 0..2 at the corners cu (r, 3, 6)),
+    the ``extra`` of :func:`fit_boundary`.
+    """
+    def columns(f):                 # f (3, k, 2): derivatives 0..2 of alpha, beta
+        (a, b), (a1, b1), (a2, b2) = f[0].T, f[1].T, f[2].T
+        vals = [np.column_stack([a * a, a * b, b * b, np.outer(a, X) + np.outer(b, Y)]),
+                np.column_stack([2 * a * a1, a1 * b + a * b1, 2 * b * b1,
+                                 np.outer(a1, X) + np.outer(b1, Y)]),
+                np.column_stack([2 * (a1 * a1 + a * a2), a2 * b + 2 * a1 * b1 + a * b2,
+                                 2 * (b1 * b1 + b * b2), np.outer(a2, X) + np.outer(b2, Y)])]
+        return np.stack(vals, axis=1)                        # (k, 3, 6)
+
+    def values(u):
+        a, b = space.values(k3, 3, ab3, u).T
+        return np.column_stack([a * a, a * b, b * b, np.outer(a, X) + np.outer(b, Y)])
+
+    if not cu.size:
+        return values, np.zeros((0, 3, 6))
+    f = np.array([space.values(k3, 3, ab3, cu, nu) for nu in range(3)])
+    return values, columns(f)
+
+
+def _tolerances(bnd, scale):
+    """Relative fit tolerances: ``FIT_TOL``, or ``JET_FRACTION`` of the jets' own fit error.
+
+    Fitting the boundary data much closer than the neighbours' jets were
+    fitted (``Side.fit_error``, model units) only reproduces the jets' noise.
+    """
+    err = np.array([s.fit_error for s in bnd.hole.sides], float).max(axis=0)  # C, D, E
+    if not err.any():
+        return np.array(FIT_TOL)
+    t = np.linspace(0, 1, 9)
+    mag = np.array([[np.abs(_taylor(c)(t)[0]).max() for c in (s.C, s.D, s.E) if c is not None]
+                    + [np.inf] * (s.E is None) for s in bnd.hole.sides]).min(axis=0)
+    rel = JET_FRACTION * err / np.maximum(mag, 1e-300) * np.array([mag[0] / scale[0], 1, 1])
+    return np.maximum(np.array(FIT_TOL), rel)
+
+
+def _corner_fixed(knots, cu, ders):
+    """Poles fixed at the corners, from value, first and second u-derivative there.
+
+    Parameters
+    ----------
+    knots : the degree-6 space (corners of multiplicity 4)
+    cu : ndarray (r,), corner parameters
+    ders : ndarray (r, 3, d), derivatives 0, 1, 2 of every column at the corners
 
     Returns
     -------
-    knots, poles (3, m, 3), spans per interval, errors (3,) relative
+    idx (r * 3,), values (r * 3, d) : the 3 poles of each corner solve the 3x3
+    system of value and derivatives (for ``(V, 0, 0)`` all three are V).
     """
-    n = len(bnd.breaks) - 1
-    spans = np.full(n, spans0)
-    cons_u = bnd.breaks[:-1] if n > 1 else np.zeros(0)
+    m = space.n_ctrl(knots, 6)
+    eye = np.eye(m)
+    mats = [space.values(knots, 6, eye, cu, nu) for nu in range(3)]  # (r, m) basis ders
+    idx = space.corner_poles(knots, 6, cu, mats[0])                 # (r, 3)
+    loc = np.stack([np.take_along_axis(mt, idx, axis=1) for mt in mats], axis=1)
+    return idx.ravel(), np.linalg.solve(loc, ders).reshape(-1, ders.shape[2])
+
+
+def fit_boundary(bnd, spans0=8, extra=None, brk=None):
+    """B_o, B_v, B_vv as degree-6 periodic poles on data-placed breaks, adaptively refined.
+
+    The breaks come from :mod:`breaks` (corners, blend ends, jet knots, coarse
+    breaks); each piece between two breaks starts with ``spans0`` uniform
+    spans and is refined where the residual at the fit points (9 Gauss
+    points per span for about one new pole per span) exceeds ``FIT_TOL``,
+    up to ``MAX_SPANS`` per piece.  At a corner B_o is the corner point and
+    its first two u-derivatives vanish: the 3 poles there are fixed
+    (:func:`space.corner_poles`) and the sides' poles decouple
+    (:func:`space.banded_fit_fixed`).
+
+    Parameters
+    ----------
+    bnd : join.Boundary
+    spans0 : int
+        Initial spans per 1/15 of u (``PIECE_U``), before refinement.
+    extra : (callable, ndarray (r, 3, e)), optional
+        Functions of the space to represent too, in the same solve: values
+        at u (k, e) and their derivatives 0..2 at the corners.
+    brk : (u, mult), optional
+        The breaks (default :func:`data_breaks`).
+
+    Returns
+    -------
+    knots, poles (3, m, 3), spans per side (n,), errors (3,) relative, extra poles (m, e)
+    """
+    n = bnd.hole.n
+    u, mult = data_breaks(bnd) if brk is None else brk
+    # spans0 per 1/15 of the period (a round hole's pieces are smooth: 1/16 of that);
+    # too many u-spans cost time and accuracy at the pole
+    length = np.diff(np.append(u, 1.0))
+    pieces = np.maximum(1, np.ceil(spans0 * PIECE_U * length * (1 if n > 1 else 1 / 16)))
+    pieces = pieces.astype(int)
+    cu = bnd.breaks[:-1] if n > 1 else np.zeros(0)
+    ne = 0 if extra is None else extra[1].shape[2]
+    if n > 1:
+        ders = np.zeros((cu.size, 3, 9 + ne))
+        ders[:, 0, :9] = bnd.at_corners().transpose(1, 0, 2).reshape(cu.size, 9)
+        if ne:
+            ders[:, :, 9:] = extra[1]
+    tol, last, done = None, np.full(u.size, np.inf), np.zeros(u.size, bool)
+    bnd.fit_passes = 0
     while True:
-        knots = _space(bnd, spans, coarse)
-        t = space.sample_params(knots, 6, 9)
+        bnd.fit_passes += 1
+        knots = breaks.knots_from_pieces(u, mult, pieces)
+        t = space.sample_params(knots, 6, FIT_POINTS)
         vals = bnd(t)
-        cons = []
-        if cons_u.size:
-            cv = bnd(cons_u)
-            for i, uc in enumerate(cons_u):
-                cons += [(uc, 0, cv[:, i].ravel()), (uc, 1, np.zeros(9)),
-                         (uc, 2, np.zeros(9))]
-        flat = np.concatenate(vals, axis=1)                      # (k, 9)
-        poles = space.fit(knots, 6, t, flat, cons)
-        tc = space.sample_params(knots, 6, 11)
-        chk = bnd(tc)
-        got = space.collocation(knots, 6, tc)[0] @ poles
-        scale = [bnd.size, np.abs(chk[1]).max(), max(np.abs(chk[2]).max(), 1e-300)]
-        err = np.array([np.abs(got[:, 3 * i:3 * i + 3] - chk[i]).max(axis=1) / scale[i]
+        rhs = np.concatenate(list(vals) + ([extra[0](t)] if ne else []), axis=1)
+        res = None
+        if n > 1:
+            res = space.banded_fit_fixed(knots, 6, t, rhs, *_corner_fixed(knots, cu, ders))
+        if res is None:
+            A = space.collocation(knots, 6, t)[0]
+            fixed = _corner_fixed(knots, cu, ders) if n > 1 else (None, None)
+            poles = space.fit_fixed(knots, 6, t, rhs, *fixed, A=A)
+            res = poles, A @ poles
+        poles, got = res
+        scale = [bnd.size, np.abs(vals[1]).max(), max(np.abs(vals[2]).max(), 1e-300)]
+        if tol is None:
+            tol = _tolerances(bnd, scale)[:, None] * (1.0 if n > 1 else ROUND_RELAX)
+        err = np.array([np.abs(got[:, 3 * i:3 * i + 3] - vals[i]).max(axis=1) / scale[i]
                         for i in range(3)])                      # (3, k)
-        bad_pt = np.any(err > np.array(FIT_TOL)[:, None], axis=0)
-        j = np.clip(np.searchsorted(bnd.breaks, tc, side="right") - 1, 0, n - 1)
-        bad = np.unique(j[bad_pt])
-        if bad.size == 0 or spans[bad].max() >= MAX_SPANS:
-            return knots, poles.reshape(-1, 3, 3).transpose(1, 0, 2), spans, err.max(axis=1)
-        spans[bad] *= 2
+        piece = np.minimum(np.maximum(np.searchsorted(u, t, side="right") - 1, 0), u.size - 1)
+        ratio = np.zeros(u.size)
+        np.maximum.at(ratio, piece, (err / tol).max(axis=0))
+        # a piece whose error stopped falling has hit the noise of the jets
+        done |= ratio > STALL * last
+        bad = (ratio > 1) & ~done & (pieces < MAX_SPANS)
+        if not bad.any():
+            break
+        # error ~ h^RATE: predict the spans that meet the tolerance (at least 1.5 x)
+        last = np.where(bad, ratio, np.inf)
+        grow = np.maximum(1.5, SAFETY * ratio[bad] ** (1 / RATE))
+        pieces[bad] = np.minimum(np.ceil(pieces[bad] * grow), MAX_SPANS).astype(int)
+    if ne:      # the extra functions lie in the space: their fit is exact to rounding
+        e = np.abs(got[:, 9:] - rhs[:, 9:]).max()
+        if e > 1e-9 * max(1.0, np.abs(rhs[:, 9:]).max()):
+            raise FillError(f"internal: D_v products do not lie in the boundary spline"
+                            f" space (error {e:.1e})")
+    side = np.minimum(np.maximum(np.searchsorted(bnd.breaks, u, side="right") - 1, 0), n - 1)
+    per_side = np.bincount(side, weights=pieces, minlength=n)[::-1].astype(int)
+    return (knots, poles[:, :9].reshape(-1, 3, 3).transpose(1, 0, 2), per_side,
+            err.max(axis=1), poles[:, 9:])
 
 
 def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_degree=6,
-         curvature_fit="circle", corner_blend=0.1, spans=8):
+         curvature_fit="circle", corner_blend=0.1, spans=6):
     """Fill a hole with one polar cap, G2 (or G1) to every neighbour and G2 at the pole.
 
     Parameters
@@ -162,7 +294,8 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     corner_blend : float
         Fraction of each side blended at a corner where the neighbours disagree.
     spans : int
-        Initial fine spans per side (refined until ``FIT_TOL`` holds).
+        Initial boundary-fit spans per 1/15 of u (:func:`fit_boundary`),
+        refined per piece between two data breaks until ``FIT_TOL`` holds.
 
     Returns
     -------
@@ -178,19 +311,14 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
         N = np.asarray(normal, float) / np.linalg.norm(normal)
     X, Y, N = frame(N)
     bnd = Boundary(hole, O, continuity, corner_blend)
-    coarse = 2 if hole.n > 1 else 8
-    knots, (bo, bv, bvv), sp, fit_err = fit_boundary(
-        bnd, max(spans, coarse) if hole.n > 1 else 8 * spans, coarse)
     # D_v: eq. (10) as a least-squares cubic periodic fit on the coarse breaks
-    ck = _space(bnd, np.full(hole.n, coarse), coarse)
-    cbrk = np.unique(np.mod(ck[6:-6], 1.0))
-    k3 = space.periodic_knots(cbrk, np.ones(cbrk.size, int), 3)
+    brk = data_breaks(bnd)
+    k3 = _coarse_knots(bnd)
     tt = space.sample_params(k3, 3, 12)
-    chord = bnd(tt)[0] - O
-    dv3 = space.fit(k3, 3, tt, arc_scale(chord, np.tile(N, (len(tt), 1))))
-    alpha = space.curve(k3, 3, dv3 @ X)
-    beta = space.curve(k3, 3, dv3 @ Y)
-    a_s, b_s = alpha(tt)[:, 0], beta(tt)[:, 0]
+    chord = bnd.points(tt) - O
+    dv3 = space.lsq_dense(k3, 3, tt, arc_scale(chord, np.tile(N, (len(tt), 1))))
+    ab3 = dv3 @ np.column_stack([X, Y])               # poles of alpha, beta (cubic)
+    a_s, b_s = space.values(k3, 3, ab3, tt).T
     if curvatures is not None:
         L, M, R = (float(c) for c in curvatures)
     elif curvature_fit == "quadric" or continuity == 1:
@@ -201,9 +329,12 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     else:                                # circle through O tangent to the plane
         (L, M, R), _ = fit_lmr(a_s, b_s, 2 * (chord @ N) * (a_s ** 2 + b_s ** 2)
                                / np.sum(chord ** 2, axis=1))
-    prods = [product(alpha, alpha), product(alpha, beta), product(beta, beta)]
-    aa, ab, bb = (space.represent(p, knots, 6)[:, 0] for p in prods)
-    dv = space.represent(space.curve(k3, 3, dv3), knots, 6)[:, :3]
+    # alpha^2, alpha beta, beta^2 (degree 6, C2 at the cubic breaks) and D_v lie in
+    # the boundary space: represented exactly in the boundary fit's own solve
+    extra = _dv_products(k3, ab3, X, Y, bnd.breaks[:-1] if hole.n > 1 else np.zeros(0))
+    knots, (bo, bv, bvv), sp, fit_err, cpw = fit_boundary(bnd, spans, extra, brk)
+    aa, ab, bb, dv = cpw[:, 0], cpw[:, 1], cpw[:, 2], cpw[:, 3:]
+    dv = dv - np.outer(dv @ N, N)          # D_v in the pole's tangent plane, to rounding
     dvv = np.outer(L * aa + 2 * M * ab + R * bb, N)
     m = dv.shape[0]
     one, zero = np.ones((m, 1)), np.zeros((m, 1))
@@ -220,7 +351,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
               "L": L, "M": M, "R": R, "principal_curvatures": (float(k1), float(k2)),
               "fit_residuals": {"B_o": float(fit_err[0]), "B_v": float(fit_err[1]),
                                 "B_vv": float(fit_err[2])},
-              "spans_per_side": [int(s) for s in sp[::-1]],
+              "spans_per_side": [int(s) for s in sp], "fit_passes": bnd.fit_passes,
               "corners": bnd.corners,
               "corner_mismatch_max": max([c["curvature_mismatch_rel"] for c in bnd.corners],
                                          default=0.0),

@@ -21,19 +21,47 @@ Along a side (neighbour normal n, jets C, D, E, t-derivatives '):
 At a corner the common ``B_v`` points out of the hole in the direction inside
 the corner's angle where the two neighbours' normal curvatures agree best;
 what remains (normal mismatch, curvature mismatch) is blended over a stretch
-``blend`` of each side with a C2 bump and reported.
+``blend`` of each side with a C4 bump (:func:`bump_step`) and reported.
 """
+import weakref
+
 import numpy as np
 
 from ...errors import FillError
+from .taylor import PiecewiseTaylor, TaylorSet
+
+_TAYLOR = weakref.WeakKeyDictionary()
+
+
+def _taylor(curve):
+    """Cached :class:`PiecewiseTaylor` of a jet curve."""
+    tay = _TAYLOR.get(curve)
+    if tay is None:
+        tay = _TAYLOR[curve] = PiecewiseTaylor(curve)
+    return tay
 
 
 def smoothstep(s, n=0):
     """Quintic smoothstep h(s) and its first two derivatives, shape (n + 1, k)."""
-    s = np.clip(s, 0.0, 1.0)
-    h = [s ** 3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2,
-         60 * s * (1 - s) * (1 - 2 * s)]
-    return np.array(h[:n + 1])
+    s = np.minimum(np.maximum(s, 0.0), 1.0)
+    s2 = s * s
+    h = [s2 * s * (10 - 15 * s + 6 * s2)]
+    if n >= 1:
+        h.append(30 * s2 * (1 - s) ** 2)
+    if n >= 2:
+        h.append(60 * s * (1 - s) * (1 - 2 * s))
+    return np.array(h)
+
+
+def bump_step(s):
+    """C4 smoothstep ``126 s^5 - 420 s^6 + 540 s^7 - 315 s^8 + 70 s^9`` on [0, 1], clipped.
+
+    The corner blends use it: the blended data are then C4 where a blend ends,
+    so the degree-6 boundary space needs only a double knot there (quintic
+    smoothstep: C2, a knot of multiplicity 4 and rougher u-basis functions).
+    """
+    s = np.minimum(np.maximum(s, 0.0), 1.0)
+    return s ** 5 * (126 + s * (-420 + s * (540 + s * (-315 + 70 * s))))
 
 
 def arc_scale(g, n):
@@ -50,6 +78,20 @@ def arc_scale(g, n):
     return gp * np.where(psi > 1e-8, 2 * psi / np.sin(2 * np.maximum(psi, 1e-8)), 1.0)
 
 
+def hole_size(hole, m=33):
+    """``Hole.size()`` (bounding-box diagonal of m points a side) by the Taylor jets."""
+    pts = TaylorSet([_taylor(s.C) for s in hole.sides])(
+        np.repeat(np.arange(hole.n), m), np.tile(np.linspace(0.0, 1.0, m), hole.n))[0]
+    return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+
+
+def cross(a, b):
+    """Row-wise cross product of (k, 3) arrays (np.cross without its axis handling)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _unit(a):
     return a / np.linalg.norm(a, axis=-1, keepdims=True)
 
@@ -58,35 +100,33 @@ class _Jet:
     """Jets of one side at parameters t (vectorised)."""
 
     def __init__(self, side, t, need_e):
-        c = side.C.evaluate(t, 2)
-        d = side.D.evaluate(t, 1)
-        self.C, self.C1, self.C2 = c[:, 0], c[:, 1], c[:, 2]
-        self.D, self.D1 = d[:, 0], d[:, 1]
-        self.n = _unit(np.cross(self.C1, self.D))
+        t = np.asarray(t, float)
+        self.C, self.C1, self.C2 = _taylor(side.C)(t, 2)
+        self.D, self.D1 = _taylor(side.D)(t, 1)
+        self.n = _unit(cross(self.C1, self.D))
         if side.E is None:
             if need_e:
                 raise FillError(f"side {side.name!r} has no second derivative E; G2 needs"
                                 " it: give continuity=1 or extract the jets with E")
             self.E = np.zeros_like(self.D)
         else:
-            self.E = side.E(t)
+            self.E = _taylor(side.E)(t)[0]
 
     def coeffs(self, vec):
-        """(mu, lambda) with P_n(vec) = -mu D + lambda C', shape (k, 2)."""
-        vp = vec - np.sum(vec * self.n, axis=1, keepdims=True) * self.n
-        a, b = -self.D, self.C1
-        g = np.stack([np.stack([np.sum(a * a, 1), np.sum(a * b, 1)], -1),
-                      np.stack([np.sum(a * b, 1), np.sum(b * b, 1)], -1)], -2)
-        r = np.stack([np.sum(vp * a, 1), np.sum(vp * b, 1)], -1)
-        return np.linalg.solve(g, r[..., None])[..., 0]
+        """(mu, lambda) with P_n(vec) = -mu D + lambda C', shape (k, 2) (2x2 normal equations)."""
+        n, a, b = self.n, -self.D, self.C1
+        vp = vec - (vec * n).sum(1)[:, None] * n
+        aa, ab, bb = (a * a).sum(1), (a * b).sum(1), (b * b).sum(1)
+        ra, rb = (vp * a).sum(1), (vp * b).sum(1)
+        det = aa * bb - ab * ab
+        return np.stack([(bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det], axis=1)
 
     def second(self, ml):
         """II(B_v, B_v) for B_v = -mu D + lambda C', shape (k,)."""
         mu, lam = ml[:, 0], ml[:, 1]
-        en = np.sum(self.E * self.n, 1)
-        dn = np.sum(self.D1 * self.n, 1)
-        cn = np.sum(self.C2 * self.n, 1)
-        return mu * mu * en - 2 * mu * lam * dn + lam * lam * cn
+        n = self.n
+        return (mu * mu * (self.E * n).sum(1) - 2 * mu * lam * (self.D1 * n).sum(1)
+                + lam * lam * (self.C2 * n).sum(1))
 
     def bv(self, ml):
         return -ml[:, :1] * self.D + ml[:, 1:] * self.C1
@@ -110,105 +150,184 @@ class Boundary:
         self.hole, self.O, self.blend = hole, np.asarray(O, float), blend
         self.need_e = continuity >= 2
         n = hole.n
-        length = np.array([np.linalg.norm(np.diff(s.C(np.linspace(0, 1, 33)), axis=0),
-                                          axis=1).sum() for s in hole.sides])
-        self.breaks = np.r_[0.0, np.cumsum(length[::-1]) / length.sum()]
-        self.size = hole.size()
+        m = 33
+        pts = self._sets()[0](np.repeat(np.arange(n), m), np.tile(np.linspace(0, 1, m), n))[0]
+        length = np.linalg.norm(np.diff(pts.reshape(n, m, 3), axis=1), axis=2).sum(axis=1)
+        self.breaks = np.concatenate([[0.0], np.cumsum(length[::-1]) / length.sum()])
+        self.size = hole_size(hole)
         self.ends = [dict() for _ in range(n)]
-        self.corners = [] if n == 1 else [self._corner(k) for k in range(n)]
+        self.corners = [] if n == 1 else self._corners()
 
     # -- corners ---------------------------------------------------------------
-    def _corner(self, k):
-        """Corner between side k-1 (end) and side k (start); fills self.ends."""
-        sides, size = self.hole.sides, self.size
-        a = _Jet(sides[k - 1], np.array([1.0]), self.need_e)
-        b = _Jet(sides[k], np.array([0.0]), self.need_e)
-        nc = _unit(a.n[0] + b.n[0])
-        t1, t2 = _unit(a.C1[0]), _unit(b.C1[0])
-        bis = -np.cross(nc, t1 + t2)
-        if np.linalg.norm(bis) < 1e-6:
-            bis = t1 - t2
-        bis = _unit(bis - (bis @ nc) * nc)
-        e2 = np.cross(nc, bis)
-        th = np.radians(np.linspace(-85, 85, 341))
-        w = np.cos(th)[:, None] * bis + np.sin(th)[:, None] * e2
-        out_a, out_b = -np.cross(a.n[0], t1), -np.cross(b.n[0], t2)
-        ok = (w @ out_a > 0.05) & (w @ out_b > 0.05)
-        if not ok.any():
-            ok[:] = True
-        kap = []
-        for jet in (a, b):
-            rep = lambda x: np.repeat(x, len(w), axis=0)  # noqa: E731
-            jj = _Jet.__new__(_Jet)
-            for name in ("C", "C1", "C2", "D", "D1", "E", "n"):
-                setattr(jj, name, rep(getattr(jet, name)))
-            ml = jj.coeffs(w)
-            kap.append(jj.second(ml) / np.sum(jj.bv(ml) ** 2, 1))
-        mis = np.abs(kap[0] - kap[1])
-        cost = np.where(ok, mis + 1e-9 / size * np.abs(th), np.inf)
-        i = int(np.argmin(cost))
-        point = 0.5 * (a.C[0] + b.C[0])
-        g = point - self.O
-        V = np.linalg.norm(arc_scale(g[None], nc[None])[0]) * w[i]
-        vals = []
-        for jet, key, idx in ((a, "end", k - 1), (b, "start", k)):
-            ml = jet.coeffs(V[None])
-            bv = jet.bv(ml)[0]
-            bvv = jet.second(ml)[0] * jet.n[0]
-            self.ends[idx % len(sides)][key] = {"ml": ml[0], "bv": bv, "bvv": bvv}
-            vals.append((bv, bvv))
-        W = 0.5 * (vals[0][1] + vals[1][1])
-        for idx, key in ((k - 1, "end"), (k, "start")):
-            e = self.ends[idx % len(sides)][key]
-            e["dv"], e["dvv"] = V - e["bv"], W - e["bvv"]
-        kscale = max(abs(kap[0][i]), abs(kap[1][i]), 1.0 / size)
-        return {"corner": k, "sides": (sides[k - 1].name, sides[k].name),
-                "normal_angle_deg": float(np.degrees(np.arccos(np.clip(
-                    a.n[0] @ b.n[0], -1, 1)))),
-                "curvature_mismatch_rel": float(mis[i] / kscale),
-                "direction_deg": float(np.degrees(th[i])),
-                "blended": bool(mis[i] / kscale > 1e-9 or a.n[0] @ b.n[0] < 1 - 1e-12)}
+    def _corner_jets(self):
+        """Jets at the corners: side k-1 at its end and side k at its start, (n,) each."""
+        n = self.hole.n
+        k = np.arange(n)
+        return self.jets_at((k - 1) % n, np.ones(n)), self.jets_at(k, np.zeros(n))
 
-    # -- along a side --------------------------------------------------------------
-    def side_data(self, k, t):
-        """B_o, B_v, B_vv of side k at side parameters t, each shape (len(t), 3)."""
-        jet = _Jet(self.hole.sides[k], t, self.need_e)
+    @staticmethod
+    def _curvature(jet, w):
+        """Neighbour normal curvature in the directions w (n, K, 3) at the n corner jets."""
+        n, K = w.shape[:2]
+        jj = _Jet.__new__(_Jet)
+        for name in ("C1", "C2", "D", "D1", "E", "n"):
+            setattr(jj, name, np.repeat(getattr(jet, name), K, axis=0))
+        ml = jj.coeffs(w.reshape(-1, 3))
+        return (jj.second(ml) / (jj.bv(ml) ** 2).sum(1)).reshape(n, K)
+
+    def _corners(self):
+        """All corners at once (k: side k-1 ends, side k starts); fills self.ends.
+
+        The common B_v points out of the hole in the direction inside the
+        corner's angle where the two neighbours' normal curvatures agree best
+        (coarse search over (-85, 85) degrees from the bisector, then a fine
+        one around the best).
+        """
+        sides, size, n = self.hole.sides, self.size, self.hole.n
+        a, b = self._corner_jets()
+        nc = _unit(a.n + b.n)
+        t1, t2 = _unit(a.C1), _unit(b.C1)
+        bis = -cross(nc, t1 + t2)
+        small = np.linalg.norm(bis, axis=1) < 1e-6
+        bis[small] = (t1 - t2)[small]
+        bis = _unit(bis - (bis * nc).sum(1)[:, None] * nc)
+        e2 = cross(nc, bis)
+        out_a, out_b = -cross(a.n, t1), -cross(b.n, t2)
+
+        def mismatch(th):                                  # th (n, K)
+            w = np.cos(th)[..., None] * bis[:, None] + np.sin(th)[..., None] * e2[:, None]
+            ok = ((w * out_a[:, None]).sum(2) > 0.05) & ((w * out_b[:, None]).sum(2) > 0.05)
+            ok[~ok.any(axis=1)] = True
+            ka, kb = self._curvature(a, w), self._curvature(b, w)
+            mis = np.abs(ka - kb)
+            return np.where(ok, mis + 1e-9 / size * np.abs(th), np.inf), mis, ka, kb, w
+
+        rows = np.arange(n)
+        th = np.tile(np.radians(np.linspace(-85, 85, 69)), (n, 1))
+        best = th[rows, np.argmin(mismatch(th)[0], axis=1)]
+        th = best[:, None] + np.radians(np.linspace(-2.5, 2.5, 51))[None]
+        cost, mis, ka, kb, w = mismatch(th)
+        i = np.argmin(cost, axis=1)
+        wi, mi = w[rows, i], mis[rows, i]
+        g = 0.5 * (a.C + b.C) - self.O
+        V = np.linalg.norm(arc_scale(g, nc), axis=1)[:, None] * wi          # (n, 3)
+        ml_a, ml_b = a.coeffs(V), b.coeffs(V)
+        bv_a, bv_b = a.bv(ml_a), b.bv(ml_b)
+        bvv_a, bvv_b = a.second(ml_a)[:, None] * a.n, b.second(ml_b)[:, None] * b.n
+        W = 0.5 * (bvv_a + bvv_b)
+        #: corner k: boundary point (side k-1's end), common B_v and B_vv, each (n, 3)
+        self.corner_values = (a.C, V, W)
+        out = []
+        for k in range(n):
+            self.ends[(k - 1) % n]["end"] = {"ml": ml_a[k], "bv": bv_a[k], "bvv": bvv_a[k],
+                                             "dv": V[k] - bv_a[k], "dvv": W[k] - bvv_a[k]}
+            self.ends[k]["start"] = {"ml": ml_b[k], "bv": bv_b[k], "bvv": bvv_b[k],
+                                     "dv": V[k] - bv_b[k], "dvv": W[k] - bvv_b[k]}
+            kscale = max(abs(ka[k, i[k]]), abs(kb[k, i[k]]), 1.0 / size)
+            cos_n = float(a.n[k] @ b.n[k])
+            out.append({"corner": k, "sides": (sides[k - 1].name, sides[k].name),
+                        "normal_angle_deg": float(np.degrees(np.arccos(np.clip(cos_n, -1, 1)))),
+                        "curvature_mismatch_rel": float(mi[k] / kscale),
+                        "direction_deg": float(np.degrees(th[k, i[k]])),
+                        "blended": bool(mi[k] / kscale > 1e-9 or cos_n < 1 - 1e-12)})
+        return out
+
+    # -- along the sides (vectorised over all sides) ------------------------------
+    def _sets(self):
+        """TaylorSets of all sides' C, D, E (built once)."""
+        if getattr(self, "_tsets", None) is None:
+            sides = self.hole.sides
+            missing = [repr(s.name) for s in sides if s.E is None]
+            if self.need_e and missing:
+                raise FillError(f"side(s) {', '.join(missing)} have no second derivative E;"
+                                " G2 needs it: give continuity=1 or extract the jets with E")
+            sets = [TaylorSet([_taylor(getattr(s, name)) for s in sides])
+                    for name in ("C", "D")]
+            has_e = all(s.E is not None for s in sides)     # E is used where known
+            sets.append(TaylorSet([_taylor(s.E) for s in sides]) if has_e else None)
+            self._tsets = sets
+        return self._tsets
+
+    def _end_tables(self):
+        """Per-side corner data, arrays (n, 2) / (n, 3), built once (n > 1)."""
+        if getattr(self, "_ends", None) is None:
+            n = self.hole.n
+            kk = np.repeat(np.arange(n), 2)
+            tt = np.tile([0.0, 1.0], n)
+            jet = self.jets_at(kk, tt)
+            free = jet.coeffs(arc_scale(jet.C - self.O, jet.n)).reshape(n, 2, 2)
+            tab = {"d_ml0": np.array([e["start"]["ml"] for e in self.ends]) - free[:, 0],
+                   "d_ml1": np.array([e["end"]["ml"] for e in self.ends]) - free[:, 1]}
+            for key, end in (("0", "start"), ("1", "end")):
+                tab["dv" + key] = np.array([e[end]["dv"] for e in self.ends])
+                tab["dvv" + key] = np.array([e[end]["dvv"] for e in self.ends])
+            self._ends = tab
+        return self._ends
+
+    def jets_at(self, k, t):
+        """Jets of side k[i] at t[i] (a :class:`_Jet` over mixed sides)."""
+        sc, sd, se = self._sets()
+        jet = _Jet.__new__(_Jet)
+        jet.C, jet.C1, jet.C2 = sc(k, t, 2)
+        jet.D, jet.D1 = sd(k, t, 1)
+        jet.E = se(k, t)[0] if se is not None else np.zeros_like(jet.D)
+        jet.n = _unit(cross(jet.C1, jet.D))
+        return jet
+
+    def data(self, k, t):
+        """B_o, B_v, B_vv of side k[i] at side parameter t[i], each shape (len(t), 3)."""
+        k = np.asarray(k, int)
+        t = np.asarray(t, float)
+        jet = self.jets_at(k, t)
         ml = jet.coeffs(arc_scale(jet.C - self.O, jet.n))
-        ends = self.ends[k]
-        if ends:
-            j0 = _Jet(self.hole.sides[k], np.array([0.0, 1.0]), self.need_e)
-            f = j0.coeffs(arc_scale(j0.C - self.O, j0.n))
-            ml = ml + (1 - t)[:, None] * (ends["start"]["ml"] - f[0]) \
-                + t[:, None] * (ends["end"]["ml"] - f[1])
-        if np.any(ml[:, 0] <= 0):
-            raise FillError(f"side {self.hole.sides[k].name!r}: the cross-boundary"
-                            " derivative would point into the hole (is the loop convex"
-                            " seen from the pole?); give a pole position or split the hole")
+        if self.hole.n > 1:
+            e = self._end_tables()
+            ml = ml + (1 - t)[:, None] * e["d_ml0"][k] + t[:, None] * e["d_ml1"][k]
+        bad = ml[:, 0] <= 0
+        if bad.any():
+            raise FillError(f"side {self.hole.sides[int(k[bad][0])].name!r}: the"
+                            " cross-boundary derivative would point into the hole (is the"
+                            " loop convex seen from the pole?); give a pole position or"
+                            " split the hole")
         bv = jet.bv(ml)
         bvv = jet.second(ml)[:, None] * jet.n
-        if ends:
+        if self.hole.n > 1:
             d = self.blend
-            ps = 1 - smoothstep(t / d)[0]
-            pe = 1 - smoothstep((1 - t) / d)[0]
-            for psi, e in ((ps, ends["start"]), (pe, ends["end"])):
-                bv = bv + psi[:, None] * e["dv"]
-                bvv = bvv + psi[:, None] * e["dvv"]
+            ps = (1 - bump_step(t / d))[:, None]
+            pe = (1 - bump_step((1 - t) / d))[:, None]
+            bv = bv + ps * e["dv0"][k] + pe * e["dv1"][k]
+            bvv = bvv + ps * e["dvv0"][k] + pe * e["dvv1"][k]
         return jet.C, bv, bvv
+
+    def side_data(self, k, t):
+        """B_o, B_v, B_vv of side k at side parameters t, each shape (len(t), 3)."""
+        t = np.asarray(t, float)
+        return self.data(np.full(t.size, k), t)
 
     def side_of(self, u):
         """Side index and side parameter t of every u in [0, 1], shapes (k,)."""
         n = self.hole.n
         u = np.mod(u, 1.0)
-        j = np.clip(np.searchsorted(self.breaks, u, side="right") - 1, 0, n - 1)
+        j = np.minimum(np.maximum(np.searchsorted(self.breaks, u, side="right") - 1, 0), n - 1)
         s = (u - self.breaks[j]) / np.diff(self.breaks)[j]
         t = 1 - s if n == 1 else 1 - smoothstep(s)[0]
         return n - 1 - j, t
 
-    def __call__(self, u):
-        """B_o, B_v, B_vv at u, each shape (len(u), 3)."""
+    def at_corners(self):
+        """B_o, B_v, B_vv at the corners u = breaks[:-1], shape (3, n, 3) (n > 1).
+
+        u = breaks[j] starts side n - 1 - j at its end t = 1: corner (n - j) mod n.
+        """
+        n = self.hole.n
+        k = (n - np.arange(n)) % n
+        return np.array([c[k] for c in self.corner_values])
+
+    def points(self, u):
+        """B_o at u (the boundary points only), shape (len(u), 3)."""
         k, t = self.side_of(np.asarray(u, float))
-        out = np.zeros((3, len(t), 3))
-        for side in np.unique(k):
-            sel = k == side
-            out[:, sel] = np.array(self.side_data(side, t[sel]))
-        return out
+        return self._sets()[0](k, t)[0]
+
+    def __call__(self, u):
+        """B_o, B_v, B_vv at u, shape (3, len(u), 3)."""
+        k, t = self.side_of(np.asarray(u, float))
+        return np.array(self.data(k, t))

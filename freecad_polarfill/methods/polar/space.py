@@ -8,8 +8,12 @@ smaller space in the larger one reproduces it to rounding: that is the exact
 change of basis used here in place of degree elevation + knot refinement
 (NURBS Book A5.4 / A5.9 give the same coefficients).
 """
+import functools
+
 import numpy as np
 from scipy import sparse
+from scipy.interpolate import BSpline
+from scipy.linalg import solveh_banded
 from scipy.sparse import linalg as splinalg
 
 from ...errors import FillError
@@ -63,6 +67,11 @@ def collocation(knots, degree, t, nder=0):
     """
     p, m = degree, n_ctrl(knots, degree)
     t = np.asarray(t, float)
+    if nder == 0 and t.size and t.min() >= knots[p] and t.max() < knots[-p - 1]:
+        # scipy's compiled de Boor (same basis); fold the p wrapped columns
+        A = BSpline.design_matrix(t, knots, p)
+        A.indices %= m
+        return [sparse.csr_matrix((A.data, A.indices, A.indptr), shape=(t.size, m))]
     span = basis.find_span(knots, p, t, m + p)
     ders = basis.basis_derivatives(knots, p, span, t, nder)       # (k, nder+1, p+1)
     cols = (span[:, None] - p + np.arange(p + 1)) % m
@@ -71,12 +80,34 @@ def collocation(knots, degree, t, nder=0):
                               shape=(t.size, m)) for d in range(nder + 1)]
 
 
+@functools.lru_cache(maxsize=None)
+def _gauss(k):
+    """Gauss-Legendre nodes on [0, 1], shape (k,)."""
+    return (np.polynomial.legendre.leggauss(k)[0] + 1) / 2
+
+
+def values(knots, degree, poles, t, nu=0):
+    """Derivative ``nu`` at t of the periodic spline with poles (m, d): compiled de Boor.
+
+    Returns ndarray (len(t), d).
+    """
+    m = n_ctrl(knots, degree)
+    c = np.asarray(poles, float)[np.arange(m + degree) % m]
+    return BSpline(knots, c, degree, extrapolate=False)(np.asarray(t, float), nu)
+
+
+def lsq_dense(knots, degree, t, vals):
+    """Least-squares fit in a small periodic space (dense, for a few dozen poles)."""
+    A = collocation(knots, degree, t)[0].toarray()
+    return np.linalg.lstsq(A, np.asarray(vals, float).reshape(len(t), -1), rcond=None)[0]
+
+
 def sample_params(knots, degree, per_span=None):
     """Parameters for fits: ``per_span`` Gauss-like points in every non-empty span."""
     per_span = per_span or degree + 2
     a, b = knots[degree], knots[-degree - 1]
     brk = np.unique(knots[(knots >= a) & (knots <= b)])
-    g = (np.polynomial.legendre.leggauss(per_span)[0] + 1) / 2
+    g = _gauss(per_span)
     return (brk[:-1, None] + np.diff(brk)[:, None] * g[None, :]).ravel()
 
 
@@ -114,6 +145,111 @@ def fit(knots, degree, t, values, constraints=()):
     return x[:n_ctrl(knots, degree)]
 
 
+def fit_fixed(knots, degree, t, values, fixed=None, fixed_values=None, A=None):
+    """Least-squares fit in a periodic space with some poles given.
+
+    Minimises ``|A x - values|`` over the free poles (``A`` the collocation
+    matrix at ``t``), the poles ``fixed`` being ``fixed_values``: with the
+    corners of a polar cap fixed, the free poles of the sides decouple and
+    the normal matrix is banded (sparse LU, no KKT system).
+
+    Parameters
+    ----------
+    knots, degree : the space
+    t : ndarray, shape (k,)
+    values : ndarray, shape (k, d)
+    fixed : ndarray of int, shape (f,), optional
+    fixed_values : ndarray, shape (f, d)
+    A : sparse (k, m), optional : the collocation matrix, if known
+
+    Returns
+    -------
+    ndarray, shape (m, d) : poles
+    """
+    values = np.asarray(values, float).reshape(len(t), -1)
+    A = collocation(knots, degree, t)[0] if A is None else A
+    m = A.shape[1]
+    x = np.zeros((m, values.shape[1]))
+    if fixed is None or not len(fixed):
+        return _solve_lsq(A, values)
+    free = np.setdiff1d(np.arange(m), fixed)
+    x[fixed] = fixed_values
+    A = A.tocsc()
+    rhs = values - A[:, fixed] @ x[fixed]
+    x[free] = _solve_lsq(A[:, free], rhs)
+    return x
+
+
+def _cyclic_free_order(m, fixed):
+    """Free pole indices in cyclic order starting right after a fixed pole, (m - f,)."""
+    isfree = np.ones(m, bool)
+    isfree[fixed] = False
+    after = np.flatnonzero(~isfree & np.roll(isfree, -1))        # fixed, next one free
+    start = (after[0] + 1) % m if after.size else 0
+    order = (start + np.arange(m)) % m
+    return order[isfree[order]]
+
+
+def banded_fit_fixed(knots, degree, t, values, fixed, fixed_values):
+    """:func:`fit_fixed` by a banded solve, for fixed poles that cut the period.
+
+    With the poles of every corner of a polar cap fixed, no basis function
+    row couples free poles on both sides of a corner, so the free poles in
+    cyclic order from a corner give a banded SPD normal matrix (bandwidth
+    ``degree``): assembled from the compiled collocation rows by ``bincount``
+    and solved by ``scipy.linalg.solveh_banded`` -- O(m) work, no sparse
+    matrices.
+
+    Returns
+    -------
+    poles (m, d), fitted values at t (k, d) ; or None when the structure is
+    not banded (then use :func:`fit_fixed`).
+    """
+    p, m = degree, n_ctrl(knots, degree)
+    values = np.asarray(values, float).reshape(len(t), -1)
+    d = values.shape[1]
+    D = BSpline.design_matrix(np.asarray(t, float), knots, p)
+    B = D.data.reshape(-1, p + 1)
+    cols = (D.indices.reshape(-1, p + 1)) % m                       # (k, p + 1)
+    x = np.zeros((m, d))
+    x[fixed] = fixed_values
+    free = _cyclic_free_order(m, fixed)
+    nf = free.size
+    pos = np.full(m, -1)
+    pos[free] = np.arange(nf)
+    P = pos[cols]
+    r = values - np.matmul(B[:, None, :], x[cols])[:, 0]
+    iu, ju = np.triu_indices(p + 1)                                 # local pairs i <= j
+    pi, pj = P[:, iu], P[:, ju]
+    pair = (pi >= 0) & (pj >= 0)
+    band = (pj - pi)[pair]
+    if band.size and (band.max() > p or band.min() < 0):
+        return None
+    ab = np.bincount((p - band) * nf + pj[pair], weights=(B[:, iu] * B[:, ju])[pair],
+                     minlength=(p + 1) * nf).reshape(p + 1, nf)
+    ok = P >= 0
+    Pk = P[ok]
+    wk = (B[..., None] * r[:, None, :])[ok]                          # (q, d)
+    g = np.bincount((Pk[:, None] * d + np.arange(d)).ravel(), weights=wk.ravel(),
+                    minlength=nf * d).reshape(nf, d)
+    x[free] = solveh_banded(ab, g)
+    return x, np.matmul(B[:, None, :], x[cols])[:, 0]
+
+
+def corner_poles(knots, degree, u, M=None):
+    """Indices of the poles whose basis functions are non-zero at the parameters u.
+
+    At a knot of multiplicity ``degree - 2`` these are 3 poles, and value, first
+    and second derivative there (both sides) depend on them only: "value V,
+    derivatives 0" is "these poles = V".  Shape (len(u), q).  ``M``: the dense
+    collocation matrix at u, if known.
+    """
+    if M is None:
+        M = collocation(knots, degree, np.asarray(u, float))[0].toarray()
+    q = int((np.abs(M) > 1e-13).sum(axis=1).max())
+    return np.argsort(-np.abs(M), axis=1, kind="stable")[:, :q]
+
+
 def represent(curve, knots, degree):
     """Poles of ``curve`` (homogeneous, treated as non-rational) in a containing space.
 
@@ -125,13 +261,28 @@ def represent(curve, knots, degree):
     ndarray, shape (m, d + 1)
     """
     t = sample_params(knots, degree)
-    vals = curve.homogeneous_derivatives(t, 0)[:, 0]
-    cpw = fit(knots, degree, t, vals)
-    err = np.abs(collocation(knots, degree, t)[0] @ cpw - vals).max()
+    return represent_samples(knots, degree, t, curve.homogeneous_derivatives(t, 0)[:, 0])
+
+
+def represent_samples(knots, degree, t, vals):
+    """Poles of a function of the space from its values ``vals`` (k, d) at ``t`` (k,).
+
+    Exact to rounding when the function lies in the space (checked: raises
+    :class:`FillError` otherwise); ``t`` must be unisolvent
+    (:func:`sample_params` with >= degree + 1 points per span).
+    """
+    A = collocation(knots, degree, t)[0]
+    cpw = _solve_lsq(A, vals)
+    err = np.abs(A @ cpw - vals).max()
     if err > 1e-9 * max(1.0, np.abs(vals).max()):
         raise FillError(f"internal: curve does not lie in the target spline space"
                         f" (error {err:.1e})")
     return cpw
+
+
+def _solve_lsq(A, vals):
+    """Least squares by the sparse normal equations."""
+    return splinalg.splu((A.T @ A).tocsc()).solve(np.asarray(A.T @ vals))
 
 
 def curve(knots, degree, points):
