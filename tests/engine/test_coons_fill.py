@@ -85,7 +85,7 @@ def _fill(case, eps, method="coons"):
             "twelve": lambda: sphere_hole(12),
             "cubic": lambda: sphere_hole(4, elevate=1, refine=[0.3, 0.6]),
             "lens": lens_hole, "circle": circle_hole}[case]()
-    return hole, get(method)(hole, angular_tolerance=eps)
+    return hole, get(method)(hole, angular_tolerance=eps, measure=True)
 
 
 def _plane_residual(hole, pts):

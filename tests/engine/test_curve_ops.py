@@ -416,3 +416,23 @@ def test_make_compatible_bad_input():
         make_compatible([])
     with pytest.raises(KernelError, match="not a Curve"):
         make_compatible([c, np.zeros((3, 3))])
+
+
+@pytest.mark.parametrize("shift", (1e-16, 3e-13, 2e-12, 1e-11))
+def test_make_compatible_knots_differing_in_last_bits(shift):
+    """Knots of different curves within KNOT_TOL merge into one; farther ones stay apart."""
+    rng = _seed(3, 3, 15)
+    m = 0.4
+    a = Curve(3, [A] * 4 + [m] * 3 + [B] * 4, rng.normal(size=(7, 3)))
+    b = Curve(3, [A] * 4 + [m + shift] * 3 + [B] * 4, rng.normal(size=(7, 3)))
+    c = Curve(3, [A] * 4 + [m + min(shift, 1e-12) / 2, m + shift] + [B] * 4, rng.normal(size=(6, 3)),
+              rng.uniform(0.5, 2.0, 6))
+    out = make_compatible([a, b, c])
+    for o in out[1:]:
+        np.testing.assert_array_equal(o.knots, out[0].knots)
+    br, mu = breaks_and_mults(out[0].knots[4:-4], 0.0)
+    tol = 1e-12 * (B - A)                  # KNOT_TOL relative to the domain
+    assert list(mu) == ([3] if shift < tol else [3, 3])
+    t = np.linspace(A, B, 23)
+    for o, q in zip(out, (a, b, c)):      # moving a C0 knot by ~shift moves the curve by ~shift
+        assert np.abs(o(t) - q(t)).max() <= 1e-11

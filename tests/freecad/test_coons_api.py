@@ -69,3 +69,21 @@ def test_bad_option_is_a_polarfill_error():
     (hole,) = api.find_holes(_shell("box"))
     with pytest.raises(PolarFillError, match="angular_tolerance"):
         api.fill_hole(hole, method="coons", angular_tolerance=-1.0)
+
+
+def test_random_sheet_corner_with_a_fast_turning_jet():
+    """Regression: a 4-gon in random_bspline_surface(1) whose fitted cross derivative turns
+    fast at one corner (end derivative ~60x the other field's); the plain twist mean
+    folded the patch there (API g0 4.6e-4, g1 4.9 deg)."""
+    import _hole_shapes as hs
+    from FreeCAD import Vector as V
+    prism = hs.polygon_prism(4, 1.2, -10.0, 20.0, phase=1.017)
+    prism.translate(V(3.249, 3.205, 0))
+    shell = Part.Shell(hs.random_bspline_surface(1).toShape().cut(prism).Faces)
+    hole = min(api.find_holes(shell),
+               key=lambda h: Part.Compound([e for e, _ in h]).BoundBox.DiagonalLength)
+    r = api.fill_hole(hole, method="coons", angular_tolerance=0.1, samples=31)
+    rep = r.report
+    assert rep["g0_max"] <= 1e-5 * rep["size"]
+    assert rep["g1_max_deg"] <= 0.1 and rep["g1_inner_max_deg"] <= 0.1
+    assert rep["min_weight"] > 0 and all(f.isValid() for f in r.faces)

@@ -156,8 +156,6 @@ def test_bad_call_raises_polarfill_error_naming_it(case):
     assert_polarfill_error(lambda: call(fillet_shell(), fillet_hole()), words)
 
 
-@pytest.mark.xfail(strict=False, reason="methods.coons.fill takes **options and ignores unknown"
-                   " names, so api._method_options cannot reject them")
 def test_unknown_option_for_coons_is_rejected():
     assert_polarfill_error(lambda: api.fill_hole(fillet_hole(), method="coons", bogus=1,
                                                  samples=SAMPLES), ["bogus"])

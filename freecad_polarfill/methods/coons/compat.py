@@ -16,7 +16,7 @@ the patch corner is a singular point, the tangent planes are kept for t > 0.
 neighbours' tangent planes disagree at a corner (reported, unavoidable).
 
 Twist compatibility.  At each patch corner the two cross derivatives' end
-derivatives are averaged (step 1); each cross derivative ``X`` of degree p on
+derivatives are averaged (step 1; weighted, see :func:`average_twist`); each cross derivative ``X`` of degree p on
 ``U`` gets ``V_1 = V_0 + (u_{p+1} - u_0) / p T`` (and mirrored at t = 1), so
 ``X'(0) = T`` (eq. 13).  The 3D angle between the tangent planes built with
 the new and the exact field is measured along the changed spans; while it
@@ -26,15 +26,19 @@ Yang's ``Delta u_s``, Box I, whose printed form is garbled), then ``V_1`` is
 set again.
 """
 import numpy as np
+from scipy.interpolate import BSpline
 
 from ...errors import FillError
+from ...nurbs import Curve
 from .splines import (angle_deg, at, bezier, c0_knots, combine, corner_term, hodograph,
-                      plane_normals)
+                      to3)
 
 #: Knot insertions allowed per curve end before giving up.
 MAX_TWIST_KNOTS = 40
 #: |mu_0| below this (relative) means a flat (180 degree) corner.
 FLAT_RTOL = 1e-5
+#: Squared twist size under which a twist counts as zero (weights of the average).
+TINY = 1e-300
 #: Samples per changed interval for the angular deviation.
 TWIST_SAMPLES = 49
 
@@ -88,31 +92,73 @@ def boundary_cross(half, start, end, name="corner"):
 
 
 def average_twist(x, y):
-    """Averaged homogeneous twist of two end derivatives (§7.2 step 1)."""
-    return 0.5 * (np.asarray(x) + np.asarray(y))
+    """Averaged homogeneous twist of two end derivatives (§7.2 step 1), shape (4,).
+
+    Weighted by ``1 / |x|^2`` and ``1 / |y|^2``: Yang's plain mean when the
+    two have equal size.  A field whose own end derivative is large varies fast
+    there anyway, so pinning it to another twist over a short span changes it
+    little; the smooth field is kept nearly as it is.  (With the plain mean a
+    fitted jet whose cross derivative turns fast at a corner, |x| ~ 60 |y| on a
+    random B-spline sheet, forced that fast turn onto the other field and
+    folded the patch next to the corner.)
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    wx, wy = 1.0 / max(float(x @ x), TINY), 1.0 / max(float(y @ y), TINY)
+    return (wx * x + wy * y) / (wx + wy)
 
 
-def _deviation(edge, ref, cur, t):
-    return float(angle_deg(plane_normals(edge, ref, t), plane_normals(edge, cur, t)).max())
+def _cross(a, b):
+    """Row-wise cross products of (m, 3) arrays (cheaper than np.cross for small m)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+class _Planes:
+    """Unit 3D normals ``C' x X`` along one edge for varying cross fields X."""
+
+    def __init__(self, edge, ref):
+        self.edge = BSpline(edge.knots, edge.points, edge.degree)
+        self.ref = BSpline(ref.knots, ref.points, ref.degree)
+
+    def _unit(self, e0, e1, x):
+        n = _cross(to3(e0, e1), to3(e0, x))
+        return n / np.sqrt(np.sum(n * n, axis=1))[:, None]
+
+    def deviation(self, p, U, P, t):
+        """Largest angle (degrees) between the planes of the field ``(p, U, P)`` and ``ref``."""
+        e0, e1 = self.edge(t), self.edge(t, nu=1)
+        a = self._unit(e0, e1, self.ref(t))
+        b = self._unit(e0, e1, BSpline(U, P, p)(t))
+        return float(np.degrees(np.arctan2(np.sqrt(np.sum(_cross(a, b) ** 2, axis=1)),
+                                           np.sum(a * b, axis=1))).max())
+
+
+def _insert(p, U, P, u):
+    """One knot ``u`` inserted into an open B-spline (Boehm; NURBS Book A5.1, r = 1)."""
+    k = int(np.searchsorted(U, u, side="right")) - 1
+    i = np.arange(k - p + 1, k + 1)
+    a = ((u - U[i]) / (U[i + p] - U[i]))[:, None]
+    Q = np.concatenate([P[:k - p + 1], a * P[i] + (1.0 - a) * P[i - 1], P[k:]])
+    return np.insert(U, k + 1, u), Q
 
 
 def _impose_start(edge, ref, X, T, budget):
     inserted = []
-    p = X.degree
+    p, U, P = X.degree, X.knots, X.points
+    planes = _Planes(edge, ref)
     for _ in range(MAX_TWIST_KNOTS + 1):
-        U = X.knots
         delta = U[p + 1] - U[0]
-        P = X.points.copy()
-        P[1] = P[0] + delta / p * T
-        new = X.with_cpw(np.concatenate([P, np.ones((P.shape[0], 1))], axis=1))
+        Q = P.copy()
+        Q[1] = Q[0] + delta / p * T
         t = np.linspace(0.0, U[p + 2], TWIST_SAMPLES)[1:]
-        angle = _deviation(edge, ref, new, t)
+        angle = planes.deviation(p, U, Q, t)
         if angle <= budget:
-            return new, inserted, angle
+            return Curve(p, U, Q), inserted, angle
         if len(inserted) == MAX_TWIST_KNOTS:
             break
         d = delta * min(0.5, 0.9 * budget / angle)
-        X = X.insert_knot(U[0] + d)
+        U, P = _insert(p, U, P, U[0] + d)
         inserted.append(d)
     raise FillError(f"twist compatibility: {MAX_TWIST_KNOTS} knots did not bring the"
                     f" angular deviation under {budget:.3g} deg; raise angular_tolerance")

@@ -133,7 +133,7 @@ def _min_span(surfs):
     return float(min(spans))
 
 
-def _run(hole, angular_tolerance, rational, method, centre_mode="plane"):
+def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure=False):
     if centre_mode not in CENTRE_MODES:
         raise FillError(f"centre={centre_mode!r}: use one of {', '.join(CENTRE_MODES)}")
     if not angular_tolerance > 0.0:
@@ -154,13 +154,9 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane"):
         surfs.append(S)
         info.append(inf)
     seconds = time.perf_counter() - t0
-    ref_sides = sides if rational else prepare(hole, rational=True)
-    ref = _Reference([p for s in ref_sides for p in s.pieces])
-    g0, g1, gi = _metrics(surfs, ref, flat)
     report = {
-        "method": method, "sides": len(sides), "side_names": [s.name for s in sides], "angular_tolerance": angular_tolerance,
-        "engine_g0_max": g0, "engine_g1_max_deg": max(g1, gi),
-        "engine_g1_boundary_max_deg": g1, "g1_inner_max_deg": gi,
+        "method": method, "sides": len(sides), "side_names": [s.name for s in sides],
+        "angular_tolerance": angular_tolerance,
         "min_weight": float(min(S.cpw[..., -1].min() for S in surfs)),
         "degrees": [(S.degree_u, S.degree_v) for S in surfs],
         "control_points": [tuple(S.cpw.shape[:2]) for S in surfs],
@@ -176,10 +172,16 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane"):
         "mobius_alphas": [s.alpha for s in sides],
         "seconds": seconds,
     }
+    if measure:
+        ref_sides = sides if rational else prepare(hole, rational=True)
+        ref = _Reference([p for s in ref_sides for p in s.pieces])
+        g0, g1, gi = _metrics(surfs, ref, flat)
+        report.update(engine_g0_max=g0, engine_g1_max_deg=max(g1, gi),
+                      engine_g1_boundary_max_deg=g1, g1_inner_max_deg=gi)
     return surfs, report
 
 
-def fill(hole, angular_tolerance=0.1, centre="plane", **options):
+def fill(hole, angular_tolerance=0.1, centre="plane", measure=False):
     """Fill a hole with epsilon-G1 rational Coons patches (Yang 2006).
 
     Parameters
@@ -194,27 +196,29 @@ def fill(hole, angular_tolerance=0.1, centre="plane", **options):
         "plane" is Yang §4 (the centre projected onto the least-squares plane
         of the side midpoints); "raised" keeps the unprojected mean point,
         closer to a convex surface the hole was cut from.
-    **options
-        Ignored (accepted for a uniform method interface).
+    measure : bool
+        Also measure the patches against the given sides (the ``engine_*``
+        entries below; the API measures on the Part faces instead).
 
     Returns
     -------
     surfaces : list of Surface
         One rational patch per corner, every weight > 0.
     report : dict
-        ``engine_g0_max`` (parametric distance of the patch edges from the
-        given sides), ``engine_g1_boundary_max_deg``, ``g1_inner_max_deg`` (the
-        inner-edge angle), ``engine_g1_max_deg``, ``min_weight``, ``degrees``,
-        ``control_points``, ``knots_inserted`` (per patch) and total,
-        ``smallest_knot_span``, ``seconds`` and diagnostics.
+        ``min_weight``, ``degrees``, ``control_points``, ``knots_inserted``
+        (per patch) and total, ``smallest_knot_span``, ``seconds`` and
+        diagnostics; with ``measure``: ``engine_g0_max`` (distance of the
+        patch edges from the given sides), ``engine_g1_boundary_max_deg``,
+        ``g1_inner_max_deg`` (the inner-edge angle), ``engine_g1_max_deg``.
     """
-    return _run(hole, float(angular_tolerance), True, "coons", centre)
+    return _run(hole, float(angular_tolerance), True, "coons", centre, measure)
 
 
-def fill_piegl(hole, angular_tolerance=0.1, centre="plane", **options):
+def fill_piegl(hole, angular_tolerance=0.1, centre="plane", measure=False):
     """Piegl & Tiller's non-rational fill: ``fill`` on the hole with all weights 1.
 
-    The report's ``engine_g0_max`` and ``engine_g1_*`` are measured against the *given*
-    (rational) hole, so they show the gap of Yang Fig. 13.
+    With ``measure`` the report's ``engine_g0_max`` and ``engine_g1_*`` are
+    measured against the *given* (rational) hole, so they show the gap of
+    Yang Fig. 13.
     """
-    return _run(hole, float(angular_tolerance), False, "piegl", centre)
+    return _run(hole, float(angular_tolerance), False, "piegl", centre, measure)

@@ -10,7 +10,8 @@ compatible).  Then
 * ``S_v`` (CUBIC_BLEND in u): Bézier columns ``E0, E0 + F0/3, E1 - F1/3, E1``;
 * ``S_t``: bicubic Bézier of the corner points, derivatives and twists
   (Hermite to Bézier);
-* all three made compatible (degree elevation, knot refinement), then
+* all three brought into the patch's space (the two directions' merged
+  spaces, :func:`space.compatible`) by exact changes of space, then
   Lin's rule: boundary rows/columns and their neighbours take
   ``P^w = P_u^w + P_v^w - P_t^w`` (this reproduces every edge and cross
   derivative exactly), every other pole takes the point
@@ -22,15 +23,10 @@ import numpy as np
 from ...errors import FillError
 from ...nurbs import Surface
 from ...nurbs.tolerances import MIN_WEIGHT
-from .splines import at, bezier, compatible
+from . import space
+from .splines import at
 
 BEZ3 = np.r_[np.zeros(4), np.ones(4)]
-#: Knots closer than this are the same when merging spaces.
-KNOT_MATCH_TOL = 1e-10
-
-
-def _surf(pu, pv, ku, kv, net):
-    return Surface(pu, pv, ku, kv, net)
 
 
 def _hermite_net(corner):
@@ -48,27 +44,8 @@ def _hermite_net(corner):
 
 
 def _space(curves):
-    """Common (degree, knots) of a direction, at least cubic."""
-    cs = compatible(list(curves) + [bezier(np.zeros((4, 1)))])
-    return cs[0].degree, cs[0].knots, cs[:-1]
-
-
-def _respace(s, direction, p, knots):
-    """Surface elevated and refined in one direction into the space (p, knots)."""
-    cur = s.degree_u if direction == "u" else s.degree_v
-    if p > cur:
-        s = s.elevate_degree(p - cur, direction)
-    have = list(s.knots_u if direction == "u" else s.knots_v)
-    missing = []
-    for t in knots:
-        j = next((i for i, h in enumerate(have) if abs(h - t) <= KNOT_MATCH_TOL), None)
-        if j is None:
-            missing.append(t)
-        else:
-            have.pop(j)
-    if missing:
-        s = s.refine(np.array(missing), direction)
-    return s
+    """Common space of a direction (at least cubic) and the curves in it."""
+    return space.compatible(list(curves), degree=3)
 
 
 def coons_patch(C0, D0, C1, D1, E0, F0, E1, F1, twists):
@@ -90,23 +67,22 @@ def coons_patch(C0, D0, C1, D1, E0, F0, E1, F1, twists):
     dict
         ``lin_points``: poles set by Lin's product rule.
     """
-    pu, ku, (c0, d0, c1, d1) = _space([C0, D0, C1, D1])
-    pv, kv, (e0, f0, e1, f1) = _space([E0, F0, E1, F1])
-    su = _surf(pu, 3, ku, BEZ3, np.stack(
-        [c0.points, c0.points + d0.points / 3, c1.points - d1.points / 3, c1.points], 1))
-    sv = _surf(3, pv, BEZ3, kv, np.stack(
-        [e0.points, e0.points + f0.points / 3, e1.points - f1.points / 3, e1.points], 0))
+    spu, (c0, d0, c1, d1) = _space([C0, D0, C1, D1])
+    spv, (e0, f0, e1, f1) = _space([E0, F0, E1, F1])
+    pu, ku, pv, kv = spu.degree, spu.knots, spv.degree, spv.knots
+    ru, rv = spu.matrix_from(3, BEZ3), spv.matrix_from(3, BEZ3)       # (nu, 4), (nv, 4)
+    su = np.stack([c0.points, c0.points + d0.points / 3, c1.points - d1.points / 3,
+                   c1.points], 1)                                        # (nu, 4, 4)
+    sv = np.stack([e0.points, e0.points + f0.points / 3, e1.points - f1.points / 3,
+                   e1.points], 0)                                        # (4, nv, 4)
     corner = {}
     for (i, j) in twists:
         cu, ev = (C0 if j == 0 else C1), (E0 if i == 0 else E1)
         du, dv = at(cu, float(i), 1), at(ev, float(j), 1)
         corner[(i, j)] = (du[0], du[1], dv[1], twists[(i, j)])
-    st = _surf(3, 3, BEZ3, BEZ3, _hermite_net(corner))
-    nets = []
-    for s in (su, sv, st):
-        s = _respace(_respace(s, "u", pu, ku), "v", pv, kv)
-        nets.append(s.points)
-    Pu, Pv, Pt = nets
+    Pu = np.einsum("jb,ibd->ijd", rv, su)
+    Pv = np.einsum("ia,ajd->ijd", ru, sv)
+    Pt = np.einsum("ia,abd,jb->ijd", ru, _hermite_net(corner), rv)
     cpw = Pu + Pv - Pt
     nu, nv = cpw.shape[:2]
     inner = np.zeros((nu, nv), bool)

@@ -5,14 +5,18 @@ derivatives ``D^w``, inner curves and their cross derivatives) is held here as a
 *non-rational* :class:`~freecad_polarfill.nurbs.Curve` of dimension 4 whose
 points are the homogeneous coordinates ``(w x, w)``.  The kernel's linear
 operations (knot insertion, splitting, reversal, degree elevation,
-:func:`~freecad_polarfill.nurbs.make_compatible`,
-:func:`~freecad_polarfill.nurbs.product.product`) then act on them exactly,
+:func:`~freecad_polarfill.nurbs.product.product`, and the collocation
+changes of space of :mod:`.space`) then act on them exactly,
 also on vectors whose fourth coordinate is zero or negative.
 """
-import numpy as np
+import weakref
 
-from ...nurbs import Curve, make_compatible
+import numpy as np
+from scipy.interpolate import BSpline
+
+from ...nurbs import Curve
 from ...nurbs.product import product
+from . import space as _space
 
 
 def h4(curve):
@@ -103,38 +107,13 @@ def bezier(points):
     return Curve(k, np.r_[np.zeros(k + 1), np.ones(k + 1)], pts)
 
 
-#: Knots of different curves closer than this are snapped to one value.
-KNOT_SNAP_TOL = 1e-10
-
-
-def snap_knots(curves):
-    """The curves with knot values closer than KNOT_SNAP_TOL made identical.
-
-    Round-off of Möbius maps and splits gives knots that differ in the last
-    bits; merging spaces must see them as one knot.  Moving a knot by
-    ~1e-16 changes a curve by the same order.
-    """
-    canon = []
-    out = []
-    for c in curves:
-        k = c.knots.copy()
-        for i, t in enumerate(k):
-            j = next((v for v in canon if abs(v - t) <= KNOT_SNAP_TOL), None)
-            if j is None:
-                canon.append(t)
-            else:
-                k[i] = j
-        out.append(Curve.from_homogeneous(c.degree, k, c.cpw, c.rational, c.periodic))
-    return out
-
-
 def compatible(curves):
-    """:func:`make_compatible` after :func:`snap_knots`."""
-    return make_compatible(snap_knots(curves))
+    """The curves in their smallest common space (:func:`space.compatible`)."""
+    return _space.compatible(curves)[1]
 
 
 def combine(terms):
-    """Exact sum of ``coef_i(t) * curve_i(t)``.
+    """Exact sum of ``coef_i(t) * curve_i(t)`` (:func:`space.combine`).
 
     Parameters
     ----------
@@ -144,23 +123,33 @@ def combine(terms):
     Returns
     -------
     Curve
-        The sum, in the smallest common space of the products (symbolic
-        product, then :func:`make_compatible`).
     """
-    parts = []
-    for coef, c in terms:
-        if coef is None:
-            parts.append(c)
-        elif abs(coef[0]) + abs(coef[1]) > 0.0:
-            parts.append(product(linear(*coef), c))
-    parts = compatible(parts)
-    pts = sum(c.points for c in parts)
-    return Curve(parts[0].degree, parts[0].knots, pts)
+    return _space.combine(terms)
+
+
+_SPLINES = weakref.WeakKeyDictionary()
+
+
+def _spline(curve):
+    """scipy's compiled de Boor (``BSpline``) of a non-rational curve, built once per curve."""
+    s = _SPLINES.get(curve)
+    if s is None:
+        s = _SPLINES[curve] = BSpline(curve.knots, curve.cpw[:, :-1], curve.degree)
+    return s
 
 
 def at(curve, t, n=0):
-    """Values and derivatives of a 4D curve at scalar ``t``: shape (n + 1, 4)."""
-    return curve.evaluate(np.array([float(t)]), n)[0]
+    """Values and derivatives of a 4D non-rational curve at scalar ``t``: shape (n + 1, 4).
+
+    Orders above the degree are zero (scipy must not be asked for them).
+    """
+    if curve.rational:
+        return curve.evaluate(np.array([float(t)]), n)[0]
+    s, t = _spline(curve), float(t)
+    out = np.zeros((n + 1, curve.dim))
+    for k in range(min(n, curve.degree) + 1):
+        out[k] = s(t, nu=k)
+    return out
 
 
 def to3(point4, vec4):

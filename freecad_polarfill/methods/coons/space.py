@@ -1,0 +1,159 @@
+"""Spline spaces of the Coons construction, and exact changes of space by collocation.
+
+Every linear step of Yang 2006 §6-§8 (sums of products of a linear factor and
+a 4D spline, making boundary data compatible, raising the bicubic blends to the
+patch's space) produces a spline that lies *exactly* in a known space
+``S(p, U)``: degree ``p``, clamped knots ``U``.  Its poles are then the
+solution of the collocation system at the Greville abscissae of ``S(p, U)``
+(Schoenberg-Whitney holds there for interior multiplicities <= p, de Boor,
+*A Practical Guide to Splines*, XIII), which reproduces the spline up to
+round-off.  This replaces chains of degree elevations (NURBS Book A5.9),
+knot refinements (A5.4) and symbolic products (Piegl & Tiller 1997) by one
+solve per space, shared by all curves of that space.
+
+Knots of different curves closer than ``KNOT_TOL`` relative to the domain are
+one knot (round-off of Möbius maps and splits).
+"""
+import numpy as np
+from scipy.interpolate import BSpline
+from scipy.linalg import lu_factor, lu_solve
+from scipy.sparse.linalg import splu
+
+from ...nurbs import Curve
+from ...nurbs.knots import breaks_and_mults
+from ...nurbs.tolerances import KNOT_TOL
+
+#: Above this many poles the collocation system is solved as a sparse (banded) one.
+DENSE_MAX = 160
+
+
+class Space:
+    """A clamped spline space ``S(p, U)`` with its factored Greville collocation matrix.
+
+    Parameters
+    ----------
+    degree : int
+    knots : ndarray, shape (n + p + 1,)
+        Clamped.
+    """
+
+    def __init__(self, degree, knots):
+        self.degree, self.knots = int(degree), np.asarray(knots, dtype=float)
+        p, U = self.degree, self.knots
+        self.n = U.size - p - 1
+        idx = np.arange(self.n)[:, None] + np.arange(1, p + 1)[None, :]
+        g = U[idx].mean(axis=1) if p > 0 else U[:-1]
+        self.greville = np.clip(g, U[p], U[-p - 1])
+        B = BSpline.design_matrix(self.greville, U, p)
+        if self.n > DENSE_MAX:
+            self._lu, self._dense = splu(B.tocsc()), False
+        else:
+            self._lu, self._dense = lu_factor(B.toarray()), True
+
+    def solve(self, values):
+        """Poles, shape (n, d), of the spline of this space with ``values`` at the Greville points."""
+        return lu_solve(self._lu, values) if self._dense else self._lu.solve(values)
+
+    def curve(self, values):
+        """The 4D non-rational :class:`Curve` interpolating ``values`` (n, d)."""
+        return Curve(self.degree, self.knots, self.solve(values))
+
+    def matrix_from(self, degree, knots):
+        """``R`` (n, m) with poles_here = R @ poles_there for a subspace ``S(degree, knots)``."""
+        B = BSpline.design_matrix(self.greville, np.asarray(knots, float), degree)
+        return self.solve(B.toarray())
+
+
+def _interior(curve, tol):
+    p, U = curve.degree, curve.knots
+    return breaks_and_mults(U[p + 1:U.size - p - 1], tol)
+
+
+def merged_space(curves, degree=None, extra=0):
+    """The smallest clamped space holding every curve (after ``extra`` orders more).
+
+    Parameters
+    ----------
+    curves : sequence of Curve
+        Open, on one domain.
+    degree : int, optional
+        Lower bound on the degree.
+    extra : int or sequence of int
+        Per curve, how much its degree and knot multiplicities are raised
+        (1 for a product with a linear factor).
+
+    Returns
+    -------
+    Space
+        Degree ``P = max(p_i + e_i)``; at every interior break the
+        multiplicity is the largest ``m_i + P - p_i`` (degree elevation keeps
+        the continuity, NURBS Book §5.5), capped at ``P``.
+    """
+    extra = np.broadcast_to(np.asarray(extra, int), (len(curves),))
+    P = max([c.degree + e for c, e in zip(curves, extra)] + [degree or 0])
+    a, b = curves[0].domain
+    tol = KNOT_TOL * max(1.0, abs(a), abs(b), b - a)
+    vals, mults = [], []
+    for c in curves:
+        br, m = _interior(c, tol)
+        vals.append(br)
+        mults.append(m + P - c.degree)   # a linear factor keeps the curve's continuity
+    v = np.concatenate(vals) if vals else np.zeros(0)
+    m = np.concatenate(mults) if mults else np.zeros(0, int)
+    order = np.argsort(v, kind="stable")
+    v, m = v[order], m[order]
+    br, _ = breaks_and_mults(v, tol)
+    grp = np.searchsorted(br + tol, v, side="left")
+    mult = np.zeros(br.size, int)
+    np.maximum.at(mult, grp, m)
+    U = np.r_[np.full(P + 1, a), np.repeat(br, np.minimum(mult, P)), np.full(P + 1, b)]
+    return Space(P, U)
+
+
+def compatible(curves, degree=None):
+    """Curves in one common space (same degree and knots), geometry unchanged.
+
+    Parameters
+    ----------
+    curves : sequence of Curve
+        4D non-rational (homogeneous) curves on one domain.
+    degree : int, optional
+        Lower bound on the common degree.
+
+    Returns
+    -------
+    Space, list of Curve
+    """
+    sp = merged_space(curves, degree)
+    vals = np.concatenate([c(sp.greville) for c in curves], axis=1)
+    P = sp.solve(vals)
+    d = np.cumsum([0] + [c.dim for c in curves])
+    return sp, [Curve(sp.degree, sp.knots, P[:, d[i]:d[i + 1]]) for i in range(len(curves))]
+
+
+def combine(terms):
+    """Exact sum of ``f_i(t) * curve_i(t)``, ``f_i`` linear (or 1), as one Curve.
+
+    Parameters
+    ----------
+    terms : list of (tuple (f0, f1) or None, Curve)
+        Factor ``(1 - t) f0 + t f1`` on the domain (None = 1) and a curve; all
+        curves open on one domain, one dimension.
+
+    Returns
+    -------
+    Curve
+        In the merged space of the products (degree + 1 and multiplicities
+        + 1 for a linear factor), by collocation.
+    """
+    terms = [(f, c) for f, c in terms if f is None or abs(f[0]) + abs(f[1]) > 0.0]
+    curves = [c for _, c in terms]
+    sp = merged_space(curves, extra=[0 if f is None or f[0] == f[1] else 1
+                                     for f, _ in terms])
+    a, b = curves[0].domain
+    s = (sp.greville - a) / (b - a)
+    vals = 0.0
+    for f, c in terms:
+        x = c(sp.greville)
+        vals = vals + (x if f is None else ((1.0 - s) * f[0] + s * f[1])[:, None] * x)
+    return sp.curve(vals)
