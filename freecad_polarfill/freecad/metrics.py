@@ -40,7 +40,7 @@ import numpy as np
 
 from .. import analysis
 from ..errors import HoleError, PolarFillError
-from ..nurbs.tolerances import DERIVATIVE_RTOL, PROJECT_RTOL, VERTEX_RTOL
+from ..nurbs.tolerances import DERIVATIVE_RTOL, JACOBIAN_RTOL, PROJECT_RTOL, VERTEX_RTOL
 
 #: Fraction of ``size`` under which an edge of one fill face counts as lying on
 #: another (loose on purpose: a gap between patches is measured, not hidden).
@@ -314,7 +314,7 @@ class KernelFace:
         partial vanishes (``|S_u| <= DERIVATIVE_RTOL * scale``), as OCC refuses them."""
         nrm = analysis.unit_normal(ders) * self.sign
         flat = np.linalg.norm(ders[:, [1, 0], [0, 1]], axis=2) <= DERIVATIVE_RTOL * self.scale
-        nrm[flat.any(axis=1)] = np.nan
+        nrm[flat.any(axis=1) | (jacobian_ratio(ders) < JACOBIAN_RTOL)] = np.nan
         return nrm
 
     def nearest(self, pts, size):
@@ -596,6 +596,25 @@ def truth_distance(faces, truth, grid=TRUTH_GRID, kfaces=None, size=None):
     d = _distance_to_shape(truth, pts, size) if hasattr(truth, "distToShape") \
         else _distance_to_surface(truth, pts, size)
     return float(np.max(d))
+
+
+def jacobian_ratio(ders):
+    """sigma_min / sigma_max of the Jacobian [S_u S_v] at each sample, shape (m,).
+
+    Where it is tiny the point is (numerically) a singular point of the
+    parameterisation -- the corners and the pole of a polar cap -- and the
+    normal and the normal curvature there are limits that the partials cannot
+    give: a curvature computed from them carries a relative rounding error of
+    about eps / ratio^2.  Such samples are counted as ``singular`` and left
+    out of the maxima, like the points where a partial vanishes exactly.
+    """
+    su, sv = ders[:, 1, 0], ders[:, 0, 1]
+    e, f, g = (np.einsum("ij,ij->i", a, b) for a, b in ((su, su), (su, sv), (sv, sv)))
+    tr, det = e + g, np.maximum(e * g - f * f, 0.0)
+    disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
+    lmax, lmin = tr / 2 + disc, np.maximum(tr / 2 - disc, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(lmax > 0, np.sqrt(lmin / lmax), 0.0)
 
 
 # -- the one entry point -----------------------------------------------------

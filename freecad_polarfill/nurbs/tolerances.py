@@ -19,3 +19,4 @@ VERTEX_RTOL = 1e-6  #: distance (relative to the hole size) under which two hole
 SINGULAR_RTOL = 1e-20  #: |S_u x S_v|^2 / (|S_u|^2 |S_v|^2) under which a surface point is singular (analysis)
 PROJECT_RTOL = 1e-12  #: tangential residual (relative to size) under which a closest-point projection has converged (metrics)
 DERIVATIVE_RTOL = 1e-9  #: |S_u| (relative to size / parameter span) under which a first partial counts as zero, the normal undefined (metrics)
+JACOBIAN_RTOL = 1e-5  #: sigma_min/sigma_max of [S_u S_v] under which a sample is a singular point of the parameterisation (metrics skip it; curvature error ~ eps/ratio^2)

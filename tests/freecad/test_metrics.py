@@ -295,3 +295,14 @@ def test_pole_spread_uses_the_pole_centred_net():
     for r in metrics.POLE_RINGS:
         assert ps["rings"][r]["scale"] == pytest.approx(1 / R, rel=1e-6)
         assert ps["spread_rel"][r] < 1e-10      # uncentred: ~3e-8 at r = 1e-4
+
+
+def test_jacobian_ratio_flags_singular_parameterisation():
+    """A sample where |S_u| << |S_v| (a polar cap's corner) is singular; a regular one is not."""
+    import numpy as np
+    from freecad_polarfill.freecad.metrics import jacobian_ratio
+    ders = np.zeros((3, 3, 3, 3))
+    ders[:, 1, 0] = [[2e-6, 0, 0], [1, 0, 0], [1, 1, 0]]
+    ders[:, 0, 1] = [[0, 4, 0], [0, 2, 0], [1, 1 + 1e-9, 0]]
+    r = jacobian_ratio(ders)
+    assert r[0] < 1e-6 and abs(r[1] - 0.5) < 1e-12 and r[2] < 1e-8
