@@ -130,3 +130,27 @@ def circle_hole(polar_deg=40.0):
     w = np.array([1, s, 1, s, 1, s, 1, s, 1])
     C = Curve(2, [0, 0, 0, .25, .25, .5, .5, .75, .75, 1, 1, 1], pts, w)
     return Hole([Side(C, sphere_field(C), None, name="Edge1")])
+
+
+def bumped_paraboloid_hole(n=5, seed=4, amp=3.0, side=0):
+    """``paraboloid_hole(n)`` with a steep tangential bump ``g(t) C'(t)`` added to one
+    side's cross derivative (same tangent planes, a field that turns fast near a corner).
+
+    ``g`` is a cubic spline rising from 0 at t = 0 to ``amp`` at t ~ 0.06 and back to 0
+    by t = 0.15; the field then is ``D + g C'`` (exact product, degree 8).
+    """
+    from freecad_polarfill.nurbs import make_compatible
+    hole = paraboloid_hole(n, seed=seed)
+    s = hole.sides[side]
+    C, D = s.C, s.D
+    g = Curve(3, [0, 0, 0, 0, 0.03, 0.06, 0.1, 0.15, 1, 1, 1, 1],
+              np.array([[0.0], [0.0], [amp], [amp], [0.0], [0.0], [0.0], [0.0]]))
+    dC = Curve(C.degree - 1, C.knots[1:-1],
+               C.degree * np.diff(C.points, axis=0)
+               / (C.knots[C.degree + 1:-1] - C.knots[1:-C.degree - 1])[:, None])
+    gc = product(g, dC)
+    D2, gc = make_compatible([D, gc])
+    bumped = Side(C, Curve(D2.degree, D2.knots, D2.points + gc.points), None, name=s.name)
+    sides = list(hole.sides)
+    sides[side] = bumped
+    return Hole(sides)

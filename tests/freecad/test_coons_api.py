@@ -87,3 +87,26 @@ def test_random_sheet_corner_with_a_fast_turning_jet():
     assert rep["g0_max"] <= 1e-5 * rep["size"]
     assert rep["g1_max_deg"] <= 0.1 and rep["g1_inner_max_deg"] <= 0.1
     assert rep["min_weight"] > 0 and all(f.isValid() for f in r.faces)
+
+
+@pytest.mark.parametrize("eps", [0.1, 0.01])
+def test_one_sided_round_hole(eps):
+    """bench sphere_round: one closed circular edge (fitted jets), split into 3 sides at
+    flat corners.  Refitting each piece on its own used to move the pieces apart at the
+    split points: G1 7.4 deg there at eps = 0.01, twist knots down to spans of 3e-11."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    if root not in sys.path:
+        sys.path.insert(0, root)
+    from bench import cases
+    case = cases.sphere_round()
+    shell = case[1]
+    (hole,) = api.find_holes(shell)
+    r = api.fill_hole(hole, method="coons", angular_tolerance=eps)
+    c = api.continuity(r.faces, hole)
+    assert r.report["sides"] == 3 and len(r.report["singular_corners"]) == 3
+    assert c["g1_max_deg"] <= eps and c["g1_inner_max_deg"] <= eps
+    assert c["g0_max"] <= 1e-7 * _size(shell)
+    assert r.report["smallest_knot_span"] > 1e-6 and r.report["min_weight"] > 0
+    sewn = Part.Shell(list(shell.Faces) + list(r.faces))
+    sewn.sewShape()
+    assert sewn.isValid() and all(f.isValid() for f in r.faces)

@@ -38,8 +38,13 @@ class Half:
     side: int
 
 
+#: A knot this close to the midpoint parameter is the split point (no sliver span).
+SPLIT_SNAP = 1e-8
+
+
 def _halves(c):
-    left, right = c.split(0.5)
+    k = c.knots[np.argmin(np.abs(c.knots - 0.5))]
+    left, right = c.split(float(k) if 0.0 < abs(k - 0.5) <= SPLIT_SNAP else 0.5)
     return left.reparameterize(0.0, 1.0), right.reverse().reparameterize(0.0, 1.0)
 
 

@@ -133,14 +133,15 @@ def _min_span(surfs):
     return float(min(spans))
 
 
-def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure=False):
+def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure=False,
+         cancel_tangential=True):
     if centre_mode not in CENTRE_MODES:
         raise FillError(f"centre={centre_mode!r}: use one of {', '.join(CENTRE_MODES)}")
     if not angular_tolerance > 0.0:
         raise FillError(f"angular_tolerance = {angular_tolerance!r}: give a positive"
                         " angle in degrees (e.g. 0.1)")
     t0 = time.perf_counter()
-    sides = prepare(hole, rational=rational)
+    sides = prepare(hole, rational=rational, cancel_tangential=cancel_tangential)
     out, inn = split_halves(sides)
     cen = centre(sides, project=centre_mode == "plane")
     ci, alphas = inner_curves(cen, sides)
@@ -168,6 +169,7 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
                                        weight_margins(inn).min())),
         "lin_points": [i["lin_points"] for i in info],
         "singular_corners": flat,
+        "tangential_cancelled": [p.name for s in sides for p in s.pieces if p.straightened],
         "alphas": alphas.tolist(), "centre": cen.point.tolist(),
         "mobius_alphas": [s.alpha for s in sides],
         "seconds": seconds,
@@ -181,7 +183,7 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
     return surfs, report
 
 
-def fill(hole, angular_tolerance=0.1, centre="plane", measure=False):
+def fill(hole, angular_tolerance=0.1, centre="plane", measure=False, cancel_tangential=True):
     """Fill a hole with epsilon-G1 rational Coons patches (Yang 2006).
 
     Parameters
@@ -199,6 +201,10 @@ def fill(hole, angular_tolerance=0.1, centre="plane", measure=False):
     measure : bool
         Also measure the patches against the given sides (the ``engine_*``
         entries below; the API measures on the Part faces instead).
+    cancel_tangential : bool
+        Replace a side field whose tangential part changes fast by one
+        perpendicular to the boundary, same tangent planes
+        (:mod:`.tangential`; the report's ``tangential_cancelled`` names them).
 
     Returns
     -------
@@ -211,14 +217,17 @@ def fill(hole, angular_tolerance=0.1, centre="plane", measure=False):
         patch edges from the given sides), ``engine_g1_boundary_max_deg``,
         ``g1_inner_max_deg`` (the inner-edge angle), ``engine_g1_max_deg``.
     """
-    return _run(hole, float(angular_tolerance), True, "coons", centre, measure)
+    return _run(hole, float(angular_tolerance), True, "coons", centre, measure,
+                bool(cancel_tangential))
 
 
-def fill_piegl(hole, angular_tolerance=0.1, centre="plane", measure=False):
+def fill_piegl(hole, angular_tolerance=0.1, centre="plane", measure=False,
+               cancel_tangential=True):
     """Piegl & Tiller's non-rational fill: ``fill`` on the hole with all weights 1.
 
     With ``measure`` the report's ``engine_g0_max`` and ``engine_g1_*`` are
     measured against the *given* (rational) hole, so they show the gap of
     Yang Fig. 13.
     """
-    return _run(hole, float(angular_tolerance), False, "piegl", centre, measure)
+    return _run(hole, float(angular_tolerance), False, "piegl", centre, measure,
+                bool(cancel_tangential))

@@ -24,6 +24,7 @@ from ...errors import FillError, HoleError
 from ...nurbs import Curve, basis
 from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
+from . import tangential
 from .merge import join_flat
 from .splines import field4, h4
 
@@ -61,6 +62,9 @@ class SideData:
     pieces : list of SideData
         The prepared sides this one was joined from at flat corners
         (:mod:`merge`); ``[self]`` otherwise.
+    straightened : bool
+        Whether a fast-changing tangential part of the field was cancelled
+        (:mod:`tangential`).
     """
     name: str
     C: Curve
@@ -70,6 +74,7 @@ class SideData:
     alpha: float
     flipped: bool
     pieces: list = None
+    straightened: bool = False
 
 
 def _sub(curve, a, b):
@@ -87,24 +92,33 @@ def _fit_tol(side):
     return 0.0 if side.exact else 0.5 * float(np.max(side.fit_error[:2]))
 
 
-def split_sides(sides, with_tol=False):
+def split_sides(sides, with_tol=False, smooth=False):
     """(C, D, name) triples of a hole, with 1- or 2-sided holes split into 3 or 4.
 
     With ``with_tol`` each triple gets a fourth item: the side's allowed
-    smoothing deviation (half its fit error; 0 for exact jets).
+    smoothing deviation (half its fit error; 0 for exact jets).  With
+    ``smooth`` the knots are lowered (:func:`smooth_knots`) *before* the
+    split: the pieces of one side then stay pieces of one curve, so they meet
+    with the same tangent, curvature and field at the split points (refitting
+    each piece on its own moved them apart within the fit tolerance, and the
+    flat corner's two twists then disagreed off the tangent plane).
     """
+    def data(s):
+        tol = _fit_tol(s)
+        C, D = (smooth_knots(s.C, tol), smooth_knots(s.D, tol)) if smooth else (s.C, s.D)
+        return C, D, (tol,) if with_tol else ()
+
     n = len(sides)
     if n >= MIN_SIDES:
-        return [(s.C, s.D, s.name) + ((_fit_tol(s),) if with_tol else ())
-                for s in sides]
+        return [(C, D, s.name) + extra for s in sides for C, D, extra in [data(s)]]
     cuts = {1: 3, 2: 2}[n]
     out = []
+    t = np.linspace(0.0, 1.0, cuts + 1)
     for s in sides:
-        t = np.linspace(0.0, 1.0, cuts + 1)
+        C, D, extra = data(s)
         for i in range(cuts):
-            out.append((_sub(s.C, t[i], t[i + 1]), _sub(s.D, t[i], t[i + 1]),
-                        f"{s.name} part {i + 1}/{cuts}") + ((_fit_tol(s),) if with_tol
-                                                             else ()))
+            out.append((_sub(C, t[i], t[i + 1]), _sub(D, t[i], t[i + 1]),
+                        f"{s.name} part {i + 1}/{cuts}") + extra)
     return out
 
 
@@ -249,7 +263,7 @@ def _unit_end_weights(C, D):
     return h4(Cm), Curve(Am.degree, Am.knots, pts), alpha
 
 
-def prepare(hole, rational=True):
+def prepare(hole, rational=True, cancel_tangential=True):
     """Per-side homogeneous data satisfying Yang's conditions 1-3.
 
     Parameters
@@ -258,13 +272,15 @@ def prepare(hole, rational=True):
     rational : bool
         False sets every weight of C and D to 1 first (Piegl's method on the
         B-spline version of the hole, Yang §8 / Fig. 13).
+    cancel_tangential : bool
+        Replace a field whose tangential part changes fast by ``F + b C^w'``
+        (same tangent planes, :func:`tangential.cancel_tangential`).
 
     Returns
     -------
     list of SideData
     """
-    triples = [(smooth_knots(C, tol), smooth_knots(D, tol), name)
-               for C, D, name, tol in split_sides(hole.sides, with_tol=True)]
+    triples = split_sides(hole.sides, smooth=True)
     if not rational:
         triples = [(_strip(C), _strip(D), name) for C, D, name in triples]
     _check(triples, hole.size())
@@ -273,7 +289,10 @@ def prepare(hole, rational=True):
         if flip:
             D = _flip(D)
         Cw, Fw, alpha = _unit_end_weights(C, D)
-        sd = SideData(name, C, D, Cw, Fw, alpha, flip)
+        changed = False
+        if cancel_tangential:
+            Fw, changed = tangential.cancel_tangential(Cw, Fw)
+        sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
         sd.pieces = [sd]
         out.append(sd)
     return join_flat(out)

@@ -54,12 +54,19 @@ def hodograph(curve):
 
 
 def c0_knots(curve, tol=1e-10):
-    """Interior knot values where a curve is only C0 (multiplicity >= degree)."""
+    """Interior knot values where a curve is only C0 (multiplicity >= degree).
+
+    Knots closer than ``tol`` are one knot; its value is the group's first knot
+    itself (a rounded value would add a sliver span next to the real knot).
+    """
     p, U = curve.degree, curve.knots
     inner = U[p + 1:-p - 1]
-    vals, cnt = np.unique(np.round(inner / tol) * tol, return_counts=True) if inner.size \
-        else (np.array([]), np.array([], int))
-    return vals[cnt >= p]
+    if not inner.size:
+        return np.array([])
+    start = np.r_[True, np.diff(inner) > tol]
+    grp = np.cumsum(start) - 1
+    cnt = np.bincount(grp)
+    return inner[start][cnt >= p]
 
 
 def corner_term(curve, deriv, lam0):

@@ -1,0 +1,86 @@
+"""Cancelling a fast-changing tangential part of a cross-derivative field (input handling).
+
+A side's field ``F = (A, 0)`` may carry a tangential part that varies fast
+(a fitted jet whose transversal parameter lines turn sharply near a corner).
+Everything of Yang 2006 §5-§8 that is built from ``F`` inherits that turn, and
+the patch next to the corner folds (§7.1 only fixes the ends).  Only the
+tangent planes ``span(C^w, C^w', F)`` matter for G1, so ``F`` may be replaced by
+
+    F~(t) = F(t) + b(t) C^w'(t)
+
+for any scalar spline ``b`` (DESIGN.md "Corners": ``D' = mu D + lambda C'``,
+here with ``mu = 1``): every tangent plane is kept *exactly*, whatever ``b``.
+In 3D (``to3`` is linear in the vector) the field becomes ``D + b T`` with
+``T = to3(C^w, C^w')`` the boundary tangent, so the choice
+
+    b = -beta,   beta(t) = (D . T) / (T . T)
+
+makes ``F~`` perpendicular to the boundary.  ``beta`` is rational in general;
+``b`` interpolates ``-beta`` at the Greville abscissae of a spline space of
+degree ``max(1, deg F - deg C^w')`` on the breaks of ``F`` and ``C^w`` (exact
+when the tangential part is a spline of that space times ``C^w'``, as in the
+test holes), and ``F~`` is the exact product ``b C^w'`` (Mørken / Piegl &
+Tiller symbolic product) added to ``F``.  This raises the field's degree at
+most to ``deg F`` (plus knots), so it is done only where the tangential part
+changes fast: ``max |d tau / dt| > TANGENTIAL_RATE * max |D|`` with
+``tau = beta |T|`` its 3D length.
+"""
+import numpy as np
+
+from ...nurbs import Curve
+from ...nurbs.product import product
+from .space import Space, combine, merged_space
+from .splines import hodograph, to3
+
+#: Tangential change per unit parameter, relative to the field's size, above which
+#: the tangential part is cancelled.
+TANGENTIAL_RATE = 6.0
+#: Samples for the rate test.
+RATE_SAMPLES = 257
+
+
+def _beta(H, dH, F, t):
+    e, e1, f = H(t), dH(t), F(t)
+    T, D = to3(e, e1), to3(e, f)
+    tt = np.sum(T * T, axis=1)
+    beta = np.sum(D * T, axis=1) / tt
+    return beta, beta * np.sqrt(tt), np.linalg.norm(D, axis=1)
+
+
+def tangential_rate(H, F, m=RATE_SAMPLES):
+    """``max |d tau / dt| / max |D|`` of the field ``F`` along the 4D edge ``H`` (float)."""
+    t = np.linspace(0.0, 1.0, m)
+    _, tau, size = _beta(H, hodograph(H), F, t)
+    return float(np.abs(np.diff(tau)).max() * (m - 1) / max(size.max(), 1e-300))
+
+
+def cancel_tangential(H, F, rate=TANGENTIAL_RATE):
+    """``F + b H'`` with the tangential part of F cancelled where it changes fast.
+
+    Parameters
+    ----------
+    H : Curve
+        4D non-rational edge ``C^w`` on [0, 1].
+    F : Curve
+        4D field ``(A, 0)`` (or any field in the tangent planes).
+    rate : float
+        Threshold of :func:`tangential_rate`; ``0`` always cancels.
+
+    Returns
+    -------
+    Curve
+        The new field (``F`` itself when its tangential part changes slowly).
+    bool
+        Whether it was changed.
+    """
+    if tangential_rate(H, F) <= rate:
+        return F, False
+    dH = hodograph(H)
+    q = max(1, F.degree - dH.degree)
+    base = merged_space([F, H], degree=q)
+    p, U = base.degree, base.knots
+    br, idx = np.unique(U[p + 1:U.size - p - 1], return_counts=True)
+    sp = Space(q, np.r_[np.zeros(q + 1), np.repeat(br, np.minimum(idx, q)), np.ones(q + 1)])
+    beta, _, _ = _beta(H, dH, F, sp.greville)
+    b = Curve(q, sp.knots, sp.solve(-beta[:, None]))
+    return combine([(None, F), (None, product(b, dH))]), True
