@@ -71,15 +71,11 @@ def run_filling(doc, feat, hole, order, repeat):
 
 
 def pole_figure(report):
-    spread = report.get("pole_spread")
-    if not spread:
+    """Pole spread at the rings 1e-2 / 1e-3 / 1e-4 (max over faces with a pole), or None."""
+    rel = report.get("pole_spread_rel")
+    if not rel:
         return None
-    vals = []
-    for item in (spread if isinstance(spread, list) else [spread]):
-        for ring in (item.values() if isinstance(item, dict) else []):
-            if isinstance(ring, dict):
-                vals += [v for v in ring.values() if isinstance(v, (int, float))]
-    return min(vals) if vals else None
+    return "/".join(f"{rel[r]:.2g}" for r in sorted(rel, reverse=True))
 
 
 def row_for(case, method, seconds, base, faces, report):
@@ -180,7 +176,9 @@ def main(argv=None):
             fh.write(text + "\n")
             if failures:
                 fh.write("\nFailures:\n\n" + "\n".join("- " + f for f in failures) + "\n")
-    if os.path.exists(os.path.join(HERE, "charts.py")): __import__("charts").make_charts(os.path.join(HERE, "img"), results_md=args.out or None)  # noqa: E701,E501  (pictures; skipped without matplotlib)
+    if args.out:  # pictures beside RESULTS.md (skipped without matplotlib)
+        import charts
+        charts.make_charts(os.path.join(HERE, "img"), results_md=args.out)
     return 0
 
 

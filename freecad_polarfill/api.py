@@ -17,6 +17,7 @@ import time
 import Part
 
 from . import methods
+from .blas import single_threaded
 from .errors import FillError, PolarFillError
 from .freecad import holes as _holes
 from .freecad import jets as _jets
@@ -139,14 +140,15 @@ def fill_hole(hole, method="polar", continuity=None, fit_rtol=FIT_RTOL, samples=
     if "continuity" in inspect.signature(fill).parameters:
         options = dict(options, continuity=continuity)
     t0 = time.perf_counter()
-    engine = _jets.engine_hole(hole, continuity=continuity, fit_rtol=fit_rtol)
-    try:
-        surfaces, method_report = fill(engine, **options)
-    except PolarFillError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - never a raw traceback to the user
-        raise FillError(f"method {method!r} failed on this hole ({type(exc).__name__}: {exc});"
-                        " try the other method or check the hole's edges") from exc
+    with single_threaded():
+        engine = _jets.engine_hole(hole, continuity=continuity, fit_rtol=fit_rtol)
+        try:
+            surfaces, method_report = fill(engine, **options)
+        except PolarFillError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - never a raw traceback to the user
+            raise FillError(f"method {method!r} failed on this hole ({type(exc).__name__}:"
+                            f" {exc}); try the other method or check the hole's edges") from exc
     from .freecad import convert
     part_surfaces = [convert.surface_to_part(s) for s in surfaces]
     faces = [s.toShape() for s in part_surfaces]
