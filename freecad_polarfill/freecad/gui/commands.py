@@ -129,7 +129,14 @@ class ReformPolar(_Command):
     pixmap = "PolarFill_ReformPolar"
 
     def IsActive(self):
-        return one_face() is not None
+        sel = one_face()
+        if sel is None:
+            return False
+        try:
+            import Part
+            return isinstance(sel[0].Shape.getElement(sel[1]).Surface, Part.BSplineSurface)
+        except Exception:
+            return False
 
     def run(self, doc):
         from ..features import make_reformed
