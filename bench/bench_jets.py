@@ -7,7 +7,9 @@ Usage::
 Cases (built in code, tests/freecad/_hole_shapes.py): a hexagonal prism's top
 face replaced (6 planar neighbours, exact jets), the filleted box corner
 (3 cylinders, exact rational jets), a hexagonal hole in a sphere and in a
-B-spline surface (plane-section / boolean edges, fitted jets).  Prints the
+B-spline surface (plane-section / boolean edges, fitted jets), and the 4-sided
+hole in the rational ellipsoid of bench/cases.py (fitted jets crossing its C^1
+equator, geodesic E).  Prints the
 median wall time of ``--repeat`` runs of ``engine_hole`` (ordering, orienting
 and jets; G2, default fit tolerance), split into ordering and jets.
 """
@@ -29,6 +31,7 @@ import FreeCAD  # noqa: E402,F401  (before Part, or Part crashes)
 import Part  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
+from bench import cases  # noqa: E402
 from freecad_polarfill.freecad import holes, jets  # noqa: E402
 
 
@@ -45,6 +48,7 @@ CASES = {
     "sphere_hexagon (fitted)": lambda: holes.find_holes(hs.sphere_ngon_shell(6))[0],
     "bspline_hexagon (fitted)": lambda: [h for h in holes.find_holes(hs.bspline_ngon_shell(6))
                                          if len(h) >= 6][0],
+    "ellipsoid_hole (fitted, C1 equator)": lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0],
 }
 
 

@@ -13,9 +13,13 @@ the neighbour's outward normal (``face.normalAt``, which honours
 points into the hole.  Which side of an edge the face's material lies on is
 decided in the face's parameter plane: a point a small step to the left of
 the pcurve is classified with ``face.isPartOfDomain`` (this is independent of
-how OCC stores edge and wire orientations).  ``sense = +1`` means the hole
+how OCC stores edge and wire orientations).  Such a classification can cost a
+millisecond, so within one hole only the first edge of each face is probed;
+it calibrates OCC's orientation of the edges in that face for the others.  ``sense = +1`` means the hole
 runs along the edge's own parameter direction, ``-1`` against it.
 """
+import math
+
 import numpy as np
 
 import Part  # noqa: F401  (FreeCAD adapter module)
@@ -62,13 +66,18 @@ class HolePair(tuple):
 
     def endpoints(self):
         """Start and end point of the side in the hole direction, shape (2, 3)."""
-        a, b = self.edge.ParameterRange
-        pts = np.array([tuple(self.edge.valueAt(a)), tuple(self.edge.valueAt(b))])
+        pts = getattr(self, "_ends", None)
+        if pts is None:
+            a, b = self.edge.ParameterRange
+            pts = self._ends = np.array([tuple(self.edge.valueAt(a)), tuple(self.edge.valueAt(b))])
         return pts if self.sense != -1 else pts[::-1]
 
     def reversed(self):
-        return HolePair(self.edge, self.face, self.edge_name, self.face_name,
-                        -self.sense, not self.flipped)
+        out = HolePair(self.edge, self.face, self.edge_name, self.face_name,
+                       -self.sense, not self.flipped)
+        if getattr(self, "_ends", None) is not None:
+            out._ends = self._ends
+        return out
 
 
 # -- names -------------------------------------------------------------------------
@@ -137,9 +146,9 @@ def pcurve(edge, face, name="edge"):
 
 
 def pcurve_tangent(pc, t, h):
-    """Central-difference derivative of a Geom2d curve, shape (2,)."""
+    """Central-difference derivative of a Geom2d curve, a tuple (du, dv)."""
     p1, p0 = pc.value(t + h), pc.value(t - h)
-    return np.array([p1.x - p0.x, p1.y - p0.y]) / (2.0 * h)
+    return ((p1.x - p0.x) / (2.0 * h), (p1.y - p0.y) / (2.0 * h))
 
 
 def _probe_side(face, uv, left):
@@ -159,28 +168,59 @@ def _probe_side(face, uv, left):
     return 1 if face.isPartOfDomain(pu, pv) else -1
 
 
-def edge_sense(edge, face, name="edge"):
+def _topological_side(edge, face):
+    """+1 if OCC's orientation of the edge in the face puts the face on the left of
+    the pcurve's parameter direction (material on the left of a Forward edge),
+    -1 if on the right, 0 if the face does not use the edge once."""
+    uses = [fe.Orientation for fe in face.Edges if fe.isSame(edge)]
+    if len(uses) != 1 or uses[0] not in ("Forward", "Reversed"):
+        return 0
+    return 1 if uses[0] == "Forward" else -1
+
+
+def _material_side(edge, face, uv, left, cache):
+    """+1 if the face lies on the ``left`` of its pcurve at ``uv``, else -1.
+
+    The first edge of each face is probed (:func:`_probe_side`, a face
+    classification, up to a millisecond); its result calibrates OCC's
+    orientation rule (:func:`_topological_side`) for the face's other edges,
+    which then cost no classification.  ``cache`` (dict or None) holds the
+    calibration per face and face orientation.
+    """
+    topo = _topological_side(edge, face) if cache is not None else 0
+    key = (face.hashCode(), face.Orientation)
+    if topo and key in cache:
+        return topo * cache[key]
+    side = _probe_side(face, uv, left)
+    if topo:
+        cache[key] = side * topo
+    return side
+
+
+def edge_sense(edge, face, name="edge", cache=None):
     """+1 if the hole (the side away from the face) is on the left of the
     face normal times the edge tangent, i.e. the hole loop runs along the
-    edge parameter; -1 otherwise (see the module docstring)."""
+    edge parameter; -1 otherwise (see the module docstring).
+
+    ``cache``: a dict shared by the edges of one hole (see
+    :func:`_material_side`), or None to probe every edge."""
     pc, a, b = pcurve(edge, face, name)
     tm = 0.5 * (a + b)
     uv = pc.value(tm)
     du = pcurve_tangent(pc, tm, 1e-6 * (b - a))
-    left = np.array([-du[1], du[0]]) / np.linalg.norm(du)
+    left = np.array([-du[1], du[0]]) / math.hypot(du[0], du[1])
     u0, u1, v0, v1 = face.ParameterRange
-    box = np.hypot(u1 - u0, v1 - v0)
-    side = _probe_side(face, uv, left * box)
+    box = math.hypot(u1 - u0, v1 - v0)
+    side = _material_side(edge, face, uv, left * box, cache)
     if side == 0:
         raise HoleError(f"cannot tell on which side of {name} its face lies; check that"
                         " the edge bounds the face (Part > Check geometry)")
-    s = face.Surface
-    su = np.array(tuple(s.getDN(uv.x, uv.y, 1, 0)))
-    sv = np.array(tuple(s.getDN(uv.x, uv.y, 0, 1)))
-    tangent = su * du[0] + sv * du[1]
-    hole_dir = -side * (su * left[0] + sv * left[1])
-    n = np.array(tuple(face.normalAt(uv.x, uv.y)))
-    return 1 if np.dot(np.cross(n, tangent), hole_dir) > 0 else -1
+    s = face.Surface          # FreeCAD Vector arithmetic: no numpy call overhead
+    su, sv = s.getDN(uv.x, uv.y, 1, 0), s.getDN(uv.x, uv.y, 0, 1)
+    tangent = su * float(du[0]) + sv * float(du[1])
+    hole_dir = (su * float(left[0]) + sv * float(left[1])) * float(-side)
+    n = face.normalAt(uv.x, uv.y)
+    return 1 if n.cross(tangent).dot(hole_dir) > 0 else -1
 
 
 # -- ordering --------------------------------------------------------------------
@@ -206,12 +246,11 @@ def _chain(pool, tol):
         if np.linalg.norm(end - start) <= tol:
             return loop
         best, best_d, best_flip = None, np.inf, False
-        for k, p in enumerate(pool):
-            ends = p.endpoints()
-            for flip, q in ((False, ends[0]), (True, ends[1])):
-                d = np.linalg.norm(q - end) + (0.5 * tol if flip else 0.0)
-                if d < best_d:
-                    best, best_d, best_flip = k, d, flip
+        if pool:                                  # all candidates at once, (k, 2)
+            ends = np.array([p.endpoints() for p in pool])
+            dist = np.linalg.norm(ends - end, axis=2) + np.array([0.0, 0.5 * tol])
+            k, flip = np.unravel_index(int(np.argmin(dist)), dist.shape)
+            best, best_d, best_flip = int(k), float(dist[k, flip]), bool(flip)
         if best is None or best_d > 1.5 * tol:
             gap = "" if best is None else f" (nearest other edge end {best_d:.3g} away)"
             raise HoleError(f"the hole is not closed: nothing starts where {loop[-1].name}"
@@ -229,8 +268,9 @@ def _majority(loop):
 
 
 def _oriented(pairs):
+    cache = {}
     return [HolePair(p.edge, p.face, p.edge_name, p.face_name,
-                     edge_sense(p.edge, p.face, p.name)) for p in pairs]
+                     edge_sense(p.edge, p.face, p.name, cache)) for p in pairs]
 
 
 def order_hole(pairs):

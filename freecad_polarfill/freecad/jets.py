@@ -30,11 +30,19 @@ Fitted (any other edge)
     straight transversal ``d(t) = (-v'(t), u'(t))`` in the parameter plane,
     ``X(t, s) = S(u + s d_u, v + s d_v)``, hence by the chain rule
     ``D = sigma (S_u d_u + S_v d_v)`` and
-    ``E = S_uu d_u^2 + 2 S_uv d_u d_v + S_vv d_v^2``.  Samples (Part's
-    ``getDN``, or the kernel surface for B-spline faces) are fitted by least
-    squares (degree 5, uniform knots plus knots where the pcurve or the face's
-    knot lines make the data less smooth; both ends interpolated), splitting
-    the knot intervals that miss it until the max error on the midpoints between the fitting
+    ``E = S_uu d_u^2 + 2 S_uv d_u d_v + S_vv d_v^2``.  Where the pcurve
+    crosses a knot line of a B-spline face on which S is only C^1 (OCC's
+    rational sphere and ellipsoid at the equator: two 90-degree arcs) this E
+    jumps; the jump is tangential where the surface is curvature continuous,
+    so such a side takes the *geodesic* transversal instead, whose E is the
+    normal part ``(E . n) n = II(D, D) n`` (the tangential part of E is free
+    for G2).  Samples (closed forms for analytic faces, scipy's de Boor on the
+    net for B-spline faces, Part's ``getDN`` otherwise; one vectorised call
+    per face and round for all its sides) are fitted by least squares
+    (degree 5, uniform knots plus knots where the pcurve or the face's knot
+    lines make the data less smooth; both ends interpolated), refining the
+    knots where the fit misses (equidistributed knot density from the h^6
+    error law) until the max error on the midpoints between the fitting
     samples is below ``fit_rtol`` times the data's scale (C: its bounding-box
     diagonal, D: max |D|, E: max |E| + max |D|^2 / size); the measured error
     is stored in ``Side.fit_error``.
@@ -44,15 +52,15 @@ face's outward normal, so ``C' x D`` is along ``+n``.
 """
 import numpy as np
 from scipy.interpolate import BSpline
-from scipy.linalg import solve_banded
+from scipy.linalg import solve_banded, solveh_banded
 
 import Part  # noqa: F401
 
 from ..errors import HoleError, PolarFillError
 from ..hole import Hole, Side
 from ..nurbs import Curve
-from ..nurbs import basis
 from ..nurbs.tolerances import FIT_RTOL, POINT_TOL
+from .analytic import ANALYTIC_KINDS, JET_K, JET_L, Analytic
 from .holes import order_hole, pcurve
 
 #: Degree of the least-squares jet fits.
@@ -60,7 +68,9 @@ FIT_DEGREE = 5
 #: Largest number of knot intervals tried by the fit before giving up.
 MAX_SPANS = 512
 #: Uniform spans of the first fit (refined locally where the error is too big).
-FIRST_SPANS = 8
+FIRST_SPANS = 12
+#: Knot density factor on top of the h^(p+1) error law when refining a fit.
+REFINE_SAFETY = 1.5
 #: Relative spread of a pcurve coordinate under which it is an iso-line.
 ISO_RTOL = 1e-12
 
@@ -120,36 +130,46 @@ def _basis_rows(knots, p, n_ctrl, t, n):
                      for k in range(n + 1)], axis=1)
 
 
+
+
 def _quotient2(hom):
     """Derivatives of x = a / w from those of (a, w) in two variables (NURBS Book eq. 4.20).
 
-    hom : dict (k, l) -> (m, 4) for k + l <= 2.  Returns (m, 6, 3):
-    S, S_u, S_v, S_uu, S_uv, S_vv.
+    hom : (m, 6, 4), the homogeneous S, S_u, S_v, S_uu, S_uv, S_vv.
+    Returns (m, 6, 3): the same for the rational surface.
     """
-    w = {key: val[:, 3:] for key, val in hom.items()}
-    a = {key: val[:, :3] for key, val in hom.items()}
-    s = a[0, 0] / w[0, 0]
-    su = (a[1, 0] - w[1, 0] * s) / w[0, 0]
-    sv = (a[0, 1] - w[0, 1] * s) / w[0, 0]
-    suu = (a[2, 0] - 2 * w[1, 0] * su - w[2, 0] * s) / w[0, 0]
-    suv = (a[1, 1] - w[1, 0] * sv - w[0, 1] * su - w[1, 1] * s) / w[0, 0]
-    svv = (a[0, 2] - 2 * w[0, 1] * sv - w[0, 2] * s) / w[0, 0]
-    return np.stack([s, su, sv, suu, suv, svv], axis=1)
+    a, w = hom[:, :, :3], hom[:, :, 3:]
+    iw = 1.0 / w[:, 0]
+    out = np.empty(a.shape)
+    s = out[:, 0] = a[:, 0] * iw
+    su = out[:, 1] = (a[:, 1] - w[:, 1] * s) * iw
+    sv = out[:, 2] = (a[:, 2] - w[:, 2] * s) * iw
+    out[:, 3] = (a[:, 3] - 2 * w[:, 1] * su - w[:, 3] * s) * iw
+    out[:, 4] = (a[:, 4] - w[:, 1] * sv - w[:, 2] * su - w[:, 4] * s) * iw
+    out[:, 5] = (a[:, 5] - 2 * w[:, 2] * sv - w[:, 5] * s) * iw
+    return out
 
 
 class _NetEvaluator:
     """S and its derivatives to order 2 on a Part.BSplineSurface, vectorised.
 
-    uv (m, 2) -> (m, 6, 3) (S, S_u, S_v, S_uu, S_uv, S_vv): basis rows of
-    both directions (:func:`_basis_rows`) contracted with the homogeneous
-    net, then the quotient rule.  Periodic directions are wrapped into the
-    open copy's domain.
+    uv (m, 2) -> (m, 6, 3) (S, S_u, S_v, S_uu, S_uv, S_vv).  The homogeneous
+    net is a spline in u whose coefficients are its rows (nv * 4 numbers), so
+    scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i] (m, nv, 4)
+    for k <= 2 in one call each; these are contracted with the v-basis rows
+    (:func:`_basis_rows`, NURBS Book eq. 3.17 / A3.6 by matmul), then the
+    quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
+    copy's domain.  The scipy splines are built once.
     """
 
     def __init__(self, bs):
         self.bounds = bs.bounds()
         self.periodic = (bs.isUPeriodic(), bs.isVPeriodic())
-        self.pu, self.pv, self.ku, self.kv, self.pw = _net(_open_copy(bs))
+        pu, self.pv, ku, self.kv, pw = _net(_open_copy(bs))
+        self.nv = pw.shape[1]
+        self.rational = bool(np.ptp(pw[..., 3]) > 0)
+        self.rows_u = BSpline(ku, pw.reshape(pw.shape[0], -1), pu)
+        self.basis_v = BSpline(self.kv, np.eye(self.nv), self.pv)
 
     def __call__(self, uv):
         uv = np.array(uv, dtype=float)
@@ -157,10 +177,18 @@ class _NetEvaluator:
             if self.periodic[axis]:
                 lo, hi = self.bounds[2 * axis], self.bounds[2 * axis + 1]
                 uv[:, axis] = lo + np.mod(uv[:, axis] - lo, hi - lo)
-        ru = _basis_rows(self.ku, self.pu, self.pw.shape[0], uv[:, 0], 2)
-        rv = _basis_rows(self.kv, self.pv, self.pw.shape[1], uv[:, 1], 2)
-        hom = {(k, l): np.einsum("mi,ijd,mj->md", ru[:, k], self.pw, rv[:, l], optimize=True)
-               for k in range(3) for l in range(3 - k)}
+        m = uv.shape[0]
+        zero = np.zeros((m, self.nv))
+        rv = np.stack([self.basis_v(uv[:, 1], l) if l <= self.pv else zero for l in range(3)],
+                      axis=1)                                             # (m, 3, nv)
+        au = np.empty((m, self.nv, 3, 4))                                 # A_k(u), k <= 2
+        for k in range(3):
+            au[:, :, k] = (self.rows_u(uv[:, 0], k) if k <= self.rows_u.k
+                           else np.zeros((m, self.nv * 4))).reshape(m, self.nv, 4)
+        both = np.matmul(rv, au.reshape(m, self.nv, 12)).reshape(m, 3, 3, 4)   # [m, l, k]
+        hom = both[:, JET_L, JET_K]                                     # (m, 6, 4)
+        if not self.rational:                                  # weights 1: no quotient
+            return hom[:, :, :3]
         return _quotient2(hom)
 
 
@@ -276,96 +304,6 @@ def exact_jets(bs, direction, c0, a, b, sigma, continuity=2):
     return c, d, e
 
 
-# -- analytic surfaces -------------------------------------------------------------------
-#: Per direction, "lin" (S affine in that parameter) or "trig" (in span{1, cos, sin}).
-_ANALYTIC_KINDS = {"Plane": ("lin", "lin"), "Cylinder": ("trig", "lin"), "Cone": ("trig", "lin"),
-                   "Sphere": ("trig", "trig"), "Toroid": ("trig", "trig")}
-#: Interpolation nodes of the two kinds and the inverse of their basis matrix.
-_NODES = {"lin": (np.array([0.0, 1.0]), np.array([[1.0, 0.0], [-1.0, 1.0]])),
-          "trig": (np.array([0.0, 0.5 * np.pi, np.pi]),
-                   np.array([[0.5, 0.0, 0.5], [0.5, 0.0, -0.5], [-0.5, 1.0, -0.5]]))}
-
-
-def _basis_1d(kind, x, k):
-    """k-th derivative of the basis (1, x) or (1, cos x, sin x) at x, shape (m, 2 or 3)."""
-    x = np.asarray(x, dtype=float)
-    one = np.full(x.size, 1.0 if k == 0 else 0.0)
-    if kind == "lin":
-        return np.column_stack([one, x if k == 0 else np.full(x.size, 1.0 if k == 1 else 0.0)])
-    return np.column_stack([one, np.cos(x + 0.5 * k * np.pi), np.sin(x + 0.5 * k * np.pi)])
-
-
-class _Analytic:
-    """Plane, cylinder, cone, sphere or torus as a tensor sum S = sum c_ij f_i(u) g_j(v).
-
-    OCC's parameterisations of these surfaces are affine or trigonometric
-    (span{1, cos, sin}) in each parameter, so the coefficients c_ij follow
-    exactly from S at 2 or 3 nodes per direction (a few ``value`` calls),
-    and every derivative is then a vectorised closed form.
-    """
-
-    def __init__(self, surface, kinds):
-        self.kinds = kinds
-        (nu, iu), (nv, iv) = _NODES[kinds[0]], _NODES[kinds[1]]
-        vals = np.array([[tuple(surface.value(float(u), float(v))) for v in nv] for u in nu])
-        self.coef = np.einsum("ai,ijd,bj->abd", iu, vals, iv)
-
-    @classmethod
-    def of(cls, surface):
-        kinds = _ANALYTIC_KINDS.get(type(surface).__name__)
-        return None if kinds is None else cls(surface, kinds)
-
-    def derivative(self, u, v, k, l):
-        """d^(k+l) S / du^k dv^l at (u, v), shape (m, 3)."""
-        fu, gv = _basis_1d(self.kinds[0], u, k), _basis_1d(self.kinds[1], v, l)
-        return np.einsum("ma,abd,mb->md", fu, self.coef, gv)
-
-    def jets(self, uv):
-        """(m, 6, 3): S, S_u, S_v, S_uu, S_uv, S_vv (the :func:`_surface_evaluator` form)."""
-        fu = [_basis_1d(self.kinds[0], uv[:, 0], k) for k in range(3)]
-        gv = [_basis_1d(self.kinds[1], uv[:, 1], k) for k in range(3)]
-        rows = [(fu[k] @ self.coef.reshape(self.coef.shape[0], -1)).reshape(uv.shape[0], -1, 3)
-                for k in range(3)]
-        return np.stack([np.einsum("mbd,mb->md", rows[k], gv[l])
-                         for k, l in ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))], axis=1)
-
-    def iso_jets(self, direction, c0, xa, xb, continuity=2):
-        """Exact C, D = S_x, E = S_xx along the iso-line ``direction = c0``, x from xa to xb.
-
-        Each is affine or trigonometric in the along parameter, hence exactly a
-        line (degree 1) or a chain of rational quadratic arcs of at most 90
-        degrees with the common weights (1, cos phi, 1) and the middle point
-        f(a) + tan(phi) f'(a) (NURBS Book A7.1's construction, which holds for
-        every f in span{1, cos, sin}).  Returns Curves on [0, 1].
-        """
-        fix = 0 if direction == "u" else 1
-        kind = self.kinds[1 - fix]
-        orders = range(3 if continuity >= 2 else 2)
-
-        def f(x, j, n_along):
-            k = (j, n_along) if fix == 0 else (n_along, j)     # (u order, v order)
-            uu = np.full(x.size, c0) if fix == 0 else x
-            vv = x if fix == 0 else np.full(x.size, c0)
-            return self.derivative(uu, vv, *k)
-
-        if kind == "lin":
-            x = np.array([xa, xb])
-            return [Curve(1, [0.0, 0.0, 1.0, 1.0], f(x, j, 0)) for j in orders]
-        n_seg = max(1, int(np.ceil(abs(xb - xa) / (0.5 * np.pi) - 1e-9)))
-        x = np.linspace(xa, xb, n_seg + 1)
-        phi = 0.5 * (xb - xa) / n_seg
-        knots = np.r_[0.0, 0.0, 0.0, np.repeat(np.arange(1, n_seg) / n_seg, 2), 1.0, 1.0, 1.0]
-        weights = np.r_[np.tile([1.0, np.cos(phi)], n_seg), 1.0]
-        curves = []
-        for j in orders:
-            ends, slope = f(x, j, 0), f(x[:-1], j, 1)
-            pts = np.empty((2 * n_seg + 1, 3))
-            pts[0::2] = ends
-            pts[1::2] = ends[:-1] + np.tan(phi) * slope
-            curves.append(Curve(2, knots, pts, weights))
-        return curves
-
-
 # -- iso-line detection ----------------------------------------------------------------
 def _xy(p):
     return (p.x, p.y)
@@ -449,10 +387,25 @@ def _iso_params(bs, periods, direction, pc, ta, tb):
 
 
 def _check_ends(pair, c):
-    """True if C starts and ends at the side's edge end points."""
-    ea, eb = pair.edge.ParameterRange
-    ref = np.array([tuple(pair.edge.valueAt(t)) for t in ((ea, eb) if pair.sense == 1 else (eb, ea))])
-    return np.abs(c(np.array([0.0, 1.0])) - ref).max() <= 1e3 * POINT_TOL * max(pair.edge.Length, 1.0)
+    """True if C starts and ends at the side's edge end points.
+
+    C is clamped on [0, 1], so its ends are its first and last control points."""
+    ref = pair.endpoints()
+    ends = c.cpw[[0, -1], :3] / c.cpw[[0, -1], 3:]
+    return np.abs(ends - ref).max() <= 1e3 * POINT_TOL * max(pair.edge.Length, 1.0)
+
+
+def _into_hole(pair, uv, tangent, d):
+    """+1.0 if the vector d points into the hole at the face point uv, else -1.0.
+
+    tangent: the boundary's tangent in hole order there; into the hole means
+    d . (n x tangent) > 0 with n the face's outward normal (pure float
+    arithmetic: this runs once per side)."""
+    n = pair.face.normalAt(float(uv[0]), float(uv[1]))
+    s = -1.0 if pair.flipped else 1.0
+    t0, t1, t2 = (float(x) for x in tangent)
+    cross = (n.y * t2 - n.z * t1, n.z * t0 - n.x * t2, n.x * t1 - n.y * t0)
+    return 1.0 if s * sum(a * float(b) for a, b in zip(cross, d)) > 0 else -1.0
 
 
 def _signed(pair, pc, a, b, c, d):
@@ -463,27 +416,34 @@ def _signed(pair, pc, a, b, c, d):
 
 
 def _analytic_exact(pair, continuity, pc, a, b, direction, cache):
-    """Exact jets of an iso-line edge of an analytic face (:meth:`_Analytic.iso_jets`)."""
+    """Exact jets of an iso-line edge of an analytic face (:meth:`Analytic.iso_jets`)."""
     key = ("analytic", pair.face.hashCode())
     if key not in cache:
-        cache[key] = _Analytic.of(pair.face.Surface)
+        cache[key] = Analytic.of(pair.face.Surface)
+    surf = cache[key]
     ta, tb = (a, b) if pair.sense == 1 else (b, a)
     pa, pb, pm = (_xy(pc.value(t)) for t in (ta, tb, 0.5 * (a + b)))
     fix = 0 if direction == "u" else 1
-    jets3 = cache[key].iso_jets(direction, pm[fix], pa[1 - fix], pb[1 - fix], continuity)
-    c, d = jets3[0], jets3[1]
-    if not _check_ends(pair, c):
+    uu, vv = np.array([pm[0]]), np.array([pm[1]])
+    s_fix = surf.derivative(uu, vv, 1 - fix, fix)[0]          # d S / d(fixed parameter)
+    s_along = surf.derivative(uu, vv, fix, 1 - fix)[0]
+    tangent = s_along * np.sign(pb[1 - fix] - pa[1 - fix])
+    sigma = _into_hole(pair, pm, tangent, s_fix)
+    jets3 = surf.iso_jets(direction, pm[fix], pa[1 - fix], pb[1 - fix], continuity, sigma)
+    if not _check_ends(pair, jets3[0]):
         return None
-    return c, _signed(pair, pc, a, b, c, d), (jets3[2] if continuity >= 2 else None)
+    return jets3[0], jets3[1], (jets3[2] if continuity >= 2 else None)
 
 
-def _try_exact(pair, continuity, cache):
-    """Exact jets of an iso-line edge, or None (then the caller fits)."""
-    pc, a, b = pcurve(pair.edge, pair.face, pair.name)
+def _try_exact(pair, continuity, cache, pcd=None):
+    """Exact jets of an iso-line edge, or None (then the caller fits).
+
+    pcd: the edge's ``pcurve`` triple, if already known."""
+    pc, a, b = pcurve(pair.edge, pair.face, pair.name) if pcd is None else pcd
     direction = _iso_direction(pc, a, b)
     if direction is None:                     # iso on S <=> iso on its NURBS form
         return None
-    if type(pair.face.Surface).__name__ in _ANALYTIC_KINDS:
+    if type(pair.face.Surface).__name__ in ANALYTIC_KINDS:
         return _analytic_exact(pair, continuity, pc, a, b, direction, cache)
     key = pair.face.hashCode()
     if key not in cache:
@@ -508,17 +468,10 @@ def _try_exact(pair, continuity, cache):
     return c, _signed(pair, pc, a, b, c, d), e
 
 
-def _normal(pair, pc, t):
-    uv = pc.value(t)
-    n = np.array(tuple(pair.face.normalAt(uv.x, uv.y)))
-    return -n if pair.flipped else n
-
-
 def _sigma(pair, pc, t_mid, c, d):
     """+1 if D already points into the hole at the middle of the side, else -1."""
     jet_c = c.evaluate([0.5], 1)[0, 1]
-    n = _normal(pair, pc, t_mid)
-    return 1.0 if np.dot(d([0.5])[0], np.cross(n, jet_c)) > 0 else -1.0
+    return _into_hole(pair, _xy(pc.value(t_mid)), jet_c, d([0.5])[0])
 
 
 # -- fitted jets -----------------------------------------------------------------------
@@ -541,7 +494,9 @@ class _PCurve:
             flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
             pts = np.array([_xy(q) for q in bc.getPoles()])
             w = np.array(bc.getWeights(), dtype=float)
-            self.spline = BSpline(flat, np.column_stack([pts * w[:, None], w]), bc.Degree)
+            self.rational = bool(np.ptp(w) > 0)
+            coef = np.column_stack([pts * w[:, None], w]) if self.rational else pts
+            self.spline = BSpline(flat, coef, bc.Degree)
             self.lo, self.hi = flat[0], flat[-1]
         elif self.kind.startswith("Line2d"):
             self.p0 = np.array(_xy(pc.value(a)))
@@ -551,8 +506,10 @@ class _PCurve:
         """Points and first derivatives at edge parameters t, each (m, 2)."""
         t = np.asarray(t, dtype=float)
         if self.spline is not None:
-            h0 = self.spline(np.clip(t, self.lo, self.hi))
-            h1 = self.spline(np.clip(t, self.lo, self.hi), 1)
+            t = np.clip(t, self.lo, self.hi)
+            h0, h1 = self.spline(t), self.spline(t, 1)
+            if not self.rational:
+                return h0, h1
             pt = h0[:, :2] / h0[:, 2:]
             return pt, (h1[:, :2] - h1[:, 2:] * pt) / h0[:, 2:]
         if self.kind.startswith("Line2d"):
@@ -570,20 +527,21 @@ class _PCurve:
             return []
         ks, ms = self.pc.getKnots(), self.pc.getMultiplicities()
         p = self.pc.Degree
-        return [(k, p - m) for k, m in zip(ks, ms) if self.a < k < self.b and p - m < FIT_DEGREE + 1]
+        return [(k, p - m) for k, m in zip(ks, ms)
+                if self.a < k < self.b and p - m < FIT_DEGREE + 1]
 
 
 def _surface_evaluator(face):
     """Function uv (m, 2) -> S, S_u, S_v, S_uu, S_uv, S_vv, shape (m, 6, 3).
 
     B-spline faces: :class:`_NetEvaluator`; planes, cylinders, cones, spheres
-    and tori: :class:`_Analytic` (both exact and vectorised); others: Part
+    and tori: :class:`Analytic` (both exact and vectorised); others: Part
     getDN point by point.
     """
     s = face.Surface
     if isinstance(s, Part.BSplineSurface):
         return _NetEvaluator(s)
-    analytic = _Analytic.of(s)
+    analytic = Analytic.of(s)
     if analytic is not None:
         return analytic.jets
 
@@ -595,6 +553,18 @@ def _surface_evaluator(face):
                       tuple(s.getDN(u, v, 0, 2)))
         return out
     return ders_part
+
+
+def _normal_part(e, su, sv):
+    """(e . n) n with n = S_u x S_v / |S_u x S_v|, all shapes (m, 3).
+
+    The second derivative of the geodesic transversal X(t, s) = exp_C(t)(s D(t))
+    (its acceleration is normal to the surface): E . n = II(D, D) is kept,
+    the tangential part, which is free for G2 (DESIGN), is dropped.
+    """
+    n = np.cross(su, sv)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return np.einsum("md,md->m", e, n)[:, None] * n
 
 
 def _surface_breaks(face):
@@ -610,121 +580,207 @@ def _surface_breaks(face):
 
 
 class _Sampler:
-    """Jets of one side at normalised parameters x in [0, 1] (module docstring)."""
+    """Jets of one side at normalised parameters x in [0, 1] (module docstring).
 
-    def __init__(self, pair, continuity):
-        pc, a, b = pcurve(pair.edge, pair.face, pair.name)
+    ``cache`` (dict) shares the face's evaluator and knot lines between the
+    sides on one face; ``pcd`` is the edge's ``pcurve`` triple if known.
+    """
+
+    def __init__(self, pair, continuity, cache=None, pcd=None):
+        pc, a, b = pcurve(pair.edge, pair.face, pair.name) if pcd is None else pcd
         self.pcurve = _PCurve(pc, a, b)
         self.t0, self.t1 = (a, b) if pair.sense == 1 else (b, a)
-        self.surface = _surface_evaluator(pair.face)
+        cache = {} if cache is None else cache
+        key = ("evaluator", pair.face.hashCode())
+        if key not in cache:
+            cache[key] = (_surface_evaluator(pair.face), _surface_breaks(pair.face))
+        self.surface, self.lines = cache[key]
         self.face, self.continuity = pair.face, continuity
+        self._breaks, crossings = self._find_breaks()
+        # A knot line where S is only C^1 (E in C^(k - 2), k - 2 < 0) makes the
+        # chain-rule E jump; the jump is tangential where the surface is curvature
+        # continuous (OCC's rational sphere / ellipsoid: C^1 arcs at the equator),
+        # so such sides take the geodesic E (:func:`_normal_part`), continuous there.
+        self.geodesic = continuity >= 2 and any(k < 0 for _, k in crossings)
 
     def edge_param(self, x):
         return self.t0 + np.asarray(x, dtype=float) * (self.t1 - self.t0)
 
+    def sigma(self, pair, cache):
+        """+1.0 if the sampled D points into the hole, else -1.0.
+
+        With (d_u, d_v) = (-v', u'), C' x D = (S_u x S_v)(u'^2 + v'^2), so D
+        points into the hole (``D . (n x C') > 0``) iff the face's outward
+        normal n agrees with S_u x S_v: one check per face (cached), at the
+        middle of the first side on it."""
+        key = ("sigma", pair.face.hashCode(), pair.face.Orientation, pair.flipped)
+        if key not in cache:
+            x = np.array([0.5, 0.3, 0.7])          # the others if the middle is singular
+            uv = self.pcurve.evaluate(self.edge_param(x))[0]
+            d = self.surface(uv)
+            nrm = np.cross(d[:, 1], d[:, 2])
+            size = np.linalg.norm(d[:, 1], axis=1) * np.linalg.norm(d[:, 2], axis=1)
+            i = int(np.argmax(np.linalg.norm(nrm, axis=1) > 1e-9 * size))
+            n = pair.face.normalAt(float(uv[i, 0]), float(uv[i, 1]))
+            dot = float(np.dot(nrm[i], (n.x, n.y, n.z)))
+            cache[key] = 1.0 if (dot > 0) != pair.flipped else -1.0
+        return cache[key]
+
     def __call__(self, x):
         """C, D (unsigned), E stacked, shape (m, 9)."""
+        uv, duv = self.params(x)
+        return self.combine(self.surface(uv), duv)
+
+    def params(self, x):
+        """Face parameters (u, v) of the side at x and their x-derivatives, each (m, 2)."""
         uv, duv = self.pcurve.evaluate(self.edge_param(x))
-        duv = duv * (self.t1 - self.t0)                   # d/dx
+        return uv, duv * (self.t1 - self.t0)
+
+    def combine(self, d, duv):
+        """C, D, E (m, 9) from the surface jets d (m, 6, 3) by the chain rule
+        along the transversal (d_u, d_v) = (-v', u') (module docstring)."""
         du, dv = -duv[:, 1], duv[:, 0]
-        d = self.surface(uv)
-        out = np.zeros((uv.shape[0], 9))
+        out = np.zeros((d.shape[0], 9))
         out[:, 0:3] = d[:, 0]
         out[:, 3:6] = d[:, 1] * du[:, None] + d[:, 2] * dv[:, None]
         if self.continuity >= 2:
-            out[:, 6:9] = (d[:, 3] * (du ** 2)[:, None] + 2 * d[:, 4] * (du * dv)[:, None]
-                           + d[:, 5] * (dv ** 2)[:, None])
+            e = (d[:, 3] * (du ** 2)[:, None] + 2 * d[:, 4] * (du * dv)[:, None]
+                 + d[:, 5] * (dv ** 2)[:, None])
+            out[:, 6:9] = _normal_part(e, d[:, 1], d[:, 2]) if self.geodesic else e
         return out
 
     def breaks(self):
-        """Parameters x in (0, 1) where the jets lose smoothness, with C^k of E: [(x, k)]."""
+        """Parameters x in (0, 1) where the jets lose smoothness, with C^k of E: [(x, k)].
+
+        (The fit makes every break with k <= 0 a C^0 knot, which also covers
+        the geodesic E: it is C^0 where S is C^1.)"""
+        return self._breaks
+
+    def _find_breaks(self):
+        """Breaks of the pcurve and crossings of the face's knot lines: two [(x, k)]."""
         span = self.t1 - self.t0
         out = [((t - self.t0) / span, k - 1) for t, k in self.pcurve.breaks()]
-        lines = _surface_breaks(self.face)
-        if lines:
+        crossings = []
+        if self.lines:                        # sign changes of pcurve - line, all lines at once
+            axes, values, ks = (np.array(c) for c in zip(*self.lines))
             x = np.linspace(0.0, 1.0, 257)
             uv = self.pcurve.evaluate(self.edge_param(x))[0]
-            lo, axes, values, ks = [], [], [], []
-            for axis, value, k in lines:
-                f = uv[:, axis] - value
-                hit = np.nonzero(f[:-1] * f[1:] < 0)[0]
-                lo += list(x[hit] - f[hit] * (x[hit + 1] - x[hit]) / (f[hit + 1] - f[hit]))
-                axes += [axis] * hit.size
-                values += [value] * hit.size
-                ks += [k - 2] * hit.size
-            if lo:
-                roots = self._newton(np.array(lo), np.array(axes), np.array(values))
-                out += list(zip(roots, ks))
-        return [(x, k) for x, k in out if 1e-9 < x < 1 - 1e-9 and k < FIT_DEGREE]
+            f = uv[:, axes] - values                                      # (257, lines)
+            i, j = np.nonzero(f[:-1] * f[1:] < 0)
+            if i.size:
+                lo = x[i] - f[i, j] * (x[i + 1] - x[i]) / (f[i + 1, j] - f[i, j])
+                roots = self._newton(lo, axes[j], values[j])
+                crossings = [(r, k - 2) for r, k in zip(roots.tolist(), ks[j].tolist())
+                             if 1e-9 < r < 1 - 1e-9]
+        out += crossings
+        return [(x, k) for x, k in out if 1e-9 < x < 1 - 1e-9 and k < FIT_DEGREE], crossings
 
     def _newton(self, x, axes, values, steps=6):
-        """Newton's method for pcurve(x)[axis] = value, vectorised over the crossings."""
+        """Newton's method for pcurve(x)[axis] = value, vectorised over the crossings
+        (stops when every step is below 1e-13: quadratic convergence from the
+        secant start on 256 intervals takes two or three steps)."""
         rows = np.arange(x.size)
         span = self.t1 - self.t0
         for _ in range(steps):
             uv, duv = self.pcurve.evaluate(self.edge_param(x))
             f, df = uv[rows, axes] - values, duv[rows, axes] * span
-            x = np.clip(x - f / np.where(df == 0, 1.0, df), 0.0, 1.0)
+            step = f / np.where(df == 0, 1.0, df)
+            x = np.clip(x - step, 0.0, 1.0)
+            if np.abs(step).max() < 1e-13:
+                break
         return x
 
 
-def _fit_knots(spans, breaks):
-    """Clamped degree-FIT_DEGREE knots on [0, 1]: uniform spans plus the breaks.
+def _with_breaks(simple, breaks):
+    """Clamped degree-FIT_DEGREE knots on [0, 1]: the simple knots ``simple``
+    (sorted, in (0, 1)) plus the breaks.
 
-    A break where E is C^k gets multiplicity FIT_DEGREE - max(k, 0) (C^k fit)."""
+    A break where E is C^k gets multiplicity FIT_DEGREE - max(k, 0) (C^k fit);
+    simple knots closer to a break than a quarter of their spacing are dropped."""
     k = FIT_DEGREE
-    uni = np.linspace(0.0, 1.0, spans + 1)[1:-1]
-    bx = np.array([b for b, _ in breaks])
-    if bx.size:
-        uni = uni[np.min(np.abs(uni[:, None] - bx[None, :]), axis=1) > 0.25 / spans]
-    inner = list(uni) + [b for b, c in breaks for _ in range(k - max(c, 0))]
-    return np.r_[np.zeros(k + 1), np.sort(inner), np.ones(k + 1)]
+    if breaks:
+        bx = np.array([b for b, _ in breaks])
+        spacing = np.diff(np.r_[0.0, simple, 1.0])
+        gap = 0.25 * np.minimum(spacing[:-1], spacing[1:])
+        simple = simple[np.min(np.abs(simple[:, None] - bx[None, :]), axis=1) > gap]
+        simple = np.sort(np.r_[simple, np.repeat(bx, [k - max(c, 0) for _, c in breaks])])
+    return np.r_[np.zeros(k + 1), simple, np.ones(k + 1)]
 
 
-def _refine_knots(knots, xc, ratio):
-    """Split the knot intervals whose check error exceeds the tolerance.
+def _fit_knots(spans, breaks):
+    """First knots: ``spans`` uniform spans plus the breaks (:func:`_with_breaks`)."""
+    return _with_breaks(np.linspace(0.0, 1.0, spans + 1)[1:-1], breaks)
 
-    ``ratio`` (m,) is error / tolerance at the check parameters ``xc``.  An
-    interval with worst ratio r > 1 gets ``ceil(1.5 r^(1/(p+1)))`` equal
-    pieces (at least 2): the error of a degree-p least-squares fit falls like
-    h^(p+1), so one or two rounds meet the tolerance.
+
+def _refine_knots(knots, xc, ratio, breaks=()):
+    """New knots where the check error exceeds the tolerance (de Boor's
+    equidistribution of the knot density).
+
+    ``ratio`` (m,) is error / tolerance at the check parameters ``xc``.  The
+    error of a degree-p least-squares fit falls like h^(p+1), so an interval
+    with worst ratio r > 1 needs f = REFINE_SAFETY r^(1/(p+1)) times as many knots
+    (f = 1 elsewhere).  The new simple knots equidistribute that density (the
+    inverse of its piecewise linear integral at integer levels), so the
+    refinement is not restricted to whole subdivisions (8 uniform spans that
+    need 12 get 12, not 16); the breaks are added back (:func:`_with_breaks`).
     """
     br = np.unique(knots)
     cell = np.clip(np.searchsorted(br, xc, side="right") - 1, 0, br.size - 2)
     worst = np.zeros(br.size - 1)
     np.maximum.at(worst, cell, ratio)
-    bad = np.nonzero(worst > 1.0)[0]
-    pieces = np.maximum(2, np.ceil(1.5 * worst[bad] ** (1.0 / (FIT_DEGREE + 1)))).astype(int)
-    new = [np.linspace(br[i], br[i + 1], n + 1)[1:-1] for i, n in zip(bad, pieces)]
-    return np.sort(np.concatenate([knots] + new))
+    density = np.where(worst > 1.0, REFINE_SAFETY * worst ** (1.0 / (FIT_DEGREE + 1)), 1.0)
+    cum = np.r_[0.0, np.cumsum(density)]
+    total = max(int(np.ceil(cum[-1] - 1e-9)), br.size)          # at least one more span
+    simple = np.interp(np.arange(1, total) * (cum[-1] / total), cum, br)
+    return _with_breaks(simple, breaks)
 
 
-def _samples(knots):
-    """Fitting and check parameters: 2 (FIT_DEGREE + 1) sub-steps per knot interval
-    (enough fitting samples even where the knot has multiplicity FIT_DEGREE)."""
+def _grid(knots):
+    """Sample parameters, 2 (FIT_DEGREE + 1) sub-steps per knot interval and 1.0:
+    the even ones are fitted, the odd ones check the fit (enough fitting
+    samples even where the knot has multiplicity FIT_DEGREE)."""
     br = np.unique(knots)
     m = 2 * (FIT_DEGREE + 1)
-    x = (br[:-1, None] + np.arange(m)[None, :] / m * np.diff(br)[:, None]).ravel()
-    x = np.r_[x, 1.0]
-    return x[0::2], x[1::2]
+    x = (br[:-1, None] + (np.arange(m) / m)[None, :] * np.diff(br)[:, None]).ravel()
+    return np.append(x, 1.0)
 
 
-def _lsq_fit(x, y, knots, k):
-    """Least-squares B-spline interpolating both ends (banded normal equations).
+def _lsq_coefficients(a, y, k):
+    """Least-squares B-spline coefficients interpolating both ends, shape (n, d).
 
-    The clamped ends make ``c_0 = y(0)`` and ``c_{n-1} = y(1)``, so the corners
-    of the hole are kept exactly; the inner coefficients solve the reduced
-    least-squares problem through its normal equations, banded of half
-    bandwidth k (:func:`banded_solve`; the B-spline basis is well conditioned
-    and every knot interval holds k + 1 samples).
+    ``a`` (m, n) is the collocation matrix of the samples ``y`` (m, d), the
+    first and last sample at the ends.  The clamped ends make ``c_0 = y(0)``
+    and ``c_{n-1} = y(1)``, so the corners of the hole are kept exactly; the
+    inner coefficients solve the reduced least-squares problem through its
+    normal equations, banded of half bandwidth k (:func:`_spd_banded_solve`;
+    the B-spline basis is well conditioned and every knot interval holds
+    k + 1 samples).
     """
-    a = BSpline.design_matrix(x, knots, k).toarray()
-    c = np.zeros((a.shape[1], y.shape[1]))
+    c = np.empty((a.shape[1], y.shape[1]))
     c[0], c[-1] = y[0], y[-1]
     inner = a[:, 1:-1]
-    rhs = y - a[:, :1] @ c[:1] - a[:, -1:] @ c[-1:]
-    c[1:-1] = banded_solve(inner.T @ inner, inner.T @ rhs)
-    return BSpline(knots, c, k)
+    rhs = y - np.outer(a[:, 0], c[0]) - np.outer(a[:, -1], c[-1])
+    c[1:-1] = _spd_banded_solve(inner.T @ inner, inner.T @ rhs, k)
+    return c
+
+
+def _dense_basis(knots, k, n, x):
+    """Collocation matrix N_j(x_i), shape (m, n), by scipy's compiled de Boor
+    (identity coefficients; cheaper here than the sparse ``design_matrix``)."""
+    return BSpline(knots, np.eye(n), k, extrapolate=False)(x)
+
+
+def _spd_banded_solve(mat, rhs, k):
+    """Solve a symmetric positive definite system of half bandwidth k, shape (n, n).
+
+    LAPACK's banded Cholesky (``pbsv`` via :func:`scipy.linalg.solveh_banded`)
+    on the upper diagonals gathered in one fancy-indexing step."""
+    n = mat.shape[0]
+    k = min(k, n - 1)
+    d = np.arange(k, -1, -1)[:, None]                       # row r holds diagonal k - r
+    j = np.arange(n)[None, :]
+    ab = np.where(j >= d, mat[np.maximum(j - d, 0), j], 0.0)
+    return solveh_banded(ab, rhs, check_finite=False)
 
 
 def _tolerances(y, fit_rtol):
@@ -739,8 +795,85 @@ def sample_jets(pair, x, continuity=2):
     return _Sampler(pair, continuity)(np.asarray(x, dtype=float))
 
 
-def fit_jets(pair, continuity=2, fit_rtol=FIT_RTOL):
+def _sample_sides(samplers, xs):
+    """The samplers' jets at their parameters xs: list of (m_i, 9).
+
+    The sides on one face are evaluated together: one vectorised surface
+    call per face (the pcurves differ, so they are evaluated per side)."""
+    params = [sm.params(x) for sm, x in zip(samplers, xs)]
+    jets_of = [None] * len(samplers)
+    groups = {}
+    for i, sm in enumerate(samplers):
+        groups.setdefault(id(sm.surface), []).append(i)
+    for idx in groups.values():
+        d = samplers[idx[0]].surface(np.concatenate([params[i][0] for i in idx]))
+        cuts = np.cumsum([params[i][0].shape[0] for i in idx])[:-1]
+        for i, di in zip(idx, np.split(d, cuts)):
+            jets_of[i] = samplers[i].combine(di, params[i][1])
+    return jets_of
+
+
+def _fit_round(knots, x, y):
+    """One least-squares fit on the even samples, checked on the odd ones.
+
+    Returns coefficients (n, 9) and the check errors of C, D, E, shape (m, 3)."""
+    n = knots.size - FIT_DEGREE - 1
+    a = _dense_basis(knots, FIT_DEGREE, n, x)
+    coef = _lsq_coefficients(a[0::2], y[0::2], FIT_DEGREE)
+    res = (a[1::2] @ coef - y[1::2]).reshape(-1, 3, 3)
+    return coef, np.sqrt(np.einsum("mij,mij->mi", res, res))
+
+
+def _fit_sides(samplers, names, fit_rtol):
+    """Least-squares jets of several sides in lockstep rounds (:func:`_sample_sides`).
+
+    Each side starts from FIRST_SPANS uniform spans plus its breaks and is
+    refined (:func:`_refine_knots`) until the max check errors of C, D, E are
+    below the tolerances (:func:`_tolerances` of its first samples).
+
+    Returns
+    -------
+    list of (knots, coefficients (n, 9), errors (3,))
+    """
+    knots = [_fit_knots(FIRST_SPANS, sm.breaks()) for sm in samplers]
+    tols, out = [None] * len(samplers), [None] * len(samplers)
+    todo = list(range(len(samplers)))
+    while todo:
+        xs = [_grid(knots[i]) for i in todo]
+        ys = _sample_sides([samplers[i] for i in todo], xs)
+        later = []
+        for i, x, y in zip(todo, xs, ys):
+            coef, errs = _fit_round(knots[i], x, y)
+            tols[i] = _tolerances(y, fit_rtol) if tols[i] is None else tols[i]
+            err = errs.max(axis=0)
+            if np.all(err <= tols[i]):
+                out[i] = (knots[i], coef, err)
+                continue
+            knots[i] = _refine_knots(knots[i], x[1::2], (errs / tols[i]).max(axis=1),
+                                     samplers[i].breaks())
+            if np.unique(knots[i]).size - 1 > MAX_SPANS:
+                raise HoleError(f"the jets of {names[i]} could not be fitted to the tolerance"
+                                f" (errors {err.tolist()} > {tols[i].tolist()}); raise fit_rtol"
+                                " or use continuity=1 if the neighbour's curvature jumps")
+            later.append(i)
+        todo = later
+    return out
+
+
+def _fitted_curves(pair, sampler, fitted, continuity, cache):
+    """C, D (into the hole), E Curves from one :func:`_fit_sides` result."""
+    knots, coef, _ = fitted
+    sigma = sampler.sigma(pair, cache)
+    c = Curve(FIT_DEGREE, knots, coef[:, 0:3])
+    d = Curve(FIT_DEGREE, knots, sigma * coef[:, 3:6])
+    e = Curve(FIT_DEGREE, knots, coef[:, 6:9]) if continuity >= 2 else None
+    return c, d, e
+
+
+def fit_jets(pair, continuity=2, fit_rtol=FIT_RTOL, cache=None, pcd=None):
     """Least-squares jets of a side, refined until the fit tolerance is met.
+
+    ``cache`` and ``pcd``: see :class:`_Sampler` (optional).
 
     Returns
     -------
@@ -748,41 +881,21 @@ def fit_jets(pair, continuity=2, fit_rtol=FIT_RTOL):
     errors : ndarray, shape (3,)
         Max errors of C, D, E on the check samples (model units).
     """
-    k = FIT_DEGREE
-    sampler = _Sampler(pair, continuity)
-    knots = _fit_knots(FIRST_SPANS, sampler.breaks())
-    tol = None
-    while True:
-        xf, xc = _samples(knots)
-        y = sampler(np.concatenate([xf, xc]))
-        yf, yc = y[:xf.size], y[xf.size:]
-        spl = _lsq_fit(xf, yf, knots, k)
-        errs = np.linalg.norm((spl(xc) - yc).reshape(-1, 3, 3), axis=2)   # (m, 3)
-        tol = _tolerances(y, fit_rtol) if tol is None else tol
-        err = errs.max(axis=0)
-        if np.all(err <= tol):
-            break
-        knots = _refine_knots(knots, xc, (errs / tol).max(axis=1))
-        if np.unique(knots).size - 1 > MAX_SPANS:
-            raise HoleError(f"the jets of {pair.name} could not be fitted to the tolerance"
-                            f" (errors {err.tolist()} > {tol.tolist()}); raise fit_rtol")
-    c = Curve(k, spl.t, spl.c[:, 0:3])
-    d = Curve(k, spl.t, spl.c[:, 3:6])
-    e = Curve(k, spl.t, spl.c[:, 6:9]) if continuity >= 2 else None
-    pc, a, b = pcurve(pair.edge, pair.face, pair.name)
-    if _sigma(pair, pc, 0.5 * (a + b), c, d) < 0:
-        d = Curve(k, spl.t, -spl.c[:, 3:6])
-    return c, d, e, err
+    cache = {} if cache is None else cache
+    sampler = _Sampler(pair, continuity, cache, pcd)
+    fitted = _fit_sides([sampler], [pair.name], fit_rtol)[0]
+    return (*_fitted_curves(pair, sampler, fitted, continuity, cache), fitted[2])
 
 
 # -- the hole -----------------------------------------------------------------------
 def side_jets(pair, continuity=2, fit_rtol=FIT_RTOL, cache=None):
     """The engine Side of one oriented HolePair (exact where possible)."""
     cache = {} if cache is None else cache
-    got = _try_exact(pair, continuity, cache)
+    pcd = pcurve(pair.edge, pair.face, pair.name)
+    got = _try_exact(pair, continuity, cache, pcd)
     if got is not None:
         return Side(*got, name=pair.name, exact=True, fit_error=np.zeros(3))
-    c, d, e, err = fit_jets(pair, continuity, fit_rtol)
+    c, d, e, err = fit_jets(pair, continuity, fit_rtol, cache, pcd)
     return Side(c, d, e, name=pair.name, exact=False, fit_error=err)
 
 
@@ -802,8 +915,19 @@ def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL):
         raise PolarFillError(f"continuity must be 1 or 2, got {continuity!r}")
     if not fit_rtol > 0:
         raise PolarFillError(f"fit_rtol must be positive, got {fit_rtol!r}")
-    cache = {}
-    sides = [side_jets(p, continuity, fit_rtol, cache) for p in order_hole(pairs)]
+    cache, ordered = {}, order_hole(pairs)
+    sides, pending = [None] * len(ordered), []
+    for i, pair in enumerate(ordered):
+        pcd = pcurve(pair.edge, pair.face, pair.name)
+        got = _try_exact(pair, continuity, cache, pcd)
+        if got is not None:
+            sides[i] = Side(*got, name=pair.name, exact=True, fit_error=np.zeros(3))
+        else:
+            pending.append((i, pair, _Sampler(pair, continuity, cache, pcd)))
+    fits = _fit_sides([sm for _, _, sm in pending], [p.name for _, p, _ in pending], fit_rtol)
+    for (i, pair, sampler), fitted in zip(pending, fits):
+        curves = _fitted_curves(pair, sampler, fitted, continuity, cache)
+        sides[i] = Side(*curves, name=pair.name, exact=False, fit_error=fitted[2])
     return Hole(sides)
 
 

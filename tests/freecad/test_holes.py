@@ -154,3 +154,27 @@ def test_api_fill_hole_options_and_result():
     assert r.report["g0_max"] < 1e-6 and r.report["g1_max_deg"] < 0.1
     assert r.report["seconds"] > 0 and r.report["corner_angle_max_deg"] < 1e-6
     assert r.shape.ShapeType == "Compound"
+
+
+SENSE_SHAPES = {
+    "fillet_corner": hs.fillet_corner_shell,
+    "sphere_pentagon": lambda: hs.sphere_ngon_shell(5),
+    "bspline_hexagon": lambda: hs.bspline_ngon_shell(6),
+    "bspline_trimmed": lambda: Part.Shell([hs.bspline_trimmed_face(4)]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SENSE_SHAPES))
+def test_calibrated_edge_sense_agrees_with_probing_every_edge(name, monkeypatch):
+    """One face classification per face (and face orientation) calibrates OCC's
+    edge-orientation rule for the face's other edges: same senses as probing each."""
+    pairs = holes.free_edges(SENSE_SHAPES[name]())
+    pairs += [(e, f.reversed()) for e, f in pairs]             # reversed faces too
+    reference = [holes.edge_sense(e, f) for e, f in pairs]
+    assert len(set(reference)) == 2                            # both senses occur
+    probes = []
+    real_probe = holes._probe_side
+    monkeypatch.setattr(holes, "_probe_side", lambda *a: probes.append(1) or real_probe(*a))
+    cache = {}
+    assert [holes.edge_sense(e, f, cache=cache) for e, f in pairs] == reference
+    assert len(probes) == len({(f.hashCode(), f.Orientation) for _, f in pairs})

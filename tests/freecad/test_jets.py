@@ -1,4 +1,5 @@
 """Boundary jets (freecad/jets.py) against the neighbour surfaces' own derivatives."""
+import os
 import sys
 
 if "/usr/lib/freecad-python3/lib" not in sys.path:
@@ -14,6 +15,10 @@ from freecad_polarfill.errors import PolarFillError  # noqa: E402
 from freecad_polarfill.freecad import holes, jets  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
 
 T = np.linspace(0.0, 1.0, 13)
 
@@ -175,3 +180,53 @@ def test_continuity_one_has_no_second_derivative():
     assert all(s.E is None for s in hole.sides)
     with pytest.raises(PolarFillError, match="continuity"):
         jets.engine_hole(_hole(hs.plane_triangle()), continuity=3)
+
+
+@pytest.mark.parametrize("rational", [False, True])
+def test_vectorised_surface_evaluator_matches_part(rational):
+    """_NetEvaluator (scipy de Boor on the net + quotient rule) against Part's getDN."""
+    face = hs.bspline_face(11, rational)
+    s = face.Surface
+    u0, u1, v0, v1 = s.bounds()
+    rng = np.random.default_rng(11)
+    uv = np.column_stack([rng.uniform(u0, u1, 20), rng.uniform(v0, v1, 20)])
+    got = jets._surface_evaluator(face)(uv)
+    for i, (u, v) in enumerate(uv):
+        ref = np.array(_surface_jet(s, u, v))
+        scale = np.abs(ref).max(axis=1, keepdims=True) + 1.0
+        assert np.abs(got[i] - ref).max() / scale.max() < 1e-10, (i, got[i] - ref)
+
+
+def test_ellipsoid_jets_are_g2_across_the_c1_equator():
+    """OCC's rational ellipsoid is only C^1 at its equator (two 90-degree arcs), so
+    the chain-rule E jumps there (tangentially); the sides crossing it take the
+    geodesic E (normal part only), continuous, and both methods fill the hole."""
+    from bench import cases
+    from freecad_polarfill import api
+
+    pairs = holes.find_holes(cases.ellipsoid_hole().shape)[0]
+    hole = jets.engine_hole(pairs)
+    assert hole.n == 4 and not any(s.exact for s in hole.sides)
+    crossing = 0
+    for side, pair in zip(hole.sides, pairs):
+        g0, g1, g2, orient = invariants(side, pair.face)
+        assert g0 < 1e-6 and g1 < 1e-5 and g2 < 1e-4, (side.name, g0, g1, g2)
+        assert orient > 0.05
+        sampler = jets._Sampler(pair, 2)
+        if not sampler.geodesic:
+            continue
+        crossing += 1
+        e = side.E(T)
+        nrm = side.normal(T)
+        tangential = e - np.einsum("md,md->m", e, nrm)[:, None] * nrm
+        assert np.abs(tangential).max() < 1e-5 * np.abs(e).max()
+        xb = [x for x, k in sampler.breaks() if k < 0]
+        assert xb
+        y = sampler(np.concatenate([np.subtract(xb, 1e-9), np.add(xb, 1e-9)]))
+        jump = np.abs(y[:len(xb), 6:9] - y[len(xb):, 6:9]).max()
+        assert jump < 1e-6 * np.abs(e).max(), jump
+    assert crossing == 2
+    polar = api.fill_hole(pairs, method="polar")
+    assert polar.report["g1_max_deg"] < 1e-3 and polar.report["g2_max_rel"] < 5e-3, polar.report
+    coons = api.fill_hole(pairs, method="coons")
+    assert coons.report["g0_max"] < 1e-4 and coons.report["g1_max_deg"] < 0.5, coons.report

@@ -1,0 +1,120 @@
+"""Planes, cylinders, cones, spheres and tori in closed form (no OCC per point).
+
+OCC parameterises these surfaces affinely or trigonometrically (in
+span{1, cos, sin}) in each parameter, so ``S(u, v) = sum c_ij f_i(u) g_j(v)``
+with a few coefficients that follow exactly from ``Surface.value`` at 2 or 3
+nodes per direction.  :class:`Analytic` gives every partial derivative as a
+vectorised closed form (the jets of fitted sides) and the exact NURBS jets
+of iso-parametric edges (rational quadratic arcs, NURBS Book A7.1).
+"""
+import numpy as np
+
+from ..nurbs import Curve
+
+#: (k, l) of S, S_u, S_v, S_uu, S_uv, S_vv (the order of the evaluators' jets).
+JET_ORDERS = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))
+JET_K, JET_L = (np.array(c) for c in zip(*JET_ORDERS))
+
+#: Per direction, "lin" (S affine in that parameter) or "trig" (in span{1, cos, sin}).
+ANALYTIC_KINDS = {"Plane": ("lin", "lin"), "Cylinder": ("trig", "lin"), "Cone": ("trig", "lin"),
+                  "Sphere": ("trig", "trig"), "Toroid": ("trig", "trig")}
+#: Interpolation nodes of the two kinds and the inverse of their basis matrix.
+_NODES = {"lin": (np.array([0.0, 1.0]), np.array([[1.0, 0.0], [-1.0, 1.0]])),
+          "trig": (np.array([0.0, 0.5 * np.pi, np.pi]),
+                   np.array([[0.5, 0.0, 0.5], [0.5, 0.0, -0.5], [-0.5, 1.0, -0.5]]))}
+
+
+def _basis_1d(kind, x, k):
+    """k-th derivative of the basis (1, x) or (1, cos x, sin x) at x, shape (m, 2 or 3)."""
+    x = np.asarray(x, dtype=float)
+    one = np.full(x.size, 1.0 if k == 0 else 0.0)
+    if kind == "lin":
+        return np.column_stack([one, x if k == 0 else np.full(x.size, 1.0 if k == 1 else 0.0)])
+    return np.column_stack([one, np.cos(x + 0.5 * k * np.pi), np.sin(x + 0.5 * k * np.pi)])
+
+
+def _basis_stack(kind, x):
+    """The 0th to 2nd derivatives of the basis (1, x) or (1, cos x, sin x), shape (m, 3, 2 or 3)."""
+    x = np.asarray(x, dtype=float)
+    if kind == "lin":
+        out = np.zeros((x.size, 3, 2))
+        out[:, 0, 0], out[:, 0, 1], out[:, 1, 1] = 1.0, x, 1.0
+        return out
+    out = np.zeros((x.size, 3, 3))
+    c, s = np.cos(x), np.sin(x)
+    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = 1.0, c, s
+    out[:, 1, 1], out[:, 1, 2], out[:, 2, 1], out[:, 2, 2] = -s, c, -c, -s
+    return out
+
+
+class Analytic:
+    """Plane, cylinder, cone, sphere or torus as a tensor sum S = sum c_ij f_i(u) g_j(v).
+
+    OCC's parameterisations of these surfaces are affine or trigonometric
+    (span{1, cos, sin}) in each parameter, so the coefficients c_ij follow
+    exactly from S at 2 or 3 nodes per direction (a few ``value`` calls),
+    and every derivative is then a vectorised closed form.
+    """
+
+    def __init__(self, surface, kinds):
+        self.kinds = kinds
+        (nu, iu), (nv, iv) = _NODES[kinds[0]], _NODES[kinds[1]]
+        vals = np.array([[tuple(surface.value(float(u), float(v))) for v in nv] for u in nu])
+        self.coef = np.einsum("ai,ijd,bj->abd", iu, vals, iv)
+
+    @classmethod
+    def of(cls, surface):
+        kinds = ANALYTIC_KINDS.get(type(surface).__name__)
+        return None if kinds is None else cls(surface, kinds)
+
+    def derivative(self, u, v, k, l):
+        """d^(k+l) S / du^k dv^l at (u, v), shape (m, 3)."""
+        fu, gv = _basis_1d(self.kinds[0], u, k), _basis_1d(self.kinds[1], v, l)
+        return np.einsum("ma,abd,mb->md", fu, self.coef, gv)
+
+    def jets(self, uv):
+        """(m, 6, 3): S, S_u, S_v, S_uu, S_uv, S_vv (the :func:`_surface_evaluator` form).
+
+        One plain matmul T = F_u(m * 3, a) C(a, b * 3), then the six needed
+        contractions with G_v(m, 3, b) in one einsum."""
+        m = uv.shape[0]
+        na, nb = self.coef.shape[:2]
+        fu, gv = _basis_stack(self.kinds[0], uv[:, 0]), _basis_stack(self.kinds[1], uv[:, 1])
+        rows = (fu.reshape(m * 3, na) @ self.coef.reshape(na, nb * 3)).reshape(m, 3, nb, 3)
+        return np.einsum("mjb,mjbd->mjd", gv[:, JET_L], rows[:, JET_K])
+
+    def iso_jets(self, direction, c0, xa, xb, continuity=2, sigma=1.0):
+        """Exact C, D = sigma S_x, E = S_xx along the iso-line ``direction = c0``, x from xa to xb.
+
+        Each is affine or trigonometric in the along parameter, hence exactly a
+        line (degree 1) or a chain of rational quadratic arcs of at most 90
+        degrees with the common weights (1, cos phi, 1) and the middle point
+        f(a) + tan(phi) f'(a) (NURBS Book A7.1's construction, which holds for
+        every f in span{1, cos, sin}).  Returns Curves on [0, 1].
+        """
+        fix = 0 if direction == "u" else 1
+        kind = self.kinds[1 - fix]
+        orders = range(3 if continuity >= 2 else 2)
+
+        def f(x, j, n_along):
+            k = (j, n_along) if fix == 0 else (n_along, j)     # (u order, v order)
+            uu = np.full(x.size, c0) if fix == 0 else x
+            vv = x if fix == 0 else np.full(x.size, c0)
+            return self.derivative(uu, vv, *k) * (sigma if j == 1 else 1.0)
+
+        if kind == "lin":
+            x = np.array([xa, xb])
+            return [Curve(1, [0.0, 0.0, 1.0, 1.0], f(x, j, 0)) for j in orders]
+        n_seg = max(1, int(np.ceil(abs(xb - xa) / (0.5 * np.pi) - 1e-9)))
+        x = np.linspace(xa, xb, n_seg + 1)
+        phi = 0.5 * (xb - xa) / n_seg
+        knots = np.r_[0.0, 0.0, 0.0, np.repeat(np.arange(1, n_seg) / n_seg, 2), 1.0, 1.0, 1.0]
+        weights = np.r_[np.tile([1.0, np.cos(phi)], n_seg), 1.0]
+        curves = []
+        for j in orders:
+            ends, slope = f(x, j, 0), f(x[:-1], j, 1)
+            pts = np.empty((2 * n_seg + 1, 3))
+            pts[0::2] = ends
+            pts[1::2] = ends[:-1] + np.tan(phi) * slope
+            curves.append(Curve(2, knots, pts, weights))
+        return curves
