@@ -21,6 +21,12 @@ def sphere_ngon(n, r=2.0, theta=0.6, phase=0.0):
     phi = phase + 2 * np.pi * np.arange(n) / n
     V = np.c_[np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
               np.full(n, np.cos(theta))]
+    return sphere_polygon(V, r)
+
+
+def sphere_polygon(V, r=2.0):
+    """Hole bounded by the great-circle arcs between consecutive unit vectors V (n, 3)."""
+    n = len(V)
     sides = []
     for k in range(n):
         A, B = V[k], V[(k + 1) % n]
@@ -31,6 +37,18 @@ def sphere_ngon(n, r=2.0, theta=0.6, phase=0.0):
         sides.append(Side(interp(c), interp(lambda t, g=g: np.tile(r * g, (len(t), 1))),
                           interp(lambda t, c=c: -c(t)), name=f"arc{k}"))
     return Hole(sides)
+
+
+def sphere_short_side(n=5, short=0.01, r=2.0, theta=0.6, phase=0.3):
+    """:func:`sphere_ngon` with side 0 split at ``short`` of its length: a side 1 %
+    of the others, meeting its neighbour at a straight (G2) corner."""
+    phi = phase + 2 * np.pi * np.arange(n) / n
+    V = np.c_[np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
+              np.full(n, np.cos(theta))]
+    A, B = V[0], V[1]
+    th = np.arccos(A @ B)
+    M = (np.sin((1 - short) * th) * A + np.sin(short * th) * B) / np.sin(th)
+    return sphere_polygon(np.insert(V, 1, M, axis=0), r)
 
 
 def sphere_round(r=2.0, theta=0.7):
@@ -48,13 +66,16 @@ def sphere_round(r=2.0, theta=0.7):
                       name="circle")])
 
 
-def edge_metrics(surf, hole, pole, trim=0.01, m=101):
-    """G0, G1 (deg), G2 (relative) of a cap against the hole's jets (DESIGN.md metrics)."""
+def edge_metrics(surf, hole, pole, trim=0.01, m=101, sides=None):
+    """G0, G1 (deg), G2 (relative) of a cap against the hole's jets (DESIGN.md metrics),
+    over all sides or the side indices ``sides``."""
     from freecad_polarfill.methods.polar.join import Boundary, _Jet
     bnd = Boundary(hole, pole)
     size = hole.size()
     g0 = g1 = g2 = 0.0
     for j in range(hole.n):
+        if sides is not None and hole.n - 1 - j not in sides:
+            continue
         a, b = bnd.breaks[j], bnd.breaks[j + 1]
         u = a + (b - a) * np.linspace(trim, 1 - trim, m)
         k, t = bnd.side_of(u)

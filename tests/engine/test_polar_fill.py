@@ -28,6 +28,22 @@ def _at_pole(S, pole):
                                     rational=False, periodic_u=True)
 
 
+#: Pole spread at the float noise of curvature evaluation on a cap at the origin.
+FLOAT_FLOOR = 1e-9
+
+
+def _centred_fill(hole, pole, **options):
+    """The cap of ``hole`` translated by ``-pole`` before filling (pole at the origin)."""
+    def move(c):
+        cpw = c.cpw.copy()
+        cpw[:, :3] -= np.asarray(pole) * cpw[:, 3:]
+        return c.with_cpw(cpw)
+    moved = Hole([Side(move(s.C), s.D, s.E, name=s.name) for s in hole.sides])
+    (S,), rep = get("polar")(moved, **options)
+    assert np.linalg.norm(rep["pole"]) < 1e-12
+    return S
+
+
 def _truth(S):
     u, v = np.meshgrid(np.linspace(0, 1, 120), np.linspace(0, 1, 30))
     return np.abs(np.linalg.norm(S.evaluate(u.ravel(), v.ravel()), axis=1) - R_SPHERE).max()
@@ -44,11 +60,14 @@ def test_sphere_hole_g2(n):
     # exact sphere curvature at the pole, pole on the sphere
     assert np.allclose(rep["principal_curvatures"], -1 / R_SPHERE, atol=2e-3)
     assert abs(np.linalg.norm(rep["pole"]) - R_SPHERE) < 1e-4
-    sp = pole_spread(S)
-    assert sp[0] > sp[1] and sp[1] < 1e-4 and sp[2] < 3e-3
-    # quadratic convergence at the pole (normal part of S_vvv(0) = 0)
     sp = pole_spread(_at_pole(S, rep["pole"]))
-    assert sp[0] < 1e-3 and sp[1] < sp[0] / 15 and sp[2] < sp[1] / 15 and sp[2] < 1e-6
+    assert sp[0] > sp[1] and sp[1] < 1e-4 and sp[2] < 3e-3
+    # convergence at the pole (normal part of S_vvv(0) = 0, fourth-order term a
+    # quartic form), measured on the cap of the same hole moved so that its pole is
+    # the origin: no rounding of |P0| in the stored poles (~ eps |P0| / v)
+    sp = pole_spread(_centred_fill(hole, rep["pole"]))
+    assert sp[0] < 1e-4 and sp[2] < 1e-6
+    assert all(b < a / 15 or b < FLOAT_FLOOR for a, b in zip(sp, sp[1:]))
     assert _truth(S) < 3e-3 * R_SPHERE
     assert all(c["curvature_mismatch_rel"] < 1e-8 for c in rep["corners"])
 
@@ -78,12 +97,16 @@ def test_pole_third_derivative_gives_quadratic_spread():
     """Radial degree 5 (free S_vvv) converges linearly, 6 (normal S_vvv = 0) quadratically."""
     hole = sphere_ngon(4, phase=0.3)
     (S5,), rep5 = get("polar")(hole, radial_degree=5)
-    (S6,), rep6 = get("polar")(hole, radial_degree=6)
+    (S6,), rep6 = get("polar")(hole, radial_degree=6, pole_quartic=False)
     sp5 = pole_spread(_at_pole(S5, rep5["pole"]))
     sp6 = pole_spread(_at_pole(S6, rep6["pole"]))
     assert 5 < sp5[1] / sp5[2] < 20            # linear
     assert sp6[1] / sp6[2] > 30                 # quadratic
     assert sp5[2] > 100 * sp6[2]
+    # the quartic correction keeps the pole data and makes the O(v^2) term vanish
+    spq = pole_spread(_centred_fill(hole, rep6["pole"]))
+    sp6c = pole_spread(_centred_fill(hole, rep6["pole"], pole_quartic=False))
+    assert spq[0] < sp6c[0] / 10 and spq[1] < sp6c[1] / 50
     # the same boundary and pole data: pole, first and second rings agree
     for k in range(3):
         d5 = S5.derivatives(np.linspace(0, 1, 7), np.zeros(7), 2)
@@ -111,3 +134,61 @@ def test_hermite_third_row():
         assert np.allclose(q * (q - 1) * (r[:, -1] - 2 * r[:, -2] + r[:, -3]), end[2], atol=1e-9)
     with pytest.raises(FillError, match="radial_degree >= 6"):
         hermite.bezier_rows(start, end, 5, third)
+
+
+def test_pole_quartic_keeps_pole_data_and_makes_a_quartic_form():
+    """quartic.smooth_pole_quartic: rows 0-2 and the normal part of row 3 are kept,
+    the non-form part of F4 (relative) falls by orders of magnitude."""
+    hole = sphere_ngon(5, phase=0.3)
+    (Sq,), rq = get("polar")(hole)
+    (S0,), r0 = get("polar")(hole, pole_quartic=False)
+    before, after = rq["pole_quartic_residual"]
+    assert r0["pole_quartic_residual"] is None
+    assert before > 1e-3 and after < before / 1e3
+    u = np.linspace(0, 1, 41)
+    d0, dq = (S.derivatives(u, np.zeros_like(u), 2) for S in (S0, Sq))
+    assert np.allclose(d0, dq, atol=1e-10)          # P0, D_v, D_vv unchanged
+    n = rq["normal"]
+    t0, tq = (hermite.start_third(S.cpw[:, :7]) for S in (S0, Sq))
+    assert np.abs((tq - t0)[:, :3] @ n).max() < 1e-9 * np.abs(t0).max()
+    assert np.abs(tq - t0).max() > 1e-6 * np.abs(t0).max()   # the tangential part moved
+
+
+def test_very_short_side_does_not_fold():
+    """A side 1 % of the others (robustness issue: the cap folded, g1 = 180 deg)."""
+    from polar_cases import sphere_short_side
+    hole = sphere_short_side()
+    lengths = [np.linalg.norm(s.C(np.array([1.0]))[0] - s.C(np.array([0.0]))[0])
+               for s in hole.sides]
+    assert hole.n == 6 and min(lengths) < 0.02 * max(lengths)
+    (S,), rep = get("polar")(hole)
+    assert edge_metrics(S, hole, rep["pole"], trim=0.01)[0] <= 1e-7
+    long = list(range(1, 6))
+    assert edge_metrics(S, hole, rep["pole"], trim=0.01, sides=long)[1] <= 2e-3
+    assert edge_metrics(S, hole, rep["pole"], trim=0.1, sides=long)[2] <= 1e-3
+    # the short side itself (known gap: its G2 on the middle 80 % is ~7e-3)
+    _, g1, g2 = edge_metrics(S, hole, rep["pole"], trim=0.1, sides=[0])
+    assert g1 <= 2e-3 and g2 <= 1e-2
+    # no fold: S_u x S_v points out of the sphere everywhere off the pole and corners
+    u, v = np.meshgrid(np.linspace(0, 1, 1201), np.linspace(0.02, 0.98, 25))
+    d = S.derivatives(u.ravel(), v.ravel(), 1)
+    nrm = np.cross(d[:, 1, 0], d[:, 0, 1])
+    cos = (nrm * d[:, 0, 0]).sum(1) / np.linalg.norm(nrm, axis=1) / R_SPHERE
+    assert cos.min() > 0.99
+    assert _truth(S) < 1e-3 * R_SPHERE
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1e4])
+def test_relative_figures_do_not_depend_on_scale(scale):
+    """The same hole at 1e-3 and 1e4 times the size: the same relative figures."""
+    ref_hole, hole = sphere_ngon(5, phase=0.3), sphere_ngon(5, r=R_SPHERE * scale, phase=0.3)
+    (S0,), r0 = get("polar")(ref_hole)
+    (S,), r = get("polar")(hole)
+    assert S.shape == S0.shape and r["spans_per_side"] == r0["spans_per_side"]
+    assert np.allclose(S.points / scale, S0.points, rtol=0, atol=1e-9 * R_SPHERE)
+    m0 = edge_metrics(S0, ref_hole, r0["pole"], trim=0.1)
+    m = edge_metrics(S, hole, r["pole"], trim=0.1)
+    assert m[0] == pytest.approx(m0[0], rel=1e-2, abs=1e-12)
+    assert m[1] == pytest.approx(m0[1], rel=1e-3) and m[2] == pytest.approx(m0[2], rel=1e-3)
+    assert np.allclose(np.array(r["principal_curvatures"]) * scale, r0["principal_curvatures"],
+                       rtol=1e-9)

@@ -124,3 +124,19 @@ def test_sparse_fallback_gives_the_same_cap(monkeypatch):
     (S2,), _ = get("polar")(hole)
     assert S1.cpw.shape == S2.cpw.shape
     assert np.abs(S1.cpw - S2.cpw).max() < 1e-9
+
+
+@pytest.mark.parametrize("m", [9, 40])
+def test_cyclic_lsq_matches_dense_least_squares(m):
+    """space.cyclic_lsq (interleaved banded normal equations) = dense lstsq of the
+    same cyclic collocation, including rows that wrap around the period."""
+    rng = np.random.default_rng(5)
+    k, q = 5 * m, 7
+    start = rng.integers(0, m, k)
+    cols = (start[:, None] + np.arange(q)) % m
+    rows = rng.uniform(0.1, 1.0, (k, q))
+    r = rng.normal(size=k)
+    M = np.zeros((k, m))
+    np.add.at(M, (np.repeat(np.arange(k), q), cols.ravel()), rows.ravel())
+    x = space.cyclic_lsq(rows, cols, r, m)
+    assert np.allclose(x, np.linalg.lstsq(M, r, rcond=None)[0], atol=1e-9)

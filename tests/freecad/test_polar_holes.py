@@ -50,6 +50,8 @@ def _filled(name):
 
 
 CASES = ["box_corner", "sphere_3gon", "sphere_round"]
+#: Pole spread under which a ring is at the float noise of the stored poles.
+POLE_FLOOR = 1e-5
 
 
 @pytest.mark.parametrize("name", CASES)
@@ -78,18 +80,21 @@ def test_pole_weights_validity(name):
     _, _, r, m, _ = _filled(name)
     sp = m["pole_spread_rel"]
     print(name, "pole spread", sp)
-    assert sp[1e-4] <= 1e-3 and sp[1e-2] > sp[1e-3] > sp[1e-4]
-    assert sp[1e-2] / sp[1e-3] > 30            # quadratic, not linear
+    assert sp[1e-4] <= 1e-4 and sp[1e-2] <= 1e-3 and sp[1e-2] > sp[1e-3]
+    # shrinking faster than linearly, down to the float noise of a cap stored at
+    # |P0| ~ size (rounding of the poles: ~ eps |P0| / v, ~1e-6 at v = 1e-3)
+    assert sp[1e-3] > sp[1e-4] or sp[1e-3] < POLE_FLOOR
+    assert sp[1e-2] / sp[1e-3] > 30 or sp[1e-3] < POLE_FLOOR
     assert m["min_weight"] > 0 and m["valid"]
     assert all(f.isValid() for f in r.faces)
 
 
-@pytest.mark.parametrize("name", ["box_corner", "sphere_round", pytest.param(
-    "sphere_3gon", marks=pytest.mark.xfail(strict=True, reason="known gap: cap 7.6e-4 from the"
-                                           " sphere, Surface::Filling 2.4e-4"))])
+@pytest.mark.parametrize("name", ["box_corner", "sphere_round", "sphere_3gon"])
 def test_truth_no_worse_than_filling(name):
     _, _, _, m, f = _filled(name)
     if f is None:
         pytest.skip("Surface::Filling produced no face on this hole")
     print(name, "truth polar", m["truth_max"], "Filling G1", f["truth_max"])
     assert m["truth_max"] <= f["truth_max"]
+    if name == "sphere_3gon":       # D_v follows the corners, the fourth-order pole term
+        assert m["truth_max"] <= f["truth_max"] / 5

@@ -238,11 +238,7 @@ def test_chamfered_box_corner_fills_and_reports_the_corner_angle(method):
     assert len(r.report["corner_angles_deg"]) == 3
 
 
-@pytest.mark.parametrize("method", [
-    pytest.param("polar", marks=pytest.mark.xfail(
-        strict=False, reason="polar cap folds on a hole with a 1% side (g0 ~ 1e-2 * size,"
-                             " g1 180 deg)")),
-    "coons"])
+@pytest.mark.parametrize("method", ["polar", "coons"])
 def test_very_short_edge(method):
     hole, r = fill("short", lambda: plate_with_polygon(5, short=0.01), method)
     assert len(hole) == 6

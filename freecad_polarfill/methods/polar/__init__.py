@@ -10,5 +10,6 @@ Modules (one concept each):
 * ``join``       boundary jets -> periodic B_o, B_v, B_vv (SYSP11 + DESIGN.md corners)
 * ``breaks``     where the boundary data need u-knots (corners, blend ends, jet knots)
 * ``hermite``    radial Hermite interpolation of pole and boundary data
+* ``quartic``    the pole's fourth-order term made a quartic form (ring curvature ~ v^3)
 * ``fill``       hole filling ``fill(hole, **options) -> (surfaces, report)`` (§7)
 """

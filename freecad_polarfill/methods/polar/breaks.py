@@ -10,7 +10,7 @@ u except at known points:
   ``B_vv`` contains ``C''``, ``D'``, ``E``), only for sides with few knots:
   every break costs poles and pole-evaluation accuracy, and the many knots
   of a long fitted side join smooth data almost smoothly;
-* the breaks of the cubic D_v space (the side midpoints), multiplicity 4 so
+* the breaks of the cubic D_v space (corners and thirds of the sides), multiplicity 4 so
   that the cubic space and its products nest in the degree-6 one.
 
 Between two breaks the data are analytic and a few degree-6 spans fit them
@@ -20,6 +20,7 @@ A break list is a pair of arrays ``(u, mult)`` on [0, 1); pieces between
 consecutive breaks are subdivided uniformly by :func:`knots_from_pieces`.
 """
 import functools
+import weakref
 
 import numpy as np
 
@@ -32,7 +33,7 @@ from .space import periodic_knots
 DEGREE = 6
 #: Spans of the cubic D_v per side of an n > 1 hole (uniform in u; its breaks
 #: are C2 breaks of the boundary space).
-DV_SPANS = 2
+DV_SPANS = 3
 #: Multiplicity (C2 in degree 6) of the corner, blend and coarse breaks.
 C2_MULT = 4
 #: Sides with more interior jet knots than this get no breaks there.
@@ -41,6 +42,11 @@ MAX_JET_BREAKS = 16
 BLEND_MULT = 2
 #: Two breaks closer than this (in u) are merged.
 MERGE_TOL = 1e-9
+
+
+def dv_fractions():
+    """Breaks of the cubic D_v inside a side (n > 1), as fractions of its u-interval, (DV_SPANS,)."""
+    return np.arange(DV_SPANS) / DV_SPANS
 
 
 _S_TABLE = np.linspace(0.0, 1.0, 257)
@@ -60,11 +66,25 @@ def smoothstep_inverse(y):
     return np.clip(s, 0.0, 1.0)
 
 
+_JET_KNOTS = weakref.WeakKeyDictionary()
+
+
 def _jet_knots(side, need_e):
-    """Interior knots t in (0, 1) of a side's jets and the data's continuity there.
+    """Interior knots t in (0, 1) of a side's jets and the data's continuity there
+    (cached per jet curve C: a hole is filled from the same Side objects again).
 
     Returns (t, cont): ``cont`` = continuity of (C'', D', E) at ``t``.
     """
+    key = (side.D, side.E if need_e else None)
+    hit = _JET_KNOTS.get(side.C)
+    if hit is not None and hit[0][0] is key[0] and hit[0][1] is key[1]:
+        return hit[1]
+    res = _jet_knots_uncached(side, need_e)
+    _JET_KNOTS[side.C] = (key, res)
+    return res
+
+
+def _jet_knots_uncached(side, need_e):
     out = {}
     for curve, loss in ((side.C, 2), (side.D, 1), (side.E if need_e else None, 0)):
         if curve is None:
@@ -115,7 +135,7 @@ def side_breaks(bnd, k):
     else:                                     # t = 1 - h(s)
         s = smoothstep_inverse(1 - t)
         d = bnd.blend
-        dv = np.arange(DV_SPANS) / DV_SPANS                   # corner + D_v breaks
+        dv = dv_fractions()                                   # corner + D_v breaks
         s0 = np.concatenate([dv, _blend_breaks(d)]) if 0 < d < 0.5 else dv
         m0 = np.where(np.arange(s0.size) < dv.size, C2_MULT, BLEND_MULT)
     return a + (b - a) * np.concatenate([s0, s]), np.concatenate([m0, mult])

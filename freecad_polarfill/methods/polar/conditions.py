@@ -27,7 +27,7 @@ def to_pole_v0(surface):
     ("v0", "v1", "u0" or "u1").
     """
     pts = surface.points
-    scale = max(1.0, np.ptp(pts.reshape(-1, 3), axis=0).max())
+    scale = max(np.ptp(pts.reshape(-1, 3), axis=0).max(), np.finfo(float).tiny)  # relative: any scale
     for where in ("v0", "v1", "u0", "u1"):
         s = surface
         if where[0] == "u":

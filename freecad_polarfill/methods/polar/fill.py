@@ -3,12 +3,14 @@
 Steps: estimate the pole O and normal N; join the sides' jets into periodic
 B_o, B_v, B_vv (:mod:`join`); D_v = least-squares cubic periodic fit of
 eq. (10) (projection of B_o - O into the pole's tangent plane, knots at the
-corners and side midpoints); alpha, beta its coordinates; L, M, R by the
+corners and thirds of the sides, so that it follows the boundary's slowing at
+the corners and the radial curves do not twist); alpha, beta its coordinates; L, M, R by the
 least-squares fit of §7 (or given); fit B_o, B_v, B_vv in a periodic
 degree-6 space whose breaks sit where the data need them (:mod:`breaks`),
 with the corner poles fixed and, in the same banded solve, the exact
 representation of alpha^2, alpha beta, beta^2 and D_v (so D_vv by eq. (5)
-is exact); radial Hermite of degree >= 5 (:mod:`hermite`).
+is exact); radial Hermite of degree >= 5 (:mod:`hermite`), the pole's
+fourth-order term made a quartic form (:mod:`quartic`).
 """
 import time
 
@@ -16,11 +18,10 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs.surface import Surface
-from . import breaks, hermite, space
+from . import breaks, hermite, quartic, space
 from .conditions import fit_lmr
 from .construct import frame
-from .join import Boundary, _taylor, arc_scale, cross, hole_size
-from .taylor import TaylorSet
+from .join import Boundary, _taylor, arc_scale, cross, hole_size, taylor_set
 
 #: Relative fit tolerances of B_o (x hole size), B_v (x max |B_v|), B_vv (x max |B_vv|).
 FIT_TOL = (1e-9, 1e-8, 1e-6)
@@ -31,12 +32,19 @@ JET_FRACTION = 0.25
 ROUND_RELAX = 30.0
 #: Initial spans: ``spans`` per this many u-periods (a box corner side's pieces).
 PIECE_U = 15.0
+#: Gauss-Newton steps of the pole and normal (:func:`_arc_pole`).
+POLE_STEPS = 8
+#: Smallest gap between two D_v breaks, as a fraction of the mean gap.
+DV_MIN_GAP = 0.25
 #: Fit points per span (Gauss-Legendre); the fit's residual there is the check.
 FIT_POINTS = 7
 #: Maximum number of spans per piece between two data breaks.
 MAX_SPANS = 64
 #: Assumed convergence order of the degree-6 fit and safety factor of the span prediction.
 RATE, SAFETY = 6.0, 1.2
+#: After the first refinement, a piece is refined again only above RETRY x the tolerance
+#: (a whole fit pass for a span or two; the tolerances are 100x under the G0-G2 bars).
+RETRY = 2.0
 #: A refined piece whose error fell by less than this factor is not refined again.
 STALL = 0.25
 
@@ -49,8 +57,8 @@ def _samples(hole, m=33):
     """
     t1 = np.arange(m) / m if hole.n == 1 else np.linspace(0, 1, m)
     k, t = np.repeat(np.arange(hole.n), m), np.tile(t1, hole.n)
-    c = TaylorSet([_taylor(s.C) for s in hole.sides])(k, t, 1)
-    d = TaylorSet([_taylor(s.D) for s in hole.sides])(k, t)[0]
+    c = taylor_set([s.C for s in hole.sides])(k, t, 1)
+    d = taylor_set([s.D for s in hole.sides])(k, t)[0]
     nrm = cross(c[1], d)
     return c[0], nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
 
@@ -58,7 +66,8 @@ def _samples(hole, m=33):
 def estimate_pole(hole):
     """Pole O, normal N and (L, M, R) in the frame ``frame(N)``.
 
-    N and (L, M, R) come from a quadric fit, O from the circle-arc condition below.
+    (L, M, R) come from a quadric fit (in the frame of its normal); O and N from
+    the circle-arc condition (:func:`_arc_pole`), started at the quadric's normal.
 
     Fits ``z = h0 + g.x + x^T H x / 2`` (local frame at the boundary centroid,
     z along the mean neighbour normal) to the boundary points and, through
@@ -92,10 +101,53 @@ def estimate_pole(hole):
     ai = (pts - c) @ N + np.sum((pts - c) * nrm, axis=1)
     bi = 1 + nrm @ N
     O = c + (ai @ bi) / (bi @ bi) * N
-    X, Y, _ = frame(N, X0)
+    Nq = N
+    O, N = _arc_pole(pts, nrm, c, O, N, size)
+    X, Y, _ = frame(Nq, X0)
     Q = np.array([[X @ X0, X @ Y0], [Y @ X0, Y @ Y0]])
     H = Q @ np.array([[a, bb], [bb, cc]]) @ Q.T / np.sqrt(1 + g1 * g1 + g2 * g2)
     return O, N, (float(H[0, 0]), float(H[0, 1]), float(H[1, 1]))
+
+
+def _arc_pole(pts, nrm, c, O, N, size, steps=POLE_STEPS):
+    """Pole and normal from the circle-arc condition in both: Gauss-Newton on (h, N).
+
+    ``f_i = (C_i - O) . (N + n_i) = 0`` with ``O = c + h N`` (c the boundary
+    centroid): exact for a hole cut from a sphere whatever the shape of the
+    loop (the quadric fit of :func:`estimate_pole` tilts N on a sphere when
+    the loop is not symmetric).  N moves by ``a X + b Y``; a step is kept only
+    if it lowers the residual, so the quadric estimate is the fallback.
+
+    Parameters
+    ----------
+    pts, nrm : ndarray (k, 3), boundary points and neighbour normals
+    c : ndarray (3,), centroid; O, N : start (N unit)
+    size : float, hole size (the residual's scale)
+
+    Returns
+    -------
+    O (3,), N (3,)
+    """
+    g = pts - c
+    h = (O - c) @ N
+
+    def resid(h, N):
+        return (g - h * N) @ N + np.sum((g - h * N) * nrm, axis=1)
+
+    r = resid(h, N)
+    for _ in range(steps):
+        X, Y, _ = frame(N)
+        J = np.column_stack([-(1 + nrm @ N), g @ X - h * (nrm @ X), g @ Y - h * (nrm @ Y)])
+        dx = np.linalg.lstsq(J, -r, rcond=None)[0]
+        N1 = N + dx[1] * X + dx[2] * Y
+        N1 /= np.linalg.norm(N1)
+        r1 = resid(h + dx[0], N1)
+        if not r1 @ r1 < r @ r:
+            break
+        h, N, r = h + dx[0], N1, r1
+        if np.abs(dx[1:]).max() < 1e-13 and abs(dx[0]) < 1e-13 * size:
+            break
+    return c + h * N, N
 
 
 def _coarse_knots(bnd):
@@ -111,9 +163,24 @@ def _coarse_knots(bnd):
         brk = np.arange(8) / 8
     else:
         lo, hi = bnd.breaks[:-1], bnd.breaks[1:]
-        f = np.arange(breaks.DV_SPANS) / breaks.DV_SPANS
-        brk = np.sort((lo[:, None] + (hi - lo)[:, None] * f[None]).ravel())
+        f = breaks.dv_fractions()
+        brk = _thin(np.sort((lo[:, None] + (hi - lo)[:, None] * f[None]).ravel()),
+                    DV_MIN_GAP / (bnd.hole.n * breaks.dv_fractions().size))
     return space.periodic_knots(brk, np.ones(brk.size, int), 3)
+
+
+def _thin(brk, gap):
+    """Sorted periodic breaks on [0, 1) with none closer than ``gap`` to the previous kept one.
+
+    A very short side would otherwise put spans of a thousandth of the period
+    beside spans of a fifth: the least-squares cubic D_v then overshoots and
+    turns backwards, and the cap folds.
+    """
+    keep = [brk[0]]
+    for b in brk[1:]:
+        if b - keep[-1] >= gap and 1.0 + keep[0] - b >= gap:
+            keep.append(b)
+    return np.array(keep)
 
 
 def data_breaks(bnd):
@@ -218,7 +285,8 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
     # spans0 per 1/15 of the period (a round hole's pieces are smooth: 1/16 of that);
     # too many u-spans cost time and accuracy at the pole
     length = np.diff(np.append(u, 1.0))
-    pieces = np.maximum(1, np.ceil(spans0 * PIECE_U * length * (1 if n > 1 else 1 / 16)))
+    # (ceil of a value a rounding above an integer would add a span at some scales only)
+    pieces = np.maximum(1, np.ceil(spans0 * PIECE_U * length * (1 if n > 1 else 1 / 16) - 1e-6))
     pieces = pieces.astype(int)
     cu = bnd.breaks[:-1] if n > 1 else np.zeros(0)
     ne = 0 if extra is None else extra[1].shape[2]
@@ -254,7 +322,8 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         np.maximum.at(ratio, piece, (err / tol).max(axis=0))
         # a piece whose error stopped falling has hit the noise of the jets
         done |= ratio > STALL * last
-        bad = (ratio > 1) & ~done & (pieces < MAX_SPANS)
+        # after the first refinement only a piece well over the tolerance pays a pass
+        bad = (ratio > (1.0 if bnd.fit_passes == 1 else RETRY)) & ~done & (pieces < MAX_SPANS)
         if not bad.any():
             break
         # error ~ h^RATE: predict the spans that meet the tolerance (at least 1.5 x)
@@ -263,7 +332,7 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         pieces[bad] = np.minimum(np.ceil(pieces[bad] * grow), MAX_SPANS).astype(int)
     if ne:      # the extra functions lie in the space: their fit is exact to rounding
         e = np.abs(got[:, 9:] - rhs[:, 9:]).max()
-        if e > 1e-9 * max(1.0, np.abs(rhs[:, 9:]).max()):
+        if e > 1e-9 * max(np.abs(rhs[:, 9:]).max(), np.finfo(float).tiny):
             raise FillError(f"internal: D_v products do not lie in the boundary spline"
                             f" space (error {e:.1e})")
     side = np.minimum(np.maximum(np.searchsorted(bnd.breaks, u, side="right") - 1, 0), n - 1)
@@ -273,7 +342,7 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
 
 
 def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_degree=6,
-         curvature_fit="circle", corner_blend=0.1, spans=6):
+         curvature_fit="circle", corner_blend=0.1, spans=6, pole_quartic=True):
     """Fill a hole with one polar cap, G2 (or G1) to every neighbour and G2 at the pole.
 
     Parameters
@@ -296,6 +365,12 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     spans : int
         Initial boundary-fit spans per 1/15 of u (:func:`fit_boundary`),
         refined per piece between two data breaks until ``FIT_TOL`` holds.
+    pole_quartic : bool
+        With radial degree >= 6, correct the tangential part of ``S_vvv`` at
+        the pole so that the cap's fourth-order term there is a quartic form
+        (:mod:`quartic`): the curvature on a ring of radius v then varies
+        like v^3, not like v^2 with a constant that grows where D_v follows
+        the corners.
 
     Returns
     -------
@@ -342,7 +417,14 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     start = (h(np.tile(O, (m, 1)), one), h(dv, zero), h(dvv, zero))
     end = (h(bo, one), h(bv, zero), h(bvv, zero))
     third = hermite.pole_third(start, end, N) if radial_degree >= 6 else None
-    rows = hermite.bezier_rows(start, end, radial_degree, third)
+    quartic_res = None
+    if third is not None and pole_quartic:
+        rows, quartic_res = quartic.smooth_pole_quartic(
+            hermite.bezier_rows(start, end, 6, third), knots, X, Y, N,
+            np.array([[L, M], [M, R]]))
+        rows = hermite.elevate_v(rows, radial_degree)
+    else:
+        rows = hermite.bezier_rows(start, end, radial_degree, third)
     surf = Surface.from_homogeneous(6, radial_degree, knots, hermite.bezier_knots(radial_degree),
                                     rows, rational=False, periodic_u=True)
     k1, k2 = np.linalg.eigvalsh([[L, M], [M, R]])[::-1]
@@ -351,6 +433,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
               "L": L, "M": M, "R": R, "principal_curvatures": (float(k1), float(k2)),
               "fit_residuals": {"B_o": float(fit_err[0]), "B_v": float(fit_err[1]),
                                 "B_vv": float(fit_err[2])},
+              "pole_quartic_residual": quartic_res,
               "spans_per_side": [int(s) for s in sp], "fit_passes": bnd.fit_passes,
               "corners": bnd.corners,
               "corner_mismatch_max": max([c["curvature_mismatch_rel"] for c in bnd.corners],

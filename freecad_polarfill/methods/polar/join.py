@@ -31,6 +31,10 @@ from ...errors import FillError
 from .taylor import PiecewiseTaylor, TaylorSet
 
 _TAYLOR = weakref.WeakKeyDictionary()
+#: Relative curvature mismatch (x the curvature scale, per radian of turn) that a
+#: corner's B_v direction must save to leave the free (chord) direction: above
+#: the noise of fitted jets (~1e-10), far below any real mismatch.
+CORNER_PREFER = 1e-6
 
 
 def _taylor(curve):
@@ -39,6 +43,24 @@ def _taylor(curve):
     if tay is None:
         tay = _TAYLOR[curve] = PiecewiseTaylor(curve)
     return tay
+
+
+_SETS = {}
+#: TaylorSets kept (the last few holes' jets).
+SET_CACHE = 8
+
+
+def taylor_set(curves):
+    """Cached :class:`TaylorSet` of jet curves (the same curves give the same set)."""
+    key = tuple(id(c) for c in curves)
+    hit = _SETS.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], curves)):
+        return hit[1]
+    if len(_SETS) >= SET_CACHE:
+        _SETS.pop(next(iter(_SETS)))
+    ts = TaylorSet([_taylor(c) for c in curves])
+    _SETS[key] = (tuple(curves), ts)
+    return ts
 
 
 def smoothstep(s, n=0):
@@ -80,7 +102,7 @@ def arc_scale(g, n):
 
 def hole_size(hole, m=33):
     """``Hole.size()`` (bounding-box diagonal of m points a side) by the Taylor jets."""
-    pts = TaylorSet([_taylor(s.C) for s in hole.sides])(
+    pts = taylor_set([s.C for s in hole.sides])(
         np.repeat(np.arange(hole.n), m), np.tile(np.linspace(0.0, 1.0, m), hole.n))[0]
     return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
 
@@ -200,16 +222,21 @@ class Boundary:
             ok[~ok.any(axis=1)] = True
             ka, kb = self._curvature(a, w), self._curvature(b, w)
             mis = np.abs(ka - kb)
-            return np.where(ok, mis + 1e-9 / size * np.abs(th), np.inf), mis, ka, kb, w
+            kscale = np.maximum(np.maximum(np.abs(ka), np.abs(kb)), 1.0 / size)
+            cost = mis + CORNER_PREFER * kscale * np.abs(th - th0[:, None])
+            return np.where(ok, cost, np.inf), mis, ka, kb, w
 
         rows = np.arange(n)
-        th = np.tile(np.radians(np.linspace(-85, 85, 69)), (n, 1))
+        # preferred: the free direction (the chord from the pole, as along the sides);
+        # left only where that lowers the curvature mismatch by more than noise
+        g = 0.5 * (a.C + b.C) - self.O
+        th0 = np.clip(np.arctan2((g * e2).sum(1), (g * bis).sum(1)), *np.radians([-85, 85]))
+        th = np.c_[np.tile(np.radians(np.linspace(-85, 85, 69)), (n, 1)), th0]
         best = th[rows, np.argmin(mismatch(th)[0], axis=1)]
-        th = best[:, None] + np.radians(np.linspace(-2.5, 2.5, 51))[None]
+        th = np.c_[best[:, None] + np.radians(np.linspace(-2.5, 2.5, 51))[None], th0]
         cost, mis, ka, kb, w = mismatch(th)
         i = np.argmin(cost, axis=1)
         wi, mi = w[rows, i], mis[rows, i]
-        g = 0.5 * (a.C + b.C) - self.O
         V = np.linalg.norm(arc_scale(g, nc), axis=1)[:, None] * wi          # (n, 3)
         ml_a, ml_b = a.coeffs(V), b.coeffs(V)
         bv_a, bv_b = a.bv(ml_a), b.bv(ml_b)
@@ -241,10 +268,10 @@ class Boundary:
             if self.need_e and missing:
                 raise FillError(f"side(s) {', '.join(missing)} have no second derivative E;"
                                 " G2 needs it: give continuity=1 or extract the jets with E")
-            sets = [TaylorSet([_taylor(getattr(s, name)) for s in sides])
+            sets = [taylor_set([getattr(s, name) for s in sides])
                     for name in ("C", "D")]
             has_e = all(s.E is not None for s in sides)     # E is used where known
-            sets.append(TaylorSet([_taylor(s.E) for s in sides]) if has_e else None)
+            sets.append(taylor_set([s.E for s in sides]) if has_e else None)
             self._tsets = sets
         return self._tsets
 

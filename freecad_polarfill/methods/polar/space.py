@@ -274,7 +274,7 @@ def represent_samples(knots, degree, t, vals):
     A = collocation(knots, degree, t)[0]
     cpw = _solve_lsq(A, vals)
     err = np.abs(A @ cpw - vals).max()
-    if err > 1e-9 * max(1.0, np.abs(vals).max()):
+    if err > 1e-9 * max(np.abs(vals).max(), np.finfo(float).tiny):
         raise FillError(f"internal: curve does not lie in the target spline space"
                         f" (error {err:.1e})")
     return cpw
@@ -322,3 +322,41 @@ def common_space(curves):
         idx = np.searchsorted(brk, np.round(b, 13))
         cont[idx] = np.minimum(cont[idx], c.degree - mlt)
     return periodic_knots(brk, P - cont, P), P
+
+
+def cyclic_lsq(rows, cols, r, m, regular=0.0):
+    """Least squares ``min |M x - r|^2 + eps |x|^2`` for a cyclic-banded collocation M.
+
+    ``M[k, cols[k, j]] = rows[k, j]`` (every row touches q consecutive poles
+    modulo m, as a periodic B-spline row does).  Interleaving the unknowns
+    ``0, m-1, 1, m-2, ...`` turns the cyclic band of half-width q - 1 into an
+    ordinary band of half-width 2 q - 1, so the SPD normal equations go to
+    ``scipy.linalg.solveh_banded``: O(m q^2), no sparse matrices.
+
+    Parameters
+    ----------
+    rows : ndarray (k, q), cols : ndarray of int (k, q), r : ndarray (k,)
+    m : int, number of unknowns
+    regular : float, ``eps`` relative to the largest diagonal entry
+
+    Returns
+    -------
+    x : ndarray (m,)
+    """
+    q = rows.shape[1]
+    half = min(2 * q - 1, m - 1)
+    order = np.empty(m, int)
+    order[0::2] = np.arange((m + 1) // 2)
+    order[1::2] = m - 1 - np.arange(m // 2)
+    pos = np.empty(m, int)
+    pos[order] = np.arange(m)
+    P = pos[cols]
+    a, b = np.meshgrid(np.arange(q), np.arange(q), indexing="ij")
+    pi, pj = P[:, a.ravel()], P[:, b.ravel()]
+    w = rows[:, a.ravel()] * rows[:, b.ravel()]
+    up = pi <= pj
+    ab = np.bincount((half + pi - pj)[up] * m + pj[up], weights=w[up],
+                     minlength=(half + 1) * m).reshape(half + 1, m)
+    ab[half] += regular * max(ab[half].max(), 1e-300)
+    g = np.bincount(P.ravel(), weights=(rows * r[:, None]).ravel(), minlength=m)
+    return solveh_banded(ab, g)[pos]
