@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...nurbs import Curve
+from .spline4 import reversed_unit, split_unit
 from .splines import at
 
 
@@ -44,8 +45,8 @@ SPLIT_SNAP = 1e-8
 
 def _halves(c):
     k = c.knots[np.argmin(np.abs(c.knots - 0.5))]
-    left, right = c.split(float(k) if 0.0 < abs(k - 0.5) <= SPLIT_SNAP else 0.5)
-    return left.reparameterize(0.0, 1.0), right.reverse().reparameterize(0.0, 1.0)
+    left, right = split_unit(c, float(k) if 0.0 < abs(k - 0.5) <= SPLIT_SNAP else 0.5)
+    return left, reversed_unit(right)
 
 
 def split_halves(sides):

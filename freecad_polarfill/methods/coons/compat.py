@@ -29,9 +29,8 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ...errors import FillError
-from ...nurbs import Curve
-from .splines import (angle_deg, at, bezier, c0_knots, combine, corner_term, hodograph,
-                      to3)
+from .spline4 import Spline, insert, spline
+from .splines import at, bezier, c0_knots, combine, corner_term, hodograph
 
 #: Knot insertions allowed per curve end before giving up.
 MAX_TWIST_KNOTS = 40
@@ -41,6 +40,7 @@ FLAT_RTOL = 1e-5
 TINY = 1e-300
 #: Samples per changed interval for the angular deviation.
 TWIST_SAMPLES = 49
+_GRID = np.linspace(0.0, 1.0, TWIST_SAMPLES)
 
 
 def _fit(basis, target):
@@ -107,58 +107,62 @@ def average_twist(x, y):
     return (wx * x + wy * y) / (wx + wy)
 
 
-def _cross(a, b):
-    """Row-wise cross products of (m, 3) arrays (cheaper than np.cross for small m)."""
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
-
-
 class _Planes:
-    """Unit 3D normals ``C' x X`` along one edge for varying cross fields X."""
+    """Angles between the 3D tangent planes ``span(C', X)`` along one edge for varying X."""
 
-    def __init__(self, edge, ref):
-        self.edge = BSpline(edge.knots, edge.points, edge.degree)
-        self.ref = BSpline(ref.knots, ref.points, ref.degree)
+    def __init__(self, edge):
+        self.edge = spline(edge).spline()
 
-    def _unit(self, e0, e1, x):
-        n = _cross(to3(e0, e1), to3(e0, x))
-        return n / np.sqrt(np.sum(n * n, axis=1))[:, None]
+    def deviation(self, p, U, PR, t):
+        """Largest angle (degrees) between the planes of a field and of the exact one.
 
-    def deviation(self, p, U, P, t):
-        """Largest angle (degrees) between the planes of the field ``(p, U, P)`` and ``ref``."""
-        e0, e1 = self.edge(t), self.edge(t, nu=1)
-        a = self._unit(e0, e1, self.ref(t))
-        b = self._unit(e0, e1, BSpline(U, P, p)(t))
-        return float(np.degrees(np.arctan2(np.sqrt(np.sum(_cross(a, b) ** 2, axis=1)),
-                                           np.sum(a * b, axis=1))).max())
+        ``PR`` (n, 8): the new field's poles and, beside them, the exact field
+        refined onto the same knots ``U`` (one scipy evaluation for both).
+        With ``T = C'``, ``A`` (exact) and ``B`` (new) in 3D (:func:`to3`),
+        the normals ``T x A`` and ``T x B`` satisfy
+        ``(T x A) x (T x B) = det(T, A, B) T`` and
+        ``(T x A) . (T x B) = |T|^2 A.B - (T.A)(T.B)`` (Lagrange), so the angle
+        is ``atan2(|T| |det|, |T|^2 A.B - (T.A)(T.B))`` without normalising.
+        """
+        e0, e1 = self.edge(t), self.edge(t, nu=1)                            # (m, 4)
+        f = BSpline.construct_fast(U, PR, p)(t)                              # (m, 8)
+        x = e0[:, :3] / e0[:, 3:]
+        # to3 up to the common positive factor 1 / w (which leaves the angle alone)
+        T, B, A = ((v[:, :3] - v[:, 3:] * x).T for v in (e1, f[:, :4], f[:, 4:]))
+        det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
+               + (T[0] * A[1] - T[1] * A[0]) * B[2])
+        tt, ta, tb, ab = (np.einsum("km,km->m", *uv) for uv in ((T, T), (T, A), (T, B), (A, B)))
+        return float(np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb)).max())
 
 
-def _insert(p, U, P, u):
-    """One knot ``u`` inserted into an open B-spline (Boehm; NURBS Book A5.1, r = 1)."""
-    k = int(np.searchsorted(U, u, side="right")) - 1
-    i = np.arange(k - p + 1, k + 1)
-    a = ((u - U[i]) / (U[i + p] - U[i]))[:, None]
-    Q = np.concatenate([P[:k - p + 1], a * P[i] + (1.0 - a) * P[i - 1], P[k:]])
-    return np.insert(U, k + 1, u), Q
+def _impose_end(planes, p, U, PR, T, budget, end):
+    """Set the pole next to one end so that ``X'(end) = T``; insert knots within budget.
 
-
-def _impose_start(edge, ref, X, T, budget):
+    ``end`` 0 (t = 0, eq. 13: ``V_1 = V_0 + (u_{p+1} - u_0) / p T``) or 1
+    (mirrored: ``V_{n-2} = V_{n-1} - (u_n+p - u_{n-1}) / p T``); the knot
+    ``u_0 + Delta`` (or ``u_end - Delta``) is inserted while the angle exceeds
+    the budget.  ``PR`` (n, 8) holds the field (first 4 columns) and the exact
+    field on the same knots (last 4; both get every insertion).
+    Returns (U, PR, inserted distances, angle).
+    """
     inserted = []
-    p, U, P = X.degree, X.knots, X.points
-    planes = _Planes(edge, ref)
     for _ in range(MAX_TWIST_KNOTS + 1):
-        delta = U[p + 1] - U[0]
-        Q = P.copy()
-        Q[1] = Q[0] + delta / p * T
-        t = np.linspace(0.0, U[p + 2], TWIST_SAMPLES)[1:]
+        Q = PR.copy()
+        if end == 0:
+            delta = U[p + 1] - U[0]
+            Q[1, :4] = Q[0, :4] + delta / p * T
+            t = U[0] + (U[p + 2] - U[0]) * _GRID[1:]
+        else:
+            delta = U[-1] - U[-p - 2]
+            Q[-2, :4] = Q[-1, :4] - delta / p * T
+            t = U[-1] - (U[-1] - U[-p - 3]) * _GRID[1:]
         angle = planes.deviation(p, U, Q, t)
         if angle <= budget:
-            return Curve(p, U, Q), inserted, angle
+            return U, Q, inserted, angle
         if len(inserted) == MAX_TWIST_KNOTS:
             break
         d = delta * min(0.5, 0.9 * budget / angle)
-        U, P = _insert(p, U, P, U[0] + d)
+        U, PR = insert(p, U, PR, U[0] + d if end == 0 else U[-1] - d)
         inserted.append(d)
     raise FillError(f"twist compatibility: {MAX_TWIST_KNOTS} knots did not bring the"
                     f" angular deviation under {budget:.3g} deg; raise angular_tolerance")
@@ -184,8 +188,12 @@ def impose_twists(edge, X, t0, t1, budget):
     dict
         ``knots`` inserted (distances from the ends), ``angle`` reached per end.
     """
+    X = spline(X)
+    p, U, P = X.degree, X.knots, X.points
     if X.n_ctrl < 4:
-        X = X.insert_knot(0.5)
-    new, k0, a0 = _impose_start(edge, X, X, t0, budget)
-    rev, k1, a1 = _impose_start(edge.reverse(), X.reverse(), new.reverse(), -t1, budget)
-    return rev.reverse(), {"knots": k0 + k1, "angle": (a0, a1)}
+        U, P = insert(p, U, P, 0.5 * (U[0] + U[-1]))
+    planes = _Planes(edge)
+    PR = np.concatenate([P, P], axis=1)
+    U, PR, k0, a0 = _impose_end(planes, p, U, PR, t0, budget, 0)
+    U, PR, k1, a1 = _impose_end(planes, p, U, PR, t1, budget, 1)
+    return Spline(p, U, PR[:, :4]), {"knots": k0 + k1, "angle": (a0, a1)}

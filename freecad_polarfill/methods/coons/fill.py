@@ -23,6 +23,7 @@ from .center import centre
 from .compat import average_twist, boundary_cross, impose_twists
 from .cross import inner_cross
 from .inner import inner_curves
+from . import space
 from .patch import coons_patch
 from .merge import is_flat
 from .prepare import prepare
@@ -141,6 +142,7 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
         raise FillError(f"angular_tolerance = {angular_tolerance!r}: give a positive"
                         " angle in degrees (e.g. 0.1)")
     t0 = time.perf_counter()
+    space.clear_caches()
     sides = prepare(hole, rational=rational, cancel_tangential=cancel_tangential)
     out, inn = split_halves(sides)
     cen = centre(sides, project=centre_mode == "plane")

@@ -23,19 +23,34 @@ from scipy.optimize import brentq
 
 from ...errors import FillError
 from ...nurbs import Curve
-from .splines import h4
+from .spline4 import Spline, spline
 
 BEZ3 = np.r_[np.zeros(4), np.ones(4)]
 
 
-def _rational_cubic(p0, p3, ts, te, w0, w3, wt, alpha):
+def _homogeneous_cubic(p0, p3, ts, te, w0, w3, wt, alpha):
+    """Homogeneous Bézier poles (4, 4) of the inner curve for a given alpha (eq. 8, 11)."""
     w1 = w0 + alpha * wt
     w2 = (w0 + 2.0 * w3) / 3.0
     if w1 <= 0.0:
         raise FillError("inner curve: the second weight (eq. 11) is not positive;"
                         " the cross derivative's weight decreases too fast at a midpoint")
-    pts = [p0, p0 + w0 * alpha * ts / (3.0 * w1), p3 - w3 * alpha * te / (3.0 * w2), p3]
-    return Curve(3, BEZ3, np.array(pts), np.array([w0, w1, w2, w3]))
+    pts = np.array([p0, p0 + w0 * alpha * ts / (3.0 * w1), p3 - w3 * alpha * te / (3.0 * w2),
+                    p3])
+    w = np.array([w0, w1, w2, w3])
+    return np.concatenate([pts * w[:, None], w[:, None]], axis=1)
+
+
+def _rational_cubic(p0, p3, ts, te, w0, w3, wt, alpha):
+    cpw = _homogeneous_cubic(p0, p3, ts, te, w0, w3, wt, alpha)
+    return Curve.from_homogeneous(3, BEZ3, cpw, rational=True)
+
+
+def _mid_speed(cpw):
+    """3D speed at t = 1/2 of a homogeneous cubic Bézier (de Casteljau at 1/2 in closed form)."""
+    h = (cpw[0] + 3.0 * (cpw[1] + cpw[2]) + cpw[3]) / 8.0
+    d = 0.75 * (cpw[3] + cpw[2] - cpw[1] - cpw[0])
+    return float(np.linalg.norm((d[:3] - d[3] * h[:3] / h[3]) / h[3]))
 
 
 def solve_alpha(p0, p3, ts, te, w0=1.0, w3=1.0, wt=0.0):
@@ -61,8 +76,7 @@ def solve_alpha(p0, p3, ts, te, w0=1.0, w3=1.0, wt=0.0):
                         " degenerate")
 
     def g(a):
-        c = _rational_cubic(p0, p3, ts, te, w0, w3, wt, a)
-        return float(np.linalg.norm(c.evaluate(np.array([0.5]), 1)[0, 1])) - a
+        return _mid_speed(_homogeneous_cubic(p0, p3, ts, te, w0, w3, wt, a)) - a
 
     hi = chord
     while g(hi) > 0.0:
@@ -94,12 +108,12 @@ def inner_curves(centre, sides):
             te = c - p0
         te = te / np.linalg.norm(te)
         # eq. 11: w_1 = w_0 + t w~ with the 3D speed 3 |D - w~ P_0| t / w_0 = alpha
-        f = s.Fw(np.array([0.5]))[0]
+        f = spline(s.Fw)(0.5)[0]
         w0 = centre.mid_weights[k]
         speed = np.linalg.norm(f[:3] - f[3] * p0)
         wt = f[3] * w0 / (3.0 * speed)
         a = solve_alpha(p0, c, centre.tangents[k], te, w0, centre.weight, wt)
-        out.append(h4(_rational_cubic(p0, c, centre.tangents[k], te, w0, centre.weight,
-                                      wt, a)))
+        out.append(Spline(3, BEZ3, _homogeneous_cubic(p0, c, centre.tangents[k], te, w0,
+                                                       centre.weight, wt, a)))
         alphas.append(a)
     return out, np.array(alphas)

@@ -18,14 +18,16 @@ A hole with 1 or 2 sides is split into 3 or 4 sides first.
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import BSpline
 from scipy.linalg import lstsq
 
 from ...errors import FillError, HoleError
-from ...nurbs import Curve, basis
+from ...nurbs import Curve
 from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
 from . import tangential
 from .merge import join_flat
+from .spline4 import Spline
 from .splines import field4, h4
 
 #: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
@@ -152,37 +154,60 @@ def _inward(triples):
 
 
 def _collocation(U, p, n, t):
-    span = basis.find_span(U, p, t, n)
-    N = basis.basis_derivatives(U, p, span, t, 0)[:, 0]
-    B = np.zeros((t.size, n))
-    B[np.arange(t.size)[:, None], span[:, None] - p + np.arange(p + 1)] = N
-    return B
+    """Dense collocation matrix ``N_j,p(t_i)`` (len(t), n): the identity's spline at t."""
+    return BSpline.construct_fast(U, np.eye(n), p)(t)
 
 
 def _piece_derivatives(H, spans, v):
     """Derivatives 0..p-1 at ``v[i]`` of the polynomial piece of H on ``spans[i]``.
 
+    Derivative poles by NURBS Book A3.3 (``P^(k)_i = (p-k+1) (P^(k-1)_{i+1} -
+    P^(k-1)_i) / (u_{i+p+1} - u_{i+k})``), each evaluated at ``v`` by de Boor
+    (A3.1 triangle) on the given span, vectorised over the parameters; ``v``
+    may lie outside the span (the piece is extended).
+
     Returns
     -------
     ndarray, shape (len(v), p, d)
     """
-    p = H.degree
-    d = basis.basis_derivatives(H.knots, p, spans, v, p - 1)          # (m, p, p + 1)
-    idx = spans[:, None] - p + np.arange(p + 1)
-    return np.einsum("mkj,mjd->mkd", d, H.cpw[idx])
-
-
-def _true_multiplicities(H, vals, mult, rtol):
-    """Multiplicities the homogeneous curve H needs at its knots (derivative jumps).
-
-    Both polynomial pieces meeting at each knot are evaluated exactly there;
-    the continuity is the number of leading derivative orders that agree to
-    ``rtol``.
-    """
     p, U = H.degree, H.knots
+    s = np.asarray(spans)
+    Q = H.cpw[s[:, None] - p + np.arange(p + 1)]                      # (m, p + 1, d)
+    out = np.empty((s.size, p, Q.shape[2]))
+    for k in range(p):
+        q = p - k
+        if k:
+            g = s[:, None] - p + np.arange(q + 1)
+            Q = (q + 1) * np.diff(Q, axis=1) / (U[g + p + 1] - U[g + k])[:, :, None]
+        d = Q
+        for r in range(1, q + 1):
+            jr = np.arange(r, q + 1)
+            lo, hi = U[s[:, None] - q + jr], U[s[:, None] + 1 - r + jr]
+            a = ((v[:, None] - lo) / (hi - lo))[:, :, None]
+            d = np.concatenate([d[:, :r], (1.0 - a) * d[:, r - 1:q] + a * d[:, r:]], axis=1)
+        out[:, k] = d[:, q]
+    return out
+
+
+def _pieces_at_knots(H, vals):
+    """Derivatives (left, right), each (m, p, d), of the two pieces meeting at each knot."""
+    U, m = H.knots, len(vals)
     first = np.searchsorted(U, vals - KNOT_GROUP_TOL, side="left")
     last = np.searchsorted(U, vals + KNOT_GROUP_TOL, side="right") - 1
-    left, right = _piece_derivatives(H, first - 1, vals), _piece_derivatives(H, last, vals)
+    both = _piece_derivatives(H, np.r_[first - 1, last], np.r_[vals, vals])
+    return both[:m], both[m:]
+
+
+def _true_multiplicities(H, vals, mult, rtol, pieces=None):
+    """Multiplicities the homogeneous curve H needs at its knots (derivative jumps).
+
+    Both polynomial pieces meeting at each knot are evaluated exactly there
+    (``pieces`` = :func:`_pieces_at_knots`, computed if not given); the
+    continuity is the number of leading derivative orders that agree to
+    ``rtol``.
+    """
+    p = H.degree
+    left, right = _pieces_at_knots(H, vals) if pieces is None else pieces
     nl, nr = np.linalg.norm(left, axis=2), np.linalg.norm(right, axis=2)
     scale = np.maximum(np.maximum(nl, nr), 1e-12 * nl[:, 1:2])
     ok = np.linalg.norm(left - right, axis=2) <= rtol * scale                # (m, p)
@@ -225,12 +250,15 @@ def smooth_knots(curve, atol=0.0):
     inner = U[p + 1:-p - 1]
     if curve.periodic or inner.size == 0:
         return curve
-    H = Curve(p, U, curve.cpw)
     vals, cnt = breaks_and_mults(inner, KNOT_GROUP_TOL)
+    if cnt.max() <= 1:
+        return curve                     # simple knots: no multiplicity can be lowered
+    H = Spline(p, U, curve.cpw)
     scale = np.abs(curve.cpw).max()
     tries = [(LOOSE_JUMP_RTOL, atol)] if atol > 0 else []
+    pieces = _pieces_at_knots(H, vals)
     for rtol, tol in tries + [(SMOOTH_JUMP_RTOL, SMOOTH_FIT_RTOL * scale)]:
-        new = _true_multiplicities(H, vals, cnt, rtol)
+        new = _true_multiplicities(H, vals, cnt, rtol, pieces)
         if np.array_equal(new, cnt):
             continue
         U2, P, err = _refit(H, vals, new)

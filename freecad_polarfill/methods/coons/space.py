@@ -19,12 +19,39 @@ from scipy.interpolate import BSpline
 from scipy.linalg import lu_factor, lu_solve
 from scipy.sparse.linalg import splu
 
-from ...nurbs import Curve
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import KNOT_TOL
+from .spline4 import Spline, spline
 
 #: Above this many poles the collocation system is solved as a sparse (banded) one.
 DENSE_MAX = 160
+#: Spaces (and merged spaces) kept for reuse; the caches are cleared when full.
+CACHE_MAX = 512
+_SPACES, _MERGED = {}, {}
+
+
+def _collocation(t, U, p):
+    """Dense collocation matrix ``N_j,p(t_i)``, shape (len(t), n): the identity's spline at t."""
+    n = U.size - p - 1
+    return BSpline.construct_fast(U, np.eye(n), p)(t)
+
+
+def clear_caches():
+    """Forget the spaces of earlier fills (each fill builds its own, once)."""
+    _SPACES.clear()
+    _MERGED.clear()
+
+
+def space_of(degree, knots):
+    """The :class:`Space` of ``(degree, knots)``, built once and reused (factored matrix)."""
+    U = np.asarray(knots, dtype=float)
+    key = (int(degree), U.tobytes())
+    sp = _SPACES.get(key)
+    if sp is None:
+        if len(_SPACES) >= CACHE_MAX:
+            _SPACES.clear()
+        sp = _SPACES[key] = Space(degree, U)
+    return sp
 
 
 class Space:
@@ -44,24 +71,32 @@ class Space:
         idx = np.arange(self.n)[:, None] + np.arange(1, p + 1)[None, :]
         g = U[idx].mean(axis=1) if p > 0 else U[:-1]
         self.greville = np.clip(g, U[p], U[-p - 1])
-        B = BSpline.design_matrix(self.greville, U, p)
         if self.n > DENSE_MAX:
+            B = BSpline.design_matrix(self.greville, U, p)
             self._lu, self._dense = splu(B.tocsc()), False
         else:
-            self._lu, self._dense = lu_factor(B.toarray()), True
+            self._lu, self._dense = lu_factor(_collocation(self.greville, U, p),
+                                              check_finite=False), True
+        self._from = {}
 
     def solve(self, values):
         """Poles, shape (n, d), of the spline of this space with ``values`` at the Greville points."""
-        return lu_solve(self._lu, values) if self._dense else self._lu.solve(values)
+        if self._dense:
+            return lu_solve(self._lu, values, check_finite=False)
+        return self._lu.solve(values)
 
     def curve(self, values):
-        """The 4D non-rational :class:`Curve` interpolating ``values`` (n, d)."""
-        return Curve(self.degree, self.knots, self.solve(values))
+        """The non-rational :class:`Spline` interpolating ``values`` (n, d)."""
+        return Spline(self.degree, self.knots, self.solve(values))
 
     def matrix_from(self, degree, knots):
         """``R`` (n, m) with poles_here = R @ poles_there for a subspace ``S(degree, knots)``."""
-        B = BSpline.design_matrix(self.greville, np.asarray(knots, float), degree)
-        return self.solve(B.toarray())
+        key = (int(degree), np.asarray(knots, float).tobytes())
+        R = self._from.get(key)
+        if R is None:
+            R = self._from[key] = self.solve(_collocation(self.greville,
+                                                          np.asarray(knots, float), degree))
+        return R
 
 
 def _interior(curve, tol):
@@ -90,11 +125,26 @@ def merged_space(curves, degree=None, extra=0):
         the continuity, NURBS Book §5.5), capped at ``P``.
     """
     extra = np.broadcast_to(np.asarray(extra, int), (len(curves),))
+    key = (tuple((c.degree, c.knots.tobytes()) for c in curves), extra.tobytes(), degree)
+    sp = _MERGED.get(key)
+    if sp is None:
+        if len(_MERGED) >= CACHE_MAX:
+            _MERGED.clear()
+        sp = _MERGED[key] = space_of(*_merged_knots(curves, degree, extra))
+    return sp
+
+
+def _merged_knots(curves, degree, extra):
+    """Degree and knots of :func:`merged_space`."""
     P = max([c.degree + e for c, e in zip(curves, extra)] + [degree or 0])
     a, b = curves[0].domain
+    if all(c.knots.size == 2 * c.degree + 2 for c in curves):       # all Bézier
+        return P, np.r_[np.full(P + 1, a), np.full(P + 1, b)]
     tol = KNOT_TOL * max(1.0, abs(a), abs(b), b - a)
     vals, mults = [], []
     for c in curves:
+        if c.knots.size == 2 * c.degree + 2:
+            continue
         br, m = _interior(c, tol)
         vals.append(br)
         mults.append(m + P - c.degree)   # a linear factor keeps the curve's continuity
@@ -107,7 +157,7 @@ def merged_space(curves, degree=None, extra=0):
     mult = np.zeros(br.size, int)
     np.maximum.at(mult, grp, m)
     U = np.r_[np.full(P + 1, a), np.repeat(br, np.minimum(mult, P)), np.full(P + 1, b)]
-    return Space(P, U)
+    return P, U
 
 
 def compatible(curves, degree=None):
@@ -125,10 +175,10 @@ def compatible(curves, degree=None):
     Space, list of Curve
     """
     sp = merged_space(curves, degree)
-    vals = np.concatenate([c(sp.greville) for c in curves], axis=1)
+    vals = np.concatenate([spline(c)(sp.greville) for c in curves], axis=1)
     P = sp.solve(vals)
     d = np.cumsum([0] + [c.dim for c in curves])
-    return sp, [Curve(sp.degree, sp.knots, P[:, d[i]:d[i + 1]]) for i in range(len(curves))]
+    return sp, [Spline(sp.degree, sp.knots, P[:, d[i]:d[i + 1]]) for i in range(len(curves))]
 
 
 def combine(terms):
@@ -154,6 +204,6 @@ def combine(terms):
     s = (sp.greville - a) / (b - a)
     vals = 0.0
     for f, c in terms:
-        x = c(sp.greville)
+        x = spline(c)(sp.greville)
         vals = vals + (x if f is None else ((1.0 - s) * f[0] + s * f[1])[:, None] * x)
     return sp.curve(vals)

@@ -17,11 +17,12 @@ from scipy.interpolate import BSpline
 from ...nurbs import Curve
 from ...nurbs.product import product
 from . import space as _space
+from .spline4 import Spline, spline
 
 
 def h4(curve):
     """The homogeneous curve ``C^w`` of a 3D Curve as a non-rational 4D Curve."""
-    return Curve(curve.degree, curve.knots, curve.cpw)
+    return Spline(curve.degree, curve.knots, curve.cpw)
 
 
 def field4(curve):
@@ -32,7 +33,7 @@ def field4(curve):
     and ``D``.
     """
     pts = np.concatenate([curve.cpw[:, :3], np.zeros((curve.n_ctrl, 1))], axis=1)
-    return Curve(curve.degree, curve.knots, pts)
+    return Spline(curve.degree, curve.knots, pts)
 
 
 def hodograph(curve):
@@ -46,11 +47,11 @@ def hodograph(curve):
     """
     if curve.degree == 1:
         curve = curve.elevate_degree(1)
-    p, U, P = curve.degree, curve.knots, curve.points
+    p, U, P = curve.degree, curve.knots, spline(curve).points
     den = U[p + 1:p + P.shape[0]] - U[1:P.shape[0]]
     with np.errstate(divide="ignore", invalid="ignore"):
         Q = np.where(den[:, None] > 0, p * np.diff(P, axis=0) / den[:, None], 0.0)
-    return Curve(p - 1, U[1:-1], Q)
+    return Spline(p - 1, U[1:-1], Q)
 
 
 def c0_knots(curve, tol=1e-10):
@@ -99,19 +100,19 @@ def corner_term(curve, deriv, lam0):
     D = prod.degree
     knots = np.r_[prod.knots[:-(D + 1)], np.full(D - p, k), np.ones(D + 1)]
     pts = np.concatenate([prod.points, np.zeros((D - p, prod.dim))])
-    return Curve(D, knots, pts)
+    return Spline(D, knots, pts)
 
 
 def linear(f0, f1):
     """Scalar degree-1 Bézier ``(1 - t) f0 + t f1`` on [0, 1]."""
-    return Curve(1, [0.0, 0.0, 1.0, 1.0], np.array([[f0], [f1]], dtype=float))
+    return Spline(1, np.array([0.0, 0.0, 1.0, 1.0]), np.array([[f0], [f1]], dtype=float))
 
 
 def bezier(points):
     """Bézier curve on [0, 1] with the given (k + 1, d) poles."""
     pts = np.asarray(points, dtype=float)
     k = pts.shape[0] - 1
-    return Curve(k, np.r_[np.zeros(k + 1), np.ones(k + 1)], pts)
+    return Spline(k, np.r_[np.zeros(k + 1), np.ones(k + 1)], pts)
 
 
 def compatible(curves):
@@ -148,11 +149,15 @@ def _spline(curve):
 def at(curve, t, n=0):
     """Values and derivatives of a 4D non-rational curve at scalar ``t``: shape (n + 1, 4).
 
-    Orders above the degree are zero (scipy must not be asked for them).
+    Orders above the degree are zero (scipy must not be asked for them).  On a
+    :class:`Spline` the result is kept (the same ends are asked for many times).
     """
     if curve.rational:
         return curve.evaluate(np.array([float(t)]), n)[0]
-    s, t = _spline(curve), float(t)
+    t = float(t)
+    if isinstance(curve, Spline):
+        return curve.at(t, n)
+    s = _spline(curve)
     out = np.zeros((n + 1, curve.dim))
     for k in range(min(n, curve.degree) + 1):
         out[k] = s(t, nu=k)
