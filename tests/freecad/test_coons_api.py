@@ -110,3 +110,39 @@ def test_one_sided_round_hole(eps):
     sewn = Part.Shell(list(shell.Faces) + list(r.faces))
     sewn.sewShape()
     assert sewn.isValid() and all(f.isValid() for f in r.faces)
+
+
+def _vase_seam_hole():
+    """tests/freecad/test_robustness_faces.py revolution_sheet_seam: a radial hole across
+    the seam of a revolved B-spline sheet; two fitted sides meeting at two flat corners."""
+    from FreeCAD import Vector as V
+    if "vase" not in _CACHE:
+        prof = Part.BSplineCurve()
+        prof.interpolate([V(2, 0, 0), V(3, 0, 1.5), V(2.5, 0, 3), V(2.8, 0, 5)])
+        vase = prof.toShape().revolve(V(0, 0, 0), V(0, 0, 1), 360)
+        _CACHE["vase"] = Part.Shell(vase.cut(Part.makeCylinder(0.8, 6, V(0, 0, 2.5),
+                                                               V(1, 0, 0))).Faces)
+    shell = _CACHE["vase"]
+    hole = min(api.find_holes(shell),
+               key=lambda h: Part.Compound([e for e, _ in h]).BoundBox.DiagonalLength)
+    return shell, hole
+
+
+@pytest.mark.parametrize("eps", [0.1])
+def test_flat_seam_corners_keep_epsilon(eps):
+    """Regression: at the seam's flat corners the two fitted jets' tangents differ by
+    ~3e-7 rad out of the tangent plane; that residual of boundary_cross tilted the
+    singular patch corner's tangent plane by up to 0.45 deg (API G1 0.1006 > 0.1).
+    The halves' tangents are now made collinear there (boundary.align_flat_corners)."""
+    from freecad_polarfill.methods.coons import fill as coons_fill
+    shell, hole = _vase_seam_hole()
+    r = api.fill_hole(hole, method="coons", angular_tolerance=eps)
+    assert r.report["aligned_flat_corners"] and r.report["singular_corners"]
+    c = api.continuity(r.faces, hole, samples=201)
+    assert c["g1_max_deg"] <= eps, c["g1_max_deg"]
+    assert c["g0_max"] <= 1e-7 * c["size"]
+    assert r.report["min_weight"] > 0 and all(f.isValid() for f in r.faces)
+    # inner edges on the engine's own measure (api.continuity's projection on the
+    # 31 x 124-pole patch lands on a wrong local minimum there; see the report)
+    _, rep = coons_fill.fill(r.hole, angular_tolerance=eps, measure=True)
+    assert rep["g1_inner_max_deg"] <= eps and rep["engine_g1_boundary_max_deg"] <= eps

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...nurbs import Curve
-from .spline4 import reversed_unit, split_unit
-from .splines import at
+from .spline4 import Spline, reversed_unit, split_unit, spline
+from .splines import at, to3
 
 
 @dataclass
@@ -41,6 +41,11 @@ class Half:
 
 #: A knot this close to the midpoint parameter is the split point (no sliver span).
 SPLIT_SNAP = 1e-8
+#: Largest pole move (relative to the hole size) allowed to make the two
+#: tangents at a flat corner collinear (a tenth of the 1e-7 G0 promise).
+FLAT_ALIGN_RTOL = 1e-8
+#: Tangents within this angle (radians) of 180 degrees count as a flat corner here.
+FLAT_ALIGN_RAD = 1e-4
 
 
 def _halves(c):
@@ -86,3 +91,72 @@ def weight_margins(halves):
         d0, d1 = at(h.edge, 0.0, 1), at(h.edge, 1.0, 1)
         out.append([d0[0, 3] - abs(d0[1, 3]) / 3.0, d1[0, 3] - abs(d1[1, 3]) / 3.0])
     return np.array(out)
+
+
+def _tangent(edge):
+    """Corner point (4,), 4D end derivative (4,) and 3D tangent (3,) at t = 0."""
+    d = at(edge, 0.0, 1)
+    return d[0], d[1], to3(d[0], d[1])
+
+
+def _with_tangent(edge, c0, t3):
+    """The half with its 3D tangent at t = 0 set to ``t3`` by moving pole 1 (3D part).
+
+    ``C'(0) = p / (u_{p+1} - u_0) (P_1 - P_0)`` (NURBS Book eq. 3.7 on the
+    homogeneous poles) and ``to3(C, C') = (C'_xyz - C'_w x) / w``, so the
+    3D tangent changes by ``delta`` when ``P_1``'s first three coordinates
+    change by ``w delta (u_{p+1} - u_0) / p``; ``P_1``'s weight stays.
+    Returns (new edge, 3D displacement of pole 1).
+    """
+    s = spline(edge)
+    p, U = s.degree, s.knots
+    P = s.points.copy()
+    step = c0[3] * (t3 - to3(c0, at(edge, 0.0, 1)[1])) * (U[p + 1] - U[0]) / p
+    P[1, :3] += step
+    return Spline(p, U, P), float(np.linalg.norm(step) / P[1, 3])
+
+
+def align_flat_corners(out, inn, size):
+    """Make the two halves' tangents at every flat corner exactly collinear.
+
+    At a flat (180 degree) corner the patch is singular and its normal next to
+    the corner is ``H'(0) x S_v`` with ``S_v -> G'(0)``, the other half's
+    tangent: a fit error of the jets that tilts ``G'(0)`` out of ``H``'s tangent
+    plane (1e-7 rad on a revolved sheet's seam) becomes the residual of
+    :func:`compat.boundary_cross` and tilts the patch's tangent plane over a
+    stretch where the cross derivative's transversal part is still smaller than
+    it (0.45 deg measured there).  Turning both tangents onto their bisector
+    (pole 1 of each half moves by at most ``FLAT_ALIGN_RTOL * size``; the
+    midpoint ends keep their derivatives when a half has >= 4 poles) makes
+    ``G'(0)`` a combination of ``H'(0)`` and ``H(0)``: no residual, the
+    tangent planes are kept up to the corner.
+
+    Parameters
+    ----------
+    out, inn : list of Half
+        From :func:`split_halves` (changed in place).
+    size : float
+        Hole size (bounding-box diagonal).
+
+    Returns
+    -------
+    list of int
+        Corners aligned.
+    """
+    done = []
+    for k, (a, b) in enumerate(zip(out, inn)):
+        if min(spline(a.edge).n_ctrl, spline(b.edge).n_ctrl) < 4:
+            continue
+        (pa, _, ta), (pb, _, tb) = _tangent(a.edge), _tangent(b.edge)
+        ua, ub = ta / np.linalg.norm(ta), tb / np.linalg.norm(tb)
+        if not np.linalg.norm(ua + ub) <= FLAT_ALIGN_RAD:
+            continue
+        d = (ua - ub) / np.linalg.norm(ua - ub)
+        ea, ma = _with_tangent(a.edge, pa, np.linalg.norm(ta) * d)
+        eb, mb = _with_tangent(b.edge, pb, -np.linalg.norm(tb) * d)
+        if max(ma, mb) > FLAT_ALIGN_RTOL * size:
+            continue
+        out[k] = Half(ea, a.field, a.side)
+        inn[k] = Half(eb, b.field, b.side)
+        done.append(k)
+    return done

@@ -18,7 +18,7 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs import Curve
-from .boundary import split_halves, weight_margins
+from .boundary import align_flat_corners, split_halves, weight_margins
 from .center import centre
 from .compat import average_twist, boundary_cross, impose_twists
 from .cross import inner_cross
@@ -125,6 +125,12 @@ def _metrics(surfs, ref, flat):
     return g0, g1, gi
 
 
+def _size(sides):
+    """Bounding-box diagonal of the sides' poles (3D): the hole's length scale."""
+    pts = np.concatenate([s.Cw.cpw[:, :3] / s.Cw.cpw[:, 3:4] for s in sides])
+    return float(np.linalg.norm(np.ptp(pts, axis=0)))
+
+
 def _min_span(surfs):
     spans = []
     for S in surfs:
@@ -145,6 +151,7 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
     space.clear_caches()
     sides = prepare(hole, rational=rational, cancel_tangential=cancel_tangential)
     out, inn = split_halves(sides)
+    aligned = align_flat_corners(out, inn, _size(sides))
     cen = centre(sides, project=centre_mode == "plane")
     ci, alphas = inner_curves(cen, sides)
     xa, xb = inner_cross(ci, out, inn, cen)
@@ -170,7 +177,7 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
         "weight_margin_min": float(min(weight_margins(out).min(),
                                        weight_margins(inn).min())),
         "lin_points": [i["lin_points"] for i in info],
-        "singular_corners": flat,
+        "singular_corners": flat, "aligned_flat_corners": aligned,
         "tangential_cancelled": [p.name for s in sides for p in s.pieces if p.straightened],
         "alphas": alphas.tolist(), "centre": cen.point.tolist(),
         "mobius_alphas": [s.alpha for s in sides],
