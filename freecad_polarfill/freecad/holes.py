@@ -72,12 +72,24 @@ class HolePair(tuple):
             pts = self._ends = np.array([tuple(self.edge.valueAt(a)), tuple(self.edge.valueAt(b))])
         return pts if self.sense != -1 else pts[::-1]
 
+    def pcurve(self):
+        """The edge's pcurve on the face, ``(Geom2d curve, first, last)`` (:func:`pcurve`),
+        computed once per pair (and shared with the pairs made from it)."""
+        pcd = getattr(self, "_pcd", None)
+        if pcd is None:
+            pcd = self._pcd = pcurve(self.edge, self.face, self.name)
+        return pcd
+
+    def _keep(self, other):
+        """Share the cached end points and pcurve of ``other`` (same edge and face)."""
+        for key in ("_ends", "_pcd"):
+            if getattr(other, key, None) is not None:
+                setattr(self, key, getattr(other, key))
+        return self
+
     def reversed(self):
-        out = HolePair(self.edge, self.face, self.edge_name, self.face_name,
-                       -self.sense, not self.flipped)
-        if getattr(self, "_ends", None) is not None:
-            out._ends = self._ends
-        return out
+        return HolePair(self.edge, self.face, self.edge_name, self.face_name,
+                        -self.sense, not self.flipped)._keep(self)
 
 
 # -- names -------------------------------------------------------------------------
@@ -104,7 +116,7 @@ def _as_pairs(pairs):
     out = []
     for k, item in enumerate(pairs):
         if isinstance(item, HolePair):
-            out.append(HolePair(item.edge, item.face, item.edge_name, item.face_name))
+            out.append(HolePair(item.edge, item.face, item.edge_name, item.face_name)._keep(item))
             continue
         try:
             e, f = item
@@ -197,14 +209,15 @@ def _material_side(edge, face, uv, left, cache):
     return side
 
 
-def edge_sense(edge, face, name="edge", cache=None):
+def edge_sense(edge, face, name="edge", cache=None, pcd=None):
     """+1 if the hole (the side away from the face) is on the left of the
     face normal times the edge tangent, i.e. the hole loop runs along the
     edge parameter; -1 otherwise (see the module docstring).
 
     ``cache``: a dict shared by the edges of one hole (see
-    :func:`_material_side`), or None to probe every edge."""
-    pc, a, b = pcurve(edge, face, name)
+    :func:`_material_side`), or None to probe every edge; ``pcd``: the
+    edge's :func:`pcurve` triple if known."""
+    pc, a, b = pcurve(edge, face, name) if pcd is None else pcd
     tm = 0.5 * (a + b)
     uv = pc.value(tm)
     du = pcurve_tangent(pc, tm, 1e-6 * (b - a))
@@ -270,7 +283,8 @@ def _majority(loop):
 def _oriented(pairs):
     cache = {}
     return [HolePair(p.edge, p.face, p.edge_name, p.face_name,
-                     edge_sense(p.edge, p.face, p.name, cache)) for p in pairs]
+                     edge_sense(p.edge, p.face, p.name, cache, p.pcurve()))._keep(p)
+            for p in pairs]
 
 
 def order_hole(pairs):

@@ -53,6 +53,12 @@ face's outward normal, so ``C' x D`` is along ``+n``.
 import numpy as np
 from scipy.interpolate import BSpline
 from scipy.linalg import solve_banded, solveh_banded
+from scipy.sparse import csr_matrix
+
+try:  # scipy's compiled design-matrix routine (private; see _design_rows)
+    from scipy.interpolate import _bspl
+except ImportError:  # pragma: no cover - other scipy versions
+    _bspl = None
 
 import Part  # noqa: F401
 
@@ -506,7 +512,7 @@ class _PCurve:
         """Points and first derivatives at edge parameters t, each (m, 2)."""
         t = np.asarray(t, dtype=float)
         if self.spline is not None:
-            t = np.clip(t, self.lo, self.hi)
+            t = np.minimum(np.maximum(t, self.lo), self.hi)
             h0, h1 = self.spline(t), self.spline(t, 1)
             if not self.rational:
                 return h0, h1
@@ -685,7 +691,7 @@ class _Sampler:
             uv, duv = self.pcurve.evaluate(self.edge_param(x))
             f, df = uv[rows, axes] - values, duv[rows, axes] * span
             step = f / np.where(df == 0, 1.0, df)
-            x = np.clip(x - step, 0.0, 1.0)
+            x = np.minimum(np.maximum(x - step, 0.0), 1.0)
             if np.abs(step).max() < 1e-13:
                 break
         return x
@@ -700,11 +706,12 @@ def _with_breaks(simple, breaks):
     k = FIT_DEGREE
     if breaks:
         bx = np.array([b for b, _ in breaks])
-        spacing = np.diff(np.r_[0.0, simple, 1.0])
+        spacing = np.diff(np.concatenate([[0.0], simple, [1.0]]))
         gap = 0.25 * np.minimum(spacing[:-1], spacing[1:])
         simple = simple[np.min(np.abs(simple[:, None] - bx[None, :]), axis=1) > gap]
-        simple = np.sort(np.r_[simple, np.repeat(bx, [k - max(c, 0) for _, c in breaks])])
-    return np.r_[np.zeros(k + 1), simple, np.ones(k + 1)]
+        simple = np.sort(np.concatenate([simple, np.repeat(bx, [k - max(c, 0)
+                                                                for _, c in breaks])]))
+    return np.concatenate([np.zeros(k + 1), simple, np.ones(k + 1)])
 
 
 def _fit_knots(spans, breaks):
@@ -725,11 +732,12 @@ def _refine_knots(knots, xc, ratio, breaks=()):
     need 12 get 12, not 16); the breaks are added back (:func:`_with_breaks`).
     """
     br = np.unique(knots)
-    cell = np.clip(np.searchsorted(br, xc, side="right") - 1, 0, br.size - 2)
+    cell = np.minimum(np.maximum(np.searchsorted(br, xc, side="right") - 1, 0), br.size - 2)
     worst = np.zeros(br.size - 1)
-    np.maximum.at(worst, cell, ratio)
+    used, start = np.unique(cell, return_index=True)          # cell is sorted (xc is)
+    worst[used] = np.maximum.reduceat(ratio, start)
     density = np.where(worst > 1.0, REFINE_SAFETY * worst ** (1.0 / (FIT_DEGREE + 1)), 1.0)
-    cum = np.r_[0.0, np.cumsum(density)]
+    cum = np.concatenate([[0.0], np.cumsum(density)])
     total = max(int(np.ceil(cum[-1] - 1e-9)), br.size)          # at least one more span
     simple = np.interp(np.arange(1, total) * (cum[-1] / total), cum, br)
     return _with_breaks(simple, breaks)
@@ -745,49 +753,120 @@ def _grid(knots):
     return np.append(x, 1.0)
 
 
-def _lsq_coefficients(a, y, k):
-    """Least-squares B-spline coefficients interpolating both ends, shape (n, d).
+def _design_rows(z, knots):
+    """Non-zero basis values of degree FIT_DEGREE at z: values (m, k + 1) and the
+    index of the first of them (m,) (NURBS Book A2.1 + A2.2 in scipy's compiled
+    de Boor).
 
-    ``a`` (m, n) is the collocation matrix of the samples ``y`` (m, d), the
-    first and last sample at the ends.  The clamped ends make ``c_0 = y(0)``
-    and ``c_{n-1} = y(1)``, so the corners of the hole are kept exactly; the
-    inner coefficients solve the reduced least-squares problem through its
-    normal equations, banded of half bandwidth k (:func:`_spd_banded_solve`;
-    the B-spline basis is well conditioned and every knot interval holds
-    k + 1 samples).
+    scipy's ``BSpline.design_matrix`` runs a Python ``min``/``max`` over z before
+    its compiled routine; that routine is called directly where it exists, the
+    public function otherwise (same numbers)."""
+    k = FIT_DEGREE
+    z = np.ascontiguousarray(z, dtype=float)
+    try:
+        data, idx = _bspl._make_design_matrix(z, knots, k, False,
+                                              np.empty(z.size * (k + 1), dtype=np.int32))
+    except (AttributeError, TypeError, ValueError):
+        mat = BSpline.design_matrix(z, knots, k)
+        data, idx = mat.data, mat.indices
+    return np.asarray(data).reshape(-1, k + 1), np.asarray(idx).reshape(-1, k + 1)[:, 0]
+
+
+class _Batch:
+    """The fits of several sides as one least-squares problem.
+
+    Side i's coefficients get the indices ``off[i] .. off[i + 1] - 1`` of one
+    unknown vector; no basis function is shared between sides, so the normal
+    equations are block diagonal, banded of half bandwidth FIT_DEGREE, and one
+    banded Cholesky solves all sides.  (Each side keeps its own knots on
+    [0, 1]: shifting them into one joined knot vector would round nearly
+    equal knots together.)
     """
-    c = np.empty((a.shape[1], y.shape[1]))
-    c[0], c[-1] = y[0], y[-1]
-    inner = a[:, 1:-1]
-    rhs = y - np.outer(a[:, 0], c[0]) - np.outer(a[:, -1], c[-1])
-    c[1:-1] = _spd_banded_solve(inner.T @ inner, inner.T @ rhs, k)
-    return c
+
+    def __init__(self, knots):
+        self.knots = knots
+        self.n = np.array([kn.size - FIT_DEGREE - 1 for kn in knots])
+        self.off = np.concatenate([[0], np.cumsum(self.n)])
+
+    def _rows(self, zs):
+        """Basis values (m, k + 1) and global index of the first (m,) at the
+        parameters zs (one array per side), stacked (:func:`_design_rows`)."""
+        rows = [_design_rows(z, kn) for z, kn in zip(zs, self.knots)]
+        return (np.concatenate([r[0] for r in rows]),
+                np.concatenate([r[1] + o for r, o in zip(rows, self.off)]))
+
+    def _normal_band(self, data, base):
+        """Upper band (k + 1, N) of A^T A from the rows' basis values (bincount per diagonal)."""
+        k, size = FIT_DEGREE, int(self.off[-1])
+        ab = np.empty((k + 1, size))
+        for d in range(k + 1):
+            cols = base[:, None] + np.arange(d, k + 1)
+            ab[k - d] = np.bincount(cols.ravel(), (data[:, :k + 1 - d] * data[:, d:]).ravel(),
+                                    size)
+        return ab
+
+    def fit(self, xs, ys):
+        """Least squares on the even samples, both ends interpolated; errors on the odd ones.
+
+        Parameters
+        ----------
+        xs, ys : lists of (m_i,) and (m_i, 9)
+            Per side: parameters from :func:`_grid` (0 and 1 at the ends) and samples.
+
+        Returns
+        -------
+        coefs : list of (n_i, 9)
+        errors : list of (m_i // 2, 3), the check errors of C, D, E.
+        """
+        k, size = FIT_DEGREE, int(self.off[-1])
+        yf = np.concatenate([y[2:-1:2] for y in ys])
+        first, last = self.off[:-1], self.off[1:] - 1
+        c_first, c_last = np.array([y[0] for y in ys]), np.array([y[-1] for y in ys])
+        data, base = self._rows([x[2:-1:2] for x in xs])
+        ab = self._normal_band(data, base)
+        a = csr_matrix((data.ravel(), (base[:, None] + np.arange(k + 1)).ravel(),
+                        np.arange(0, data.size + 1, k + 1)), shape=(yf.shape[0], size))
+        rhs = a.T @ yf
+        # the end coefficients are known: move their columns to the right-hand side
+        fixed = np.zeros(size, dtype=bool)
+        fixed[first] = fixed[last] = True
+        for d in range(1, k + 1):
+            rhs[first + d] -= ab[k - d, first + d][:, None] * c_first
+            rhs[last - d] -= ab[k - d, last][:, None] * c_last
+            ab[k - d, :d] = 0.0
+            ab[k - d, d:][fixed[d:] | fixed[:-d]] = 0.0
+        ab[k, fixed] = 1.0
+        rhs[first], rhs[last] = c_first, c_last
+        coef = solveh_banded(ab, rhs, check_finite=False)
+        return self._split(coef, xs, ys)
+
+    def _split(self, coef, xs, ys):
+        """Per-side coefficients and check errors (:meth:`fit`)."""
+        k = FIT_DEGREE
+        res = -np.concatenate([y[1::2] for y in ys])
+        data, base = self._rows([x[1::2] for x in xs])
+        for j in range(k + 1):
+            res += data[:, j:j + 1] * coef[base + j]
+        r = res.reshape(-1, 3, 3)
+        err = np.sqrt(np.einsum("mij,mij->mi", r, r))
+        cuts = np.cumsum([x.size // 2 for x in xs])[:-1]
+        return np.split(coef, self.off[1:-1]), np.split(err, cuts)
 
 
-def _dense_basis(knots, k, n, x):
-    """Collocation matrix N_j(x_i), shape (m, n), by scipy's compiled de Boor
-    (identity coefficients; cheaper here than the sparse ``design_matrix``)."""
-    return BSpline(knots, np.eye(n), k, extrapolate=False)(x)
+def _batch_tolerances(ys, fit_rtol):
+    """Fit tolerances of C, D, E per side, shape (sides, 3): ``fit_rtol`` times C's
+    bounding-box diagonal, max |D| and max |E| + max |D|^2 / size."""
+    y = np.concatenate(ys)
+    starts = np.concatenate([[0], np.cumsum([v.shape[0] for v in ys])[:-1]])
+    box = np.maximum.reduceat(y[:, 0:3], starts) - np.minimum.reduceat(y[:, 0:3], starts)
+    size = np.maximum(np.linalg.norm(box, axis=1), 1e-300)
+    r = y.reshape(-1, 3, 3)
+    top = np.sqrt(np.maximum.reduceat(np.einsum("mij,mij->mi", r, r),
+                                      starts))
+    dmax, emax = top[:, 1], top[:, 2]
+    return fit_rtol * np.column_stack([size, dmax, emax + dmax ** 2 / size])
 
 
-def _spd_banded_solve(mat, rhs, k):
-    """Solve a symmetric positive definite system of half bandwidth k, shape (n, n).
-
-    LAPACK's banded Cholesky (``pbsv`` via :func:`scipy.linalg.solveh_banded`)
-    on the upper diagonals gathered in one fancy-indexing step."""
-    n = mat.shape[0]
-    k = min(k, n - 1)
-    d = np.arange(k, -1, -1)[:, None]                       # row r holds diagonal k - r
-    j = np.arange(n)[None, :]
-    ab = np.where(j >= d, mat[np.maximum(j - d, 0), j], 0.0)
-    return solveh_banded(ab, rhs, check_finite=False)
-
-
-def _tolerances(y, fit_rtol):
-    size = max(np.linalg.norm(np.ptp(y[:, 0:3], axis=0)), 1e-300)
-    dmax = np.linalg.norm(y[:, 3:6], axis=1).max()
-    emax = np.linalg.norm(y[:, 6:9], axis=1).max()
-    return fit_rtol * np.array([size, dmax, emax + dmax ** 2 / size])
 
 
 def sample_jets(pair, x, continuity=2):
@@ -813,43 +892,37 @@ def _sample_sides(samplers, xs):
     return jets_of
 
 
-def _fit_round(knots, x, y):
-    """One least-squares fit on the even samples, checked on the odd ones.
-
-    Returns coefficients (n, 9) and the check errors of C, D, E, shape (m, 3)."""
-    n = knots.size - FIT_DEGREE - 1
-    a = _dense_basis(knots, FIT_DEGREE, n, x)
-    coef = _lsq_coefficients(a[0::2], y[0::2], FIT_DEGREE)
-    res = (a[1::2] @ coef - y[1::2]).reshape(-1, 3, 3)
-    return coef, np.sqrt(np.einsum("mij,mij->mi", res, res))
-
-
 def _fit_sides(samplers, names, fit_rtol):
-    """Least-squares jets of several sides in lockstep rounds (:func:`_sample_sides`).
+    """Least-squares jets of several sides in lockstep rounds, one :class:`_Batch` per round.
 
     Each side starts from FIRST_SPANS uniform spans plus its breaks and is
     refined (:func:`_refine_knots`) until the max check errors of C, D, E are
-    below the tolerances (:func:`_tolerances` of its first samples).
+    below the tolerances (:func:`_batch_tolerances` of its first samples).
 
     Returns
     -------
     list of (knots, coefficients (n, 9), errors (3,))
     """
     knots = [_fit_knots(FIRST_SPANS, sm.breaks()) for sm in samplers]
-    tols, out = [None] * len(samplers), [None] * len(samplers)
+    tols, out = None, [None] * len(samplers)
     todo = list(range(len(samplers)))
     while todo:
         xs = [_grid(knots[i]) for i in todo]
         ys = _sample_sides([samplers[i] for i in todo], xs)
+        tols = _batch_tolerances(ys, fit_rtol) if tols is None else tols
+        try:
+            coefs, errs = _Batch([knots[i] for i in todo]).fit(xs, ys)
+        except np.linalg.LinAlgError:
+            raise HoleError(f"the jets of {', '.join(names[i] for i in todo)} could not be"
+                            " fitted (singular least-squares system after refining the"
+                            " knots); raise fit_rtol or use continuity=1") from None
         later = []
-        for i, x, y in zip(todo, xs, ys):
-            coef, errs = _fit_round(knots[i], x, y)
-            tols[i] = _tolerances(y, fit_rtol) if tols[i] is None else tols[i]
-            err = errs.max(axis=0)
+        for i, x, coef, errs_i in zip(todo, xs, coefs, errs):
+            err = errs_i.max(axis=0)
             if np.all(err <= tols[i]):
                 out[i] = (knots[i], coef, err)
                 continue
-            knots[i] = _refine_knots(knots[i], x[1::2], (errs / tols[i]).max(axis=1),
+            knots[i] = _refine_knots(knots[i], x[1::2], (errs_i / tols[i]).max(axis=1),
                                      samplers[i].breaks())
             if np.unique(knots[i]).size - 1 > MAX_SPANS:
                 raise HoleError(f"the jets of {names[i]} could not be fitted to the tolerance"
@@ -860,13 +933,26 @@ def _fit_sides(samplers, names, fit_rtol):
     return out
 
 
+def _fit_curve(knots, points):
+    """Non-rational degree-FIT_DEGREE Curve on valid arrays, without Curve's checks.
+
+    The fit's knots (clamped, sorted, multiplicities <= FIT_DEGREE inside) and
+    finite points are valid by construction, and the checks of
+    ``Curve.__init__`` cost more than the fit of a side; this sets the same
+    attributes as ``Curve._init`` (a test compares the two)."""
+    c = Curve.__new__(Curve)
+    c.degree, c.periodic, c.rational, c.knots = FIT_DEGREE, False, False, knots
+    c.cpw = np.concatenate([points, np.ones((points.shape[0], 1))], axis=1)
+    return c
+
+
 def _fitted_curves(pair, sampler, fitted, continuity, cache):
     """C, D (into the hole), E Curves from one :func:`_fit_sides` result."""
     knots, coef, _ = fitted
     sigma = sampler.sigma(pair, cache)
-    c = Curve(FIT_DEGREE, knots, coef[:, 0:3])
-    d = Curve(FIT_DEGREE, knots, sigma * coef[:, 3:6])
-    e = Curve(FIT_DEGREE, knots, coef[:, 6:9]) if continuity >= 2 else None
+    c = _fit_curve(knots, coef[:, 0:3])
+    d = _fit_curve(knots, sigma * coef[:, 3:6])
+    e = _fit_curve(knots, coef[:, 6:9]) if continuity >= 2 else None
     return c, d, e
 
 
@@ -918,7 +1004,7 @@ def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL):
     cache, ordered = {}, order_hole(pairs)
     sides, pending = [None] * len(ordered), []
     for i, pair in enumerate(ordered):
-        pcd = pcurve(pair.edge, pair.face, pair.name)
+        pcd = pair.pcurve()
         got = _try_exact(pair, continuity, cache, pcd)
         if got is not None:
             sides[i] = Side(*got, name=pair.name, exact=True, fit_error=np.zeros(3))

@@ -230,3 +230,61 @@ def test_ellipsoid_jets_are_g2_across_the_c1_equator():
     assert polar.report["g1_max_deg"] < 1e-3 and polar.report["g2_max_rel"] < 5e-3, polar.report
     coons = api.fill_hole(pairs, method="coons")
     assert coons.report["g0_max"] < 1e-4 and coons.report["g1_max_deg"] < 0.5, coons.report
+
+
+def _fit_inputs(seed=3):
+    """Knots, grids and smooth sample data of three sides (different knot counts and breaks)."""
+    rng = np.random.default_rng(seed)
+    knots = [jets._fit_knots(12, []), jets._fit_knots(9, [(0.4, 0)]),
+             jets._fit_knots(15, [(0.3, 2), (0.7, -1)])]
+    xs = [jets._grid(k) for k in knots]
+    freq = rng.uniform(1.0, 3.0, (3, 9))
+    phase = rng.uniform(0.0, np.pi, (3, 9))
+    ys = [np.sin(freq[i] * x[:, None] + phase[i]) for i, x in enumerate(xs)]
+    return knots, xs, ys
+
+
+def test_batched_fit_is_the_constrained_least_squares_fit_of_each_side():
+    """One banded solve for all sides = per side, dense lstsq with both ends interpolated."""
+    from scipy.interpolate import BSpline
+
+    knots, xs, ys = _fit_inputs()
+    coefs, errs = jets._Batch(knots).fit(xs, ys)
+    for kn, x, y, coef, err in zip(knots, xs, ys, coefs, errs):
+        n = kn.size - jets.FIT_DEGREE - 1
+        basis = BSpline(kn, np.eye(n), jets.FIT_DEGREE)
+        a = basis(x[0::2])
+        ref = np.empty((n, 9))
+        ref[0], ref[-1] = y[0], y[-1]
+        rhs = y[0::2] - np.outer(a[:, 0], y[0]) - np.outer(a[:, -1], y[-1])
+        ref[1:-1] = np.linalg.lstsq(a[:, 1:-1], rhs, rcond=None)[0]
+        assert coef.shape == (n, 9)
+        assert np.abs(coef - ref).max() < 1e-9 * np.abs(ref).max()
+        res = (basis(x[1::2]) @ ref - y[1::2]).reshape(-1, 3, 3)
+        assert np.abs(err - np.linalg.norm(res, axis=2)).max() < 1e-9
+        assert 0 < err.max() < 1e-3                          # a real fit, not an interpolation
+
+
+def test_design_rows_match_scipy_design_matrix():
+    from scipy.interpolate import BSpline
+
+    knots = _fit_inputs()[0][2]
+    z = np.sort(np.random.default_rng(4).uniform(0.0, 1.0, 50))
+    data, base = jets._design_rows(z, knots)
+    dense = np.zeros((z.size, knots.size - jets.FIT_DEGREE - 1))
+    rows = np.arange(z.size)[:, None]
+    dense[rows, base[:, None] + np.arange(jets.FIT_DEGREE + 1)] = data
+    ref = BSpline.design_matrix(z, knots, jets.FIT_DEGREE).toarray()
+    assert np.abs(dense - ref).max() < 1e-14
+
+
+def test_fast_fit_curve_is_the_validated_curve():
+    from freecad_polarfill.nurbs import Curve
+
+    knots = jets._fit_knots(7, [(0.5, 1)])
+    pts = np.random.default_rng(6).normal(size=(knots.size - jets.FIT_DEGREE - 1, 3))
+    fast, ref = jets._fit_curve(knots, pts), Curve(jets.FIT_DEGREE, knots, pts)
+    assert sorted(vars(fast)) == sorted(vars(ref))
+    for key, value in vars(ref).items():
+        assert np.array_equal(getattr(fast, key), value), key
+    assert np.abs(fast.evaluate(T, 2) - ref.evaluate(T, 2)).max() == 0.0
