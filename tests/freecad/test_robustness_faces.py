@@ -191,14 +191,9 @@ CASES = {
                  " intersection loop"}),
     "cylinder": (cylinder_hole, 1, {"Cylinder"}, {
         "polar": "G0 = 1.0e-6 x size > 1e-7 and G1 = 2.2e-3 deg > 2e-3 on a 1-edge"
-                 " saddle loop",
-        "coons": "G1 = 11.4 deg > 0.1 on a 1-edge saddle loop"}),
-    "cylinder_seam": (cylinder_seam, 2, {"Cylinder"}, {
-        "coons": "FillError: 'sides meet at a reflex (> 180 degree) or inverted angle' on"
-                 " a 2-edge loop split by the seam"}),
-    "sphere_4gon_seam": (sphere_4gon_seam, 5, {"Sphere"}, {
-        "polar": "FillError: 'the cross-boundary derivative would point into the hole'"
-                 " on a square hole whose side is split by the sphere's seam"}),
+                 " saddle loop"}),
+    "cylinder_seam": (cylinder_seam, 2, {"Cylinder"}, {}),
+    "sphere_4gon_seam": (sphere_4gon_seam, 5, {"Sphere"}, {}),
     "capsule_junction": (capsule_junction, 3, {"Cylinder", "Sphere"}, {
         "coons": "G1 = 0.24 deg > 0.1 across a cylinder/sphere junction"}),
     "cylinder_revolution_cone": (cylinder_revolution_cone, 6,
