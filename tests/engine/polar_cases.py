@@ -113,3 +113,30 @@ def pole_spread(surf, vs=(1e-2, 1e-3, 1e-4), m=64):
         scale = max(np.abs(H).max(), np.sqrt(np.abs(K).max()), 1e-300)
         out.append(max(np.ptp(K) / scale ** 2, np.ptp(H) / scale))
     return out
+
+
+def mapped_hole(hole, F, J=None):
+    """The hole's jets under the map F (points (k, 3) -> (k, 3)) with Jacobian J (k, 3, 3).
+
+    The neighbour S(t, s) becomes F(S): C -> F(C), D -> J(C) D; E -> J(C) E
+    (exact for a linear F; for a non-linear F, E misses the second-order term
+    and only C and D are meaningful).
+    """
+    def side(s):
+        def fc(t):
+            return F(s.C(t))
+
+        def fd(t, X):
+            x = s.C(t)
+            return np.einsum("kij,kj->ki", J(x), X(t)) if J is not None else X(t)
+        return Side(interp(fc), interp(lambda t: fd(t, s.D)), interp(lambda t: fd(t, s.E)),
+                    name=s.name)
+    return Hole([side(s) for s in hole.sides])
+
+
+def ellipsoid_ngon(n, axes=(3.0, 2.0, 1.5), r=2.0, theta=0.6, phase=0.0):
+    """:func:`sphere_ngon` under the linear map diag(axes) / r: a hole in the ellipsoid
+    ``sum (x_i / axes_i)^2 = 1`` around its vertex (0, 0, axes[2])."""
+    S = np.diag(np.asarray(axes, float) / r)
+    return mapped_hole(sphere_ngon(n, r, theta, phase), lambda x: x @ S.T,
+                       lambda x: np.broadcast_to(S, (len(x), 3, 3)))

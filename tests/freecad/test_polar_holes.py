@@ -9,6 +9,7 @@ import os
 import sys
 if "/usr/lib/freecad-python3/lib" not in sys.path:
     sys.path.append("/usr/lib/freecad-python3/lib")
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 Part = pytest.importorskip("Part")
@@ -28,7 +29,8 @@ def _filled(name):
     """(case, hole, polar FillResult, polar metrics, Filling metrics), computed once."""
     if name not in _CACHE:
         case = {"box_corner": cases.box_corner, "sphere_3gon": lambda: cases.sphere_ngon(3),
-                "sphere_round": cases.sphere_round}[name]()
+                "sphere_round": cases.sphere_round, "conic_hole": cases.conic_hole,
+                "ellipsoid_hole": cases.ellipsoid_hole}[name]()
         hole = api.find_holes(case.shape)[0]
         r = api.fill_hole(hole, method="polar")
         ours = metrics.continuity(r.faces, hole, truth=case.truth)
@@ -98,3 +100,63 @@ def test_truth_no_worse_than_filling(name):
     assert m["truth_max"] <= f["truth_max"]
     if name == "sphere_3gon":       # D_v follows the corners, the fourth-order pole term
         assert m["truth_max"] <= f["truth_max"] / 5
+
+
+# -- holes cut from one quadric: the cylinder's conic hole and the ellipsoid ------------
+QUADRIC_CASES = ["conic_hole", "ellipsoid_hole"]
+
+
+def _g2_samples(r, hole, size):
+    """Per-edge arrays of the relative G2 figure at the metric's 101 samples."""
+    cache = {}
+    kfill = metrics._kernel_faces(r.faces, cache)
+    raw = metrics._measure_edges(hole, kfill, 101, size, cache)
+    signs = metrics._orientation_signs(raw, len(r.faces))
+    return [metrics._edge_metrics(rr, signs, size)[2] for rr in raw]
+
+
+@pytest.mark.parametrize("name", QUADRIC_CASES)
+def test_quadric_hole_continuity(name):
+    _, hole, r, m, _ = _filled(name)
+    print(name, {k: m[k] for k in ("g0_max", "g1_max_deg", "g2_max_rel", "g2_mid80_max_rel")})
+    # the ellipsoid's G0 is the jets' own fit error (2.9e-6, the same for every method)
+    assert m["g0_max"] <= (1e-7 if name == "conic_hole" else 1e-6) * m["size"]
+    assert m["g1_max_deg"] <= 0.002
+    assert m["g2_mid80_max_rel"] <= 1e-3
+    assert r.report["corner_mismatch_max"] < 1e-3     # one smooth surface at every corner
+    assert r.report["quadric_residual"] is not None and r.report["quadric_residual"] < 1e-6
+
+
+def test_ellipsoid_hole_g2_whole_edge():
+    """Up to the corners (the pieces at a corner are fitted 100x tighter, fill.CORNER_TOL)."""
+    assert _filled("ellipsoid_hole")[3]["g2_max_rel"] <= 1e-3
+
+
+def test_conic_hole_g2_off_the_vertices():
+    """G2 <= 1e-3 at every edge sample but the two vertex samples of each edge.
+
+    At a vertex the jets miss FreeCAD's vertex by 2.5e-8 (their fit error), so the
+    metric's nearest point lands ~1.6e-4 in u beside the cap's singular corner,
+    where |S_u| ~ s^2 ~ 3e-4 and the rounding of the stored poles alone
+    (eps |P| (p / h)^2 / |S_u|^2) is ~1e-2 of the curvature: that sample is
+    left out here (the whole-edge maximum is printed).
+    """
+    _, hole, r, m, _ = _filled("conic_hole")
+    g2 = _g2_samples(r, hole, m["size"])
+    inner = max(float(np.nanmax(g[1:-1])) for g in g2)
+    print("conic G2 off the vertices", inner, "whole edge", m["g2_max_rel"])
+    assert inner <= 1e-3
+
+
+@pytest.mark.parametrize("name", QUADRIC_CASES)
+def test_quadric_hole_pole_truth(name):
+    _, _, r, m, f = _filled(name)
+    sp = m["pole_spread_rel"]
+    print(name, "pole spread", sp, "truth polar", m["truth_max"],
+          "Filling G1", None if f is None else f["truth_max"])
+    assert sp[1e-4] <= 1e-4 and sp[1e-2] > sp[1e-3]
+    assert sp[1e-3] > sp[1e-4] or sp[1e-3] < POLE_FLOOR
+    assert m["min_weight"] > 0 and m["valid"] and all(x.isValid() for x in r.faces)
+    assert m["truth_max"] <= f["truth_max"]
+    if name == "ellipsoid_hole":    # quadric pole + follow step: 0.064 -> 0.0014
+        assert r.report["degrees"] == (6, 8) and m["truth_max"] <= f["truth_max"] / 1.5

@@ -38,6 +38,9 @@ DV_SPANS = 3
 C2_MULT = 4
 #: Sides with more interior jet knots than this get no breaks there.
 MAX_JET_BREAKS = 16
+#: Continuity of the data at a jet knot up to which it is a break even on a side with
+#: more than MAX_JET_BREAKS knots.
+KINK_CONT = 0
 #: Multiplicity of a blend end (the C4 bump of :func:`join.bump_step`: C4 in degree 6).
 BLEND_MULT = 2
 #: Two breaks closer than this (in u) are merged.
@@ -126,7 +129,11 @@ def side_breaks(bnd, k):
     side = bnd.hole.sides[k]
     t, cont = _jet_knots(side, bnd.need_e)
     if t.size > MAX_JET_BREAKS:
-        t, cont = np.zeros(0), np.zeros(0, int)
+        # many knots: keep only the kinks (data at most C0 there), where uniform spans
+        # converge slowest; the many knots of a long fitted side join almost smoothly
+        kink = cont <= KINK_CONT
+        t, cont = (t[kink], cont[kink]) if kink.sum() <= MAX_JET_BREAKS else \
+            (np.zeros(0), np.zeros(0, int))
     mult = np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
     if n == 1:                                # t = 1 - u, no corners
         s = 1 - t

@@ -10,7 +10,9 @@ degree-6 space whose breaks sit where the data need them (:mod:`breaks`),
 with the corner poles fixed and, in the same banded solve, the exact
 representation of alpha^2, alpha beta, beta^2 and D_v (so D_vv by eq. (5)
 is exact); radial Hermite of degree >= 5 (:mod:`hermite`), the pole's
-fourth-order term made a quartic form (:mod:`quartic`).
+fourth-order term made a quartic form (:mod:`quartic`).  Where the boundary
+lies on one implicit quadric (sphere, ellipsoid, cylinder), the pole, normal and
+L, M, R come from it and a free radial row makes the cap follow it (:mod:`quadric`).
 """
 import time
 
@@ -18,13 +20,17 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs.surface import Surface
-from . import breaks, hermite, quartic, space
+from . import breaks, hermite, quadric, quartic, space
 from .conditions import fit_lmr
 from .construct import frame
 from .join import Boundary, _taylor, arc_scale, cross, hole_size, taylor_set
 
 #: Relative fit tolerances of B_o (x hole size), B_v (x max |B_v|), B_vv (x max |B_vv|).
 FIT_TOL = (1e-9, 1e-8, 1e-6)
+#: Tolerance factor on the pieces that end at a blended corner: the cap's curvature
+#: there divides fit errors by |S_u|^2 -> 0, and the data carry the C4 bump of the
+#: blend composed with the smoothstep, which degree 6 resolves slowly.
+CORNER_TOL = 1e-2
 #: Fraction of the jets' own relative fit error that the boundary fit may add.
 JET_FRACTION = 0.25
 #: Tolerance factor of a round hole: no corners amplify its fit errors, and every
@@ -63,8 +69,10 @@ def _samples(hole, m=33):
     return c[0], nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
 
 
-def estimate_pole(hole):
+def estimate_pole(hole, samples=None):
     """Pole O, normal N and (L, M, R) in the frame ``frame(N)``.
+
+    ``samples``: the ``(pts, nrm)`` of :func:`_samples`, if known.
 
     (L, M, R) come from a quadric fit (in the frame of its normal); O and N from
     the circle-arc condition (:func:`_arc_pole`), started at the quadric's normal.
@@ -73,7 +81,7 @@ def estimate_pole(hole):
     z along the mean neighbour normal) to the boundary points and, through
     the slopes, to the neighbours' normals, by linear least squares.
     """
-    pts, nrm = _samples(hole)
+    pts, nrm = _samples(hole) if samples is None else samples
     N0 = nrm.sum(axis=0)
     if np.linalg.norm(N0) < 1e-9 * len(nrm):
         raise FillError("the neighbours' normals cancel out; give the pole normal")
@@ -245,9 +253,8 @@ def _corner_fixed(knots, cu, ders):
     idx (r * 3,), values (r * 3, d) : the 3 poles of each corner solve the 3x3
     system of value and derivatives (for ``(V, 0, 0)`` all three are V).
     """
-    m = space.n_ctrl(knots, 6)
-    eye = np.eye(m)
-    mats = [space.values(knots, 6, eye, cu, nu) for nu in range(3)]  # (r, m) basis ders
+    # (r, m) basis derivatives 0..2 at the corners (C2 there: either side's span)
+    mats = [M.toarray() for M in space.collocation(knots, 6, cu, nder=2)]
     idx = space.corner_poles(knots, 6, cu, mats[0])                 # (r, 3)
     loc = np.stack([np.take_along_axis(mt, idx, axis=1) for mt in mats], axis=1)
     return idx.ravel(), np.linalg.solve(loc, ders).reshape(-1, ders.shape[2])
@@ -296,6 +303,11 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         if ne:
             ders[:, :, 9:] = extra[1]
     tol, last, done = None, np.full(u.size, np.inf), np.zeros(u.size, bool)
+    # the pieces at a blended corner (CORNER_TOL); corner j at u = cu[j] is corner (n - j) % n
+    cb = np.round(cu[[bnd.corners[(n - j) % n]["blended"] for j in range(cu.size)]], 12) \
+        if n > 1 else np.zeros(0)
+    at_corner = np.isin(np.round(u, 12), cb) | \
+        np.isin(np.round(np.append(u[1:], 1.0) % 1.0, 12), cb)
     bnd.fit_passes = 0
     while True:
         bnd.fit_passes += 1
@@ -315,11 +327,14 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         scale = [bnd.size, np.abs(vals[1]).max(), max(np.abs(vals[2]).max(), 1e-300)]
         if tol is None:
             tol = _tolerances(bnd, scale)[:, None] * (1.0 if n > 1 else ROUND_RELAX)
+            tol_c = CORNER_TOL * tol
         err = np.array([np.abs(got[:, 3 * i:3 * i + 3] - vals[i]).max(axis=1) / scale[i]
                         for i in range(3)])                      # (3, k)
         piece = np.minimum(np.maximum(np.searchsorted(u, t, side="right") - 1, 0), u.size - 1)
-        ratio = np.zeros(u.size)
+        ratio, ratio_c = np.zeros(u.size), np.zeros(u.size)
         np.maximum.at(ratio, piece, (err / tol).max(axis=0))
+        np.maximum.at(ratio_c, piece, (err / tol_c).max(axis=0))
+        ratio = np.where(at_corner, ratio_c, ratio)
         # a piece whose error stopped falling has hit the noise of the jets
         done |= ratio > STALL * last
         # after the first refinement only a piece well over the tolerance pays a pass
@@ -342,7 +357,8 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
 
 
 def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_degree=6,
-         curvature_fit="circle", corner_blend=0.1, spans=6, pole_quartic=True):
+         curvature_fit="circle", corner_blend=0.1, spans=6, pole_quartic=True,
+         implicit_quadric=True, follow_quadric=True):
     """Fill a hole with one polar cap, G2 (or G1) to every neighbour and G2 at the pole.
 
     Parameters
@@ -371,6 +387,15 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
         (:mod:`quartic`): the curvature on a ring of radius v then varies
         like v^3, not like v^2 with a constant that grows where D_v follows
         the corners.
+    implicit_quadric : bool
+        Where the boundary lies on one implicit quadric (a hole cut from a
+        sphere, ellipsoid, cylinder ...), take the pole, normal and, unless
+        ``curvatures`` are given, L, M, R from it (:mod:`quadric`); the
+        pole and normal arguments still win.
+    follow_quadric : bool
+        With such a quadric (and no pole, normal or curvatures given), raise
+        the radial degree to 8 and move the one free row so that the cap
+        follows the quadric (:func:`quadric.follow`).
 
     Returns
     -------
@@ -379,7 +404,12 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     t0 = time.perf_counter()
     if continuity not in (1, 2):
         raise FillError(f"continuity must be 1 or 2, got {continuity!r}")
-    O, N, lmr_q = estimate_pole(hole)
+    smp = _samples(hole)
+    O, N, lmr_q = estimate_pole(hole, smp)
+    quad = quadric.fit_pole(*smp, O, N, hole_size(hole)) \
+        if implicit_quadric and hole.n > 1 else None
+    if quad is not None:
+        O, N = quad[0], quad[1]
     if pole is not None:
         O = np.asarray(pole, float)
     if normal is not None:
@@ -396,6 +426,8 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     a_s, b_s = space.values(k3, 3, ab3, tt).T
     if curvatures is not None:
         L, M, R = (float(c) for c in curvatures)
+    elif quad is not None and pole is None and normal is None:
+        L, M, R = quad[2]
     elif curvature_fit == "quadric" or continuity == 1:
         L, M, R = lmr_q
     elif curvature_fit == "paper":       # §7: parabola through O, B_o[i] (eq. 3)
@@ -425,6 +457,11 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
         rows = hermite.elevate_v(rows, radial_degree)
     else:
         rows = hermite.bezier_rows(start, end, radial_degree, third)
+    follow = None
+    if quad is not None and follow_quadric and pole is None and normal is None \
+            and curvatures is None and rows.shape[1] == 7:
+        rows, *follow = quadric.follow(rows, quad[4], knots)
+        radial_degree = rows.shape[1] - 1
     surf = Surface.from_homogeneous(6, radial_degree, knots, hermite.bezier_knots(radial_degree),
                                     rows, rational=False, periodic_u=True)
     k1, k2 = np.linalg.eigvalsh([[L, M], [M, R]])[::-1]
@@ -434,6 +471,8 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
               "fit_residuals": {"B_o": float(fit_err[0]), "B_v": float(fit_err[1]),
                                 "B_vv": float(fit_err[2])},
               "pole_quartic_residual": quartic_res,
+              "quadric_residual": None if quad is None else quad[3],
+              "quadric_distance": follow,
               "spans_per_side": [int(s) for s in sp], "fit_passes": bnd.fit_passes,
               "corners": bnd.corners,
               "corner_mismatch_max": max([c["curvature_mismatch_rel"] for c in bnd.corners],

@@ -1,0 +1,182 @@
+"""Pole, normal and curvatures from an implicit quadric fitted to the boundary jets.
+
+Where a hole was cut from a quadric (sphere, ellipsoid, cylinder, cone ...),
+the loop's points and the neighbours' normals determine that quadric
+``Q(x) = x^T A x + b . x + c = 0``: ``Q(p_i) = 0`` and ``grad Q(p_i) . t = 0``
+for two tangents ``t`` of every sample are linear and homogeneous in the ten
+coefficients, so the quadric is the right singular vector of the smallest
+singular value.  The pole is where the line ``c + h N`` (the first estimate)
+meets it; the normal is ``grad Q / |grad Q|`` there and the second
+fundamental form in the frame (X, Y) is
+
+    ``II = -2 P^T A P / |grad Q|``   (P = [X Y], implicit surface curvature),
+
+so that ``S(a, b) = O + a X + b Y + II(a, b) N / 2 + ...``.  The circle-arc
+pole of :func:`fill._arc_pole` is exact only on a sphere; on an ellipsoid
+(radii 12, 8, 6) it sinks the pole by 0.06 (DESIGN.md: the cap's distance
+from the surface the hole was cut from).
+
+The fit is used only when it is trustworthy: the smallest singular value is
+small against the data (the hole lies on a quadric, ``QUADRIC_RTOL``), and well
+separated from the next one (``QUADRIC_GAP``: a round hole's circle lies on a
+one-parameter family of quadrics, sphere + lambda plane^2).
+"""
+from math import comb
+
+import numpy as np
+
+from scipy import sparse
+from scipy.sparse.linalg import splu
+
+from . import space
+from .construct import frame
+from .hermite import elevate_v
+
+#: Largest relative residual (smallest / largest singular value) of a usable quadric.
+QUADRIC_RTOL = 1e-6
+#: Largest ratio smallest / second smallest singular value of a unique quadric.
+QUADRIC_GAP = 1e-3
+#: Largest move of the pole from the first estimate, as a fraction of the hole size.
+QUADRIC_MOVE = 0.1
+#: Radial degree of a cap that follows its quadric, its free row and the sample rings.
+FOLLOW_DEGREE, FOLLOW_ROW = 8, 5
+FOLLOW_V = np.linspace(0.1, 0.9, 9)
+#: u-samples per span of the follow fit (Gauss points).
+FOLLOW_PER_SPAN = 3
+#: Gauss-Newton steps of :func:`follow` (the distance is nearly linear in the row: one is enough).
+FOLLOW_STEPS = 1
+#: A cap whose radial rows stay within this fraction of the hole size of its quadric
+#: keeps radial degree 6 (:func:`follow` leaves it alone).
+FOLLOW_RTOL = 1e-4
+
+
+def _rows(q, nrm):
+    """Linear conditions on the ten quadric coefficients, shape (3 k, 10).
+
+    Coefficients ``(a_xx, a_yy, a_zz, a_xy, a_xz, a_yz, b_x, b_y, b_z, c)``
+    with ``Q = a_xx x^2 + ... + 2 a_xy x y + ... + b . x + c``.
+    """
+    x, y, z = q.T
+    one, zero = np.ones_like(x), np.zeros_like(x)
+    val = np.c_[x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, x, y, z, one]
+    gx = np.c_[2 * x, zero, zero, 2 * y, 2 * z, zero, one, zero, zero, zero]
+    gy = np.c_[zero, 2 * y, zero, 2 * x, zero, 2 * z, zero, one, zero, zero]
+    gz = np.c_[zero, zero, 2 * z, zero, 2 * x, 2 * y, zero, zero, one, zero]
+    t1 = np.cross(nrm, np.eye(3)[np.argmin(np.abs(nrm), axis=1)])
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(nrm, t1)
+    grad = np.stack([gx, gy, gz], axis=1)                       # (k, 3, 10)
+    return np.vstack([val, np.einsum("ki,kij->kj", t1, grad),
+                      np.einsum("ki,kij->kj", t2, grad)])
+
+
+def fit_pole(pts, nrm, O, N, size):
+    """Pole, normal and (L, M, R) on the implicit quadric through the boundary, or None.
+
+    Parameters
+    ----------
+    pts, nrm : ndarray (k, 3), boundary points and unit neighbour normals
+    O, N : ndarray (3,), first estimate of the pole and its unit normal
+    size : float, hole size
+
+    Returns
+    -------
+    (O (3,), N (3,), (L, M, R), residual, (A, b, c, centre, size)) or None when the boundary lies on no
+    unique quadric or the quadric gives no pole near O.
+    """
+    c = pts.mean(axis=0)
+    sv, vt = np.linalg.svd(_rows((pts - c) / size, nrm), full_matrices=False)[1:]
+    if not (sv[-1] <= QUADRIC_RTOL * sv[0] and sv[-1] <= QUADRIC_GAP * sv[-2]):
+        return None
+    a = vt[-1]
+    A = np.array([[a[0], a[3], a[4]], [a[3], a[1], a[5]], [a[4], a[5], a[2]]])
+    b, cc = a[6:9], a[9]
+    g0 = (O - c) / size                    # Q(g0 + h N) = qa h^2 + qb h + qc
+    qa, qb, qc = N @ A @ N, 2 * g0 @ A @ N + b @ N, g0 @ A @ g0 + b @ g0 + cc
+    if abs(qa) > 1e-14 * (abs(qb) + abs(qc)):
+        disc = qb * qb - 4 * qa * qc
+        if disc < 0:
+            return None
+        roots = (-qb + np.array([1.0, -1.0]) * np.sqrt(disc)) / (2 * qa)
+    elif abs(qb) > 0:
+        roots = np.array([-qc / qb])
+    else:
+        return None
+    h = roots[np.argmin(np.abs(roots))]
+    if abs(h) > QUADRIC_MOVE:
+        return None
+    p = g0 + h * N
+    grad = 2 * A @ p + b
+    gn = np.linalg.norm(grad)
+    if gn == 0:
+        return None
+    Nq = grad / gn * np.sign(grad @ N)
+    X, Y, Nq = frame(Nq)
+    P = np.c_[X, Y]
+    II = -2 * P.T @ A @ P / (grad @ Nq) / size           # back to model units
+    return (c + size * p, Nq, (float(II[0, 0]), float(II[0, 1]), float(II[1, 1])),
+            float(sv[-1] / sv[0]), (A, b, cc, c, size))
+
+
+def follow(rows, quad, knots):
+    """Radial rows raised to degree 8 whose free row brings the cap onto its quadric.
+
+    Degree elevation of the degree-6 rows keeps rows 0-4 (pole value and
+    v-derivatives 0..4, so the pole's curvature behaviour and the quartic term
+    of :mod:`quartic`) and rows 6-8 (boundary value and derivatives 0..2, so
+    G0-G2); row 5 (a u-spline ``Y(u)``) is then moved by Gauss-Newton steps on
+    the algebraic distance ``d = Q / |grad Q|`` of the surface at the rings
+    ``FOLLOW_V``: at every u-sample the best move along the quadric normal
+    ``n`` is ``x = sum_r B_5(v_r) d_r / sum_r B_5(v_r)^2`` (Bernstein B_5 of
+    degree 8), and ``Y`` takes the weighted least-squares fit of ``-x n``
+    (sparse normal equations of the periodic u-space).  A hole cut from an
+    ellipsoid: the cap follows the ellipsoid instead of the radial
+    Hermite's own bulge.
+
+    Parameters
+    ----------
+    rows : ndarray (m, 7, 4), homogeneous radial Bezier rows with weights 1
+    quad : the last item of :func:`fit_pole`'s result
+    knots : periodic degree-6 u-knots of the rows
+
+    Returns
+    -------
+    rows (m, 9, 4) -- or the given rows when the cap is within ``FOLLOW_RTOL`` x
+    size of the quadric already --, max |distance| at the samples before and
+    after (model units)
+    """
+    A, b, cc, c, size = quad
+    q, k = FOLLOW_DEGREE, FOLLOW_ROW
+    v = FOLLOW_V
+    Nu = space.collocation(knots, 6, space.sample_params(knots, 6, FOLLOW_PER_SPAN))[0]
+
+    def bernstein(q):
+        return np.array([comb(q, i) * v ** i * (1 - v) ** (q - i) for i in range(q + 1)]).T
+
+    def surface(rows, Bv):                         # (r, s, 3) points at rings x samples
+        cols = np.einsum("ri,mid->rmd", Bv, rows[:, :, :3])
+        return np.stack([Nu @ cr for cr in cols])
+
+    def dist(P):                                   # signed distance and unit gradient
+        g = (P - c) / size
+        G = 2 * g @ A + b
+        Q = 0.5 * np.einsum("...i,...i->...", g, G + b) + cc      # g A g + b g + c
+        gn = np.linalg.norm(G, axis=-1)
+        return size * Q / gn, G / gn[..., None]
+
+    before = float(np.abs(dist(surface(rows, bernstein(rows.shape[1] - 1)))[0]).max())
+    if before <= FOLLOW_RTOL * size:
+        return rows, before, before
+    rows = elevate_v(rows, q).copy()
+    Bv = bernstein(q)
+    bk = Bv[:, k]
+    W = sparse.diags(np.full(Nu.shape[0], bk @ bk))
+    NtN = (Nu.T @ W @ Nu).tocsc()
+    NtN = NtN + sparse.identity(NtN.shape[0]) * (1e-12 * NtN.diagonal().max())
+    solve = splu(NtN).solve
+    for _ in range(FOLLOW_STEPS):
+        d, n = dist(surface(rows, Bv))                           # (r, s), (r, s, 3)
+        x = np.einsum("r,rs,rsd->sd", bk, d, n)                 # (s, 3): W x-hat n
+        rows[:, k, :3] -= solve(np.asarray(Nu.T @ x))
+    after = float(np.abs(dist(surface(rows, Bv))[0]).max())
+    return rows, before, after
