@@ -280,18 +280,27 @@ def _make_call(module, fixtures, func, params, marks, owner=None):
                 target(**params, **kwargs)
             except _SKIP_EXC as exc:
                 raise unittest.SkipTest(str(exc))
-            except _FAIL_EXC as exc:
-                raise AssertionError(str(exc))
-            except Exception as exc:
-                if xfail:
+            except (Exception,) + _FAIL_EXC as exc:  # pytest's Failed is a BaseException
+                if any(_xfail_matches(m, exc) for m in xfail):
                     raise unittest.SkipTest(f"xfail: {exc}")
+                if _FAIL_EXC and isinstance(exc, _FAIL_EXC):
+                    raise AssertionError(str(exc))
                 raise
+            else:
+                if any(m.kwargs.get("strict", False) for m in xfail):
+                    raise AssertionError(f"XPASS(strict): {xfail[0].kwargs.get('reason', '')}")
             if owner is not None and hasattr(inst, "teardown_method"):
                 inst.teardown_method(func)
         finally:
             scope.close()
     call.__name__ = func.__name__
     return call
+
+
+def _xfail_matches(mark, exc):
+    """Whether ``exc`` is the failure an xfail mark expects (its ``raises``, if any), as pytest."""
+    raises = mark.kwargs.get("raises")
+    return raises is None or isinstance(exc, raises)
 
 
 def _cases_of(module, fixtures):
