@@ -187,7 +187,8 @@ class FillFeature(_Proxy):
         _add(obj, "App::PropertyIntegerConstraint", "Continuity", "Options",
              "1 = G1, 2 = G2 (polar)", (2, 1, 2, 1))
         _add(obj, "App::PropertyIntegerConstraint", "RadialDegree", "Options",
-             "Radial degree of a polar cap (>= 5 for G2, 6 for a G2 pole that converges quadratically)", (6, 5, 9, 1))
+             "Radial degree of a polar cap (>= 5 for G2; 6 for a quadratically converging pole)",
+             (6, 5, 9, 1))
         _add(obj, "App::PropertyFloat", "AngularTolerance", "Options",
              "Epsilon of the Coons fill (degrees)", 0.1)
         _output_properties(obj)

@@ -107,26 +107,39 @@ class CoonsFill(FillCommand):
     pixmap = "PolarFill_CoonsFill"
 
 
-class ReplaceFace(_Command):
-    menu = "Replace face by G2 cap"
-    tip = "Replace the selected face by a G2 polar cap sewn with the rest of its shape"
-    pixmap = "PolarFill_ReplaceFace"
+class _FaceCommand(_Command):
+    """A command on exactly one selected face: ``creator(obj, face_name, doc=doc)``."""
+    what = "select exactly one face"
+
+    def creator(self):
+        raise NotImplementedError
 
     def IsActive(self):
         return one_face() is not None
 
     def run(self, doc):
-        from ..features import make_replace_face
         sel = one_face()
         if sel is None:
-            raise PolarFillError("select exactly one face to replace")
-        return make_replace_face(sel[0], sel[1], doc=doc)
+            raise PolarFillError(self.what)
+        return self.creator()(sel[0], sel[1], doc=doc)
 
 
-class ReformPolar(_Command):
+class ReplaceFace(_FaceCommand):
+    menu = "Replace face by G2 cap"
+    tip = "Replace the selected face by a G2 polar cap sewn with the rest of its shape"
+    pixmap = "PolarFill_ReplaceFace"
+    what = "select exactly one face to replace"
+
+    def creator(self):
+        from ..features import make_replace_face
+        return make_replace_face
+
+
+class ReformPolar(_FaceCommand):
     menu = "Reform polar surface to G2"
     tip = "Make the selected polar B-spline face curvature continuous at its pole"
     pixmap = "PolarFill_ReformPolar"
+    what = "select exactly one polar B-spline face"
 
     def IsActive(self):
         sel = one_face()
@@ -138,12 +151,9 @@ class ReformPolar(_Command):
         except Exception:
             return False
 
-    def run(self, doc):
+    def creator(self):
         from ..features import make_reformed
-        sel = one_face()
-        if sel is None:
-            raise PolarFillError("select exactly one polar B-spline face")
-        return make_reformed(sel[0], sel[1], doc=doc)
+        return make_reformed
 
 
 class PolarSurface(_Command):
@@ -193,20 +203,14 @@ def format_report(label, rep):
     return "\n".join(lines)
 
 
-class CurvatureMap(_Command):
+class CurvatureMap(_FaceCommand):
     menu = "Curvature map"
     tip = "Colour map of Gaussian curvature of the selected face, computed from its surface"
     pixmap = "PolarFill_CurvatureMap"
 
-    def IsActive(self):
-        return one_face() is not None
-
-    def run(self, doc):
+    def creator(self):
         from ..curvature import make_curvature_map
-        sel = one_face()
-        if sel is None:
-            raise PolarFillError("select one face")
-        return make_curvature_map(sel[0], sel[1], doc=doc)
+        return make_curvature_map
 
 
 def register():
