@@ -30,7 +30,7 @@ def _filled(name):
     if name not in _CACHE:
         case = {"box_corner": cases.box_corner, "sphere_3gon": lambda: cases.sphere_ngon(3),
                 "sphere_round": cases.sphere_round, "conic_hole": cases.conic_hole,
-                "ellipsoid_hole": cases.ellipsoid_hole}[name]()
+                "ellipsoid_hole": cases.ellipsoid_hole, "bumpy_hole": cases.bumpy_hole}[name]()
         hole = api.find_holes(case.shape)[0]
         r = api.fill_hole(hole, method="polar")
         ours = metrics.continuity(r.faces, hole, truth=case.truth)
@@ -100,6 +100,17 @@ def test_truth_no_worse_than_filling(name):
     assert m["truth_max"] <= f["truth_max"]
     if name == "sphere_3gon":       # D_v follows the corners, the fourth-order pole term
         assert m["truth_max"] <= f["truth_max"] / 5
+
+
+def test_bumpy_hole_pole_on_surface():
+    """Off a sphere the pole comes from a height fit: the arc pole sat 0.11 below
+    the bumps, tilted 7 degrees, and the cap was 7x further from the truth than Filling."""
+    _, _, _, m, f = _filled("bumpy_hole")
+    if f is None:
+        pytest.skip("Surface::Filling produced no face on this hole")
+    print("bumpy_hole truth polar", m["truth_max"], "Filling G1", f["truth_max"])
+    assert m["truth_max"] <= 1.5 * f["truth_max"]
+    assert m["g1_max_deg"] < 1e-3 and m["g2_mid80_max_rel"] < 1e-3
 
 
 # -- holes cut from one quadric: the cylinder's conic hole and the ellipsoid ------------

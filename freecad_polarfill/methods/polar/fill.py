@@ -40,6 +40,11 @@ ROUND_RELAX = 30.0
 PIECE_U = 15.0
 #: Gauss-Newton steps of the pole and normal (:func:`_arc_pole`).
 POLE_STEPS = 8
+#: Degree of the height polynomial of :func:`_height_pole` (the pole off a sphere).
+HEIGHT_DEGREE = 4
+#: RMS circle-arc residual (x hole size) under which the boundary counts as spherical
+#: and the arc pole (:func:`_arc_pole`, exact there) is kept.
+ARC_RTOL = 1e-6
 #: Smallest gap between two D_v breaks, as a fraction of the mean gap.
 DV_MIN_GAP = 0.25
 #: Fit points per span (Gauss-Legendre); the fit's residual there is the check.
@@ -75,7 +80,9 @@ def estimate_pole(hole, samples=None):
     ``samples``: the ``(pts, nrm)`` of :func:`_samples`, if known.
 
     (L, M, R) come from a quadric fit (in the frame of its normal); O and N from
-    the circle-arc condition (:func:`_arc_pole`), started at the quadric's normal.
+    the circle-arc condition (:func:`_arc_pole`), started at the quadric's normal,
+    or, where that condition fails (boundary not on a sphere, RMS residual above
+    ``ARC_RTOL`` x size), from a degree-``HEIGHT_DEGREE`` height fit (:func:`_height_pole`).
 
     Fits ``z = h0 + g.x + x^T H x / 2`` (local frame at the boundary centroid,
     z along the mean neighbour normal) to the boundary points and, through
@@ -111,10 +118,51 @@ def estimate_pole(hole, samples=None):
     O = c + (ai @ bi) / (bi @ bi) * N
     Nq = N
     O, N = _arc_pole(pts, nrm, c, O, N, size)
+    arc = _arc_resid(pts, nrm, O, N)
+    if np.sqrt(arc @ arc / arc.size) > ARC_RTOL * size:     # not on a sphere
+        O, N = _height_pole(q / size, sx, sy, c, X0, Y0, N0, size)
     X, Y, _ = frame(Nq, X0)
     Q = np.array([[X @ X0, X @ Y0], [Y @ X0, Y @ Y0]])
     H = Q @ np.array([[a, bb], [bb, cc]]) @ Q.T / np.sqrt(1 + g1 * g1 + g2 * g2)
     return O, N, (float(H[0, 0]), float(H[0, 1]), float(H[1, 1]))
+
+
+def _arc_resid(pts, nrm, O, N):
+    """Circle-arc residuals ``(C_i - O) . (N + n_i)``, shape (k,) (:func:`_arc_pole`)."""
+    g = pts - O
+    return g @ N + np.sum(g * nrm, axis=1)
+
+
+def _height_pole(q, sx, sy, c, X0, Y0, N0, size, deg=HEIGHT_DEGREE):
+    """Pole and normal of a height polynomial fitted to the boundary: off a sphere.
+
+    Fits ``z = sum c_ij x^i y^j`` (i + j <= ``deg``) in the frame (X0, Y0, N0)
+    at the centroid c to the boundary heights and, through the slopes
+    ``(sx, sy)``, to the neighbours' normals (linear least squares, coordinates
+    scaled by ``size``); the pole is the graph's point over c and N its normal
+    there.  On a bumpy surface the circle-arc pole sits off the surface by
+    ~1 % of the hole and tilts N by degrees: the cap then bulges away from it.
+
+    Parameters
+    ----------
+    q : ndarray (k, 3), boundary points in the frame, divided by ``size``
+    sx, sy : ndarray (k,), slopes dz/dx, dz/dy of the neighbours' tangent planes
+    c, X0, Y0, N0 : ndarray (3,), centroid and frame; size : float
+
+    Returns
+    -------
+    O (3,), N (3,) unit
+    """
+    x, y, z = q.T
+    ex = np.array([(i, j) for i in range(deg + 1) for j in range(deg + 1 - i)])
+    i, j = ex[:, 0], ex[:, 1]
+    V = x[:, None] ** i * y[:, None] ** j
+    Vx = i * x[:, None] ** np.maximum(i - 1, 0) * y[:, None] ** j
+    Vy = j * x[:, None] ** i * y[:, None] ** np.maximum(j - 1, 0)
+    co = np.linalg.lstsq(np.vstack([V, Vx, Vy]), np.r_[z, sx, sy], rcond=None)[0]
+    h0, g1, g2 = co[0], co[deg + 1], co[1]     # (0, 0), (1, 0), (0, 1)
+    N = N0 - g1 * X0 - g2 * Y0
+    return c + h0 * size * N0, N / np.linalg.norm(N)
 
 
 def _arc_pole(pts, nrm, c, O, N, size, steps=POLE_STEPS):
