@@ -117,9 +117,11 @@ def run():
         active = FreeCADGui.Command.get("PolarFill_PolarCap").isActive()
         n0 = len(doc.Objects)
         FreeCADGui.Selection.addSelection(feat, "Face1")
+        cmds.LAST_PANEL = None
         FreeCADGui.runCommand("PolarFill_ReplaceFace")      # planar face of an open shell
-        return dict(active_without_selection=active, objects_unchanged=len(doc.Objects) == n0
-                    or doc.getObject("ReplaceFace") is not None)
+        if cmds.LAST_PANEL is not None:                     # it worked after all: Cancel
+            cmds.LAST_PANEL.reject()
+        return dict(active_without_selection=active, objects_unchanged=len(doc.Objects) == n0)
 
     @step("replace_face")
     def _():
@@ -129,8 +131,11 @@ def run():
         FreeCADGui.Selection.clearSelection()
         FreeCADGui.Selection.addSelection(full, f"Face{corner_idx + 1}")
         FreeCADGui.runCommand("PolarFill_ReplaceFace")
+        panel = cmds.LAST_PANEL
+        rows = sorted(panel.widgets)
+        panel.accept()
         obj = doc.getObject("ReplaceFace")
-        return dict(exists=obj is not None, valid=bool(obj and obj.Shape.isValid()),
+        return dict(exists=obj is not None, valid=bool(obj and obj.Shape.isValid()), rows=rows,
                     type=obj.Shape.ShapeType if obj else None,
                     closed=bool(obj and obj.Shape.isClosed()))
 

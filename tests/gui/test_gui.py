@@ -74,11 +74,13 @@ def test_coons_fill(gui_result):
 def test_command_inactive_without_selection(gui_result):
     s = gui_result["steps"]["wrong_selection"]
     assert s["active_without_selection"] is False
+    assert s["objects_unchanged"]
 
 
 def test_replace_face_gives_valid_solid(gui_result):
     s = gui_result["steps"]["replace_face"]
     assert s["exists"] and s["valid"] and s["closed"], s
+    assert s["rows"] == ["RadialDegree"]        # its panel shows the options it has
 
 
 def test_polar_surface_and_reform(gui_result):

@@ -26,6 +26,17 @@ def show_error(title, exc):
         QtGui.QMessageBox.warning(FreeCADGui.getMainWindow(), f"PolarFill: {title}", str(exc))
 
 
+def open_panel(doc, obj):
+    """Options panel with live preview; the transaction stays open until OK or Cancel."""
+    if getattr(FreeCADGui, "polarfill_no_panel", False):
+        doc.commitTransaction()
+        return
+    from .taskpanels import FillTaskPanel
+    global LAST_PANEL
+    LAST_PANEL = FillTaskPanel(obj)
+    FreeCADGui.Control.showDialog(LAST_PANEL)
+
+
 def selection():
     """[(object, [subnames])] of the current selection."""
     return [(s.Object, list(s.SubElementNames)) for s in FreeCADGui.Selection.getSelectionEx()]
@@ -82,14 +93,7 @@ class FillCommand(_Command):
         return make_fill(sources, method=self.method, doc=doc)
 
     def after(self, doc, obj):
-        # keep the transaction open: the panel's OK commits, Cancel undoes all
-        if getattr(FreeCADGui, "polarfill_no_panel", False):
-            doc.commitTransaction()
-            return
-        from .taskpanels import FillTaskPanel
-        global LAST_PANEL
-        LAST_PANEL = FillTaskPanel(obj)
-        FreeCADGui.Control.showDialog(LAST_PANEL)
+        open_panel(doc, obj)
 
 
 class PolarCap(FillCommand):
@@ -133,6 +137,9 @@ class ReplaceFace(_FaceCommand):
     def creator(self):
         from ..features import make_replace_face
         return make_replace_face
+
+    def after(self, doc, obj):
+        open_panel(doc, obj)
 
 
 class ReformPolar(_FaceCommand):

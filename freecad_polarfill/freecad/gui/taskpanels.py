@@ -25,42 +25,63 @@ def report_text(obj):
 
 
 class FillTaskPanel:
-    """Options of a ``PolarFill::Fill`` object."""
+    """Options of a PolarFill fill object (``PolarFill::Fill`` or ``::ReplaceFace``).
+
+    Shows a row for each option property the object has, so one panel serves
+    both kinds of fill.
+    """
 
     def __init__(self, obj):
         self.obj = obj
         self.form = QtGui.QWidget()
         self.form.setWindowTitle("PolarFill options")
         layout = QtGui.QFormLayout(self.form)
-        self.method = QtGui.QComboBox()
-        self.method.addItems(list(FILL_METHODS))
-        self.method.setCurrentIndex(FILL_METHODS.index(obj.Method))
-        self.continuity = QtGui.QSpinBox()
-        self.continuity.setRange(1, 2)
-        self.continuity.setValue(obj.Continuity)
-        self.degree = QtGui.QSpinBox()
-        self.degree.setRange(5, 9)
-        self.degree.setValue(obj.RadialDegree)
-        self.tolerance = QtGui.QDoubleSpinBox()
-        self.tolerance.setDecimals(3)
-        self.tolerance.setRange(0.001, 10.0)
-        self.tolerance.setValue(obj.AngularTolerance)
+        self.widgets = {}
+        for prop, label, make in (("Method", "Method", self._method),
+                                  ("Continuity", "Continuity (G)", lambda: self._spin(1, 2)),
+                                  ("RadialDegree", "Radial degree", lambda: self._spin(5, 9)),
+                                  ("AngularTolerance", "Angular tolerance (deg)", self._tolerance)):
+            if hasattr(obj, prop):
+                widget, signal = make()
+                self._set(widget, getattr(obj, prop))
+                signal(widget).connect(self.preview)
+                self.widgets[prop] = widget
+                layout.addRow(label, widget)
         self.status = QtGui.QLabel(report_text(obj))
-        for label, widget in (("Method", self.method), ("Continuity (G)", self.continuity),
-                              ("Radial degree", self.degree),
-                              ("Angular tolerance (deg)", self.tolerance),
-                              ("Result", self.status)):
-            layout.addRow(label, widget)
-        self.method.currentIndexChanged.connect(self.preview)
-        self.continuity.valueChanged.connect(self.preview)
-        self.degree.valueChanged.connect(self.preview)
-        self.tolerance.valueChanged.connect(self.preview)
+        layout.addRow("Result", self.status)
+
+    @staticmethod
+    def _method():
+        box = QtGui.QComboBox()
+        box.addItems(list(FILL_METHODS))
+        return box, lambda w: w.currentIndexChanged
+
+    @staticmethod
+    def _spin(lo, hi):
+        spin = QtGui.QSpinBox()
+        spin.setRange(lo, hi)
+        return spin, lambda w: w.valueChanged
+
+    @staticmethod
+    def _tolerance():
+        spin = QtGui.QDoubleSpinBox()
+        spin.setDecimals(3)
+        spin.setRange(0.001, 10.0)
+        return spin, lambda w: w.valueChanged
+
+    @staticmethod
+    def _set(widget, value):
+        if isinstance(widget, QtGui.QComboBox):
+            widget.setCurrentIndex(FILL_METHODS.index(value))
+        else:
+            widget.setValue(value)
 
     def apply_options(self):
-        self.obj.Method = FILL_METHODS[self.method.currentIndex()]
-        self.obj.Continuity = self.continuity.value()
-        self.obj.RadialDegree = self.degree.value()
-        self.obj.AngularTolerance = self.tolerance.value()
+        for prop, widget in self.widgets.items():
+            value = FILL_METHODS[widget.currentIndex()] if isinstance(widget, QtGui.QComboBox) \
+                else widget.value()
+            if getattr(self.obj, prop) != value:
+                setattr(self.obj, prop, value)
 
     def preview(self, *args):
         """Live preview: recompute with the panel's options."""
