@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from ...nurbs import basis
+
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import KNOT_TOL
 
@@ -20,6 +22,15 @@ from ...nurbs.tolerances import KNOT_TOL
 #: Highest derivative evaluated.
 NMAX = 2
 
+
+
+def _project(h):
+    """Cartesian derivatives from homogeneous ones, both of shape (n + 1, m, .).
+
+    The quotient rule of NURBS Book A4.2 (``basis.rational_derivatives``),
+    with the derivative order first as in this module's tables.
+    """
+    return np.moveaxis(basis.rational_derivatives(np.moveaxis(h, 0, 1)), 1, 0)
 
 class PiecewiseTaylor:
     """Taylor form of ``curve`` on its domain.
@@ -60,16 +71,7 @@ class PiecewiseTaylor:
         h = self.homogeneous(t, n)
         if not self.rational:
             return h[..., :-1]
-        w = h[..., -1:]
-        A = h[..., :-1]
-        c0 = A[0] / w[0]
-        out = [c0]
-        if n >= 1:
-            c1 = (A[1] - w[1] * c0) / w[0]
-            out.append(c1)
-        if n >= 2:
-            out.append((A[2] - 2 * w[1] * c1 - w[2] * c0) / w[0])
-        return np.array(out)
+        return _project(h)
 
 
 class TaylorSet:
@@ -112,12 +114,4 @@ class TaylorSet:
         x = (self.a[k] + self.span[k] * loc - self.starts[i])[:, None] \
             ** np.arange(self.degree + 1)
         h = np.einsum("kj,knjd->nkd", x, self.dcoef[i, :n + 1])
-        w, A = h[..., -1:], h[..., :-1]
-        c0 = A[0] / w[0]
-        out = [c0]
-        if n >= 1:
-            c1 = (A[1] - w[1] * c0) / w[0]
-            out.append(c1)
-        if n >= 2:
-            out.append((A[2] - 2 * w[1] * c1 - w[2] * c0) / w[0])
-        return np.array(out)
+        return _project(h)
