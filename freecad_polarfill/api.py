@@ -57,7 +57,7 @@ class FillResult:
     faces : list of Part.Face (untrimmed, one per surface)
     report : dict
         Continuity metrics, the method's own figures, corner angles, ``seconds``.
-        The metrics are measured on first access (they sample every edge with
+        The metrics and corner angles are measured on first access (they sample every edge with
         OCC, which costs more than the fill itself), so ``seconds`` is the
         time of the fill alone and ``seconds_metrics`` that of the metrics.
     hole : freecad_polarfill.hole.Hole
@@ -74,6 +74,8 @@ class FillResult:
         if self._report is None:
             t1 = time.perf_counter()
             report = dict(continuity_metrics(self.faces, self._pairs, self._samples))
+            if self.hole is not None:   # corner angles: measured on demand too
+                report.update(_jets.corner_report(self.hole))
             report.update(self._base)
             report["seconds_metrics"] = time.perf_counter() - t1
             self._report = report
@@ -154,7 +156,6 @@ def fill_hole(hole, method="polar", continuity=None, fit_rtol=FIT_RTOL, samples=
     faces = [s.toShape() for s in part_surfaces]
     seconds = time.perf_counter() - t0
     report = dict(method_report or {})
-    report.update(_jets.corner_report(engine))
     report["seconds"] = seconds
     report["method"] = method
     return FillResult(part_surfaces, faces, report, engine, pairs=hole, samples=samples)
