@@ -6,6 +6,7 @@ from freecad_polarfill.methods.coons.boundary import split_halves, weight_margin
 from freecad_polarfill.methods.coons.center import centre
 from freecad_polarfill.methods.coons.compat import average_twist, boundary_cross, impose_twists
 from freecad_polarfill.methods.coons.cross import inner_cross
+from freecad_polarfill.methods.coons.fill import corner_data
 from freecad_polarfill.methods.coons.inner import inner_curves, solve_alpha, _rational_cubic
 from freecad_polarfill.methods.coons.patch import coons_patch
 from freecad_polarfill.methods.coons.prepare import prepare
@@ -141,20 +142,10 @@ def test_lin_coons_patch_interpolates_homogeneous_data(steps):
     """S^w and its cross derivatives equal the given 4D data on all four edges."""
     out, inn, ci, xa, xb = steps[2], steps[3], steps[5], steps[7], steps[8]
     k = 1
-    cip, cik = ci[k - 1], ci[k]
-    dl, _ = boundary_cross(out[k], at(inn[k].edge, 0.0, 1)[1], at(cik, 0.0, 1)[1])
-    dr, _ = boundary_cross(inn[k], at(out[k].edge, 0.0, 1)[1], at(cip, 0.0, 1)[1])
-    d1, f1 = xb[k - 1], xa[k]
-    d = lambda c, t: at(c, t, 1)[1]                                        # noqa: E731
-    tw = {(0, 0): average_twist(d(dl, 0.0), d(dr, 0.0)),
-          (1, 0): average_twist(d(dl, 1.0), d(f1, 0.0)),
-          (0, 1): average_twist(d(d1, 0.0), d(dr, 1.0)),
-          (1, 1): average_twist(d(d1, 1.0), d(f1, 1.0))}
-    dl, _ = impose_twists(out[k].edge, dl, tw[0, 0], tw[1, 0], 0.05)
-    dr, _ = impose_twists(inn[k].edge, dr, tw[0, 0], tw[0, 1], 0.05)
-    d1, _ = impose_twists(cip, d1, tw[0, 1], tw[1, 1], 0.05)
-    f1, _ = impose_twists(cik, f1, tw[1, 0], tw[1, 1], 0.05)
-    S, info = coons_patch(out[k].edge, dl, cip, d1, inn[k].edge, dr, cik, f1, tw)
+    cd = corner_data(k, out, inn, ci, xa, xb, 0.05)
+    S, info = coons_patch(*cd.curves(), cd.twists)
+    cip, cik, dl, dr, d1, f1 = cd.C1, cd.E1, cd.D0, cd.F0, cd.D1, cd.F1
+    assert cd.info["twists_restricted"] == []                 # eq. 15 holds on the sphere
     z, o = np.zeros_like(T), np.ones_like(T)
     h = lambda u, v: S.homogeneous_derivatives(u, v, 1)                    # noqa: E731
     for u, v, edge, cross, du in ((T, z, out[k].edge, dl, False), (T, o, cip, d1, False),

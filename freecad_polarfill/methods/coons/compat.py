@@ -23,7 +23,15 @@ the new and the exact field is measured along the changed spans; while it
 exceeds the budget a knot is inserted at ``u_0 + Delta`` with
 ``Delta = Delta_old * min(1/2, 0.9 budget / angle)`` (the linear model behind
 Yang's ``Delta u_s``, Box I, whose printed form is garbled), then ``V_1`` is
-set again.
+set again.  The angles of all fields of a fill are evaluated together, one
+vectorized pass per round (:func:`impose_batch`).
+
+Weight restriction (step 2, eq. 14-16).  Before a twist is imposed, the
+weight of the patch pole diagonal to its corner (``P_11`` at the lower left)
+is computed from the corner data and the patch's first knot spans
+(:func:`corner_weights`); where it is not positive (eq. 15) the twist's fourth
+coordinate is set so that it is the mean of its two neighbours' weights
+(eq. 16, :func:`restrict_twist`).
 """
 import numpy as np
 from scipy.interpolate import BSpline
@@ -41,6 +49,10 @@ TINY = 1e-300
 #: Samples per changed interval for the angular deviation.
 TWIST_SAMPLES = 49
 _GRID = np.linspace(0.0, 1.0, TWIST_SAMPLES)
+#: Eq. 15 with a margin: a twist's weight coordinate is changed (eq. 16) where the
+#: weight of the pole diagonal to a patch corner falls below this share of the mean of
+#: its two neighbours' weights.
+TWIST_WEIGHT_SHARE = 1e-2
 
 
 def _fit(basis, target):
@@ -107,65 +119,259 @@ def average_twist(x, y):
     return (wx * x + wy * y) / (wx + wy)
 
 
+def corner_steps(curves, min_degree=3):
+    """Signed pole steps ``h / P`` of a patch direction at its two ends (eq. 13, 14).
+
+    The patch's space in one direction is the merged space of its four curves
+    there (:func:`space.compatible`, degree ``P = max(min_degree, p_i)``), whose
+    first and last knot spans are the smallest ``h_0`` and ``h_1`` of the
+    curves.  Pole 1 is ``P_0 + h_0 / P S'(0)`` and pole n - 2 is
+    ``P_n-1 - h_1 / P S'(1)``.  Knots inserted later (§7.2) only shrink the spans.
+
+    Parameters
+    ----------
+    curves : sequence of Curve
+        On [0, 1].
+
+    Returns
+    -------
+    ndarray (2,)
+        ``(h_0 / P, -h_1 / P)``.
+    """
+    P = max([min_degree] + [c.degree for c in curves])
+    lo, hi = 1.0, 0.0
+    for c in curves:
+        inner = c.knots[c.degree + 1:c.knots.size - c.degree - 1]
+        if inner.size:
+            lo, hi = min(lo, float(inner[0])), max(hi, float(inner[-1]))
+    return np.array([lo / P, -(1.0 - hi) / P])
+
+
+def corner_weights(point, du, dv, c, su, sv):
+    """Weights of the four poles at a patch corner (eq. 14), from its homogeneous data.
+
+    The tensor-product poles next to a corner are ``P_00 = S``,
+    ``P_10 = S + su S_u``, ``P_01 = S + sv S_v`` and
+    ``P_11 = S + su S_u + sv S_v + su sv S_uv`` (``su, sv`` the signed steps
+    of :func:`corner_steps`); their fourth coordinates are the weights.
+
+    Parameters
+    ----------
+    point, du, dv : ndarray (4,)
+        ``S^w``, ``S_u^w``, ``S_v^w`` at the corner.
+    c : float
+        Fourth coordinate of the twist ``S_uv^w``.
+    su, sv : float
+
+    Returns
+    -------
+    w00, w10, w01, w11 : float
+    """
+    w00, w10, w01 = point[3], point[3] + su * du[3], point[3] + sv * dv[3]
+    return w00, w10, w01, w10 + w01 - w00 + su * sv * c
+
+
+def restrict_twist(point, du, dv, twist, su, sv):
+    """Yang's weight restriction of a twist (§7.2, eq. 14-16), shape (4,).
+
+    Eq. 14 at the lower left corner, with ``p, q`` the degrees, ``u_p+1, v_q+1``
+    the first knots, ``omega_0`` the weight coordinate of ``S_v^w`` and
+    ``c_s`` that of the twist, reads
+    ``w_11 = w_10 + v_q+1 / q (omega_0 + c_s u_p+1 / p) > 0``; solved for
+    ``c_s`` it is eq. 15, ``c_s > -(w_10 p q + omega_0 p v_q+1) / (u_p+1 v_q+1)``.
+    :func:`corner_weights` writes it for any corner with signed steps
+    ``su = +-h_u / p``, ``sv = +-h_v / q``: ``w_11 = w_10 + w_01 - w_00 + su sv c``.
+    Where eq. 15 fails (here: ``w_11`` below ``TWIST_WEIGHT_SHARE`` of the mean
+    of ``w_10, w_01``, a margin over the paper's ``> 0``), eq. 16 sets
+    ``w_11 = (w_01 + w_10) / 2``, i.e.
+    ``c = (w_00 - (w_01 + w_10) / 2) / (su sv)`` (at the lower left corner
+    Yang's ``c_s = (p q (w_01 - w_10) - 2 p omega_0 v_q+1) / (2 u_p+1 v_q+1)``).
+    Only the fourth coordinate changes (step 2 of §7.2; the printed
+    ``T_s c_s / |T_s|`` is garbled: it would flip the twist with c_s's sign);
+    the angle check of :func:`impose_twists` then covers the 3D change.
+
+    ``w_11`` is bilinear in ``(su, sv)``, so with ``w_00, w_10, w_01, w_11 > 0`` at
+    the steps of the curves before §7.2 it stays positive for every smaller
+    step: knots inserted afterwards keep eq. 15.  Where ``w_10`` or ``w_01`` is not
+    positive (the boundary breaks condition 2) nothing is changed.
+
+    Parameters
+    ----------
+    point, du, dv : ndarray (4,)
+        ``S^w``, ``S_u^w``, ``S_v^w`` at the corner.
+    twist : ndarray (4,)
+    su, sv : float
+        Signed steps (:func:`corner_steps`).
+
+    Returns
+    -------
+    ndarray (4,)
+        The twist (the input itself when eq. 15 holds).
+    bool
+        Whether it was changed.
+    """
+    w00, w10, w01, w11 = corner_weights(point, du, dv, twist[3], su, sv)
+    if w11 > TWIST_WEIGHT_SHARE * 0.5 * (w10 + w01) or min(w00, w10, w01) <= 0.0:
+        return twist, False
+    out = np.array(twist, dtype=float)
+    out[3] = (w00 - 0.5 * (w01 + w10)) / (su * sv)
+    return out, True
+
+
+def restrict_twists(twists, C0, C1, E0, E1, steps_u, steps_v):
+    """:func:`restrict_twist` at the four corners of a patch.
+
+    Parameters
+    ----------
+    twists : dict
+        ``{(i, j): T_ij}`` as for :func:`patch.coons_patch`.
+    C0, C1, E0, E1 : Curve
+        The patch's edges ``S(u, 0)``, ``S(u, 1)``, ``S(0, v)``, ``S(1, v)``.
+    steps_u, steps_v : ndarray (2,)
+        :func:`corner_steps` of the two directions.
+
+    Returns
+    -------
+    dict
+        The twists, restricted where eq. 15 fails.
+    list of (i, j)
+        Corners changed.
+    """
+    out, changed = {}, []
+    for (i, j), T in twists.items():
+        cu, ev = (C0, C1)[j], (E0, E1)[i]
+        du, dv = at(cu, float(i), 1), at(ev, float(j), 1)
+        out[i, j], hit = restrict_twist(du[0], du[1], dv[1], T, steps_u[i], steps_v[j])
+        if hit:
+            changed.append((i, j))
+    return out, changed
+
+
 class _Planes:
-    """Angles between the 3D tangent planes ``span(C', X)`` along one edge for varying X."""
+    """The 3D tangent planes ``span(C', X)`` along one edge: samples for :func:`angles`."""
 
     def __init__(self, edge):
         self.edge = spline(edge).spline()
+        self.tangent = hodograph(edge).spline()          # construct_fast (no checks)
+
+    def samples(self, p, U, PR, t):
+        """``(C, C', [new field, exact field])`` at t, shapes (m, 4), (m, 4), (m, 8)."""
+        return self.edge(t), self.tangent(t), BSpline.construct_fast(U, PR, p)(t)
 
     def deviation(self, p, U, PR, t):
         """Largest angle (degrees) between the planes of a field and of the exact one.
 
         ``PR`` (n, 8): the new field's poles and, beside them, the exact field
-        refined onto the same knots ``U`` (one scipy evaluation for both).
-        With ``T = C'``, ``A`` (exact) and ``B`` (new) in 3D (:func:`to3`),
-        the normals ``T x A`` and ``T x B`` satisfy
-        ``(T x A) x (T x B) = det(T, A, B) T`` and
-        ``(T x A) . (T x B) = |T|^2 A.B - (T.A)(T.B)`` (Lagrange), so the angle
-        is ``atan2(|T| |det|, |T|^2 A.B - (T.A)(T.B))`` without normalising.
+        refined onto the same knots ``U`` (one scipy evaluation for both);
+        see :func:`angles`.
         """
-        e0, e1 = self.edge(t), self.edge(t, nu=1)                            # (m, 4)
-        f = BSpline.construct_fast(U, PR, p)(t)                              # (m, 8)
-        x = e0[:, :3] / e0[:, 3:]
-        # to3 up to the common positive factor 1 / w (which leaves the angle alone)
-        T, B, A = ((v[:, :3] - v[:, 3:] * x).T for v in (e1, f[:, :4], f[:, 4:]))
-        det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
-               + (T[0] * A[1] - T[1] * A[0]) * B[2])
-        tt, ta, tb, ab = (np.einsum("km,km->m", *uv) for uv in ((T, T), (T, A), (T, B), (A, B)))
-        return float(np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb)).max())
+        return float(angles(*self.samples(p, U, PR, t)).max())
 
 
-def _impose_end(planes, p, U, PR, T, budget, end):
-    """Set the pole next to one end so that ``X'(end) = T``; insert knots within budget.
+def angles(e0, e1, f):
+    """Angles (degrees) between the planes ``span(C', B)`` and ``span(C', A)``, shape (m,).
 
-    ``end`` 0 (t = 0, eq. 13: ``V_1 = V_0 + (u_{p+1} - u_0) / p T``) or 1
-    (mirrored: ``V_{n-2} = V_{n-1} - (u_n+p - u_{n-1}) / p T``); the knot
-    ``u_0 + Delta`` (or ``u_end - Delta``) is inserted while the angle exceeds
-    the budget.  ``PR`` (n, 8) holds the field (first 4 columns) and the exact
-    field on the same knots (last 4; both get every insertion).
-    Returns (U, PR, inserted distances, angle).
+    With ``T = C'``, ``A`` (exact, ``f[:, 4:]``) and ``B`` (new, ``f[:, :4]``)
+    in 3D (:func:`to3` up to the common positive factor 1 / w, which leaves
+    the angle alone), the normals ``T x A`` and ``T x B`` satisfy
+    ``(T x A) x (T x B) = det(T, A, B) T`` and
+    ``(T x A) . (T x B) = |T|^2 A.B - (T.A)(T.B)`` (Lagrange), so the angle
+    is ``atan2(|T| |det|, |T|^2 A.B - (T.A)(T.B))`` without normalising.
+
+    Parameters
+    ----------
+    e0, e1 : ndarray (m, 4)
+        Edge points and derivatives (4D).
+    f : ndarray (m, 8)
+        New and exact fields (4D each).
     """
-    inserted = []
-    for _ in range(MAX_TWIST_KNOTS + 1):
-        Q = PR.copy()
-        if end == 0:
-            delta = U[p + 1] - U[0]
-            Q[1, :4] = Q[0, :4] + delta / p * T
+    x = e0[:, :3] / e0[:, 3:]
+    T, B, A = ((v[:, :3] - v[:, 3:] * x).T for v in (e1, f[:, :4], f[:, 4:]))
+    det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
+           + (T[0] * A[1] - T[1] * A[0]) * B[2])
+    tt, ta, tb, ab = (np.einsum("km,km->m", *uv) for uv in ((T, T), (T, A), (T, B), (A, B)))
+    return np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb))
+
+
+class _End:
+    """One end of one cross derivative under §7.2 (state of :func:`impose_batch`)."""
+
+    def __init__(self, planes, p, U, PR, T, end):
+        self.planes, self.p, self.U, self.PR, self.T, self.end = planes, p, U, PR, T, end
+        self.inserted, self.angle = [], None
+
+    def trial(self):
+        """Poles with the pole next to the end set for ``X'(end) = T`` (eq. 13), and samples."""
+        p, U, Q = self.p, self.U, self.PR.copy()
+        if self.end == 0:
+            self.delta = U[p + 1] - U[0]
+            Q[1, :4] = Q[0, :4] + self.delta / p * self.T
             t = U[0] + (U[p + 2] - U[0]) * _GRID[1:]
         else:
-            delta = U[-1] - U[-p - 2]
-            Q[-2, :4] = Q[-1, :4] - delta / p * T
+            self.delta = U[-1] - U[-p - 2]
+            Q[-2, :4] = Q[-1, :4] - self.delta / p * self.T
             t = U[-1] - (U[-1] - U[-p - 3]) * _GRID[1:]
-        angle = planes.deviation(p, U, Q, t)
+        self.Q = Q
+        return self.planes.samples(p, U, Q, t)
+
+    def step(self, angle, budget):
+        """True when done (within budget); else one knot is inserted (linear model)."""
+        self.angle = angle
         if angle <= budget:
-            return U, Q, inserted, angle
-        if len(inserted) == MAX_TWIST_KNOTS:
-            break
-        d = delta * min(0.5, 0.9 * budget / angle)
-        U, PR = insert(p, U, PR, U[0] + d if end == 0 else U[-1] - d)
-        inserted.append(d)
-    raise FillError(f"twist compatibility: {MAX_TWIST_KNOTS} knots did not bring the"
-                    f" angular deviation under {budget:.3g} deg; raise angular_tolerance")
+            self.PR = self.Q
+            return True
+        if len(self.inserted) == MAX_TWIST_KNOTS:
+            raise FillError(f"twist compatibility: {MAX_TWIST_KNOTS} knots did not bring the"
+                            f" angular deviation under {budget:.3g} deg; raise"
+                            " angular_tolerance")
+        d = self.delta * min(0.5, 0.9 * budget / angle)
+        self.U, self.PR = insert(self.p, self.U, self.PR,
+                                 self.U[0] + d if self.end == 0 else self.U[-1] - d)
+        self.inserted.append(d)
+        return False
+
+
+def _rounds(ends, budget):
+    """Run all ends to completion; each round's angles in one vectorized evaluation."""
+    pending = list(ends)
+    while pending:
+        e0, e1, f = zip(*(e.trial() for e in pending))
+        ang = angles(np.concatenate(e0), np.concatenate(e1), np.concatenate(f))
+        worst = ang.reshape(len(pending), -1).max(axis=1)
+        pending = [e for e, a in zip(pending, worst) if not e.step(float(a), budget)]
+
+
+def impose_batch(jobs, budget):
+    """:func:`impose_twists` for many cross derivatives at once.
+
+    Parameters
+    ----------
+    jobs : list of (Curve, Curve, ndarray (4,), ndarray (4,))
+        ``(edge, X, t0, t1)`` per cross derivative.
+    budget : float
+
+    Returns
+    -------
+    list of (Curve, dict)
+        As :func:`impose_twists`, in the order of ``jobs``.
+
+    The ends at t = 0 of all fields go first, then the ends at t = 1 (each on
+    the field changed at t = 0), exactly as one field at a time; the angles of
+    every pending end are evaluated together per round.
+    """
+    state = []
+    for edge, X, t0, t1 in jobs:
+        X = spline(X)
+        p, U, P = X.degree, X.knots, X.points
+        if X.n_ctrl < 4:
+            U, P = insert(p, U, P, 0.5 * (U[0] + U[-1]))
+        state.append(_End(_Planes(edge), p, U, np.concatenate([P, P], axis=1), t0, 0))
+    _rounds(state, budget)
+    second = [_End(s.planes, s.p, s.U, s.PR, t1, 1) for s, (_, _, _, t1) in zip(state, jobs)]
+    _rounds(second, budget)
+    return [(Spline(b.p, b.U, b.PR[:, :4]),
+             {"knots": a.inserted + b.inserted, "angle": (a.angle, b.angle)})
+            for a, b in zip(state, second)]
 
 
 def impose_twists(edge, X, t0, t1, budget):
@@ -188,12 +394,4 @@ def impose_twists(edge, X, t0, t1, budget):
     dict
         ``knots`` inserted (distances from the ends), ``angle`` reached per end.
     """
-    X = spline(X)
-    p, U, P = X.degree, X.knots, X.points
-    if X.n_ctrl < 4:
-        U, P = insert(p, U, P, 0.5 * (U[0] + U[-1]))
-    planes = _Planes(edge)
-    PR = np.concatenate([P, P], axis=1)
-    U, PR, k0, a0 = _impose_end(planes, p, U, PR, t0, budget, 0)
-    U, PR, k1, a1 = _impose_end(planes, p, U, PR, t1, budget, 1)
-    return Spline(p, U, PR[:, :4]), {"knots": k0 + k1, "angle": (a0, a1)}
+    return impose_batch([(edge, X, t0, t1)], budget)[0]

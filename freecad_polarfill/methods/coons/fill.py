@@ -13,6 +13,7 @@ reversed, ``S(1, v)`` = inner curve k, ``S(u, 1)`` = inner curve k-1; its
 normal ``S_u x S_v`` is the neighbours' outward normal.
 """
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,7 +21,8 @@ from ...errors import FillError
 from ...nurbs import Curve
 from .boundary import align_flat_corners, split_halves, weight_margins
 from .center import centre
-from .compat import average_twist, boundary_cross, impose_twists
+from .compat import (average_twist, boundary_cross, corner_steps, impose_batch,
+                     restrict_twists)
 from .cross import inner_cross
 from .inner import inner_curves
 from . import space
@@ -40,29 +42,98 @@ NEWTON_STEPS = 4
 BUDGET_SHARE = 0.45
 
 
-def _patch(k, out, inn, ci, xa, xb, budget, names):
-    """Patch k with its §7 compatibility steps; returns (Surface, info)."""
+@dataclass
+class CornerData:
+    """The data of patch k after §7 (boundary, twist and weight compatibility).
+
+    ``C0, D0, C1, D1`` run in u (edges v = 0, 1 and their v-derivatives),
+    ``E0, F0, E1, F1`` in v (:func:`patch.coons_patch`), ``twists`` maps
+    ``(i, j)`` to the 4D twist at that corner; ``info`` holds the diagnostics.
+    """
+    C0: object
+    D0: object
+    C1: object
+    D1: object
+    E0: object
+    F0: object
+    E1: object
+    F1: object
+    twists: dict
+    info: dict
+
+    def curves(self):
+        """The eight curves in :func:`patch.coons_patch`'s order."""
+        return (self.C0, self.D0, self.C1, self.D1, self.E0, self.F0, self.E1, self.F1)
+
+
+def corner_twists(k, out, inn, ci, xa, xb, names=None):
+    """Patch k's edges, boundary-compatible cross derivatives (§7.1) and averaged,
+    weight-restricted twists (§7.2 steps 1-2, eq. 15, 16), before they are imposed.
+
+    Parameters
+    ----------
+    k : int
+    out, inn : list of Half
+    ci : list of Curve
+        Inner curves.
+    xa, xb : list of Curve
+        Inner cross derivatives (:func:`cross.inner_cross`).
+    names : list of str, optional
+        Side names for messages.
+
+    Returns
+    -------
+    CornerData
+    """
+    names = names or [str(i) for i in range(len(out))]
     cip, cik = ci[k - 1], ci[k]
     where = f"corner between side {names[k - 1]} and side {names[k]}"
-    dl, res_l = boundary_cross(out[k], at(inn[k].edge, 0.0, 1)[1], at(cik, 0.0, 1)[1],
-                               where)
-    dr, res_r = boundary_cross(inn[k], at(out[k].edge, 0.0, 1)[1], at(cip, 0.0, 1)[1],
-                               where)
+    C0, E0 = out[k].edge, inn[k].edge
+    dl, res_l = boundary_cross(out[k], at(E0, 0.0, 1)[1], at(cik, 0.0, 1)[1], where)
+    dr, res_r = boundary_cross(inn[k], at(C0, 0.0, 1)[1], at(cip, 0.0, 1)[1], where)
     d1, f1 = xb[k - 1], xa[k]
     d = lambda c, t: at(c, t, 1)[1]                                        # noqa: E731
     tw = {(0, 0): average_twist(d(dl, 0.0), d(dr, 0.0)),
           (1, 0): average_twist(d(dl, 1.0), d(f1, 0.0)),
           (0, 1): average_twist(d(d1, 0.0), d(dr, 1.0)),
           (1, 1): average_twist(d(d1, 1.0), d(f1, 1.0))}
-    dl, i_dl = impose_twists(out[k].edge, dl, tw[0, 0], tw[1, 0], budget)
-    dr, i_dr = impose_twists(inn[k].edge, dr, tw[0, 0], tw[0, 1], budget)
-    d1, i_d1 = impose_twists(cip, d1, tw[0, 1], tw[1, 1], budget)
-    f1, i_f1 = impose_twists(cik, f1, tw[1, 0], tw[1, 1], budget)
-    surf, lin = coons_patch(out[k].edge, dl, cip, d1, inn[k].edge, dr, cik, f1, tw)
-    knots = i_dl["knots"] + i_dr["knots"] + i_d1["knots"] + i_f1["knots"]
-    return surf, {"knots_inserted": len(knots),
-                  "smallest_inserted_span": float(min(knots)) if knots else None,
-                  "corner_residual": max(res_l, res_r), **lin}
+    tw, restricted = restrict_twists(tw, C0, cip, E0, cik, corner_steps([C0, dl, cip, d1]),
+                                     corner_steps([E0, dr, cik, f1]))
+    info = {"corner_residual": max(res_l, res_r), "twists_restricted": restricted}
+    return CornerData(C0, dl, cip, d1, E0, dr, cik, f1, tw, info)
+
+
+def impose_all(corners, budget):
+    """§7.2 step 3 on every patch at once (:func:`compat.impose_batch`); in place.
+
+    Parameters
+    ----------
+    corners : list of CornerData
+        From :func:`corner_twists`; their cross derivatives are replaced.
+    budget : float
+        Degrees allowed for each cross derivative's deviation.
+
+    Returns
+    -------
+    list of CornerData
+    """
+    jobs = []
+    for cd in corners:
+        tw = cd.twists
+        jobs += [(cd.C0, cd.D0, tw[0, 0], tw[1, 0]), (cd.E0, cd.F0, tw[0, 0], tw[0, 1]),
+                 (cd.C1, cd.D1, tw[0, 1], tw[1, 1]), (cd.E1, cd.F1, tw[1, 0], tw[1, 1])]
+    done = impose_batch(jobs, budget)
+    for i, cd in enumerate(corners):
+        (cd.D0, a), (cd.F0, b), (cd.D1, c), (cd.F1, e) = done[4 * i:4 * i + 4]
+        knots = a["knots"] + b["knots"] + c["knots"] + e["knots"]
+        cd.info.update(knots_inserted=len(knots),
+                       smallest_inserted_span=float(min(knots)) if knots else None)
+    return corners
+
+
+def corner_data(k, out, inn, ci, xa, xb, budget, names=None):
+    """Patch k's data after all of §7: :func:`corner_twists` then :func:`impose_all`."""
+    return impose_all([corner_twists(k, out, inn, ci, xa, xb, names)], budget)[0]
 
 
 def _normals(surf, u, v):
@@ -159,10 +230,12 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
     names = [s.name for s in sides]
     surfs, info = [], []
     flat = flat_corners(sides)
-    for k in range(len(sides)):
-        S, inf = _patch(k, out, inn, ci, xa, xb, budget, names)
+    corners = impose_all([corner_twists(k, out, inn, ci, xa, xb, names)
+                          for k in range(len(sides))], budget)
+    for cd in corners:
+        S, lin = coons_patch(*cd.curves(), cd.twists)
         surfs.append(S)
-        info.append(inf)
+        info.append({**cd.info, **lin})
     seconds = time.perf_counter() - t0
     report = {
         "method": method, "sides": len(sides), "side_names": [s.name for s in sides],
@@ -177,6 +250,7 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
         "weight_margin_min": float(min(weight_margins(out).min(),
                                        weight_margins(inn).min())),
         "lin_points": [i["lin_points"] for i in info],
+        "twists_restricted": [i["twists_restricted"] for i in info],
         "singular_corners": flat, "aligned_flat_corners": aligned,
         "tangential_cancelled": [p.name for s in sides for p in s.pieces if p.straightened],
         "alphas": alphas.tolist(), "centre": cen.point.tolist(),

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ...nurbs import Curve
-from ...nurbs.product import product
+from ...nurbs.knots import breaks_and_mults
 from . import space as _space
 from .spline4 import Spline, spline
 
@@ -54,7 +54,11 @@ def hodograph(curve):
     return Spline(p - 1, U[1:-1], Q)
 
 
-def c0_knots(curve, tol=1e-10):
+#: Knots closer than this are one knot when looking for C0 knots.
+C0_TOL = 1e-10
+
+
+def c0_knots(curve, tol=C0_TOL):
     """Interior knot values where a curve is only C0 (multiplicity >= degree).
 
     Knots closer than ``tol`` are one knot; its value is the group's first knot
@@ -70,18 +74,28 @@ def c0_knots(curve, tol=1e-10):
     return inner[start][cnt >= p]
 
 
+#: Order to which the corner term's factor vanishes at the C0 knot (2: the term has the
+#: degree p + 1 of the other terms of :func:`compat.boundary_cross`, no degree growth).
+CORNER_ORDER = 2
+
+
 def corner_term(curve, deriv, lam0):
-    """``lam0 (1 - t/k)^(p+1) C'(t)`` on [0, k], 0 beyond, as an exact spline.
+    """``lam0 (1 - t/k)^r C'(t)`` on [0, k], 0 beyond, as an exact spline (r = CORNER_ORDER).
 
     ``k`` is the first C0 knot of ``curve`` (degree p), where ``C'`` jumps; the
-    factor vanishes there to order p + 1, so the term is C^p at ``k``.  The
-    product is the kernel's symbolic product of the Bézier factor and ``C'``
-    restricted to [0, k], continued by zero (degree 2p, ``k`` of multiplicity p).
+    factor vanishes there to order r, so the term is C^(r-1) at ``k``, more
+    than the patch's C0 there (``k`` is a C0 knot of the edge).  With r = 2 the
+    term has degree p + 1, the degree of ``mu F`` (an earlier r = p + 1 doubled
+    the degree of the cross derivative and of the patch).  The term lies in the
+    space of degree ``p - 1 + r`` on ``C'``'s breaks in (0, k) (multiplicity
+    + r, as for a product with a degree-r polynomial), its poles from collocation
+    there (:mod:`.space`, exact), continued by zero beyond ``k`` (multiplicity
+    p at ``k``).
 
     Parameters
     ----------
     curve : Curve
-        Clamped, non-rational, with a C0 interior knot.
+        Clamped, non-rational, on [0, 1], with a C0 interior knot.
     deriv : Curve
         Its hodograph.
     lam0 : float
@@ -90,16 +104,22 @@ def corner_term(curve, deriv, lam0):
     -------
     Curve
     """
-    p = curve.degree
+    p, r = curve.degree, CORNER_ORDER
     k = float(c0_knots(curve)[0])
-    piece = deriv.split(k)[0] if k < 1.0 else deriv
-    q = p + 1
-    lam = Curve(q, np.r_[np.zeros(q + 1), np.full(q + 1, k)],
-                np.r_[lam0, np.zeros(q)][:, None])
-    prod = product(lam, piece)
-    D = prod.degree
-    knots = np.r_[prod.knots[:-(D + 1)], np.full(D - p, k), np.ones(D + 1)]
-    pts = np.concatenate([prod.points, np.zeros((D - p, prod.dim))])
+    D = p - 1 + r
+    q, U = deriv.degree, deriv.knots
+    tol = C0_TOL
+    br, m = breaks_and_mults(U[q + 1:U.size - q - 1], tol)
+    keep = br < k - tol
+    mult = np.minimum(m[keep] + r, D)
+    left = np.r_[np.zeros(D + 1), np.repeat(br[keep] / k, mult), np.ones(D + 1)]
+    sp = _space.space_of(D, left)
+    g = sp.greville
+    vals = (lam0 * (1.0 - g) ** r)[:, None] * spline(deriv)(k * g)
+    P = sp.solve(vals)
+    P[-1] = 0.0                                   # the factor's zero at k, exactly
+    knots = np.r_[left[:-(D + 1)] * k, np.full(p, k), np.ones(D + 1)]
+    pts = np.concatenate([P, np.zeros((p, P.shape[1]))])
     return Spline(D, knots, pts)
 
 
@@ -142,7 +162,8 @@ def _spline(curve):
     """scipy's compiled de Boor (``BSpline``) of a non-rational curve, built once per curve."""
     s = _SPLINES.get(curve)
     if s is None:
-        s = _SPLINES[curve] = BSpline(curve.knots, curve.cpw[:, :-1], curve.degree)
+        s = _SPLINES[curve] = BSpline.construct_fast(      # a checked Curve: no re-checks
+            curve.knots, np.ascontiguousarray(curve.cpw[:, :-1]), curve.degree)
     return s
 
 
