@@ -98,15 +98,22 @@ class Hole:
         return len(self.sides)
 
     def corners(self):
-        """Corner data, ``corners()[k]`` between side k-1 and side k."""
+        """Corner data, ``corners()[k]`` between side k-1 and side k.
+
+        Each side's C (with C') and D are evaluated once, at both ends
+        (two kernel calls a side instead of six a corner)."""
+        ends = np.array([0.0, 1.0])
+        pts, nrm = [], []
+        for s in self.sides:
+            c = s.C.evaluate(ends, 1)                          # (2, 2, 3)
+            n = np.cross(c[:, 1], s.D(ends))
+            pts.append(c[:, 0])
+            nrm.append(n / np.linalg.norm(n, axis=1, keepdims=True))
         out = []
-        for k, s in enumerate(self.sides):
-            prev = self.sides[k - 1]
-            p_end = prev.C(np.array([1.0]))[0]
-            p_start = s.C(np.array([0.0]))[0]
-            out.append(Corner(point=0.5 * (p_end + p_start),
-                              normal_in=prev.normal(np.array([1.0]))[0],
-                              normal_out=s.normal(np.array([0.0]))[0],
+        for k in range(self.n):
+            p_end, p_start = pts[k - 1][1], pts[k][0]
+            out.append(Corner(point=0.5 * (p_end + p_start), normal_in=nrm[k - 1][1],
+                              normal_out=nrm[k][0],
                               gap=float(np.linalg.norm(p_end - p_start))))
         return out
 

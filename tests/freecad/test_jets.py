@@ -116,21 +116,23 @@ def test_bspline_iso_jets_are_the_partial_derivatives(rational):
 
 @pytest.mark.parametrize("name", sorted(FIT_CASES))
 def test_fitted_jets_match_the_chain_rule(name):
-    """Fitted jets against S(pcurve), the transversal d = (-v', u') and the chain rule."""
+    """Fitted jets against S(pcurve(t(x))), the transversal d = (-v', u') t'(x) and the
+    chain rule; t(x) is the sampler's edge parameter (affine, or the arc-length-like
+    map of a B-spline pcurve with knots: checked in test_jets_arclength.py)."""
     pairs = FIT_CASES[name]()
     hole = jets.engine_hole(pairs)
     assert not any(s.exact for s in hole.sides)
     for side, pair in zip(hole.sides, pairs):
         pc, a, b = pair.face.curveOnSurface(pair.edge)
-        t0, t1 = (a, b) if pair.sense == 1 else (b, a)
+        sampler = jets._Sampler(pair, 2)
         h = 1e-5 * (b - a)
         scale = np.array([np.ptp(side.C(T), axis=0).max(), np.abs(side.D(T)).max(),
                           np.abs(side.E(T)).max() + np.abs(side.D(T)).max() ** 2])
         worst = np.zeros(3)
         for x in T[1:-1]:
-            tau = t0 + x * (t1 - t0)
+            tau, dtau = (float(v[0]) for v in sampler.edge_param([x]))
             q0, q1, q2 = pc.value(tau), pc.value(tau + h), pc.value(tau - h)
-            du = np.array([(q1.x - q2.x), (q1.y - q2.y)]) / (2 * h) * (t1 - t0)
+            du = np.array([(q1.x - q2.x), (q1.y - q2.y)]) / (2 * h) * dtau
             dd = np.array([-du[1], du[0]])
             p, su, sv, suu, suv, svv = _surface_jet(pair.face.Surface, q0.x, q0.y)
             d_ref = su * dd[0] + sv * dd[1]

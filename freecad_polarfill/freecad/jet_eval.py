@@ -1,0 +1,175 @@
+"""The neighbour face's surface, evaluated with derivatives to order 2, vectorised.
+
+The face's NURBS form (:func:`nurbs_surface`, used by the exact iso-line jets),
+its homogeneous net, and the evaluators behind the fitted jets: B-spline faces
+by scipy's compiled de Boor on the net and the quotient rule
+(:class:`_NetEvaluator`), analytic faces in closed form
+(:class:`.analytic.Analytic`), anything else through Part's ``getDN``.
+"""
+import numpy as np
+from scipy.interpolate import BSpline
+
+import Part  # noqa: F401
+
+from .analytic import JET_K, JET_L, Analytic
+
+def _open_copy(bs):
+    """Non-periodic copy of a Part.BSplineSurface (exact knot insertion by OCC)."""
+    bs = bs.copy()
+    if bs.isUPeriodic():
+        bs.setUNotPeriodic()
+    if bs.isVPeriodic():
+        bs.setVNotPeriodic()
+    return bs
+
+
+def nurbs_surface(face):
+    """The face's NURBS form: ``(open Part.BSplineSurface, face on it, periods)``.
+
+    B-spline faces keep their surface and parameterisation; analytic faces go
+    through ``face.toNurbs()`` (exact rational form, same topology; angular
+    parameters change, iso-lines stay iso-lines).  ``periods`` = (Tu, Tv) of
+    a periodic direction, else None.  None when OCC cannot convert the face.
+    """
+    s = face.Surface
+    try:
+        nface = face if isinstance(s, Part.BSplineSurface) else face.toNurbs().Faces[0]
+    except Exception:  # noqa: BLE001 - OCC failures: the fit path still works
+        return None
+    bs = nface.Surface
+    if not isinstance(bs, Part.BSplineSurface):
+        return None
+    u0, u1, v0, v1 = bs.bounds()
+    periods = (u1 - u0 if bs.isUPeriodic() else None, v1 - v0 if bs.isVPeriodic() else None)
+    return _open_copy(bs), nface, periods
+
+
+def _net(bs):
+    """Degrees, flat knots and homogeneous net (nu, nv, 4) of an open Part spline."""
+    ku = np.repeat(bs.getUKnots(), bs.getUMultiplicities())
+    kv = np.repeat(bs.getVKnots(), bs.getVMultiplicities())
+    pts = np.array([[tuple(p) for p in row] for row in bs.getPoles()])
+    w = np.array(bs.getWeights(), dtype=float)
+    pw = np.concatenate([pts * w[..., None], w[..., None]], axis=-1)
+    return bs.UDegree, bs.VDegree, ku, kv, pw
+
+
+def _basis_rows(knots, p, n_ctrl, t, n):
+    """Basis derivatives N_i^(k)(t), k <= n, as dense rows, shape (m, n+1, n_ctrl).
+
+    Evaluated by scipy's compiled de Boor recursion (a B-spline with the
+    identity as coefficients), which for high degrees is much faster than a
+    Python-level A2.3; the result is the same (NURBS Book eq. 2.9).
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    spl = BSpline(np.asarray(knots, dtype=float), np.eye(n_ctrl), p)
+    return np.stack([spl(t, k) if k <= p else np.zeros((t.size, n_ctrl))
+                     for k in range(n + 1)], axis=1)
+
+
+def _quotient2(hom):
+    """Derivatives of x = a / w from those of (a, w) in two variables (NURBS Book eq. 4.20).
+
+    hom : (m, 6, 4), the homogeneous S, S_u, S_v, S_uu, S_uv, S_vv.
+    Returns (m, 6, 3): the same for the rational surface.
+    """
+    a, w = hom[:, :, :3], hom[:, :, 3:]
+    iw = 1.0 / w[:, 0]
+    out = np.empty(a.shape)
+    s = out[:, 0] = a[:, 0] * iw
+    su = out[:, 1] = (a[:, 1] - w[:, 1] * s) * iw
+    sv = out[:, 2] = (a[:, 2] - w[:, 2] * s) * iw
+    out[:, 3] = (a[:, 3] - 2 * w[:, 1] * su - w[:, 3] * s) * iw
+    out[:, 4] = (a[:, 4] - w[:, 1] * sv - w[:, 2] * su - w[:, 4] * s) * iw
+    out[:, 5] = (a[:, 5] - 2 * w[:, 2] * sv - w[:, 5] * s) * iw
+    return out
+
+
+class _NetEvaluator:
+    """S and its derivatives to order 2 on a Part.BSplineSurface, vectorised.
+
+    uv (m, 2) -> (m, 6, 3) (S, S_u, S_v, S_uu, S_uv, S_vv).  The homogeneous
+    net is a spline in u whose coefficients are its rows (nv * 4 numbers), so
+    scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i] (m, nv, 4)
+    for k <= 2 in one call each; these are contracted with the v-basis rows
+    (:func:`_basis_rows`, NURBS Book eq. 3.17 / A3.6 by matmul), then the
+    quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
+    copy's domain.  The scipy splines are built once.
+    """
+
+    def __init__(self, bs):
+        self.bounds = bs.bounds()
+        self.periodic = (bs.isUPeriodic(), bs.isVPeriodic())
+        pu, self.pv, ku, self.kv, pw = _net(_open_copy(bs))
+        self.nv = pw.shape[1]
+        self.rational = bool(np.ptp(pw[..., 3]) > 0)
+        self.rows_u = BSpline(ku, pw.reshape(pw.shape[0], -1), pu)
+        self.basis_v = BSpline(self.kv, np.eye(self.nv), self.pv)
+
+    def __call__(self, uv):
+        uv = np.array(uv, dtype=float)
+        for axis in (0, 1):
+            if self.periodic[axis]:
+                lo, hi = self.bounds[2 * axis], self.bounds[2 * axis + 1]
+                uv[:, axis] = lo + np.mod(uv[:, axis] - lo, hi - lo)
+        m = uv.shape[0]
+        zero = np.zeros((m, self.nv))
+        rv = np.stack([self.basis_v(uv[:, 1], l) if l <= self.pv else zero for l in range(3)],
+                      axis=1)                                             # (m, 3, nv)
+        au = np.empty((m, self.nv, 3, 4))                                 # A_k(u), k <= 2
+        for k in range(3):
+            au[:, :, k] = (self.rows_u(uv[:, 0], k) if k <= self.rows_u.k
+                           else np.zeros((m, self.nv * 4))).reshape(m, self.nv, 4)
+        both = np.matmul(rv, au.reshape(m, self.nv, 12)).reshape(m, 3, 3, 4)   # [m, l, k]
+        hom = both[:, JET_L, JET_K]                                     # (m, 6, 4)
+        if not self.rational:                                  # weights 1: no quotient
+            return hom[:, :, :3]
+        return _quotient2(hom)
+
+
+def _surface_evaluator(face):
+    """Function uv (m, 2) -> S, S_u, S_v, S_uu, S_uv, S_vv, shape (m, 6, 3).
+
+    B-spline faces: :class:`_NetEvaluator`; planes, cylinders, cones, spheres
+    and tori: :class:`Analytic` (both exact and vectorised); others: Part
+    getDN point by point.
+    """
+    s = face.Surface
+    if isinstance(s, Part.BSplineSurface):
+        return _NetEvaluator(s)
+    analytic = Analytic.of(s)
+    if analytic is not None:
+        return analytic.jets
+
+    def ders_part(uv):
+        out = np.empty((uv.shape[0], 6, 3))
+        for i, (u, v) in enumerate(uv):
+            out[i] = (tuple(s.value(u, v)), tuple(s.getDN(u, v, 1, 0)), tuple(s.getDN(u, v, 0, 1)),
+                      tuple(s.getDN(u, v, 2, 0)), tuple(s.getDN(u, v, 1, 1)),
+                      tuple(s.getDN(u, v, 0, 2)))
+        return out
+    return ders_part
+
+
+def _normal_part(e, su, sv):
+    """(e . n) n with n = S_u x S_v / |S_u x S_v|, all shapes (m, 3).
+
+    The second derivative of the geodesic transversal X(t, s) = exp_C(t)(s D(t))
+    (its acceleration is normal to the surface): E . n = II(D, D) is kept,
+    the tangential part, which is free for G2 (DESIGN), is dropped.
+    """
+    n = np.cross(su, sv)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return np.einsum("md,md->m", e, n)[:, None] * n
+
+
+def _surface_breaks(face):
+    """Knot lines of a B-spline face: [(axis, value, continuity of S)]."""
+    s = face.Surface
+    if not isinstance(s, Part.BSplineSurface):
+        return []
+    out = []
+    for axis, ks, ms, p in ((0, s.getUKnots(), s.getUMultiplicities(), s.UDegree),
+                            (1, s.getVKnots(), s.getVMultiplicities(), s.VDegree)):
+        out += [(axis, k, p - m) for k, m in zip(ks[1:-1], ms[1:-1])]
+    return out

@@ -1,0 +1,302 @@
+"""Exact jets of an edge that is an iso-parametric line of its face (module jets).
+
+Analytic faces: lines and rational quadratic arcs in closed form
+(:meth:`.analytic.Analytic.iso_jets`).  B-spline faces and the NURBS form of
+others: the rational C, D, E of the iso-line by the quotient rule, each
+interpolated exactly in its spline space (degree p, 2p, 3p) at the Greville
+abscissae (see :func:`exact_jets` and the docstring of :mod:`.jets`).
+"""
+import numpy as np
+from scipy.interpolate import BSpline
+from scipy.linalg import solve_banded
+
+from ..nurbs import Curve
+from ..nurbs.tolerances import POINT_TOL
+from .analytic import ANALYTIC_KINDS, Analytic
+from .holes import pcurve
+from .jet_eval import _basis_rows, _net, nurbs_surface
+
+#: Relative spread of a pcurve coordinate under which it is an iso-line.
+ISO_RTOL = 1e-12
+
+
+def _iso_rows(bs, direction, c0):
+    """Homogeneous iso-curve nets of B, B_x, B_xx across ``direction``.
+
+    direction "u": u = c0 fixed, curves in v; returns (p, knots, R) with
+    R of shape (3, n_along, 4), R[k] = sum_i N_i^(k)(c0) Pw[i, :].
+    """
+    pu, pv, ku, kv, pw = _net(bs)
+    if direction == "v":
+        pu, pv, ku, kv, pw = pv, pu, kv, ku, pw.transpose(1, 0, 2)
+    rows = _basis_rows(ku, pu, pw.shape[0], [c0], 2)[0]
+    return pv, kv, np.einsum("ki,ijd->kjd", rows, pw)
+
+
+# -- exact interpolation in a spline space ----------------------------------------------
+def _space(p, knots, a, b, q):
+    """Clamped flat knots on [0, 1] of degree q for the image of [a, b] under
+    t = (x - a) / (b - a), interior multiplicities raised by q - p."""
+    lo, hi = min(a, b), max(a, b)
+    span = hi - lo
+    inner = knots[(knots > lo + 1e-12 * span) & (knots < hi - 1e-12 * span)]
+    vals, mult = np.unique(inner, return_counts=True)
+    t = (vals - a) / (b - a)
+    order = np.argsort(t)
+    inner_t = np.repeat(t[order], mult[order] + (q - p))
+    return np.concatenate([np.zeros(q + 1), inner_t, np.ones(q + 1)])
+
+
+def banded_solve(mat, rhs):
+    """Solve ``mat x = rhs`` for a banded square ``mat`` (dense storage), shape (n, n).
+
+    LAPACK's banded LU (``gbsv`` through :func:`scipy.linalg.solve_banded`).
+    Besides being O(n) for the B-spline systems here, it avoids OpenBLAS's
+    threaded dense LU, which costs milliseconds even for a 2 x 2 system when
+    the cores are busy.
+    """
+    n = mat.shape[0]
+    i, j = np.nonzero(mat)
+    lo, up = max(int((i - j).max(initial=0)), 0), max(int((j - i).max(initial=0)), 0)
+    ab = np.zeros((lo + up + 1, n))
+    ab[up + i - j, j] = mat[i, j]
+    return solve_banded((lo, up), ab, rhs, check_finite=False)
+
+
+def _interpolate(flat, q, fn):
+    """Coefficients of the spline of degree q on ``flat`` equal to fn (a function
+    known to lie in that space) by interpolation at the Greville abscissae
+    (the collocation matrix is banded: :func:`banded_solve`)."""
+    n = flat.size - q - 1
+    g = np.lib.stride_tricks.sliding_window_view(flat[1:n + q], q).mean(axis=1)
+    mat = BSpline.design_matrix(g, flat, q).toarray()
+    return banded_solve(mat, fn(g))
+
+
+def exact_jets(bs, direction, c0, a, b, sigma, continuity=2):
+    """Exact C, D, E of the iso-line ``direction = c0`` of B from x = a to x = b.
+
+    Parameters
+    ----------
+    bs : Part.BSplineSurface (open)
+    direction : "u" or "v"
+        The fixed parameter; the transversal parameter is the same one.
+    c0, a, b : float
+        Fixed value; start and end of the edge along the other parameter
+        (b < a runs backwards).
+    sigma : +1 or -1
+        Sign of D (into the hole).
+
+    Returns
+    -------
+    C, D, E : Curve on [0, 1] (E None if continuity < 2)
+    """
+    p, knots, rows = _iso_rows(bs, direction, c0)
+    n_along = rows.shape[1]
+    w = rows[0, :, 3]
+    wmax = np.abs(w).max()
+    rational = np.ptp(w) > 1e-15 * wmax or np.abs(rows[1:, :, 3]).max() > 1e-15 * wmax
+
+    def values(tg):
+        x = a + tg * (b - a)
+        r = _basis_rows(knots, p, n_along, x, 0)[:, 0]
+        return np.einsum("mj,kjd->kmd", r, rows)       # (3, m, 4): A, A_u, A_uu
+
+    def make(q, fn, rat):
+        flat = _space(p, knots, a, b, q)
+        cpw = _interpolate(flat, q, fn)
+        if rat:
+            return Curve.from_homogeneous(q, flat, cpw, rational=True)
+        return Curve(q, flat, cpw)
+
+    if not rational:
+        c = make(p, lambda g: values(g)[0][:, :3] / w[0], False)
+        d = make(p, lambda g: sigma * values(g)[1][:, :3] / w[0], False)
+        e = make(p, lambda g: values(g)[2][:, :3] / w[0], False) if continuity >= 2 else None
+        return c, d, e
+
+    def d_fn(g):
+        A, Au, _ = values(g)
+        num = sigma * (Au[:, :3] * A[:, 3:] - A[:, :3] * Au[:, 3:])
+        return np.concatenate([num, A[:, 3:] ** 2], axis=1)
+
+    def e_fn(g):
+        A, Au, Auu = values(g)
+        a3, w0, au, wu, auu, wuu = A[:, :3], A[:, 3:], Au[:, :3], Au[:, 3:], Auu[:, :3], Auu[:, 3:]
+        num = auu * w0 ** 2 - 2 * au * wu * w0 - a3 * wuu * w0 + 2 * a3 * wu ** 2
+        return np.concatenate([num, w0 ** 3], axis=1)
+
+    c = make(p, lambda g: values(g)[0], True)
+    d = make(2 * p, d_fn, True)
+    e = make(3 * p, e_fn, True) if continuity >= 2 else None
+    return c, d, e
+
+
+# -- iso-line detection ----------------------------------------------------------------
+def _xy(p):
+    return (p.x, p.y)
+
+
+def _iso_direction(pc, a, b):
+    """"u" if the pcurve on [a, b] is u = const, "v" if v = const, else None."""
+    kind = type(pc).__name__
+    if kind.startswith("Line2d"):
+        pts = np.array([_xy(pc.value(a)), _xy(pc.value(b))])
+    elif kind == "BSplineCurve2d":
+        pts = np.array([(q.x, q.y) for q in pc.getPoles()])
+    else:
+        return None
+    spread = np.ptp(pts, axis=0)
+    scale = max(np.abs(pts).max(), np.max(spread), 1e-300)
+    if spread[0] <= ISO_RTOL * scale:
+        return "u"
+    if spread[1] <= ISO_RTOL * scale:
+        return "v"
+    return None
+
+
+def _snap(x, knots, lo, hi):
+    near = knots[np.argmin(np.abs(knots - x))]
+    return float(near) if abs(near - x) <= 1e-9 * (hi - lo) else float(x)
+
+
+def _nurbs_pcurve(pair, nface):
+    """The edge's pcurve on the NURBS face, ``(pc, first, last)`` in hole order, or None.
+
+    ``toNurbs`` keeps the topology, so the edge has the same index in
+    ``nface.Edges``; the match is checked by the end points.
+    """
+    edge = pair.edge
+    if nface is pair.face:
+        pc, a, b = pcurve(edge, pair.face, pair.name)
+        return (pc, a, b) if pair.sense == 1 else (pc, b, a)
+    idx = [k for k, e in enumerate(pair.face.Edges) if e.isSame(edge)]
+    if not idx or idx[0] >= len(nface.Edges):
+        return None
+    ne = nface.Edges[idx[0]]
+    pc, a, b = nface.curveOnSurface(ne)
+    ea, eb = edge.ParameterRange
+    tol = 1e3 * POINT_TOL * max(edge.Length, 1e-300)
+    same = (ne.valueAt(a) - edge.valueAt(ea)).Length <= tol and \
+        (ne.valueAt(b) - edge.valueAt(eb)).Length <= tol
+    rev = (ne.valueAt(a) - edge.valueAt(eb)).Length <= tol and \
+        (ne.valueAt(b) - edge.valueAt(ea)).Length <= tol
+    if not (same or rev):
+        return None
+    forward = same if pair.sense == 1 else not same
+    return (pc, a, b) if forward else (pc, b, a)
+
+
+def _iso_params(bs, periods, direction, pc, ta, tb):
+    """Fixed value c0 and along-values (x_a, x_b) of an iso pcurve on B, or None.
+
+    Values of a periodic direction are shifted by whole periods into B's
+    domain; an edge crossing B's seam is refused (fitted instead).
+    """
+    fix, along = (0, 1) if direction == "u" else (1, 0)
+    b = bs.bounds()
+    pa, pb = _xy(pc.value(ta)), _xy(pc.value(tb))
+    pm = _xy(pc.value(0.5 * (ta + tb)))
+    out = []
+    for axis, vals in ((fix, [pm[fix]]), (along, [pa[along], pb[along]])):
+        lo, hi = b[2 * axis], b[2 * axis + 1]
+        per = periods[axis]
+        if per is not None:
+            shift = per * np.floor((min(vals) - lo) / per + 1e-12)
+            vals = [v - shift for v in vals]
+        ks = np.asarray((bs.getUKnots(), bs.getVKnots())[axis])
+        vals = [_snap(v, ks, lo, hi) for v in vals]
+        tol = 1e-9 * (hi - lo)
+        if min(vals) < lo - tol or max(vals) > hi + tol:
+            return None
+        out.append([min(max(v, lo), hi) for v in vals])
+    (c0,), (xa, xb) = out
+    return (c0, (xa, xb)) if abs(xb - xa) > 1e-12 * (b[2 * along + 1] - b[2 * along]) else None
+
+
+def _check_ends(pair, c):
+    """True if C starts and ends at the side's edge end points.
+
+    C is clamped on [0, 1], so its ends are its first and last control points."""
+    ref = pair.endpoints()
+    ends = c.cpw[[0, -1], :3] / c.cpw[[0, -1], 3:]
+    return np.abs(ends - ref).max() <= 1e3 * POINT_TOL * max(pair.edge.Length, 1.0)
+
+
+def _into_hole(pair, uv, tangent, d):
+    """+1.0 if the vector d points into the hole at the face point uv, else -1.0.
+
+    tangent: the boundary's tangent in hole order there; into the hole means
+    d . (n x tangent) > 0 with n the face's outward normal (pure float
+    arithmetic: this runs once per side)."""
+    n = pair.face.normalAt(float(uv[0]), float(uv[1]))
+    s = -1.0 if pair.flipped else 1.0
+    t0, t1, t2 = (float(x) for x in tangent)
+    cross = (n.y * t2 - n.z * t1, n.z * t0 - n.x * t2, n.x * t1 - n.y * t0)
+    return 1.0 if s * sum(a * float(b) for a, b in zip(cross, d)) > 0 else -1.0
+
+
+def _signed(pair, pc, a, b, c, d):
+    """D made to point into the hole (flip the Cartesian part of its homogeneous points)."""
+    if _sigma(pair, pc, 0.5 * (a + b), c, d) < 0:
+        d = d.with_cpw(d.cpw * np.r_[-np.ones(3), 1.0])
+    return d
+
+
+def _analytic_exact(pair, continuity, pc, a, b, direction, cache):
+    """Exact jets of an iso-line edge of an analytic face (:meth:`Analytic.iso_jets`)."""
+    key = ("analytic", pair.face.hashCode())
+    if key not in cache:
+        cache[key] = Analytic.of(pair.face.Surface)
+    surf = cache[key]
+    ta, tb = (a, b) if pair.sense == 1 else (b, a)
+    pa, pb, pm = (_xy(pc.value(t)) for t in (ta, tb, 0.5 * (a + b)))
+    fix = 0 if direction == "u" else 1
+    uu, vv = np.array([pm[0]]), np.array([pm[1]])
+    s_fix = surf.derivative(uu, vv, 1 - fix, fix)[0]          # d S / d(fixed parameter)
+    s_along = surf.derivative(uu, vv, fix, 1 - fix)[0]
+    tangent = s_along * np.sign(pb[1 - fix] - pa[1 - fix])
+    sigma = _into_hole(pair, pm, tangent, s_fix)
+    jets3 = surf.iso_jets(direction, pm[fix], pa[1 - fix], pb[1 - fix], continuity, sigma)
+    if not _check_ends(pair, jets3[0]):
+        return None
+    return jets3[0], jets3[1], (jets3[2] if continuity >= 2 else None)
+
+
+def _try_exact(pair, continuity, cache, pcd=None):
+    """Exact jets of an iso-line edge, or None (then the caller fits).
+
+    pcd: the edge's ``pcurve`` triple, if already known."""
+    pc, a, b = pcurve(pair.edge, pair.face, pair.name) if pcd is None else pcd
+    direction = _iso_direction(pc, a, b)
+    if direction is None:                     # iso on S <=> iso on its NURBS form
+        return None
+    if type(pair.face.Surface).__name__ in ANALYTIC_KINDS:
+        return _analytic_exact(pair, continuity, pc, a, b, direction, cache)
+    key = pair.face.hashCode()
+    if key not in cache:
+        cache[key] = nurbs_surface(pair.face)
+    if cache[key] is None:
+        return None
+    bs, nface, periods = cache[key]
+    got = _nurbs_pcurve(pair, nface)
+    if got is None:
+        return None
+    pcn, ta, tb = got
+    direction = _iso_direction(pcn, min(ta, tb), max(ta, tb))
+    if direction is None:
+        return None
+    got = _iso_params(bs, periods, direction, pcn, ta, tb)
+    if got is None:
+        return None
+    c0, (xa, xb) = got
+    c, d, e = exact_jets(bs, direction, c0, xa, xb, 1.0, continuity)
+    if not _check_ends(pair, c):
+        return None
+    return c, _signed(pair, pc, a, b, c, d), e
+
+
+def _sigma(pair, pc, t_mid, c, d):
+    """+1 if D already points into the hole at the middle of the side, else -1."""
+    jet_c = c.evaluate([0.5], 1)[0, 1]
+    return _into_hole(pair, _xy(pc.value(t_mid)), jet_c, d([0.5])[0])
