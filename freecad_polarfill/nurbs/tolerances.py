@@ -20,3 +20,5 @@ SINGULAR_RTOL = 1e-20  #: |S_u x S_v|^2 / (|S_u|^2 |S_v|^2) under which a surfac
 PROJECT_RTOL = 1e-12  #: tangential residual (relative to size) under which a closest-point projection has converged (metrics)
 DERIVATIVE_RTOL = 1e-9  #: |S_u| (relative to size / parameter span) under which a first partial counts as zero, the normal undefined (metrics)
 JACOBIAN_RTOL = 1e-5  #: sigma_min/sigma_max of [S_u S_v] under which a sample is a singular point of the parameterisation (metrics skip it; curvature error ~ eps/ratio^2)
+INNER_END_RTOL = 1e-6  #: relative residual of a Coons inner cross derivative's end vector off its tangent 3-space above which the inner curves are degenerate (below: jets' fit error at a joined midpoint, absorbed; G1 cost ~ this angle in radians)
+KINK_RTOL = 1e-7  #: jump of the k-th derivative of sampled jets at a pcurve knot (relative to the data) times h^k above which the fit keeps a knot there (freecad/jet_sample.py)
