@@ -18,6 +18,8 @@ from .splines import at, to3
 
 #: Samples per side for the arc lengths of §4.
 ARC_SAMPLES = 257
+#: |N . sum of neighbour normals| below this (relative) means they cancel out.
+ORIENT_RTOL = 1e-3
 
 
 @dataclass
@@ -46,10 +48,52 @@ class Centre:
 
 def arc_length(curve4, m=ARC_SAMPLES):
     """Arc length of the projection of a 4D homogeneous curve (polygon of m samples)."""
+    return float(np.linalg.norm(np.diff(_samples(curve4, m), axis=0), axis=1).sum())
+
+
+def _samples(curve4, m=ARC_SAMPLES):
+    """3D points (m, 3) of a 4D homogeneous curve at m uniform parameters."""
     a, b = curve4.domain
     p = curve4(np.linspace(a, b, m))
-    p = p[:, :3] / p[:, 3:]
-    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+    return p[:, :3] / p[:, 3:]
+
+
+def _loop_normal(loop):
+    """Best-fit plane normal (3,) of the boundary points, along the loop's area vector.
+
+    ``loop`` (m, 3): the sides' samples in loop order.  The area vector
+    ``A = 1/2 sum p_i x p_{i+1}`` (about the mean point) is the plane normal
+    the loop turns around counter-clockwise; for a hole whose neighbours'
+    normals ``C' x D`` are defined (``D`` into the hole) the loop turns
+    counter-clockwise about them, so this is the same orientation where both
+    exist.  Returns None when the loop encloses no area (|A| tiny).
+    """
+    q = loop - loop.mean(axis=0)
+    area = 0.5 * np.cross(q, np.roll(q, -1, axis=0)).sum(axis=0)
+    normal = np.linalg.svd(q, full_matrices=False)[2][-1]
+    scale = np.sum(np.linalg.norm(np.diff(loop, axis=0), axis=1)) ** 2
+    if abs(np.dot(normal, area)) <= ORIENT_RTOL * scale:
+        return None
+    return normal if np.dot(normal, area) > 0.0 else -normal
+
+
+def _orient(normal, side_normals, loop):
+    """The central normal, oriented like the neighbours' normals at the midpoints.
+
+    Where those cancel out (a tube end: every neighbour normal is
+    perpendicular to the hole's plane) they say nothing about the hole's
+    plane; the normal then comes from the boundary itself
+    (:func:`_loop_normal`).  Returns (normal, whether the fallback was used).
+    """
+    orient = side_normals.sum(axis=0)
+    if abs(np.dot(normal, orient)) >= ORIENT_RTOL * np.linalg.norm(side_normals, axis=1).sum():
+        return (normal if np.dot(normal, orient) > 0.0 else -normal), False
+    fallback = _loop_normal(loop)
+    if fallback is None:
+        raise FillError("the neighbours' normals at the side midpoints cancel out and the"
+                        " boundary encloses no area: the hole has no consistent"
+                        " orientation; check the side order")
+    return fallback, True
 
 
 def centre(sides, project=True):
@@ -68,25 +112,22 @@ def centre(sides, project=True):
     -------
     Centre
     """
-    n = len(sides)
     cw = np.array([at(s.Cw, 0.5, 1) for s in sides])          # (n, 2, 4)
     fw = np.array([at(s.Fw, 0.5)[0] for s in sides])          # (n, 4)
     w = cw[:, 0, 3]
     mids = cw[:, 0, :3] / w[:, None]
     v = to3(cw[:, 0], fw)
     tang = v / np.linalg.norm(v, axis=1, keepdims=True)
-    arcs = np.array([arc_length(s.Cw) for s in sides])
+    pts = [_samples(s.Cw) for s in sides]
+    arcs = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pts])
     length = (np.roll(arcs, 1) + np.roll(arcs, -1)) / 8.0
     q = mids + tang * length[:, None]
     mean = mids.mean(axis=0)
-    normal = np.linalg.svd(mids - mean)[2][-1]
     side_normals = np.cross(to3(cw[:, 0], cw[:, 1]), v)
-    orient = side_normals.sum(axis=0)
-    if np.dot(normal, orient) < 0.0:
-        normal = -normal
-    if abs(np.dot(normal, orient)) < 1e-3 * np.linalg.norm(side_normals, axis=1).sum():
-        raise FillError("the neighbours' normals at the side midpoints cancel out: the"
-                        " hole has no consistent orientation; check the side order")
+    normal = np.linalg.svd(mids - mean)[2][-1]
+    normal, walls = _orient(normal, side_normals, np.concatenate([p[:-1] for p in pts]))
     qm = q.mean(axis=0)
-    point = qm - np.dot(qm - mean, normal) * normal if project else qm
+    # neighbours standing on the hole's plane (a tube end): the cross derivatives leave
+    # the plane, so C~ is kept where they lead (projected, the inner curves would turn back)
+    point = qm - np.dot(qm - mean, normal) * normal if project and not walls else qm
     return Centre(point, normal, float(w.mean()), mids, w, tang)

@@ -3,10 +3,11 @@
 Along the inner curve ``CI_j^w`` the two patches that share it get the cross
 derivatives
 
-    X(t) = p(t) CI_j^w'(t) + q(t) T(t) + r(t) CI_j^w(t),
+    X(t) = p(t) CI_j^w'(t) + q(t) T(t) + r(t) CI_j^w(t)   [+ R(t)],
 
-``p, q, r`` linear, ``T(t) = (1 - t) T_s + t T_e`` one tangent field for both
-patches.  Every ``X(t)`` then lies in the 3-space ``span(CI^w, CI^w', T)``, so
+``p, q, r`` linear, ``T(t) = (1 - t) T_s / l_s + t T_e / l_e`` one tangent
+field for both patches, ``q(t) = (1 - t) q_s l_s + t q_e l_e`` (Yang's steps
+4-6).  Every ``X(t)`` then lies in the 3-space ``span(CI^w, CI^w', T)``, so
 the determinant of Yang's matrix (12), ``|X_a X_b CI^w' CI^w|``, vanishes and
 the two patches are exactly G1 along the inner curve (before the twist
 adjustment of §7.2).
@@ -19,83 +20,242 @@ term in ``CI^w`` is missing), so here the fields are chosen in the right
 * ``T_s = CL_j^w'(1)``, the side's homogeneous tangent at the midpoint: with
   ``CI^w(0)`` and ``CI^w'(0)`` (parallel to the side's cross derivative) it
   spans the neighbour's tangent plane at the midpoint, and the end vectors
-  are ``X_a(0) = CL_j^w'(1) = T_s`` and ``X_b(0) = CR~_j^w'(1) = -T_s``;
+  are ``X_a(0) = CL_j^w'(1) = T_s`` and ``X_b(0) = CR~_j^w'(1) ~ -T_s``;
 * ``T_e = (w_c N_f x t_e, 0)`` scaled to the 3D length of ``T_s``, ``t_e`` the unit
   tangent of ``CI_j`` at the centre: with ``C^w`` and ``CI^w'(1)`` it spans the
   central plane; ``X_a(1) = CI_{j-1}^w'(1)``, ``X_b(1) = CI_{j+1}^w'(1)``.
 
-``p, q, r`` at each end solve a 4x3 system (exact, residual checked).  The
-sign of ``T_e`` is taken so that ``q_a > 0`` at both ends (``q_b < 0``): the
-two patches lie on opposite sides of the inner curve.  (``l_s = l_e = 1``: the
-weights are checked on the final patches instead.)
+``p, q, r`` at each end solve a 4x3 system.  Its residual ``R`` is zero up to
+rounding except where the side was joined from two edges at its midpoint
+(:mod:`merge`): the two halves' tangents there agree only to the jets' fit
+error (1e-8 measured on a torus seam), so ``X_b(0)`` is off the plane of
+``X_a(0)`` by that much.  The residual is added as the linear term
+``R(t) = (1 - t) R_0 + t R_1`` (the ends stay exact, as §7 needs; the inner
+edge's G1 is off by the residual's angle, ~1e-8 rad) and only a residual
+above :data:`~freecad_polarfill.nurbs.tolerances.INNER_END_RTOL` is an
+error.  The sign of ``T_e`` is taken so that ``q_a > 0`` at both ends
+(``q_b < 0``): the two patches lie on opposite sides of the inner curve.
+
+The scaling factors (step 7).  Only ``lambda = l_s / l_e`` matters: in
+quadratic Bernstein form
+
+    q(t) T(t) = (1-t)^2 q_s T_s + 2 t (1-t) g_1 + t^2 q_e T_e,
+    g_1 = (lambda q_s T_e + q_e T_s / lambda) / 2,
+
+so the ends are kept for every ``lambda > 0`` and the field, shared by both
+patches, stays in the same 3-spaces (G1 exact for every ``lambda``).  Yang
+asks that the poles of ``SV(t) = CI^w(t) - X(t) / 3`` (the Coons pole row
+next to the inner curve, Lin's rule of §8) have positive weights.  In
+Bernstein form of the field's degree ``d`` (3, or 4 with the ``r`` term) a
+weight of ``SV`` is ``a_i + b_i lambda + c_i / lambda`` with ``b_i`` from
+``E4(q_s T_e)`` and ``c_i`` from ``E4(q_e T_s)`` (the ends ``i = 0, d`` do
+not depend on lambda: they are Yang's condition (2) and ``w_2 > 0`` of the
+inner curve).  Yang's two linear equations for ``l_s, l_e`` (both printed
+for ``E4`` of the middle poles of ``BR``) overdetermine the one free ratio;
+what they are for is this positivity, so here ``lambda`` is the value
+closest to 1 (in ``|log lambda|``) at which every interior weight of both
+``SV_a`` and ``SV_b`` is at least :data:`WEIGHT_MARGIN` times the smaller end
+weight of ``CI`` (``lambda = 1``, the unscaled field, whenever it already
+is; otherwise a root of one of the quadratics
+``b_i lambda^2 + (a_i - m) lambda + c_i = 0``).
+
+Everything is built in Bernstein form directly (one inner curve is a cubic
+Bézier; products with linear factors by ``(1-t) B^n_i = (n+1-i)/(n+1)
+B^{n+1}_i``, ``t B^n_i = (i+1)/(n+1) B^{n+1}_{i+1}``), exact.
 """
 import numpy as np
 
 from ...errors import FillError
-from .splines import at, bezier, combine, hodograph, to3
+from ...nurbs.tolerances import INNER_END_RTOL
+from .spline4 import Spline, spline
+from .splines import at, to3
 
-#: Relative residual above which an end condition of §6 is not met.
-END_FIT_RTOL = 1e-9
 #: Coefficients below this (relative) are dropped (keeps degree 3 when r = 0).
 ZERO_COEF_RTOL = 1e-13
+#: Smallest interior weight of ``CI - X / 3`` wanted, relative to CI's smaller end weight.
+WEIGHT_MARGIN = 0.05
+#: Bézier knots of degree 3 and 4.
+_BEZ = {d: np.r_[np.zeros(d + 1), np.ones(d + 1)] for d in (3, 4)}
 
 
-def _coefs(basis, target):
-    M = np.stack(basis, axis=1)
-    c, *_ = np.linalg.lstsq(M, target, rcond=None)
-    res = np.linalg.norm(M @ c - target)
-    if res > END_FIT_RTOL * max(np.linalg.norm(target), 1e-300):
-        raise FillError(f"inner cross derivative: end vector off its tangent plane by"
-                        f" {res:.3g}; the inner curves are degenerate")
-    return c
+def _linear_mats(n):
+    """Matrices (n + 2, n + 1) of multiplying a degree-n Bézier by ``1 - t`` and by ``t``."""
+    j = np.arange(n + 2)[:, None]
+    i = np.arange(n + 1)[None, :]
+    return (((i == j) * (n + 1 - j)) / (n + 1.0), ((i == j - 1) * j) / (n + 1.0))
 
 
-def _field(ci, dci, T, c0, c1):
-    terms = [((c0[0], c1[0]), dci), ((c0[1], c1[1]), T)]
-    scale = max(abs(c0[1]), abs(c1[1]), 1e-300)
-    if max(abs(c0[2]), abs(c1[2])) > ZERO_COEF_RTOL * scale:
-        terms.append(((c0[2], c1[2]), ci))
-    return combine(terms)
+_LIN = {n: _linear_mats(n) for n in range(5)}
+#: Degree elevation matrices ``_ELEV[(n, d)]`` (d + 1, n + 1), n <= d <= 4.
+_ELEV = {(n, n): np.eye(n + 1) for n in range(5)}
+for _n in range(3, -1, -1):
+    for _d in range(_n + 1, 5):
+        _ELEV[(_n, _d)] = _ELEV[(_n + 1, _d)] @ (_LIN[_n][0] + _LIN[_n][1])
 
 
-def inner_cross(curves, out, inn, centre):
+def _times_linear(P, a0, a1):
+    """Bézier poles (n + 2, k) of ``((1-t) a0 + t a1) B(t)``, B with poles P (n + 1, k)."""
+    L0, L1 = _LIN[P.shape[0] - 1]
+    return (a0 * L0 + a1 * L1) @ P
+
+
+def _elevate_to(P, d):
+    """Bézier poles of degree d of the Bézier with poles P (degree elevation, exact)."""
+    return _ELEV[(P.shape[0] - 1, d)] @ P
+
+
+def _fits(M, B, names):
+    """Batched 4D least squares ``B ~ M c`` at every inner curve end.
+
+    Parameters
+    ----------
+    M : ndarray (m, 4, 3)
+        Bases ``[CI', T, CI]`` at the ends.
+    B : ndarray (m, 4, 2)
+        Two target vectors per end (the two patches' end vectors).
+    names : list of str
+        Where each end is (messages).
+
+    Returns
+    -------
+    c : ndarray (m, 3, 2)
+        ``(p, q, r)`` per target.
+    res : ndarray (m, 4, 2)
+        Residuals ``B - M c``.
+
+    Raises FillError where a residual exceeds INNER_END_RTOL relative.
+    """
+    c = np.linalg.pinv(M) @ B
+    res = B - M @ c
+    off = np.linalg.norm(res, axis=1) / np.maximum(np.linalg.norm(B, axis=1), 1e-300)
+    bad = np.argwhere(off > INNER_END_RTOL)
+    if bad.size:
+        i, k = bad[0]
+        raise FillError(f"inner cross derivative at {names[i]}: end vector off its tangent"
+                        f" plane by {off[i, k]:.3g} (relative); the inner curves are"
+                        " degenerate (a side whose tangent turns there?); try method='polar'")
+    return c, res
+
+
+def _parts(Q, c0, c1, res0, res1, ts, te, d):
+    """Poles (d + 1, 4) of X = fixed + lambda Y + Z / lambda (see the module docstring).
+
+    Q : (4, 4) homogeneous cubic Bézier poles of CI; c0, c1 : (p, q, r) at t = 0, 1.
+    """
+    dQ = 3.0 * np.diff(Q, axis=0)                                       # CI', (3, 4)
+    fixed = _times_linear(dQ, c0[0], c1[0])
+    fixed = fixed + _elevate_to(np.array([c0[1] * ts, np.zeros(4), c1[1] * te]), 3)
+    fixed = fixed + _elevate_to(np.array([res0, res1]), 3)
+    fixed = _elevate_to(fixed, d)
+    if d == 4:
+        fixed = fixed + _times_linear(Q, c0[2], c1[2])
+    zero = np.zeros(4)
+    Y = _elevate_to(np.array([zero, 0.5 * c0[1] * te, zero]), d)
+    Z = _elevate_to(np.array([zero, 0.5 * c1[1] * ts, zero]), d)
+    return fixed, Y, Z
+
+
+def _ratio(Qd, parts):
+    """``lambda = l_s / l_e`` of step 7: closest to 1 with every interior SV weight >= margin.
+
+    Qd : (d + 1, 4) poles of CI in degree d; parts : list of (fixed, Y, Z) of the fields.
+    """
+    m = WEIGHT_MARGIN * min(Qd[0, 3], Qd[-1, 3])
+    a = np.concatenate([Qd[1:-1, 3] - f[1:-1, 3] / 3.0 for f, _, _ in parts])
+    b = np.concatenate([-Y[1:-1, 3] / 3.0 for _, Y, _ in parts])
+    c = np.concatenate([-Z[1:-1, 3] / 3.0 for _, _, Z in parts])
+
+    def ok(lam):
+        return bool(np.all(a + b * lam + c / lam >= m * (1.0 - 1e-9)))
+
+    if ok(1.0):
+        return 1.0
+    cands = []
+    for bi, ai, ci in zip(b, a - m, c):
+        roots = np.roots([bi, ai, ci]) if bi != 0.0 else (
+            np.array([-ci / ai]) if ai != 0.0 else np.array([]))
+        cands += [float(r.real) for r in np.atleast_1d(roots)
+                  if abs(r.imag) <= 1e-12 * abs(r) and r.real > 0.0]
+    good = [lam for lam in cands if ok(lam)]
+    return min(good, key=lambda lam: abs(np.log(lam))) if good else 1.0
+
+
+def _sv_min(Q, x):
+    """Smallest weight of the poles of ``CI - X / 3`` (Q: CI's cubic poles, x: the field)."""
+    return float((_elevate_to(Q, x.degree)[:, 3] - x.points[:, 3] / 3.0).min())
+
+
+def _end_data(Qs, out, inn, centre):
+    """Bases (2n, 4, 3) and targets (2n, 4, 2) of the end fits; rows 2j: midpoint, 2j+1: centre."""
+    n = len(Qs)
+    Q = np.array(Qs)                                                     # (n, 4, 4)
+    d0, d1 = 3.0 * (Q[:, 1] - Q[:, 0]), 3.0 * (Q[:, 3] - Q[:, 2])
+    ts = np.array([at(h.edge, 1.0, 1)[1] for h in out])
+    bs = np.array([at(h.edge, 1.0, 1)[1] for h in inn])
+    bs = np.roll(bs, -1, axis=0)                                         # inn[j + 1]
+    te3 = np.cross(centre.normal, to3(Q[:, 3], d1))
+    te3 *= (np.linalg.norm(to3(Q[:, 0], ts), axis=1)
+            / np.linalg.norm(te3, axis=1))[:, None]
+    te = np.concatenate([centre.weight * te3, np.zeros((n, 1))], axis=1)
+    M = np.empty((2 * n, 4, 3))
+    M[0::2] = np.stack([d0, ts, Q[:, 0]], axis=2)
+    M[1::2] = np.stack([d1, te, Q[:, 3]], axis=2)
+    B = np.empty((2 * n, 4, 2))
+    B[0::2] = np.stack([ts, bs], axis=2)
+    B[1::2] = np.stack([np.roll(d1, 1, axis=0), np.roll(d1, -1, axis=0)], axis=2)
+    return M, B, ts, te
+
+
+def inner_cross(curves, out, inn, centre, info=None, ratio=None):
     """Cross derivatives on both sides of every inner curve.
 
     Parameters
     ----------
     curves : list of Curve
-        ``CI_j^w`` (4D), from :func:`inner.inner_curves`.
+        ``CI_j^w`` (4D cubic Béziers), from :func:`inner.inner_curves`.
     out, inn : list of Half
         From :func:`boundary.split_halves`.
     centre : Centre
+    info : dict, optional
+        Filled with ``ratios`` (``l_s / l_e`` per inner curve) and
+        ``end_residual_max`` (largest relative residual of the end fits).
+    ratio : float, optional
+        Use this ``l_s / l_e`` everywhere instead of step 7's choice (1 is the
+        unscaled field; for tests and comparisons).
 
     Returns
     -------
-    xa, xb : list of Curve
+    xa, xb : list of Spline
         ``xa[j]`` = ``S_u(1, v)`` of patch j along ``CI_j``; ``xb[j]`` =
-        ``S_v(u, 1)`` of patch j + 1 along ``CI_j`` (both 4D).
+        ``S_v(u, 1)`` of patch j + 1 along ``CI_j`` (both 4D Béziers of degree
+        3, or 4 where the ``r`` term is needed).
     """
     n = len(curves)
-    xa, xb = [], []
-    for j, ci in enumerate(curves):
-        dci = hodograph(ci)
-        e0, e1 = at(ci, 0.0, 1), at(ci, 1.0, 1)
-        ts = at(out[j].edge, 1.0, 1)[1]
-        te3 = np.cross(centre.normal, to3(e1[0], e1[1]))
-        te3 *= np.linalg.norm(to3(e0[0], ts)) / np.linalg.norm(te3)
-        te = np.r_[centre.weight * te3, 0.0]
-        a_end = at(curves[j - 1], 1.0, 1)[1]
-        b_end = at(curves[(j + 1) % n], 1.0, 1)[1]
-        if _coefs([e1[1], te, e1[0]], a_end)[1] < 0.0:
-            te = -te
-        T = bezier([ts, te])
-        b_start = at(inn[(j + 1) % n].edge, 1.0, 1)[1]
-        ca0, ca1 = _coefs([e0[1], ts, e0[0]], ts), _coefs([e1[1], te, e1[0]], a_end)
-        cb0, cb1 = _coefs([e0[1], ts, e0[0]], b_start), _coefs([e1[1], te, e1[0]], b_end)
-        if not (ca1[1] > 0.0 and cb1[1] < 0.0 and cb0[1] < 0.0):
+    Qs = [spline(c).points for c in curves]                             # (4, 4) each
+    M, B, ts, te = _end_data(Qs, out, inn, centre)
+    names = [f"the {w} of inner curve {j}" for j in range(n) for w in ("midpoint", "centre end")]
+    c, res = _fits(M, B, names)
+    flip = c[1::2, 1, 0] < 0.0                                          # q_a(1) > 0 wanted
+    te[flip] *= -1.0
+    c[1::2, 1][flip] *= -1.0
+    rel = np.linalg.norm(res, axis=1) / np.maximum(np.linalg.norm(B, axis=1), 1e-300)
+    xa, xb, ratios = [], [], []
+    for j, Q in enumerate(Qs):
+        c0, c1, r0, r1 = c[2 * j], c[2 * j + 1], res[2 * j], res[2 * j + 1]
+        if not (c1[1, 0] > 0.0 and c1[1, 1] < 0.0 and c0[1, 1] < 0.0):
             raise FillError(f"inner curve {j}: the neighbouring inner curves do not lie on"
                             " opposite sides of it at the centre; the hole is too"
                             " distorted for a Coons fill (try method='polar')")
-        xa.append(_field(ci, dci, T, ca0, ca1))
-        xb.append(_field(ci, dci, T, cb0, cb1))
+        rmax = max(np.abs(c0[2]).max(), np.abs(c1[2]).max())
+        scale = max(np.abs(c0[1]).max(), np.abs(c1[1]).max(), 1e-300)
+        d = 4 if rmax > ZERO_COEF_RTOL * scale else 3
+        pa = _parts(Q, c0[:, 0], c1[:, 0], r0[:, 0], r1[:, 0], ts[j], te[j], d)
+        pb = _parts(Q, c0[:, 1], c1[:, 1], r0[:, 1], r1[:, 1], ts[j], te[j], d)
+        lam = _ratio(_elevate_to(Q, d), [pa, pb]) if ratio is None else float(ratio)
+        xa.append(Spline(d, _BEZ[d], pa[0] + lam * pa[1] + pa[2] / lam))
+        xb.append(Spline(d, _BEZ[d], pb[0] + lam * pb[1] + pb[2] / lam))
+        ratios.append(lam)
+    if info is not None:
+        info.update(ratios=ratios, end_residual_max=float(rel.max()),
+                    sv_weight_min=float(min(_sv_min(Q, x) for Q, x in zip(Qs * 2, xa + xb))))
     return xa, xb

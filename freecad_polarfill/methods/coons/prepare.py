@@ -26,8 +26,8 @@ from ...nurbs import Curve
 from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
 from . import tangential
-from .merge import join_flat
-from .spline4 import Spline
+from .merge import is_flat, join, join_flat
+from .spline4 import Spline, split_unit
 from .splines import field4, h4
 
 #: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
@@ -44,6 +44,12 @@ KNOT_GROUP_TOL = 1e-10
 LOOSE_JUMP_RTOL = 1e-4
 #: Relative error allowed when re-representing a curve with fewer knots.
 SMOOTH_FIT_RTOL = 1e-11
+#: Cosine (D, direction to the midpoints' centroid) below -this flips D (condition 3).
+INWARD_COS = 1e-3
+#: Relative jump of the boundary's normal curvature above which a flat corner is moved.
+CURVATURE_JUMP_RTOL = 1e-4
+#: Offsets tried for the cuts of a smooth closed loop (per third of the loop).
+LOOP_OFFSETS = 60
 
 
 @dataclass
@@ -145,12 +151,20 @@ def _check(triples, size):
 
 
 def _inward(triples):
-    """Flip flags: D(1/2) must point towards the centroid of the side midpoints."""
+    """Flip flags: D(1/2) must point towards the centroid of the side midpoints.
+
+    Only a clearly outward D is flipped (cosine below ``-INWARD_COS``): where
+    D is perpendicular to the direction to the centroid (the walls of a tube
+    end, whose cross derivatives leave the hole's plane), the test says
+    nothing and the jets' own orientation (into the hole) is kept.
+    """
     half = np.array([0.5])
     mids = np.array([C(half)[0] for C, _, _ in triples])
-    centre = mids.mean(axis=0)
-    return [float(np.dot(D(half)[0], centre - m)) < 0.0
-            for (C, D, _), m in zip(triples, mids)]
+    d = np.array([D(half)[0] for _, D, _ in triples])
+    to_c = mids.mean(axis=0) - mids
+    cos = np.sum(d * to_c, axis=1) / np.maximum(
+        np.linalg.norm(d, axis=1) * np.linalg.norm(to_c, axis=1), 1e-300)
+    return list(cos < -INWARD_COS)
 
 
 def _collocation(U, p, n, t):
@@ -179,12 +193,12 @@ def _piece_derivatives(H, spans, v):
         if k:
             g = s[:, None] - p + np.arange(q + 1)
             Q = (q + 1) * np.diff(Q, axis=1) / (U[g + p + 1] - U[g + k])[:, :, None]
-        d = Q
+        d = Q.copy()
         for r in range(1, q + 1):
             jr = np.arange(r, q + 1)
             lo, hi = U[s[:, None] - q + jr], U[s[:, None] + 1 - r + jr]
             a = ((v[:, None] - lo) / (hi - lo))[:, :, None]
-            d = np.concatenate([d[:, :r], (1.0 - a) * d[:, r - 1:q] + a * d[:, r:]], axis=1)
+            d[:, r:] = d[:, r - 1:q] + a * (d[:, r:] - d[:, r - 1:q])     # RHS built first
         out[:, k] = d[:, q]
     return out
 
@@ -323,4 +337,110 @@ def prepare(hole, rational=True, cancel_tangential=True):
         sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
         sd.pieces = [sd]
         out.append(sd)
-    return join_flat(out)
+    return move_flat_corners(join_flat(out), hole.size())
+
+
+# -- flat corners where the boundary's normal curvature jumps ---------------------------
+def _normal_curvature(side, t):
+    """Normal curvature ``n . x'' / |x'|^2`` of the side's boundary at t (3D, float).
+
+    ``x = X / w`` of ``C^w = (X, w)``: ``x' = (X' - w' x) / w``,
+    ``x'' = (X'' - 2 w' x' - w'' x) / w``; ``n`` the unit normal ``x' x D``.
+    """
+    h = Spline(side.Cw.degree, side.Cw.knots, side.Cw.cpw[:, :-1]).evaluate([t], 2)[0]
+    f = side.Fw(np.array([t]))[0]
+    w = h[:, 3]
+    x = h[0, :3] / w[0]
+    x1 = (h[1, :3] - w[1] * x) / w[0]
+    x2 = (h[2, :3] - 2.0 * w[1] * x1 - w[2] * x) / w[0]
+    n = np.cross(x1, (f[:3] - f[3] * x) / w[0])
+    return float(n @ x2 / (np.linalg.norm(n) * (x1 @ x1)))
+
+
+def curvature_jumps(sides, size):
+    """Flat corners k (sides k-1, k meet at 180 degrees) where the normal curvature jumps.
+
+    At a flat corner the Coons patch is a singular point and its twist
+    ``S_uv(0, 0)`` is one vector for both edges, whose normal part must be
+    ``lambda_0 n . H''(0)`` for each edge (``H`` the half, ``lambda_0`` the
+    §7.1 factor): equal only when both halves have the same normal curvature
+    there.  Where they do not (a cylinder meeting a sphere tangentially, a
+    closed B-spline edge that is only C1 at its start) no twist keeps the
+    patch's tangent planes near the corner (the §7.2 angle does not shrink
+    with the span), so such a corner must not be a patch corner.
+    """
+    out = []
+    for k, s in enumerate(sides):
+        prev = sides[k - 1]
+        if not is_flat(prev, s):
+            continue
+        a, b = _normal_curvature(prev, 1.0), _normal_curvature(s, 0.0)
+        if abs(a - b) > CURVATURE_JUMP_RTOL * (abs(a) + abs(b) + 1.0 / size):
+            out.append(k)
+    return out
+
+
+def _piece(side, a, b, name):
+    """The part of a side on [a, b] (0 <= a < b <= 1) as a new SideData on [0, 1]."""
+    cw, fw = side.Cw, side.Fw
+    if b < 1.0:
+        cw, fw = split_unit(cw, b)[0], split_unit(fw, b)[0]
+    if a > 0.0:
+        cw, fw = split_unit(cw, a / b)[1], split_unit(fw, a / b)[1]
+    sd = SideData(name, None, None, cw, fw, 0.5, False, straightened=side.straightened)
+    sd.pieces = [sd]
+    return sd
+
+
+def _join_all(sides):
+    """One SideData of consecutive sides (:func:`merge.join`) and its corner parameters."""
+    loop, marks = sides[0], [0.0]
+    for s in sides[1:]:
+        l0 = arc_length_of(loop.Cw)
+        a = l0 / (l0 + arc_length_of(s.Cw))
+        marks = [m * a for m in marks] + [a]
+        loop = join(loop, s)
+    return loop, np.array(marks)
+
+
+def arc_length_of(cw, m=129):
+    """Arc length of a 4D homogeneous curve's projection (polygon of m samples)."""
+    x = cw(np.linspace(0.0, 1.0, m))
+    x = x[:, :3] / x[:, 3:]
+    return float(np.linalg.norm(np.diff(x, axis=0), axis=1).sum())
+
+
+def _resplit_loop(sides, bad):
+    """A smooth closed loop cut into three sides away from the corners in ``bad``."""
+    loop, marks = _join_all(sides)
+    bad_t = marks[bad]
+    offs = np.linspace(0.0, 1.0 / 3.0, LOOP_OFFSETS, endpoint=False)
+    cuts = offs[:, None] + np.array([0.0, 1.0, 2.0]) / 3.0                  # (o, 3)
+    dist = np.abs(cuts[:, :, None] - bad_t[None, None, :])
+    dist = np.minimum(dist, 1.0 - dist).min(axis=(1, 2))
+    c = cuts[int(np.argmax(dist))]
+    bases = [s.name.split(" part ")[0] for s in sides]
+    name = " + ".join(dict.fromkeys(bases))          # "Edge3 part 1/3 + ..." -> "Edge3"
+    parts = [_piece(loop, c[i], c[i + 1], f"{name} part {i + 1}/3") for i in range(2)]
+    last = _piece(loop, c[2], 1.0, f"{name} part 3/3")
+    if c[0] > 0.0:
+        last = join(last, _piece(loop, 0.0, c[0], f"{name} part 3/3"))
+        last.name = f"{name} part 3/3"
+        last.pieces = [last]
+    return parts + [last]
+
+
+def move_flat_corners(sides, size):
+    """Sides with no patch corner where the boundary's normal curvature jumps.
+
+    Only for a smooth closed loop (every corner flat: a 1-sided hole split
+    into three, a cut across a tangent junction): it is joined into one curve
+    and cut into three sides at points evenly spread along it and as far as
+    possible from the jumps.  A jump at a flat corner of a hole that also has
+    real corners is left (moving it there made the patches fold on the
+    cylinder / revolution / cone hole; see the report of this change).
+    """
+    if not all(is_flat(sides[k - 1], sides[k]) for k in range(len(sides))):
+        return sides                                  # stops at the first real corner
+    bad = curvature_jumps(sides, size)
+    return _resplit_loop(sides, bad) if bad else sides
