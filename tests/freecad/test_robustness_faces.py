@@ -175,16 +175,12 @@ CASES = {
     "extrusion_sheet": (extrusion_sheet, 4, {"SurfaceOfExtrusion"}, {}),
     "tube_end": (tube_end, 1, {"SurfaceOfExtrusion"}, {
         "polar": "FillError: 'a neighbour's normal is (nearly) perpendicular to the mean"
-                 " normal of the hole' on a tube end (neighbour normals sum to ~0)",
-        "coons": "FillError: 'the neighbours' normals at the side midpoints cancel out'"
-                 " on a tube end"}),
+                 " normal of the hole' on a tube end (neighbour normals sum to ~0)"}),
     "offset_sheet": (offset_sheet, 3, {"OffsetSurface"}, {
         "polar": "HoleError: E jet of an OffsetSurface edge not fitted (error 0.075 vs"
                  " tolerance 4.4e-7)"}),
     "torus": (torus_hole, 3, {"Toroid"}, {}),
-    "torus_seam": (torus_seam, 4, {"Toroid"}, {
-        "coons": "FillError: 'inner cross derivative: end vector off its tangent plane by"
-                 " 3.2e-9; the inner curves are degenerate'"}),
+    "torus_seam": (torus_seam, 4, {"Toroid"}, {}),
     "cone": (cone_hole, 1, {"Cone"}, {
         "polar": "G0 = 1.7e-7 x size > 1e-7 on a 1-edge intersection loop",
         "coons": "G0 = 3.0e-7 x size > 1e-7 and G1 = 2.1 deg > 0.1 on a 1-edge"
@@ -195,13 +191,15 @@ CASES = {
     "cylinder_seam": (cylinder_seam, 2, {"Cylinder"}, {}),
     "sphere_4gon_seam": (sphere_4gon_seam, 5, {"Sphere"}, {}),
     "capsule_junction": (capsule_junction, 3, {"Cylinder", "Sphere"}, {
-        "coons": "G1 = 0.24 deg > 0.1 across a cylinder/sphere junction"}),
+        "coons": "G1 = 4.2 deg > 0.1 on the Part faces across a cylinder/sphere junction"
+                 " (0.041 deg against the engine's jets: the jets near the junction)"}),
     "cylinder_revolution_cone": (cylinder_revolution_cone, 6,
                                  {"Cylinder", "SurfaceOfRevolution", "Cone"}, {
         "polar": "G0 = 0.22 x size and G1 = 80 deg along one cylinder edge (fold or lost"
                  " projection), G2 on the middle 80% = 4.4e-3 > 1e-3 (corners creased 8.7 deg)",
-        "coons": "FillError: 'inner cross derivative: end vector off its tangent plane by"
-                 " 1.4e-8; the inner curves are degenerate'"}),
+        "coons": "FillError: 'twist compatibility: 40 knots did not bring the angular"
+                 " deviation under epsilon' at the flat corner Edge12/Edge8 where the"
+                 " normal curvature jumps (the hole also has creased corners)"}),
     "degree9_cut": (degree9_cut, 4, {"BSplineSurface"}, {}),
     "degree9_iso": (degree9_iso, 4, {"BSplineSurface"}, {}),
 }
