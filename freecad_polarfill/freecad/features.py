@@ -54,6 +54,8 @@ class progress:
 
 
 def _add(obj, kind, name, group, doc, value=None, mode=0):
+    """Add property ``name`` (``kind``, e.g. "App::PropertyFloat") unless present; editor
+    ``mode`` (1: read-only); set ``value`` unless None (an enumeration's value is its list)."""
     if name not in obj.PropertiesList:
         obj.addProperty(kind, name, group, doc)
         obj.setEditorMode(name, mode)
@@ -96,12 +98,21 @@ def _output_properties(obj):
 
 
 class _Proxy(Stateless):
-    """Common proxy behaviour: no pickled state, restore on load."""
+    """Common proxy behaviour: no pickled state, restore on load.
+
+    ``PROPERTIES``: the input and option properties of the feature, in
+    property-editor order, each ``(kind, name, group, doc[, value])``
+    (:func:`_add`); the read-only output properties follow them.
+    """
 
     Type = "PolarFill"
+    PROPERTIES = ()
 
     def __init__(self, obj):
         obj.Proxy = self
+        for spec in self.PROPERTIES:
+            _add(obj, *spec)
+        _output_properties(obj)
 
     def onDocumentRestored(self, obj):
         obj.Proxy = self
@@ -116,6 +127,32 @@ class _Proxy(Stateless):
         except Exception as exc:  # shown in the Report view by FreeCAD, kept for callers
             self.last_error = f"{obj.Label}: {exc}"
             raise
+
+
+class _FillProxy(_Proxy):
+    """A fill feature: hole, ``api.fill_hole``, shape and report, in three progress steps.
+
+    Subclasses give :meth:`hole` (list of (Part.Edge, Part.Face)),
+    :meth:`fill_options` (keyword arguments of ``api.fill_hole``, ``method``
+    included) and :meth:`shape_of` (the object's shape from the fill result).
+    """
+
+    def compute(self, obj):
+        from .. import api
+        with progress(f"PolarFill: {obj.Label}", 3) as step:
+            hole = self.hole(obj)
+            step()
+            r = api.fill_hole(hole, **self.fill_options(obj))
+            step()
+            obj.Shape = self.shape_of(obj, r)
+            store_report(obj, r.report)
+            step()
+
+
+def store_surface(obj, surf):
+    """Shape = the face of a Part.BSplineSurface; report = its smallest weight."""
+    obj.Shape = Part.Face(surf)
+    store_report(obj, {"min_weight": float(min(min(r) for r in surf.getWeights()))})
 
 
 # -- hole from linked sources ------------------------------------------------
@@ -172,73 +209,65 @@ def hole_from_edges(shape, names):
     return pairs
 
 
-class FillFeature(_Proxy):
+class FillFeature(_FillProxy):
     """A polar or Coons fill of the hole described by ``Sources``."""
 
     Type = "PolarFill::Fill"
 
+    PROPERTIES = (
+        ("App::PropertyLinkSubList", "Sources", "Input", "Faces around the hole, or its edges"),
+        ("App::PropertyEnumeration", "Method", "Options", "Fill method", list(FILL_METHODS)),
+        ("App::PropertyIntegerConstraint", "Continuity", "Options", "1 = G1, 2 = G2 (polar)",
+         (2, 1, 2, 1)),
+        ("App::PropertyIntegerConstraint", "RadialDegree", "Options",
+         "Radial degree of a polar cap (>= 5 for G2; 6 for a quadratically converging pole)",
+         (6, 5, 9, 1)),
+        ("App::PropertyFloat", "AngularTolerance", "Options",
+         "Epsilon of the Coons fill (degrees)", 0.1))
+
     def __init__(self, obj, method="polar"):
         super().__init__(obj)
-        _add(obj, "App::PropertyLinkSubList", "Sources", "Input",
-             "Faces around the hole, or its edges")
-        _add(obj, "App::PropertyEnumeration", "Method", "Options", "Fill method")
-        obj.Method = list(FILL_METHODS)
         obj.Method = method
-        _add(obj, "App::PropertyIntegerConstraint", "Continuity", "Options",
-             "1 = G1, 2 = G2 (polar)", (2, 1, 2, 1))
-        _add(obj, "App::PropertyIntegerConstraint", "RadialDegree", "Options",
-             "Radial degree of a polar cap (>= 5 for G2; 6 for a quadratically converging pole)",
-             (6, 5, 9, 1))
-        _add(obj, "App::PropertyFloat", "AngularTolerance", "Options",
-             "Epsilon of the Coons fill (degrees)", 0.1)
-        _output_properties(obj)
 
     def options(self, obj):
         if obj.Method == "polar":
             return dict(continuity=obj.Continuity, radial_degree=obj.RadialDegree)
         return dict(angular_tolerance=obj.AngularTolerance)
 
-    def compute(self, obj):
-        from .. import api
-        with progress(f"PolarFill: {obj.Label}", 3) as step:
-            hole = hole_from_sources(obj.Sources)
-            step()
-            r = api.fill_hole(hole, method=obj.Method, **self.options(obj))
-            step()
-            obj.Shape = Part.Shell(r.faces) if len(r.faces) > 1 else r.faces[0]
-            store_report(obj, r.report)
-            step()
+    def hole(self, obj):
+        return hole_from_sources(obj.Sources)
+
+    def fill_options(self, obj):
+        return dict(method=obj.Method, **self.options(obj))
+
+    def shape_of(self, obj, r):
+        return Part.Shell(r.faces) if len(r.faces) > 1 else r.faces[0]
 
 
-class ReplaceFaceFeature(_Proxy):
+class ReplaceFaceFeature(_FillProxy):
     """A shape with one face replaced by a G2 polar cap, sewn into a shell or solid."""
 
     Type = "PolarFill::ReplaceFace"
 
-    def __init__(self, obj):
-        super().__init__(obj)
-        _add(obj, "App::PropertyLinkSub", "Base", "Input", "The face to replace")
-        _add(obj, "App::PropertyIntegerConstraint", "RadialDegree", "Options",
-             "Radial degree of the cap", (6, 5, 9, 1))
-        _output_properties(obj)
+    PROPERTIES = (
+        ("App::PropertyLinkSub", "Base", "Input", "The face to replace"),
+        ("App::PropertyIntegerConstraint", "RadialDegree", "Options", "Radial degree of the cap",
+         (6, 5, 9, 1)))
 
-    def compute(self, obj):
+    def hole(self, obj):
         from .. import api
         base, subs = obj.Base
         if not subs or not subs[0].startswith("Face"):
             raise PolarFillError("ReplaceFace needs one face of a shape; select a face")
-        shape = base.Shape
-        name = subs[0]
-        with progress(f"PolarFill: {obj.Label}", 3) as step:
-            hole = api.hole_from_face(shape, name)
-            step()
-            r = api.fill_hole(hole, method="polar", radial_degree=obj.RadialDegree)
-            step()
-            index = int(name[4:]) - 1
-            kept = [f for i, f in enumerate(shape.Faces) if i != index]
-            obj.Shape = sew(kept + list(r.faces))
-            store_report(obj, r.report)
-            step()
+        return api.hole_from_face(base.Shape, subs[0])
+
+    def fill_options(self, obj):
+        return dict(method="polar", radial_degree=obj.RadialDegree)
+
+    def shape_of(self, obj, r):
+        base, subs = obj.Base
+        index = int(subs[0][4:]) - 1
+        return sew([f for i, f in enumerate(base.Shape.Faces) if i != index] + list(r.faces))
 
 
 def sew(faces, tolerance=1e-6):
@@ -259,12 +288,10 @@ class ReformFeature(_Proxy):
 
     Type = "PolarFill::Reform"
 
-    def __init__(self, obj):
-        super().__init__(obj)
-        _add(obj, "App::PropertyLinkSub", "Base", "Input", "The polar B-spline face")
-        _add(obj, "App::PropertyBool", "KeepControlPoints", "Options",
-             "Keep the number of control points, weights and knots", False)
-        _output_properties(obj)
+    PROPERTIES = (
+        ("App::PropertyLinkSub", "Base", "Input", "The polar B-spline face"),
+        ("App::PropertyBool", "KeepControlPoints", "Options",
+         "Keep the number of control points, weights and knots", False))
 
     def compute(self, obj):
         from .. import api
@@ -274,10 +301,7 @@ class ReformFeature(_Proxy):
         if not isinstance(surf, Part.BSplineSurface):
             raise PolarFillError(f"{base.Label}.{subs[0] if subs else 'Face1'} is not a "
                                  "B-spline face; select a polar B-spline face")
-        new = api.reform_polar_g2(surf, keep_control_points=obj.KeepControlPoints)
-        face_new = Part.Face(new)
-        obj.Shape = face_new
-        store_report(obj, {"min_weight": float(min(min(r) for r in new.getWeights()))})
+        store_surface(obj, api.reform_polar_g2(surf, keep_control_points=obj.KeepControlPoints))
 
 
 class PolarSurfaceFeature(_Proxy):
@@ -285,25 +309,20 @@ class PolarSurfaceFeature(_Proxy):
 
     Type = "PolarFill::PolarSurface"
 
-    def __init__(self, obj):
-        super().__init__(obj)
-        _add(obj, "App::PropertyVector", "Center", "Pole", "Pole position")
-        _add(obj, "App::PropertyVector", "Normal", "Pole", "Normal at the pole",
-             FreeCAD.Vector(0, 0, 1))
-        _add(obj, "App::PropertyVector", "Direction", "Pole",
-             "Direction of k1 (zero: any)", FreeCAD.Vector(1, 0, 0))
-        _add(obj, "App::PropertyLength", "Radius", "Pole", "|D_v| at the pole", 10.0)
-        _add(obj, "App::PropertyFloat", "K1", "Pole", "Principal curvature along Direction", 0.05)
-        _add(obj, "App::PropertyFloat", "K2", "Pole", "Principal curvature across it", 0.02)
-        _output_properties(obj)
+    PROPERTIES = (
+        ("App::PropertyVector", "Center", "Pole", "Pole position"),
+        ("App::PropertyVector", "Normal", "Pole", "Normal at the pole", FreeCAD.Vector(0, 0, 1)),
+        ("App::PropertyVector", "Direction", "Pole", "Direction of k1 (zero: any)",
+         FreeCAD.Vector(1, 0, 0)),
+        ("App::PropertyLength", "Radius", "Pole", "|D_v| at the pole", 10.0),
+        ("App::PropertyFloat", "K1", "Pole", "Principal curvature along Direction", 0.05),
+        ("App::PropertyFloat", "K2", "Pole", "Principal curvature across it", 0.02))
 
     def compute(self, obj):
         from .. import api
         direction = obj.Direction if obj.Direction.Length > 0 else None
-        surf = api.make_polar_surface(obj.Center, obj.Normal, float(obj.Radius),
-                                      obj.K1, obj.K2, direction=direction)
-        obj.Shape = Part.Face(surf)
-        store_report(obj, {"min_weight": float(min(min(r) for r in surf.getWeights()))})
+        store_surface(obj, api.make_polar_surface(obj.Center, obj.Normal, float(obj.Radius),
+                                                  obj.K1, obj.K2, direction=direction))
 
 
 # -- creation functions (GUI-less) ---------------------------------------------

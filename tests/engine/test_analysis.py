@@ -254,3 +254,55 @@ def test_translated_is_exact_and_rational():
     np.testing.assert_allclose(t.derivatives(u, v, 2)[:, 1:], s.derivatives(u, v, 2)[:, 1:],
                                atol=1e-12)
     assert t.rational and np.array_equal(t.weights, s.weights)
+
+
+# -- the split modules ---------------------------------------------------------
+def test_rings_around_is_pole_spread_at_any_pole_side():
+    base = _random_polar(seed=3)
+    for side, f in (("v0", lambda p: p), ("u1", lambda p: np.transpose(p, (1, 0, 2))[::-1])):
+        s = base if side == "v0" else Surface(5, 3, [0] * 6 + [1] * 6, base.knots_u,
+                                              f(base.points), periodic_v=True)
+        ps = analysis.pole_spread(s, None)
+        assert ps["side"] == side
+        rings, rel = analysis.rings_around(s, side, analysis.side_row(s.points, side)[0],
+                                           analysis.net_size(s))
+        assert rings == ps["rings"] and rel == ps["spread_rel"]
+        assert max(rel.values()) > 1e-3          # random second ring: not G2 at the pole
+
+
+def test_bad_side_names_the_side_everywhere():
+    s = _hemisphere()
+    C, D, E = _equator_jets()
+    for call in (lambda: analysis.check_side("w1"),
+                 lambda: analysis.ring_parameters("w1", 1e-2, (0, 1), (0, 1), 8, True),
+                 lambda: analysis.pole_spread(s, "w1"),
+                 lambda: analysis.boundary_deviation(s, "w1", C, D, E)):
+        with pytest.raises(PolarFillError, match="side='w1'.*u0, u1, v0, v1"):
+            call()
+
+
+def test_jacobian_ratio_is_the_singular_value_ratio():
+    rng = np.random.default_rng(21)
+    jac = rng.normal(size=(40, 3, 2))
+    jac[:5, :, 1] = jac[:5, :, 0] * 3.0          # rank one: a singular point
+    ders = np.zeros((40, 3, 3, 3))
+    ders[:, 1, 0], ders[:, 0, 1] = jac[:, :, 0], jac[:, :, 1]
+    sv = np.linalg.svd(jac, compute_uv=False)
+    ratio = analysis.jacobian_ratio(ders)
+    np.testing.assert_allclose(ratio[5:], sv[5:, 1] / sv[5:, 0], rtol=1e-10)
+    assert np.all(ratio[:5] < 1e-7)
+
+
+def test_former_names_stay_importable():
+    import freecad_polarfill.analysis_boundary as boundary
+    import freecad_polarfill.analysis_geometry as geometry
+    import freecad_polarfill.analysis_pole as pole
+    import freecad_polarfill.analysis_project as proj
+    for mod in (boundary, geometry, pole, proj):
+        for name in dir(mod):
+            obj = getattr(mod, name)
+            if callable(obj) and getattr(obj, "__module__", "") == mod.__name__ \
+                    and not name.startswith("_"):
+                assert getattr(analysis, name) is obj, name
+    assert analysis._box is proj.parameter_box and analysis._cart is geometry.net_points
+    assert analysis.POLE_RINGS == (1e-2, 1e-3, 1e-4)

@@ -99,3 +99,41 @@ def test_saved_document_reopens_and_recomputes(doc, tmp_path):
         assert abs(cap2.G1MaxDeg - g1) <= 1e-9 + 1e-6 * g1
     finally:
         FreeCAD.closeDocument(d2.Name)
+
+
+def filleted_box(radius=2.0):
+    """Closed box with three fillets at one corner, and the name of its spherical corner face."""
+    box = Part.makeBox(10, 10, 10)
+    c = FreeCAD.Vector(10, 10, 10)
+    fil = box.makeFillet(radius, [e for e in box.Edges
+                                  if any(v.Point.isEqual(c, 1e-9) for v in e.Vertexes)])
+    idx = [i for i, f in enumerate(fil.Faces)
+           if all((v.Point - c).Length < 1.8 * radius for v in f.Vertexes)][0]
+    return fil, f"Face{idx + 1}"
+
+
+def test_replace_face_gives_a_closed_solid_and_a_report(doc):
+    solid, name = filleted_box()
+    base = doc.addObject("Part::Feature", "FilletedBox")
+    base.Shape = solid
+    doc.recompute()
+    obj = features.make_replace_face(base, name, doc=doc, radial_degree=6)
+    assert type(obj.Proxy).__name__ == "ReplaceFaceFeature" and obj.Proxy.Type == \
+        "PolarFill::ReplaceFace"
+    assert obj.Shape.ShapeType == "Solid" and obj.Shape.isValid() and obj.Shape.isClosed()
+    assert len(obj.Shape.Faces) == len(solid.Faces)     # one face out, one cap in
+    assert abs(obj.Shape.Volume - solid.Volume) < 1e-3 * solid.Volume
+    rep = features.report_of(obj)
+    assert obj.G1MaxDeg == rep["g1_max_deg"] and 0 <= obj.G1MaxDeg < 0.01
+    assert obj.G0Max == rep["g0_max"] and obj.G0Max < 1e-6 and obj.MinWeight > 0
+
+
+def test_replace_face_of_an_edge_fails_cleanly(doc):
+    solid, _ = filleted_box()
+    base = doc.addObject("Part::Feature", "FilletedBox")
+    base.Shape = solid
+    doc.recompute()
+    names = [o.Name for o in doc.Objects]
+    with pytest.raises(PolarFillError, match="select a face"):
+        features.make_replace_face(base, "Edge1", doc=doc)
+    assert [o.Name for o in doc.Objects] == names

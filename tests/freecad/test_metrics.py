@@ -14,6 +14,7 @@ import FreeCAD  # noqa: E402
 import Part  # noqa: E402
 from FreeCAD import Vector as V  # noqa: E402
 
+from freecad_polarfill import analysis  # noqa: E402
 from freecad_polarfill.errors import PolarFillError  # noqa: E402
 from freecad_polarfill.freecad import metrics  # noqa: E402
 
@@ -306,3 +307,40 @@ def test_jacobian_ratio_flags_singular_parameterisation():
     ders[:, 0, 1] = [[0, 4, 0], [0, 2, 0], [1, 1 + 1e-9, 0]]
     r = jacobian_ratio(ders)
     assert r[0] < 1e-6 and abs(r[1] - 0.5) < 1e-12 and r[2] < 1e-8
+
+
+def _three_patches(cap):
+    """The round cap cut into three faces by two planes x = -2 and x = 2."""
+    left = Part.makeBox(4 * R, 4 * R, 4 * R, V(-4 * R - 2.0, -2 * R, -2 * R))
+    right = Part.makeBox(4 * R, 4 * R, 4 * R, V(2.0, -2 * R, -2 * R))
+    face = cap.Faces[0]
+    return [face.common(left).Faces[0], face.cut(left).cut(right).Faces[0],
+            face.common(right).Faces[0]]
+
+
+def test_inner_edges_batched_equal_one_pair_at_a_time(round_hole):
+    _, cap, pairs = round_hole
+    faces = _three_patches(cap)
+    size = metrics.hole_size(pairs)
+    kf = metrics._kernel_faces(faces, {})
+    signs = np.array([1.0, -1.0, 1.0])
+    shared = metrics.shared_edges(faces, 31, size)
+    assert sorted((i, j) for i, j, _ in shared) == [(0, 1), (1, 2)]
+    inner = metrics.inner_edges(faces, signs, 31, size, kf)
+    for d, (i, j, pts) in zip(inner, shared):
+        dist, _, nj = kf[j].nearest(pts, size)
+        g1 = analysis.angle_deg(kf[i].nearest(pts, size)[2] * signs[i], nj * signs[j])
+        assert d["faces"] == (i, j) and d["samples"] == 31
+        assert d["g0_max"] == np.max(dist) and d["g1_max_deg"] == np.max(g1)
+        assert d["g0_max"] < 1e-7 and abs(d["g1_max_deg"] - 180.0) < 1e-5   # sign -1 on face 1
+
+
+def test_former_metrics_names_stay_importable():
+    from freecad_polarfill.freecad import (metrics_edges, metrics_faces, metrics_kernel,
+                                           metrics_part, metrics_truth)
+    for mod in (metrics_edges, metrics_faces, metrics_kernel, metrics_part, metrics_truth):
+        for name, obj in vars(mod).items():
+            if callable(obj) and getattr(obj, "__module__", "") == mod.__name__:
+                assert getattr(metrics, name) is obj, name
+    assert metrics.jacobian_ratio is analysis.jacobian_ratio
+    assert metrics.POLE_RINGS == analysis.POLE_RINGS and metrics.analysis is analysis
