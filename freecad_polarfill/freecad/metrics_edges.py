@@ -10,6 +10,7 @@ surfaces in direction ``w`` from the exact second partials
 import numpy as np
 
 from .. import analysis
+from ..nurbs.tolerances import CORNER_JACOBIAN_RTOL
 from .metrics_kernel import _kernel_faces, nearest_fill
 from .metrics_part import _vec, edge_samples
 
@@ -57,13 +58,27 @@ def _orientation_signs(raw, n_faces):
 
 def _edge_metrics(r, signs, size):
     """G0, G1 (degrees), G2 (relative) per sample, each (n,), of one edge's raw data,
-    given the fill faces' orientation signs."""
+    given the fill faces' orientation signs.
+
+    G1 and G2 are NaN (a ``singular`` sample) at an edge end where the fill's
+    parameterisation is (nearly) singular: a polar cap's corner is a singular
+    point by construction (DESIGN.md), and a sample there that the G0 error
+    puts a little off it has a Jacobian ratio r of ~1e-5, where an error e of
+    the construction in S_uu . n reaches the normal curvature as e / r^2.  With
+    the corner's quintic speed the ratio stays under CORNER_JACOBIAN_RTOL only
+    within ~1e-6 of the side length of the corner (h ~ 10 s^3, r ~ 30 s^2), so
+    no sample but the corner itself is dropped.
+    """
     nf = r["n_fill"] * signs[r["idx"]][:, None]
     g1 = analysis.angle_deg(nf, r["n_nb"])
     w = np.cross(r["n_nb"], r["tan"])
     k_nb = analysis.normal_curvature(r["jet_nb"], r["n_nb"], w)
     k_fill = analysis.normal_curvature(r["jet_fill"], nf, w)
     g2 = analysis.g2_relative(k_fill, k_nb, size)
+    corner = np.zeros(len(g1), bool)
+    corner[[0, -1]] = True
+    corner &= analysis.jacobian_ratio(r["jet_fill"]) < CORNER_JACOBIAN_RTOL
+    g1[corner] = g2[corner] = np.nan
     return r["g0"], g1, g2
 
 

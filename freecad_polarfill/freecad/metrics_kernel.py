@@ -106,16 +106,33 @@ class KernelFace:
         if self.surface is None:
             return (np.full(m, np.inf), np.zeros((m, 3, 3, 3)), np.full((m, 3), np.nan),
                     np.zeros(m, bool), np.zeros((m, 2)))
-        uv0 = analysis.grid_start(self.surface, pts, self.box, self.grid)
-        uv, ok = analysis.closest_points(self.surface, pts, uv0, self.box, PROJECT_RTOL * size)
+        uv, ok = self._newton(pts, size, centres=False)
         if not ok.all():   # e.g. stalled at a pole: again from the grid's cell centres
             bad = np.flatnonzero(~ok)
-            uv0 = analysis.grid_start(self.surface, pts[bad], self.box, self.grid, centres=True)
-            uv[bad], ok[bad] = analysis.closest_points(self.surface, pts[bad], uv0, self.box,
-                                                       PROJECT_RTOL * size)
+            uv[bad], ok[bad] = self._newton(pts[bad], size, centres=True)
         ders = self.surface.derivatives(uv[:, 0], uv[:, 1], 2)
         dist = np.linalg.norm(ders[:, 0, 0] - pts, axis=1)
         return dist, ders, self.normals(ders), ok, uv
+
+    def _newton(self, pts, size, centres):
+        """Newton from the nearest start-grid node (or cell centre).
+
+        A run that converges to a stationary point farther from the point than
+        its start node (it left the start's basin, e.g. through the singular
+        corner of a polar cap) has not found the closest point: ``ok`` is
+        False there, like for a run that did not converge.
+
+        Returns
+        -------
+        uv : ndarray, shape (m, 2)
+        ok : ndarray of bool, shape (m,)
+        """
+        uv0 = analysis.grid_start(self.surface, pts, self.box, self.grid, centres=centres)
+        d0 = np.linalg.norm(self.surface.derivatives(uv0[:, 0], uv0[:, 1], 0)[:, 0, 0] - pts,
+                            axis=1)
+        uv, ok = analysis.closest_points(self.surface, pts, uv0, self.box, PROJECT_RTOL * size)
+        d = np.linalg.norm(self.surface.derivatives(uv[:, 0], uv[:, 1], 0)[:, 0, 0] - pts, axis=1)
+        return uv, ok & (d <= d0 + PROJECT_RTOL * size)
 
     def normals(self, ders):
         """Unit normals (m, 3) oriented like ``face.normalAt``; NaN where a first
@@ -134,6 +151,9 @@ class KernelFace:
             dist[i], uv = _nearest_on_face(self.face, FreeCAD.Vector(*pts[i]))
             ders[i] = surface_jet(self.face.Surface, [uv])[0]
             nrm[i] = face_normals(self.face, [uv])[0]
+        # a singular point of the parameterisation is one whichever path found it
+        fell = ~ok & (analysis.jacobian_ratio(ders) < JACOBIAN_RTOL)
+        nrm[fell] = np.nan
         return dist, ders, nrm
 
     def on_face(self, edge, t, pts, size):

@@ -22,3 +22,4 @@ DERIVATIVE_RTOL = 1e-9  #: |S_u| (relative to size / parameter span) under which
 JACOBIAN_RTOL = 1e-5  #: sigma_min/sigma_max of [S_u S_v] under which a sample is a singular point of the parameterisation (metrics skip it; curvature error ~ eps/ratio^2)
 INNER_END_RTOL = 1e-6  #: relative residual of a Coons inner cross derivative's end vector off its tangent 3-space above which the inner curves are degenerate (below: jets' fit error at a joined midpoint, absorbed; G1 cost ~ this angle in radians)
 KINK_RTOL = 1e-7  #: jump of the k-th derivative of sampled jets at a pcurve knot (relative to the data) times h^k above which the fit keeps a knot there (freecad/jet_sample.py)
+CORNER_JACOBIAN_RTOL = 1e-2  #: at a hole corner sample (an edge end), sigma_min/sigma_max of the fill's [S_u S_v] under which the sample is the fill's singular corner point (metrics skip it: a construction error e in S_uu . n reaches the curvature as e / ratio^2)

@@ -344,3 +344,40 @@ def test_former_metrics_names_stay_importable():
                 assert getattr(metrics, name) is obj, name
     assert metrics.jacobian_ratio is analysis.jacobian_ratio
     assert metrics.POLE_RINGS == analysis.POLE_RINGS and metrics.analysis is analysis
+
+
+def _bench_hole(name):
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[2] / "bench"))
+    import cases
+    case = next(c for c in cases.all_cases() if c[0] == name)
+    from freecad_polarfill import api
+    return api.find_holes(case[1])[0]
+
+
+def test_polar_corner_samples_are_singular_not_measured():
+    """A polar cap's corners are singular points (DESIGN.md): the end samples of
+    each edge are skipped there, and only they; G2 holds up to them."""
+    from freecad_polarfill import api
+    hole = _bench_hole("conic_hole")
+    r = api.fill_hole(hole, method="polar")
+    rep = api.continuity(r.faces, hole)
+    assert [e["singular"] for e in rep["edges"]] == [2, 2, 2, 2]
+    assert rep["g2_max_rel"] < 1e-3 and rep["g1_max_deg"] < 1e-4
+
+
+def test_projection_that_leaves_its_start_basin_is_not_trusted():
+    """Newton that ends farther from a point than its start node is rejected
+    (then OCC measures the point): the mixed creased hole's polar cap at 41
+    samples per edge once reported G0 = 0.97 there for a point on the cap."""
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+    import _robust_checks as rc
+    import test_robustness_faces as trf
+    from freecad_polarfill import api
+    hole = rc.inner_hole(trf.cylinder_revolution_cone())
+    r = api.fill_hole(hole, method="polar")
+    rep = api.continuity(r.faces, hole, samples=41)
+    assert rep["g0_max"] < 1e-7 * rep["size"]
+    kf = metrics.KernelFace(r.faces[0])
+    pts = np.concatenate([metrics.edge_samples(e, 41)[1] for e, _ in hole])
+    dist, _, _, ok, _ = kf.project(pts, rep["size"])
+    assert np.all(dist[ok] < 1e-7 * rep["size"])

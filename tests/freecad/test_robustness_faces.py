@@ -195,8 +195,9 @@ CASES = {
                  " (0.041 deg against the engine's jets: the jets near the junction)"}),
     "cylinder_revolution_cone": (cylinder_revolution_cone, 6,
                                  {"Cylinder", "SurfaceOfRevolution", "Cone"}, {
-        "polar": "G0 = 0.22 x size and G1 = 80 deg along one cylinder edge (fold or lost"
-                 " projection), G2 on the middle 80% = 4.4e-3 > 1e-3 (corners creased 8.7 deg)",
+        "polar": "G2 on the middle 80% = 2.3e-3 > 1e-3 along a cylinder edge next to a"
+                 " creased corner (8.7 deg); G0 and G1 met (the G0 = 0.22 x size once"
+                 " reported was a lost projection in the metrics)",
         "coons": "FillError: 'twist compatibility: 40 knots did not bring the angular"
                  " deviation under epsilon' at the flat corner Edge12/Edge8 where the"
                  " normal curvature jumps (the hole also has creased corners)"}),
