@@ -37,13 +37,12 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ...errors import FillError
+from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
 from .spline4 import Spline, insert, spline
-from .splines import at, bezier, c0_knots, combine, corner_term, hodograph
+from .splines import hodograph
 
 #: Knot insertions allowed per curve end before giving up.
 MAX_TWIST_KNOTS = 40
-#: |mu_0| below this (relative) means a flat (180 degree) corner.
-FLAT_RTOL = 1e-5
 #: Squared twist size under which a twist counts as zero (weights of the average).
 TINY = 1e-300
 #: Samples per changed interval for the angular deviation.
@@ -55,13 +54,7 @@ _GRID = np.linspace(0.0, 1.0, TWIST_SAMPLES)
 TWIST_WEIGHT_SHARE = 1e-2
 
 
-def _fit(basis, target):
-    M = np.stack(basis, axis=1)
-    c, *_ = np.linalg.lstsq(M, target, rcond=None)
-    return c, target - M @ c
-
-
-def boundary_cross(half, start, end, name="corner"):
+def boundary_cross(half, start, end, name="corner", tolerance=None):
     """Cross derivative along a half, boundary compatible at both ends (§7.1).
 
     Parameters
@@ -71,6 +64,9 @@ def boundary_cross(half, start, end, name="corner"):
         Homogeneous vectors required at t = 0 (corner) and t = 1 (midpoint).
     name : str
         For messages.
+    tolerance : float, optional
+        Degrees the tangential term's collocation in the lean space may tilt
+        the tangent planes (:mod:`.bcross`); None: the exact space.
 
     Returns
     -------
@@ -79,28 +75,7 @@ def boundary_cross(half, start, end, name="corner"):
     float
         Relative residual at the corner (0 when the tangent planes agree).
     """
-    H, F = half.edge, half.field
-    dH = hodograph(H)
-    b0 = [at(F, 0.0)[0], at(dH, 0.0)[0], at(H, 0.0)[0]]
-    b1 = [at(F, 1.0)[0], at(dH, 1.0)[0], at(H, 1.0)[0]]
-    c0, r0 = _fit(b0, start)
-    c1, r1 = _fit(b1, end)
-    flat = FLAT_RTOL * np.linalg.norm(start) / np.linalg.norm(b0[0])
-    if -flat < c0[0] <= flat:
-        c0[0] = 0.0                  # flat corner (a split 1- or 2-sided hole): singular
-    if c0[0] < 0.0 or c1[0] <= 0.0:
-        raise FillError(f"{name}: the sides meet at a reflex (> 180 degree) or inverted"
-                        " angle, which a Coons patch cannot fill; split the side there"
-                        " or fill with method='polar'")
-    if c0_knots(H).size:         # H' jumps at a C0 knot: confine the tangential term
-        terms = [((c0[0], c1[0]), F), (None, corner_term(H, dH, c0[1])),
-                 ((c0[2], c1[2]), H)]
-        r1 = r1 + c1[1] * b1[1]
-    else:
-        terms = [((c0[0], c1[0]), F), ((c0[1], c1[1]), dH), ((c0[2], c1[2]), H)]
-    if np.linalg.norm(r0) + np.linalg.norm(r1) > 0.0:
-        terms.append((None, bezier([r0, r1])))
-    return combine(terms), float(np.linalg.norm(r0) / np.linalg.norm(start))
+    return cross_fields([half], [start], [end], [name], tolerance)[0]
 
 
 def average_twist(x, y):
@@ -239,8 +214,7 @@ def restrict_twists(twists, C0, C1, E0, E1, steps_u, steps_v):
     """
     out, changed = {}, []
     for (i, j), T in twists.items():
-        cu, ev = (C0, C1)[j], (E0, E1)[i]
-        du, dv = at(cu, float(i), 1), at(ev, float(j), 1)
+        du, dv = end_data(spline((C0, C1)[j]))[i], end_data(spline((E0, E1)[i]))[j]
         out[i, j], hit = restrict_twist(du[0], du[1], dv[1], T, steps_u[i], steps_v[j])
         if hit:
             changed.append((i, j))

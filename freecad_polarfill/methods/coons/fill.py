@@ -21,15 +21,16 @@ from ...errors import FillError
 from ...nurbs import Curve
 from .boundary import align_flat_corners, split_halves, weight_margins
 from .center import centre
-from .compat import (average_twist, boundary_cross, corner_steps, impose_batch,
-                     restrict_twists)
+from .bcross import cross_fields, end_data
+from .compat import average_twist, corner_steps, impose_batch, restrict_twists
 from .cross import inner_cross
 from .inner import inner_curves
 from . import space
 from .patch import coons_patch
 from .merge import is_flat
 from .prepare import prepare
-from .splines import angle_deg, at, h4, plane_normals
+from .spline4 import spline
+from .splines import angle_deg, h4, plane_normals
 
 #: Central point choices: Yang §4 (projected onto the midpoints' plane) or unprojected.
 CENTRE_MODES = ("plane", "raised")
@@ -40,6 +41,10 @@ REF_SAMPLES = 401
 NEWTON_STEPS = 4
 #: Share of epsilon given to each of the two cross derivatives along an edge.
 BUDGET_SHARE = 0.45
+#: Share of epsilon a boundary cross derivative in its lean space may tilt the tangent
+#: planes (:mod:`.bcross`); on top of BUDGET_SHARE it stays under epsilon / 2 on the
+#: boundary (only one patch's field there), the inner edges do not use it.
+APPROX_SHARE = 0.05
 
 
 @dataclass
@@ -66,7 +71,7 @@ class CornerData:
         return (self.C0, self.D0, self.C1, self.D1, self.E0, self.F0, self.E1, self.F1)
 
 
-def corner_twists(k, out, inn, ci, xa, xb, names=None):
+def corner_twists(k, out, inn, ci, xa, xb, names=None, tolerance=None):
     """Patch k's edges, boundary-compatible cross derivatives (§7.1) and averaged,
     weight-restricted twists (§7.2 steps 1-2, eq. 15, 16), before they are imposed.
 
@@ -80,23 +85,50 @@ def corner_twists(k, out, inn, ci, xa, xb, names=None):
         Inner cross derivatives (:func:`cross.inner_cross`).
     names : list of str, optional
         Side names for messages.
+    tolerance : float, optional
+        Degrees allowed for the lean space of the boundary cross derivatives
+        (:mod:`.bcross`); None: their exact space.
 
     Returns
     -------
     CornerData
     """
+    return all_corner_twists(out, inn, ci, xa, xb, names, tolerance, [k])[0]
+
+
+def all_corner_twists(out, inn, ci, xa, xb, names=None, tolerance=None, corners=None):
+    """:func:`corner_twists` of several corners (all by default), the §7.1 fits batched.
+
+    Returns
+    -------
+    list of CornerData
+        In the order of ``corners``.
+    """
     names = names or [str(i) for i in range(len(out))]
+    ks = range(len(out)) if corners is None else corners
+    d1 = lambda c, i: end_data(spline(c))[i, 1]                           # noqa: E731
+    halves, starts, ends, where = [], [], [], []
+    for k in ks:
+        halves += [out[k], inn[k]]
+        starts += [d1(inn[k].edge, 0), d1(out[k].edge, 0)]
+        ends += [d1(ci[k], 0), d1(ci[k - 1], 0)]
+        where += [f"corner between side {names[k - 1]} and side {names[k]}"] * 2
+    cross = cross_fields(halves, starts, ends, where, tolerance)
+    return [_corner(k, out, inn, ci, xa, xb, cross[2 * i], cross[2 * i + 1])
+            for i, k in enumerate(ks)]
+
+
+def _corner(k, out, inn, ci, xa, xb, left, right):
+    """CornerData of patch k from its two boundary cross derivatives ``(D~, residual)``."""
+    (dl, res_l), (dr, res_r) = left, right
     cip, cik = ci[k - 1], ci[k]
-    where = f"corner between side {names[k - 1]} and side {names[k]}"
     C0, E0 = out[k].edge, inn[k].edge
-    dl, res_l = boundary_cross(out[k], at(E0, 0.0, 1)[1], at(cik, 0.0, 1)[1], where)
-    dr, res_r = boundary_cross(inn[k], at(C0, 0.0, 1)[1], at(cip, 0.0, 1)[1], where)
     d1, f1 = xb[k - 1], xa[k]
-    d = lambda c, t: at(c, t, 1)[1]                                        # noqa: E731
-    tw = {(0, 0): average_twist(d(dl, 0.0), d(dr, 0.0)),
-          (1, 0): average_twist(d(dl, 1.0), d(f1, 0.0)),
-          (0, 1): average_twist(d(d1, 0.0), d(dr, 1.0)),
-          (1, 1): average_twist(d(d1, 1.0), d(f1, 1.0))}
+    gl, gr, g1, h1 = (end_data(spline(c))[:, 1] for c in (dl, dr, d1, f1))
+    tw = {(0, 0): average_twist(gl[0], gr[0]),
+          (1, 0): average_twist(gl[1], h1[0]),
+          (0, 1): average_twist(g1[0], gr[1]),
+          (1, 1): average_twist(g1[1], h1[1])}
     tw, restricted = restrict_twists(tw, C0, cip, E0, cik, corner_steps([C0, dl, cip, d1]),
                                      corner_steps([E0, dr, cik, f1]))
     info = {"corner_residual": max(res_l, res_r), "twists_restricted": restricted}
@@ -131,9 +163,37 @@ def impose_all(corners, budget):
     return corners
 
 
-def corner_data(k, out, inn, ci, xa, xb, budget, names=None):
+def corner_data(k, out, inn, ci, xa, xb, budget, names=None, tolerance=None):
     """Patch k's data after all of §7: :func:`corner_twists` then :func:`impose_all`."""
-    return impose_all([corner_twists(k, out, inn, ci, xa, xb, names)], budget)[0]
+    return impose_all([corner_twists(k, out, inn, ci, xa, xb, names, tolerance)], budget)[0]
+
+
+def back_half(out, inn, ci, xa, xb, budget, names=None, tolerance=None):
+    """§7 and §8 for every corner: the patches and their diagnostics.
+
+    Parameters
+    ----------
+    out, inn, ci, xa, xb
+        As for :func:`corner_twists`.
+    budget : float
+        Degrees per cross derivative for the twist compatibility (§7.2).
+    names : list of str, optional
+    tolerance : float, optional
+        Degrees for the lean boundary cross derivatives (:mod:`.bcross`).
+
+    Returns
+    -------
+    surfaces : list of Surface
+    info : list of dict
+        Per patch: :class:`CornerData` info and ``lin_points``.
+    """
+    corners = impose_all(all_corner_twists(out, inn, ci, xa, xb, names, tolerance), budget)
+    surfs, info = [], []
+    for cd in corners:
+        S, lin = coons_patch(*cd.curves(), cd.twists)
+        surfs.append(S)
+        info.append({**cd.info, **lin})
+    return surfs, info
 
 
 def _normals(surf, u, v):
@@ -228,14 +288,9 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
     xa, xb = inner_cross(ci, out, inn, cen)
     budget = BUDGET_SHARE * angular_tolerance
     names = [s.name for s in sides]
-    surfs, info = [], []
     flat = flat_corners(sides)
-    corners = impose_all([corner_twists(k, out, inn, ci, xa, xb, names)
-                          for k in range(len(sides))], budget)
-    for cd in corners:
-        S, lin = coons_patch(*cd.curves(), cd.twists)
-        surfs.append(S)
-        info.append({**cd.info, **lin})
+    surfs, info = back_half(out, inn, ci, xa, xb, budget, names,
+                            APPROX_SHARE * angular_tolerance)
     seconds = time.perf_counter() - t0
     report = {
         "method": method, "sides": len(sides), "side_names": [s.name for s in sides],

@@ -24,28 +24,98 @@ from ...errors import FillError
 from ...nurbs import Surface
 from ...nurbs.tolerances import MIN_WEIGHT
 from . import space
-from .splines import at
-
-BEZ3 = np.r_[np.zeros(4), np.ones(4)]
-
-
-def _hermite_net(corner):
-    """4x4 Bézier net (4D) from corner data ``corner[(i, j)] = (S, Su, Sv, Suv)``."""
-    b = np.zeros((4, 4, 4))
-    for (i, j), (s, su, sv, suv) in corner.items():
-        si, sj = (1.0 if i == 0 else -1.0), (1.0 if j == 0 else -1.0)
-        a, c = 3 * i, 3 * j
-        b[a, c] = s
-        b[a + (1 if i == 0 else -1), c] = s + si * su / 3.0
-        b[a, c + (1 if j == 0 else -1)] = s + sj * sv / 3.0
-        b[a + (1 if i == 0 else -1), c + (1 if j == 0 else -1)] = (
-            s + si * su / 3.0 + sj * sv / 3.0 + si * sj * suv / 9.0)
-    return b
+from .bcross import end_data
+from .spline4 import spline
 
 
-def _space(curves):
-    """Common space of a direction (at least cubic) and the curves in it."""
-    return space.compatible(list(curves), degree=3)
+#: Bézier poles of a cubic from ``[f(0), f'(0), f(1), f'(1)]`` (Hermite to Bézier).
+HERMITE = np.array([[1.0, 0.0, 0.0, 0.0], [1.0, 1.0 / 3.0, 0.0, 0.0],
+                    [0.0, 0.0, 1.0, -1.0 / 3.0], [0.0, 0.0, 1.0, 0.0]])
+
+
+def _corner_jets(ends_u, ends_v, twists):
+    """Hermite data ``G`` (4, 4, 4) of the bicubic ``S_t``: ``G[2i + a, 2j + b]`` is
+    ``d^a/du^a d^b/dv^b S(i, j)``, so that its Bézier net is ``HERMITE G HERMITE^T``.
+
+    ``ends_u[j]`` holds (value, derivative) of the u-edge ``v = j`` at both ends
+    (:func:`bcross.end_data`), ``ends_v[i]`` those of the v-edge ``u = i``.
+    """
+    G = np.empty((4, 4, 4))
+    for j in (0, 1):
+        G[0::2, 2 * j] = ends_u[j][:, 0]
+        G[1::2, 2 * j] = ends_u[j][:, 1]
+    for i in (0, 1):
+        G[2 * i, 1::2] = ends_v[i][:, 1]
+    for (i, j), T in twists.items():
+        G[2 * i + 1, 2 * j + 1] = T
+    return G
+
+
+def _direction(curves):
+    """One direction's space (the curves' merged space, at least cubic) and its poles.
+
+    The four curves and the cubic Bernstein basis are collocated at the
+    space's Greville abscissae and solved in one call (:mod:`.space`).
+
+    Returns
+    -------
+    Space
+    ndarray (4, n, 4)
+        The four curves' poles in the space.
+    ndarray (n, 4)
+        ``R`` with poles_here = R @ Bézier poles (the cubic blends' change of space).
+    """
+    sp = space.merged_space(curves, degree=3)
+    g = sp.greville
+    s = (g - g[0]) / (g[-1] - g[0])
+    bern = np.stack([(1 - s) ** 3, 3 * s * (1 - s) ** 2, 3 * s * s * (1 - s), s ** 3], 1)
+    X = sp.solve(np.concatenate([spline(c).spline()(g) for c in curves] + [bern], axis=1))
+    return sp, X[:, :16].reshape(-1, 4, 4).transpose(1, 0, 2), X[:, 16:]
+
+
+def _surface(pu, pv, ku, kv, cpw):
+    """The kernel Surface of poles built here, without the kernel's input checks.
+
+    The knots are those of two :class:`space.Space` (clamped, multiplicities
+    <= degree) and the poles' shape matches them; weights > 0 and finiteness
+    are checked by the caller.  ``rational`` as in ``Surface.from_homogeneous``.
+    """
+    S = Surface.__new__(Surface)
+    S.degree_u, S.degree_v, S.periodic_u, S.periodic_v = pu, pv, False, False
+    S.knots_u, S.knots_v = ku, kv
+    S.cpw = np.ascontiguousarray(cpw)
+    S.rational = bool(np.any(np.abs(S.cpw[..., -1] - 1.0) > 1e-15))
+    return S
+
+
+def _lin_rule(Pu, Pv, Pt, out):
+    """Lin's rule on the inner poles, in place: point ``P_u + P_v - P_t``, weight ``w_u w_v``.
+
+    Parameters
+    ----------
+    Pu, Pv, Pt : ndarray (a, b, 4)
+        The three blends' homogeneous poles there.
+    out : ndarray (a, b, 4)
+        Set where all three weights exceed MIN_WEIGHT (elsewhere kept: the
+        homogeneous sum).
+
+    Returns
+    -------
+    int
+        Poles set.
+    """
+    wu, wv, wt = Pu[..., 3], Pv[..., 3], Pt[..., 3]
+    ok = (wu > MIN_WEIGHT) & (wv > MIN_WEIGHT) & (wt > MIN_WEIGHT)
+    n = int(np.count_nonzero(ok))
+    if n < ok.size:             # keep the homogeneous sum where a weight is not positive
+        wu, wv, wt = (np.where(ok, w, 1.0) for w in (wu, wv, wt))
+    w = wu * wv                 # (P_u / w_u + P_v / w_v - P_t / w_t) w_u w_v
+    x = Pu[..., :3] * wv[..., None] + Pv[..., :3] * wu[..., None] - Pt[..., :3] * (w / wt)[..., None]
+    if n == ok.size:
+        out[..., :3], out[..., 3] = x, w
+    elif n:
+        out[ok] = np.concatenate([x[ok], w[ok][:, None]], axis=1)
+    return n
 
 
 def coons_patch(C0, D0, C1, D1, E0, F0, E1, F1, twists):
@@ -67,34 +137,20 @@ def coons_patch(C0, D0, C1, D1, E0, F0, E1, F1, twists):
     dict
         ``lin_points``: poles set by Lin's product rule.
     """
-    spu, (c0, d0, c1, d1) = _space([C0, D0, C1, D1])
-    spv, (e0, f0, e1, f1) = _space([E0, F0, E1, F1])
-    pu, ku, pv, kv = spu.degree, spu.knots, spv.degree, spv.knots
-    ru, rv = spu.matrix_from(3, BEZ3), spv.matrix_from(3, BEZ3)       # (nu, 4), (nv, 4)
-    su = np.stack([c0.points, c0.points + d0.points / 3, c1.points - d1.points / 3,
-                   c1.points], 1)                                        # (nu, 4, 4)
-    sv = np.stack([e0.points, e0.points + f0.points / 3, e1.points - f1.points / 3,
-                   e1.points], 0)                                        # (4, nv, 4)
-    corner = {}
-    for (i, j) in twists:
-        cu, ev = (C0 if j == 0 else C1), (E0 if i == 0 else E1)
-        du, dv = at(cu, float(i), 1), at(ev, float(j), 1)
-        corner[(i, j)] = (du[0], du[1], dv[1], twists[(i, j)])
-    Pu = np.einsum("jb,ibd->ijd", rv, su)
-    Pv = np.einsum("ia,ajd->ijd", ru, sv)
-    Pt = np.einsum("ia,abd,jb->ijd", ru, _hermite_net(corner), rv)
+    spu, Xu, ru = _direction([C0, D0, C1, D1])
+    spv, Xv, rv = _direction([E0, F0, E1, F1])
+    G = _corner_jets([end_data(spline(C0)), end_data(spline(C1))],
+                     [end_data(spline(E0)), end_data(spline(E1))], twists)
+    ru, rv = ru @ HERMITE, rv @ HERMITE                                 # (nu, 4), (nv, 4)
+    nu, nv = ru.shape[0], rv.shape[0]
+    Pu = (rv @ Xu.reshape(4, -1)).reshape(nv, nu, 4).transpose(1, 0, 2)  # (nu, nv, 4)
+    Pv = (ru @ Xv.reshape(4, -1)).reshape(nu, nv, 4)
+    Pt = rv[None] @ (ru @ G.reshape(4, -1)).reshape(nu, 4, 4)
     cpw = Pu + Pv - Pt
-    nu, nv = cpw.shape[:2]
-    inner = np.zeros((nu, nv), bool)
-    inner[2:nu - 2, 2:nv - 2] = True
-    wu, wv, wt = Pu[..., 3], Pv[..., 3], Pt[..., 3]
-    ok = inner & (wu > MIN_WEIGHT) & (wv > MIN_WEIGHT) & (wt > MIN_WEIGHT)
-    x = Pu[..., :3] / np.where(ok, wu, 1)[..., None] + Pv[..., :3] / np.where(
-        ok, wv, 1)[..., None] - Pt[..., :3] / np.where(ok, wt, 1)[..., None]
-    w = wu * wv
-    cpw[ok] = np.concatenate([x[ok] * w[ok][:, None], w[ok][:, None]], axis=1)
-    if cpw[..., 3].min() <= MIN_WEIGHT:
+    lin = _lin_rule(Pu[2:nu - 2, 2:nv - 2], Pv[2:nu - 2, 2:nv - 2], Pt[2:nu - 2, 2:nv - 2],
+                    cpw[2:nu - 2, 2:nv - 2])
+    if not (cpw[..., 3].min() > MIN_WEIGHT and np.isfinite(cpw).all()):
         raise FillError(f"Coons patch: a weight {cpw[..., 3].min():.3g} is not positive"
                         " (Yang's conditions 2, 15 do not hold); try a smaller"
                         " angular_tolerance or reparameterize the boundary")
-    return Surface.from_homogeneous(pu, pv, ku, kv, cpw), {"lin_points": int(ok.sum())}
+    return _surface(spu.degree, spv.degree, spu.knots, spv.knots, cpw), {"lin_points": lin}

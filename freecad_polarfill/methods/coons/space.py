@@ -19,7 +19,6 @@ from scipy.interpolate import BSpline
 from scipy.linalg import lu_factor, lu_solve
 from scipy.sparse.linalg import splu
 
-from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import KNOT_TOL
 from .spline4 import Spline, spline
 
@@ -34,6 +33,20 @@ def _collocation(t, U, p):
     """Dense collocation matrix ``N_j,p(t_i)``, shape (len(t), n): the identity's spline at t."""
     n = U.size - p - 1
     return BSpline.construct_fast(U, np.eye(n), p)(t)
+
+
+def greville(p, U):
+    """Greville abscissae ``(u_{i+1} + ... + u_{i+p}) / p`` of a clamped space, shape (n,).
+
+    From the cumulative sums of the knots (one pass); clipped to the domain.
+    """
+    n = U.size - p - 1
+    if p == 0:
+        return U[:-1].copy()
+    c = np.cumsum(U)
+    g = (c[p:p + n] - c[:n]) / p
+    np.minimum(np.maximum(g, U[p], out=g), U[n], out=g)
+    return g
 
 
 def clear_caches():
@@ -68,9 +81,7 @@ class Space:
         self.degree, self.knots = int(degree), np.asarray(knots, dtype=float)
         p, U = self.degree, self.knots
         self.n = U.size - p - 1
-        idx = np.arange(self.n)[:, None] + np.arange(1, p + 1)[None, :]
-        g = U[idx].mean(axis=1) if p > 0 else U[:-1]
-        self.greville = np.clip(g, U[p], U[-p - 1])
+        self.greville = greville(p, U)
         if self.n > DENSE_MAX:
             B = BSpline.design_matrix(self.greville, U, p)
             self._lu, self._dense = splu(B.tocsc()), False
@@ -99,11 +110,6 @@ class Space:
         return R
 
 
-def _interior(curve, tol):
-    p, U = curve.degree, curve.knots
-    return breaks_and_mults(U[p + 1:U.size - p - 1], tol)
-
-
 def merged_space(curves, degree=None, extra=0):
     """The smallest clamped space holding every curve (after ``extra`` orders more).
 
@@ -124,8 +130,8 @@ def merged_space(curves, degree=None, extra=0):
         multiplicity is the largest ``m_i + P - p_i`` (degree elevation keeps
         the continuity, NURBS Book §5.5), capped at ``P``.
     """
-    extra = np.broadcast_to(np.asarray(extra, int), (len(curves),))
-    key = (tuple((c.degree, c.knots.tobytes()) for c in curves), extra.tobytes(), degree)
+    extra = [extra] * len(curves) if np.ndim(extra) == 0 else [int(e) for e in extra]
+    key = (tuple((c.degree, c.knots.tobytes()) for c in curves), tuple(extra), degree)
     sp = _MERGED.get(key)
     if sp is None:
         if len(_MERGED) >= CACHE_MAX:
@@ -134,30 +140,37 @@ def merged_space(curves, degree=None, extra=0):
     return sp
 
 
+def _breaks(inner, tol):
+    """Start indices of the groups of knots closer than ``tol`` in sorted ``inner``."""
+    start = np.empty(inner.size, bool)
+    start[0] = True
+    np.greater(inner[1:] - inner[:-1], tol, out=start[1:])
+    return np.flatnonzero(start)
+
+
 def _merged_knots(curves, degree, extra):
     """Degree and knots of :func:`merged_space`."""
     P = max([c.degree + e for c, e in zip(curves, extra)] + [degree or 0])
-    a, b = curves[0].domain
-    if all(c.knots.size == 2 * c.degree + 2 for c in curves):       # all Bézier
-        return P, np.r_[np.full(P + 1, a), np.full(P + 1, b)]
+    U0 = curves[0].knots
+    a, b = float(U0[curves[0].degree]), float(U0[-curves[0].degree - 1])
     tol = KNOT_TOL * max(1.0, abs(a), abs(b), b - a)
     vals, mults = [], []
     for c in curves:
-        if c.knots.size == 2 * c.degree + 2:
-            continue
-        br, m = _interior(c, tol)
-        vals.append(br)
-        mults.append(m + P - c.degree)   # a linear factor keeps the curve's continuity
-    v = np.concatenate(vals) if vals else np.zeros(0)
-    m = np.concatenate(mults) if mults else np.zeros(0, int)
-    order = np.argsort(v, kind="stable")
-    v, m = v[order], m[order]
-    br, _ = breaks_and_mults(v, tol)
-    grp = np.searchsorted(br + tol, v, side="left")
-    mult = np.zeros(br.size, int)
-    np.maximum.at(mult, grp, m)
-    U = np.r_[np.full(P + 1, a), np.repeat(br, np.minimum(mult, P)), np.full(P + 1, b)]
-    return P, U
+        p, U = c.degree, c.knots
+        inner = U[p + 1:U.size - p - 1]
+        if inner.size:
+            i = _breaks(inner, tol)
+            vals.append(inner[i])
+            mults.append(np.diff(np.append(i, inner.size)) + (P - p))   # continuity kept
+    if not vals:
+        return P, np.concatenate([np.full(P + 1, a), np.full(P + 1, b)])
+    v, m = np.concatenate(vals), np.concatenate(mults)
+    if len(vals) > 1:
+        order = np.argsort(v, kind="stable")
+        v, m = v[order], m[order]
+    i = _breaks(v, tol)
+    mult = np.minimum(np.maximum.reduceat(m, i), P)
+    return P, np.concatenate([np.full(P + 1, a), np.repeat(v[i], mult), np.full(P + 1, b)])
 
 
 def compatible(curves, degree=None):

@@ -36,6 +36,7 @@ class Spline(Curve):
         self.rational = False
         self._bs = None
         self._at = {}
+        self._ends = None            # bcross.end_data, computed once
 
     @classmethod
     def from_homogeneous(cls, degree, knots, cpw, rational=None, periodic=False):
