@@ -208,3 +208,14 @@ def test_bad_input_names_the_side():
     reflex = sphere_hole(12, jitter=0.3)                # corner 1 turns by more than 180 deg
     with pytest.raises(FillError, match="Edge1.*Edge2|corner"):
         get("coons")(reflex)
+
+
+def test_report_gives_the_section6_scaling():
+    """The report shows Yang section 6 step 7: one l_s / l_e ratio per inner curve
+    (1 where no weight needed it), the smallest weight of the rows next to the
+    inner curves (positive), and the absorbed end residual (rounding level)."""
+    _, rep = get("coons")(sphere_hole(5), angular_tolerance=0.1)
+    assert len(rep["lambda_ratios"]) == rep["sides"] == 5
+    assert all(r > 0 for r in rep["lambda_ratios"])
+    assert rep["sv_weight_min"] > 0
+    assert rep["inner_end_residual_max"] < 1e-9

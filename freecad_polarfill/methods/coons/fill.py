@@ -285,7 +285,8 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
     aligned = align_flat_corners(out, inn, _size(sides))
     cen = centre(sides, project=centre_mode == "plane")
     ci, alphas = inner_curves(cen, sides)
-    xa, xb = inner_cross(ci, out, inn, cen)
+    xinfo = {}
+    xa, xb = inner_cross(ci, out, inn, cen, info=xinfo)
     budget = BUDGET_SHARE * angular_tolerance
     names = [s.name for s in sides]
     flat = flat_corners(sides)
@@ -309,6 +310,9 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
         "singular_corners": flat, "aligned_flat_corners": aligned,
         "tangential_cancelled": [p.name for s in sides for p in s.pieces if p.straightened],
         "alphas": alphas.tolist(), "centre": cen.point.tolist(),
+        "lambda_ratios": [float(x) for x in xinfo["ratios"]],
+        "sv_weight_min": float(xinfo["sv_weight_min"]),
+        "inner_end_residual_max": xinfo["end_residual_max"],
         "mobius_alphas": [s.alpha for s in sides],
         "seconds": seconds,
     }
