@@ -117,10 +117,9 @@ def _xyz(points, what):
 
 
 def _vectors(points):
-    """Nested lists of FreeCAD.Vector from an array of shape (..., 3)."""
-    if points.ndim == 1:
-        return FreeCAD.Vector(*points.tolist())
-    return [_vectors(p) for p in points]
+    """Nested lists of [x, y, z] (doubles, exactly) from an array of shape (..., 3);
+    OCC's builders take them like FreeCAD.Vector, at a fraction of the cost."""
+    return np.asarray(points, dtype=float).tolist()
 
 
 def _homogeneous(points, weights):
