@@ -66,6 +66,22 @@ def sphere_round(r=2.0, theta=0.7):
                       name="circle")])
 
 
+def tube_end(a=1.5, b=1.5, length=2.0, m=161, seam_kink=0.0):
+    """Round hole at the end z = length of a tube with elliptic section (radii a, b).
+
+    Neighbour: the extrusion S(t, s) = c(t) + s e_z, so D = e_z (out of the tube,
+    into the hole), E = 0, and the neighbour normals C' x D are horizontal: they
+    sum to 0 and give no hole normal.  ``seam_kink`` k reparameterizes the loop by
+    ``t + k t^2 (1 - t)^2 (t - 1/2)``: C' is still continuous across the seam,
+    C'' jumps along the tangent (as a closed edge converted to a clamped curve).
+    """
+    def c(t):
+        p = 2 * np.pi * (t + seam_kink * t * t * (1 - t) ** 2 * (t - 0.5))
+        return np.c_[a * np.cos(p), b * np.sin(p), np.full(len(t), length)]
+    return Hole([Side(interp(c, m), interp(lambda t: np.tile([0.0, 0.0, 1.0], (len(t), 1)), m),
+                      interp(lambda t: np.zeros((len(t), 3)), m), name="rim")])
+
+
 def edge_metrics(surf, hole, pole, trim=0.01, m=101, sides=None):
     """G0, G1 (deg), G2 (relative) of a cap against the hole's jets (DESIGN.md metrics),
     over all sides or the side indices ``sides``."""

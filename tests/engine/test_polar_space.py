@@ -120,7 +120,12 @@ def test_sparse_fallback_gives_the_same_cap(monkeypatch):
     """Where the banded structure does not hold, the sparse fixed-pole fit is used."""
     hole = sphere_ngon(3, phase=0.3)
     (S1,), _ = get("polar")(hole)
-    monkeypatch.setattr(space, "banded_fit_fixed", lambda *a, **k: None)
+    class NotBanded:                     # as space.BandedFit on a structure that is not banded
+        ok = False
+
+        def __init__(self, *args):
+            pass
+    monkeypatch.setattr(space, "BandedFit", NotBanded)
     (S2,), _ = get("polar")(hole)
     assert S1.cpw.shape == S2.cpw.shape
     assert np.abs(S1.cpw - S2.cpw).max() < 1e-9
@@ -140,3 +145,32 @@ def test_cyclic_lsq_matches_dense_least_squares(m):
     np.add.at(M, (np.repeat(np.arange(k), q), cols.ravel()), rows.ravel())
     x = space.cyclic_lsq(rows, cols, r, m)
     assert np.allclose(x, np.linalg.lstsq(M, r, rcond=None)[0], atol=1e-9)
+
+
+def test_taylor_set_from_curves_and_columns_match_curve_evaluation():
+    """TaylorSet.from_curves (stacked de Boor per shared knot vector) gives the tables
+    of the per-curve PiecewiseTaylor; columns() (component-major Horner, no quotient
+    rule for non-rational sets) the same derivatives as Curve.evaluate."""
+    curves = _curves()
+    rng = np.random.default_rng(11)
+    k = rng.integers(0, len(curves), 120)
+    t = rng.random(120)
+    ref = np.zeros((3, t.size, 3))
+    for i, c in enumerate(curves):
+        a, b = c.domain
+        sel = k == i
+        ref[:, sel] = c.evaluate(a + (b - a) * t[sel], 2).transpose(1, 0, 2)
+    fast = TaylorSet.from_curves(curves)
+    slow = TaylorSet([PiecewiseTaylor(c) for c in curves])
+    assert np.abs(fast.coef - slow.coef).max() < 1e-12 * np.abs(slow.coef).max()
+    scale = np.abs(ref).max(axis=(1, 2))[:, None, None]
+    assert np.abs(fast(k, t, 2) - ref).max(axis=(1, 2)).max() < 1e-10 * scale.max()
+    cols = fast.columns(k, t, 2).transpose(0, 2, 1)
+    assert np.all(np.abs(cols - ref) <= 1e-10 * scale)
+    plain = [c for c in curves if not c.rational]
+    ts = TaylorSet.from_curves(plain)
+    assert not ts.rational
+    kp = rng.integers(0, len(plain), 50)
+    tp = rng.random(50)
+    assert np.allclose(ts.columns(kp, tp, 2).transpose(0, 2, 1), ts(kp, tp, 2), rtol=0,
+                       atol=1e-10 * np.abs(ts(kp, tp, 2)).max())

@@ -20,7 +20,6 @@ A break list is a pair of arrays ``(u, mult)`` on [0, 1); pieces between
 consecutive breaks are subdivided uniformly by :func:`knots_from_pieces`.
 """
 import functools
-import weakref
 
 import numpy as np
 
@@ -69,39 +68,34 @@ def smoothstep_inverse(y):
     return np.clip(s, 0.0, 1.0)
 
 
-_JET_KNOTS = weakref.WeakKeyDictionary()
-
-
 def _jet_knots(side, need_e):
-    """Interior knots t in (0, 1) of a side's jets and the data's continuity there
-    (cached per jet curve C: a hole is filled from the same Side objects again).
+    """Interior knots t in (0, 1) of a side's jets and the data's continuity there.
 
-    Returns (t, cont): ``cont`` = continuity of (C'', D', E) at ``t``.
+    Returns (t, cont): ``cont`` = continuity of (C'', D', E) at ``t`` (the
+    smallest over the three jets where their knots coincide).  Jets on one knot
+    vector (the usual case) are looked at once, with the largest loss.
     """
-    key = (side.D, side.E if need_e else None)
-    hit = _JET_KNOTS.get(side.C)
-    if hit is not None and hit[0][0] is key[0] and hit[0][1] is key[1]:
-        return hit[1]
-    res = _jet_knots_uncached(side, need_e)
-    _JET_KNOTS[side.C] = (key, res)
-    return res
-
-
-def _jet_knots_uncached(side, need_e):
-    out = {}
+    groups = {}
     for curve, loss in ((side.C, 2), (side.D, 1), (side.E if need_e else None, 0)):
-        if curve is None:
-            continue
+        if curve is not None:
+            key = (curve.degree, curve.domain, curve.knots.tobytes())
+            if key not in groups or loss > groups[key][1]:
+                groups[key] = (curve, loss)
+    ts, cs = [], []
+    for curve, loss in groups.values():
         brk, mlt = breaks_and_mults(curve.knots, KNOT_TOL)
         a, b = curve.domain
-        for t, m in zip(brk, mlt):
-            t = float((t - a) / (b - a))
-            if MERGE_TOL < t < 1 - MERGE_TOL:
-                c = curve.degree - int(m) - loss
-                key = round(t, 12)
-                out[key] = min(out.get(key, c), c)
-    t = np.array(sorted(out), float)
-    return t, np.array([out[k] for k in sorted(out)], int)
+        t = (brk - a) / (b - a)
+        inner = (t > MERGE_TOL) & (t < 1 - MERGE_TOL)
+        ts.append(np.round(t[inner], 12))
+        cs.append(curve.degree - mlt[inner] - loss)
+    t, c = np.concatenate(ts), np.concatenate(cs)
+    if len(groups) == 1 or not t.size:
+        return t, c.astype(int)
+    order = np.lexsort((c, t))
+    t, c = t[order], c[order]
+    first = np.flatnonzero(np.concatenate([[True], t[1:] != t[:-1]]))
+    return t[first], c[first].astype(int)          # smallest continuity first in each group
 
 
 @functools.lru_cache(maxsize=16)
@@ -146,6 +140,70 @@ def side_breaks(bnd, k):
         s0 = np.concatenate([dv, _blend_breaks(d)]) if 0 < d < 0.5 else dv
         m0 = np.where(np.arange(s0.size) < dv.size, C2_MULT, BLEND_MULT)
     return a + (b - a) * np.concatenate([s0, s]), np.concatenate([m0, mult])
+
+
+def all_breaks(bnd):
+    """:func:`side_breaks` of every side in one pass, concatenated (u, mult), unsorted.
+
+    The jet knots of all sides go through one :func:`smoothstep_inverse`.
+    """
+    n = bnd.hole.n
+    jk = [_side_jet_breaks(bnd, k) for k in range(n)]
+    j = n - 1 - np.arange(n)
+    a, b = bnd.breaks[j], bnd.breaks[j + 1]
+    cnt = np.array([x[0].size for x in jk])
+    t = np.concatenate([x[0] for x in jk])
+    mult = np.concatenate([x[1] for x in jk])
+    s = 1 - t if n == 1 else smoothstep_inverse(1 - t)
+    ks = np.repeat(np.arange(n), cnt)
+    u = a[ks] + (b - a)[ks] * s
+    if n == 1:
+        s0, m0 = np.arange(8) / 8, np.full(8, C2_MULT)     # coarse breaks of the cubic D_v
+        m0[0] = max(C2_MULT, seam_mult(bnd.hole.sides[0]))
+    else:
+        d = bnd.blend
+        dv = dv_fractions()                                   # corner + D_v breaks
+        s0 = np.concatenate([dv, _blend_breaks(d)]) if 0 < d < 0.5 else dv
+        m0 = np.where(np.arange(s0.size) < dv.size, C2_MULT, BLEND_MULT)
+    u0 = (a[:, None] + (b - a)[:, None] * s0[None]).ravel()
+    return np.concatenate([u0, u]), np.concatenate([np.tile(m0, n), mult])
+
+
+#: Relative jump of a boundary derivative at the seam of a round hole above which the seam
+#: is a kink of the parameterisation (fitted jets of a smooth seam differ by ~1e-4 there).
+SEAM_RTOL = 1e-2
+
+
+def seam_mult(side):
+    """Multiplicity of the break at the seam u = 0 of a 1-sided hole.
+
+    The side's jets are open curves on [0, 1]; a closed edge's parameter may
+    be only C1 at the seam (a periodic profile converted to a clamped curve).
+    A jump of C' or C'' there makes the data B_o, B_v, B_vv at most C1 in u
+    (B_o'' = C'' t'^2 + ...); the break then gets multiplicity 6 (C0: one pole
+    more than C1, and the fitted tube end of the robustness cases needs it),
+    otherwise the C2 break of the D_v space (multiplicity 4) is enough.  D and
+    E are not looked at: their jumps are a matter of the transversal's
+    parameterisation, and a near-zero E of a ruled neighbour jumps by noise.
+    """
+    c = side.C
+    q = min(c.degree, 2)                     # never above the degree (scipy 1.10)
+    a, b = c.evaluate(np.array(c.domain), q)                             # (q + 1, d) each
+    mag = np.maximum(np.abs(a).max(axis=1), np.abs(b).max(axis=1))
+    # relative to the order's size and at least to the loop's (parameter on [0, 1])
+    jump = np.abs(a - b).max(axis=1) > SEAM_RTOL * np.maximum(mag, max(mag[0], 1e-300))
+    jump[0] = False                          # the loop is closed (checked by the hole)
+    return DEGREE if jump.any() else C2_MULT
+
+
+def _side_jet_breaks(bnd, k):
+    """Jet knots t of side k kept as breaks and their multiplicities (:func:`side_breaks`)."""
+    t, cont = _jet_knots(bnd.hole.sides[k], bnd.need_e)
+    if t.size > MAX_JET_BREAKS:
+        kink = cont <= KINK_CONT
+        t, cont = (t[kink], cont[kink]) if kink.sum() <= MAX_JET_BREAKS else \
+            (np.zeros(0), np.zeros(0, int))
+    return t, np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
 
 
 def merge(u, mult):

@@ -66,7 +66,8 @@ def frame(normal, direction=None):
         d = np.eye(3)[np.argmin(np.abs(N))]
     X = d - (d @ N) * N
     X /= np.linalg.norm(X)
-    return X, np.cross(N, X), N
+    Y = np.array([N[1] * X[2] - N[2] * X[1], N[2] * X[0] - N[0] * X[2], N[0] * X[1] - N[1] * X[0]])
+    return X, Y, N
 
 
 def _scalar(c, name):

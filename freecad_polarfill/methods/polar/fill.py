@@ -19,11 +19,12 @@ import time
 import numpy as np
 
 from ...errors import FillError
+from ...nurbs import basis
 from ...nurbs.surface import Surface
 from . import breaks, hermite, quadric, quartic, space
 from .conditions import fit_lmr
 from .construct import frame
-from .join import Boundary, _taylor, arc_scale, cross, hole_size, taylor_set
+from .join import Boundary, HoleJets, arc_scale
 
 #: Relative fit tolerances of B_o (x hole size), B_v (x max |B_v|), B_vv (x max |B_vv|).
 FIT_TOL = (1e-9, 1e-8, 1e-6)
@@ -60,24 +61,27 @@ RETRY = 2.0
 STALL = 0.25
 
 
-def _samples(hole, m=33):
+def _samples(hole, m=33, jets=None):
     """Boundary points and neighbour normals, each (n m, 3).
 
     m points per side, both ends included (every corner twice, symmetrically);
     a round hole leaves its end out -- the seam point twice would bias the fit.
+    ``jets``: the hole's :class:`join.HoleJets`, if built.
     """
+    return (HoleJets(hole) if jets is None else jets).normals(*_sample_at(hole, m))
+
+
+def _sample_at(hole, m=33):
+    """Side indices and side parameters of :func:`_samples`, each (n m,)."""
     t1 = np.arange(m) / m if hole.n == 1 else np.linspace(0, 1, m)
-    k, t = np.repeat(np.arange(hole.n), m), np.tile(t1, hole.n)
-    c = taylor_set([s.C for s in hole.sides])(k, t, 1)
-    d = taylor_set([s.D for s in hole.sides])(k, t)[0]
-    nrm = cross(c[1], d)
-    return c[0], nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
+    return np.repeat(np.arange(hole.n), m), np.tile(t1, hole.n)
 
 
-def estimate_pole(hole, samples=None):
+def estimate_pole(hole, samples=None, size=None):
     """Pole O, normal N and (L, M, R) in the frame ``frame(N)``.
 
-    ``samples``: the ``(pts, nrm)`` of :func:`_samples`, if known.
+    ``samples``: the ``(pts, nrm)`` of :func:`_samples`, if known; ``size``: the
+    hole size, if known.
 
     (L, M, R) come from a quadric fit (in the frame of its normal); O and N from
     the circle-arc condition (:func:`_arc_pole`), started at the quadric's normal,
@@ -89,24 +93,24 @@ def estimate_pole(hole, samples=None):
     the slopes, to the neighbours' normals, by linear least squares.
     """
     pts, nrm = _samples(hole) if samples is None else samples
+    size = HoleJets(hole).size() if size is None else size
     N0 = nrm.sum(axis=0)
-    if np.linalg.norm(N0) < 1e-9 * len(nrm):
-        raise FillError("the neighbours' normals cancel out; give the pole normal")
-    X0, Y0, N0 = frame(N0)
     c = pts.mean(axis=0)
-    q = (pts - c) @ np.c_[X0, Y0, N0]
+    if np.linalg.norm(N0) < 1e-9 * len(nrm) or np.any(nrm @ (N0 / np.linalg.norm(N0)) <= 0.05):
+        # the neighbours' normals give no hole normal (a tube end: they sum to ~0)
+        return _plane_pole(hole, pts, nrm, c, size)
+    X0, Y0, N0 = frame(N0)
+    q = (pts - c) @ np.stack([X0, Y0, N0], axis=1)
     x, y, z = q.T
     nz = nrm @ N0
-    if np.any(nz <= 0.05):
-        raise FillError("a neighbour's normal is (nearly) perpendicular to the mean"
-                        " normal of the hole; give the pole position and normal")
     sx, sy = -(nrm @ X0) / nz, -(nrm @ Y0) / nz
-    one, zero = np.ones_like(x), np.zeros_like(x)
-    size = hole_size(hole)
-    A = np.vstack([np.c_[one, x, y, x * x / 2, x * y, y * y / 2] / size,
-                   np.c_[zero, one, zero, x, y, zero],
-                   np.c_[zero, zero, one, zero, x, y]])
-    b = np.r_[z / size, sx, sy]
+    k = x.size
+    A = np.zeros((3, k, 6))         # heights (scaled by size), then the two slopes
+    A[0] = np.stack([np.ones(k), x, y, x * x / 2, x * y, y * y / 2], axis=1) / size
+    A[1, :, 1], A[1, :, 3], A[1, :, 4] = 1.0, x, y
+    A[2, :, 2], A[2, :, 4], A[2, :, 5] = 1.0, x, y
+    A = A.reshape(3 * k, 6)
+    b = np.concatenate([z / size, sx, sy])
     h0, g1, g2, a, bb, cc = np.linalg.lstsq(A, b, rcond=None)[0]
     N = N0 - g1 * X0 - g2 * Y0
     N /= np.linalg.norm(N)
@@ -125,6 +129,44 @@ def estimate_pole(hole, samples=None):
     Q = np.array([[X @ X0, X @ Y0], [Y @ X0, Y @ Y0]])
     H = Q @ np.array([[a, bb], [bb, cc]]) @ Q.T / np.sqrt(1 + g1 * g1 + g2 * g2)
     return O, N, (float(H[0, 0]), float(H[0, 1]), float(H[1, 1]))
+
+
+def _plane_pole(hole, pts, nrm, c, size):
+    """Pole, normal and (L, M, R) where the neighbours' normals give no hole normal.
+
+    N is the normal of the least-squares plane of the boundary points (smallest
+    singular vector), oriented away from the material: along the mean
+    cross-boundary derivative D, which points from the neighbours into the
+    hole.  O is on the line ``c + h N`` at the height where circle arcs leave the
+    boundary along the cross-boundary directions and arrive tangent to the pole
+    plane (linear least squares; N is kept), and (L, M, R) from
+    the circles through O tangent to the pole plane, ``k = 2 (C - O).N / |C - O|^2``
+    averaged (umbilic): a tube end gets a dome.
+
+    Raises FillError when the boundary is no plane-like loop either (the plane
+    normal is nearly perpendicular to the cross-boundary directions everywhere).
+    """
+    N = np.linalg.svd(pts - c, full_matrices=False)[2][-1]
+    (_, C1, _), (D, _), _ = HoleJets(hole).jets(*_sample_at(hole, pts.shape[0] // hole.n))
+    T = C1 / np.linalg.norm(C1, axis=1, keepdims=True)
+    d = D - np.sum(D * T, axis=1, keepdims=True) * T        # cross-boundary unit direction
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    dn = d @ N
+    if abs(dn.mean()) < 0.05:
+        raise FillError("the neighbours' normals give no hole normal (they cancel out or"
+                        " lie nearly in the hole's plane) and the boundary's plane does not"
+                        " either; give the pole position and normal")
+    N = N * np.sign(dn.mean())
+    # circle arc from C_i (tangent d_i) to O = c + h N (tangent to the pole plane): the
+    # chord makes equal angles with both tangents, (O - C_i).d_i = |P_N(O - C_i)|,
+    # linear in h (least squares); unlike (C_i - O).(N + n_i) = 0 it does not need the
+    # neighbours' normals oriented like N
+    g = c - pts
+    a = np.sum(g * d, axis=1) - np.linalg.norm(g - np.outer(g @ N, N), axis=1)
+    O = c - (a @ (d @ N)) / ((d @ N) @ (d @ N)) * N
+    g = pts - O
+    kap = float(np.mean(2 * (g @ N) / np.sum(g * g, axis=1)))
+    return O, N, (kap, 0.0, kap)
 
 
 def _arc_resid(pts, nrm, O, N):
@@ -159,7 +201,7 @@ def _height_pole(q, sx, sy, c, X0, Y0, N0, size, deg=HEIGHT_DEGREE):
     V = x[:, None] ** i * y[:, None] ** j
     Vx = i * x[:, None] ** np.maximum(i - 1, 0) * y[:, None] ** j
     Vy = j * x[:, None] ** i * y[:, None] ** np.maximum(j - 1, 0)
-    co = np.linalg.lstsq(np.vstack([V, Vx, Vy]), np.r_[z, sx, sy], rcond=None)[0]
+    co = np.linalg.lstsq(np.vstack([V, Vx, Vy]), np.concatenate([z, sx, sy]), rcond=None)[0]
     h0, g1, g2 = co[0], co[deg + 1], co[1]     # (0, 0), (1, 0), (0, 1)
     N = N0 - g1 * X0 - g2 * Y0
     return c + h0 * size * N0, N / np.linalg.norm(N)
@@ -241,9 +283,7 @@ def _thin(brk, gap):
 
 def data_breaks(bnd):
     """Breaks (u, mult) of the boundary space (:mod:`breaks`), for all sides."""
-    parts = [breaks.side_breaks(bnd, k) for k in range(bnd.hole.n)]
-    return breaks.merge(np.concatenate([p[0] for p in parts]),
-                        np.concatenate([p[1] for p in parts]))
+    return breaks.merge(*breaks.all_breaks(bnd))
 
 
 def _dv_products(k3, ab3, X, Y, cu):
@@ -280,9 +320,12 @@ def _tolerances(bnd, scale):
     err = np.array([s.fit_error for s in bnd.hole.sides], float).max(axis=0)  # C, D, E
     if not err.any():
         return np.array(FIT_TOL)
-    t = np.linspace(0, 1, 9)
-    mag = np.array([[np.abs(_taylor(c)(t)[0]).max() for c in (s.C, s.D, s.E) if c is not None]
-                    + [np.inf] * (s.E is None) for s in bnd.hole.sides]).min(axis=0)
+    n, jets = bnd.hole.n, bnd.jets
+    sets = 3 if jets.has_e else 2
+    kk = np.repeat(np.arange(sets * n), 9)
+    vals = jets.set(kk, np.tile(np.linspace(0, 1, 9), sets * n))[0]
+    mag = np.abs(vals).reshape(sets, n, -1).max(axis=2).min(axis=1)   # C, D, E over the sides
+    mag = np.append(mag, [np.inf] * (3 - sets))
     rel = JET_FRACTION * err / np.maximum(mag, 1e-300) * np.array([mag[0] / scale[0], 1, 1])
     return np.maximum(np.array(FIT_TOL), rel)
 
@@ -301,11 +344,35 @@ def _corner_fixed(knots, cu, ders):
     idx (r * 3,), values (r * 3, d) : the 3 poles of each corner solve the 3x3
     system of value and derivatives (for ``(V, 0, 0)`` all three are V).
     """
-    # (r, m) basis derivatives 0..2 at the corners (C2 there: either side's span)
-    mats = [M.toarray() for M in space.collocation(knots, 6, cu, nder=2)]
-    idx = space.corner_poles(knots, 6, cu, mats[0])                 # (r, 3)
-    loc = np.stack([np.take_along_axis(mt, idx, axis=1) for mt in mats], axis=1)
+    # basis derivatives 0..2 at the corners (NURBS Book A2.3; C2 there: either side's span)
+    p, m = 6, space.n_ctrl(knots, 6)
+    span = basis.find_span(knots, p, cu, m + p)
+    loc = basis.basis_derivatives(knots, p, span, cu, 2)           # (r, 3, p + 1)
+    cols = (span[:, None] - p + np.arange(p + 1)) % m
+    # the poles whose basis functions do not vanish there (space.corner_poles)
+    q = int((np.abs(loc[:, 0]) > 1e-13).sum(axis=1).max())
+    order = np.argsort(-np.abs(loc[:, 0]), axis=1, kind="stable")[:, :q]
+    idx = np.take_along_axis(cols, order, axis=1)
+    loc = np.take_along_axis(loc, order[:, None, :].repeat(3, axis=1), axis=2)
     return idx.ravel(), np.linalg.solve(loc, ders).reshape(-1, ders.shape[2])
+
+
+def _pass_data(bnd, t, new, kept, extra):
+    """Right-hand sides of a fit pass, (k, 9 + e): B_o, B_v, B_vv (and the extra columns).
+
+    Only the points ``t[new]`` (the pieces refined since the last pass) are
+    evaluated; the others are the rows ``kept`` of the last pass, in order (a
+    piece that keeps its spans keeps its sample points).
+    """
+    ne = 0 if extra is None else extra[1].shape[2]
+    out = np.empty((t.size, 9 + ne))
+    tn = t[new]
+    out[new, :9] = bnd.rows(tn)
+    if ne:
+        out[new, 9:] = extra[0](tn)
+    if kept is not None:
+        out[~new] = kept
+    return out
 
 
 def fit_boundary(bnd, spans0=8, extra=None, brk=None):
@@ -357,31 +424,33 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
     at_corner = np.isin(np.round(u, 12), cb) | \
         np.isin(np.round(np.append(u[1:], 1.0) % 1.0, 12), cb)
     bnd.fit_passes = 0
+    rhs, fresh = None, np.ones(u.size, bool)
     while True:
         bnd.fit_passes += 1
         knots = breaks.knots_from_pieces(u, mult, pieces)
         t = space.sample_params(knots, 6, FIT_POINTS)
-        vals = bnd(t)
-        rhs = np.concatenate(list(vals) + ([extra[0](t)] if ne else []), axis=1)
-        res = None
-        if n > 1:
-            res = space.banded_fit_fixed(knots, 6, t, rhs, *_corner_fixed(knots, cu, ders))
-        if res is None:
+        piece = np.minimum(np.maximum(np.searchsorted(u, t, side="right") - 1, 0), u.size - 1)
+        rhs = _pass_data(bnd, t, fresh[piece], rhs, extra)
+        vals = rhs[:, :9].reshape(-1, 3, 3).transpose(1, 0, 2)
+        fixed = _corner_fixed(knots, cu, ders) if n > 1 else (None, None)
+        fitter = space.BandedFit(knots, 6, t, fixed[0]) if n > 1 else None
+        if fitter is not None and fitter.ok:       # B_o, B_v, B_vv now, the extra at the end
+            poles, got = fitter.solve(rhs[:, :9], fixed[1][:, :9])
+        else:
+            fitter = None
             A = space.collocation(knots, 6, t)[0]
-            fixed = _corner_fixed(knots, cu, ders) if n > 1 else (None, None)
             poles = space.fit_fixed(knots, 6, t, rhs, *fixed, A=A)
-            res = poles, A @ poles
-        poles, got = res
+            got = A @ poles
         scale = [bnd.size, np.abs(vals[1]).max(), max(np.abs(vals[2]).max(), 1e-300)]
         if tol is None:
             tol = _tolerances(bnd, scale)[:, None] * (1.0 if n > 1 else ROUND_RELAX)
             tol_c = CORNER_TOL * tol
-        err = np.array([np.abs(got[:, 3 * i:3 * i + 3] - vals[i]).max(axis=1) / scale[i]
-                        for i in range(3)])                      # (3, k)
-        piece = np.minimum(np.maximum(np.searchsorted(u, t, side="right") - 1, 0), u.size - 1)
-        ratio, ratio_c = np.zeros(u.size), np.zeros(u.size)
-        np.maximum.at(ratio, piece, (err / tol).max(axis=0))
-        np.maximum.at(ratio_c, piece, (err / tol_c).max(axis=0))
+        err = (np.abs(got[:, :9] - rhs[:, :9]).reshape(-1, 3, 3).max(axis=2)
+               / np.array(scale)).T                             # (3, k)
+        # t and the pieces are sorted: the largest error ratio of every piece by reduceat
+        first = np.searchsorted(piece, np.arange(u.size))
+        ratio = np.maximum.reduceat((err / tol).max(axis=0), first)
+        ratio_c = np.maximum.reduceat((err / tol_c).max(axis=0), first)
         ratio = np.where(at_corner, ratio_c, ratio)
         # a piece whose error stopped falling has hit the noise of the jets
         done |= ratio > STALL * last
@@ -389,10 +458,14 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         bad = (ratio > (1.0 if bnd.fit_passes == 1 else RETRY)) & ~done & (pieces < MAX_SPANS)
         if not bad.any():
             break
+        rhs, fresh = rhs[~bad[piece]], bad
         # error ~ h^RATE: predict the spans that meet the tolerance (at least 1.5 x)
         last = np.where(bad, ratio, np.inf)
         grow = np.maximum(1.5, SAFETY * ratio[bad] ** (1 / RATE))
         pieces[bad] = np.minimum(np.ceil(pieces[bad] * grow), MAX_SPANS).astype(int)
+    if ne and fitter is not None:                   # same factorization, the extra columns
+        pe, ge = fitter.solve(rhs[:, 9:], fixed[1][:, 9:])
+        poles, got = np.concatenate([poles, pe], axis=1), np.concatenate([got, ge], axis=1)
     if ne:      # the extra functions lie in the space: their fit is exact to rounding
         e = np.abs(got[:, 9:] - rhs[:, 9:]).max()
         if e > 1e-9 * max(np.abs(rhs[:, 9:]).max(), np.finfo(float).tiny):
@@ -452,9 +525,11 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     t0 = time.perf_counter()
     if continuity not in (1, 2):
         raise FillError(f"continuity must be 1 or 2, got {continuity!r}")
-    smp = _samples(hole)
-    O, N, lmr_q = estimate_pole(hole, smp)
-    quad = quadric.fit_pole(*smp, O, N, hole_size(hole)) \
+    jets = HoleJets(hole)
+    size = jets.size()
+    smp = _samples(hole, jets=jets)
+    O, N, lmr_q = estimate_pole(hole, smp, size)
+    quad = quadric.fit_pole(*smp, O, N, size) \
         if implicit_quadric and hole.n > 1 else None
     if quad is not None:
         O, N = quad[0], quad[1]
@@ -463,7 +538,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if normal is not None:
         N = np.asarray(normal, float) / np.linalg.norm(normal)
     X, Y, N = frame(N)
-    bnd = Boundary(hole, O, continuity, corner_blend)
+    bnd = Boundary(hole, O, continuity, corner_blend, jets, size)
     # D_v: eq. (10) as a least-squares cubic periodic fit on the coarse breaks
     brk = data_breaks(bnd)
     k3 = _coarse_knots(bnd)
@@ -493,7 +568,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     dvv = np.outer(L * aa + 2 * M * ab + R * bb, N)
     m = dv.shape[0]
     one, zero = np.ones((m, 1)), np.zeros((m, 1))
-    h = lambda p, w: np.c_[p, w]  # noqa: E731
+    h = lambda p, w: np.concatenate([p, w], axis=1)  # noqa: E731
     start = (h(np.tile(O, (m, 1)), one), h(dv, zero), h(dvv, zero))
     end = (h(bo, one), h(bv, zero), h(bvv, zero))
     third = hermite.pole_third(start, end, N) if radial_degree >= 6 else None

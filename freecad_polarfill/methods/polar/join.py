@@ -23,14 +23,11 @@ the corner's angle where the two neighbours' normal curvatures agree best;
 what remains (normal mismatch, curvature mismatch) is blended over a stretch
 ``blend`` of each side with a C4 bump (:func:`bump_step`) and reported.
 """
-import weakref
-
 import numpy as np
 
 from ...errors import FillError
 from .taylor import PiecewiseTaylor, TaylorSet
 
-_TAYLOR = weakref.WeakKeyDictionary()
 #: Relative curvature mismatch (x the curvature scale, per radian of turn) that a
 #: corner's B_v direction must save to leave the free (chord) direction: above
 #: the noise of fitted jets (~1e-10), far below any real mismatch.
@@ -38,29 +35,63 @@ CORNER_PREFER = 1e-6
 
 
 def _taylor(curve):
-    """Cached :class:`PiecewiseTaylor` of a jet curve."""
-    tay = _TAYLOR.get(curve)
-    if tay is None:
-        tay = _TAYLOR[curve] = PiecewiseTaylor(curve)
-    return tay
+    """:class:`PiecewiseTaylor` of one jet curve (:class:`_Jet`; the fill uses :class:`HoleJets`)."""
+    return PiecewiseTaylor(curve)
 
 
-_SETS = {}
-#: TaylorSets kept (the last few holes' jets).
-SET_CACHE = 8
+class HoleJets:
+    """Every side's jets C, D, E in one :class:`TaylorSet`, built once per fill.
 
+    Curve ``k`` of the set is side k's C, ``n + k`` its D, ``2 n + k`` its E
+    (when every side has one): one evaluation gives all jets of mixed sides.
 
-def taylor_set(curves):
-    """Cached :class:`TaylorSet` of jet curves (the same curves give the same set)."""
-    key = tuple(id(c) for c in curves)
-    hit = _SETS.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], curves)):
-        return hit[1]
-    if len(_SETS) >= SET_CACHE:
-        _SETS.pop(next(iter(_SETS)))
-    ts = TaylorSet([_taylor(c) for c in curves])
-    _SETS[key] = (tuple(curves), ts)
-    return ts
+    Parameters
+    ----------
+    hole : Hole
+    """
+
+    def __init__(self, hole):
+        sides = hole.sides
+        self.n = hole.n
+        self.has_e = all(s.E is not None for s in sides)
+        curves = [s.C for s in sides] + [s.D for s in sides]
+        self.set = TaylorSet.from_curves(curves + ([s.E for s in sides] if self.has_e else []))
+
+    def points(self, k, t, n=0):
+        """C and its derivatives 0..n of side k[i] at t[i], shape (n + 1, len(t), 3)."""
+        return self.set.columns(k, t, n).transpose(0, 2, 1)
+
+    def normals(self, k, t):
+        """Points C and unit neighbour normals C' x D of side k[i] at t[i], (len(t), 3) each."""
+        m = len(t)
+        h = self.set.columns(np.concatenate([k, k + self.n]), np.concatenate([t, t]), 1)
+        nrm = _cross_cm(h[1, :, :m], h[0, :, m:])
+        return h[0, :, :m].T, (nrm / np.sqrt(_dot(nrm, nrm))).T
+
+    def jets(self, k, t):
+        """(C, C', C''), (D, D'), E of side k[i] at t[i], each (len(t), 3); E = 0 if unknown."""
+        k = np.asarray(k, int)
+        t = np.asarray(t, float)
+        m, sets = k.size, 3 if self.has_e else 2
+        h = self.set(np.concatenate([k + i * self.n for i in range(sets)]),
+                     np.tile(t, sets), 2)
+        E = h[0, 2 * m:] if self.has_e else np.zeros((m, 3))
+        return (h[0, :m], h[1, :m], h[2, :m]), (h[0, m:2 * m], h[1, m:2 * m]), E
+
+    def jets_cm(self, k, t):
+        """:meth:`jets` component-major: (C, C', C''), (D, D'), E, each (3, len(t))."""
+        k = np.asarray(k, int)
+        t = np.asarray(t, float)
+        m, sets = k.size, 3 if self.has_e else 2
+        h = self.set.columns(np.concatenate([k + i * self.n for i in range(sets)]),
+                             np.tile(t, sets), 2)
+        E = h[0, :, 2 * m:] if self.has_e else np.zeros((3, m))
+        return (h[0, :, :m], h[1, :, :m], h[2, :, :m]), (h[0, :, m:2 * m], h[1, :, m:2 * m]), E
+
+    def size(self, m=33):
+        """``Hole.size()``: bounding-box diagonal of m points a side."""
+        pts = self.points(np.repeat(np.arange(self.n), m), np.tile(np.linspace(0.0, 1.0, m), self.n))[0]
+        return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
 
 
 def smoothstep(s, n=0):
@@ -100,18 +131,22 @@ def arc_scale(g, n):
     return gp * np.where(psi > 1e-8, 2 * psi / np.sin(2 * np.maximum(psi, 1e-8)), 1.0)
 
 
-def hole_size(hole, m=33):
-    """``Hole.size()`` (bounding-box diagonal of m points a side) by the Taylor jets."""
-    pts = taylor_set([s.C for s in hole.sides])(
-        np.repeat(np.arange(hole.n), m), np.tile(np.linspace(0.0, 1.0, m), hole.n))[0]
-    return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
-
-
 def cross(a, b):
     """Row-wise cross product of (k, 3) arrays (np.cross without its axis handling)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _dot(a, b):
+    """Column-wise dot product of (3, m) arrays, shape (m,)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross_cm(a, b):
+    """Column-wise cross product of (3, m) arrays."""
+    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _unit(a):
@@ -168,15 +203,21 @@ class Boundary:
         blended (G2 is kept exactly on the rest).
     """
 
-    def __init__(self, hole, O, continuity=2, blend=0.1):
+    def __init__(self, hole, O, continuity=2, blend=0.1, jets=None, size=None):
         self.hole, self.O, self.blend = hole, np.asarray(O, float), blend
         self.need_e = continuity >= 2
         n = hole.n
+        missing = [repr(s.name) for s in hole.sides if s.E is None]
+        if self.need_e and missing:
+            raise FillError(f"side(s) {', '.join(missing)} have no second derivative E;"
+                            " G2 needs it: give continuity=1 or extract the jets with E")
+        self.jets = HoleJets(hole) if jets is None else jets
         m = 33
-        pts = self._sets()[0](np.repeat(np.arange(n), m), np.tile(np.linspace(0, 1, m), n))[0]
+        pts = self.jets.points(np.repeat(np.arange(n), m), np.tile(np.linspace(0, 1, m), n))[0]
         length = np.linalg.norm(np.diff(pts.reshape(n, m, 3), axis=1), axis=2).sum(axis=1)
         self.breaks = np.concatenate([[0.0], np.cumsum(length[::-1]) / length.sum()])
-        self.size = hole_size(hole)
+        self.size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) \
+            if size is None else size
         self.ends = [dict() for _ in range(n)]
         self.corners = [] if n == 1 else self._corners()
 
@@ -188,14 +229,28 @@ class Boundary:
         return self.jets_at((k - 1) % n, np.ones(n)), self.jets_at(k, np.zeros(n))
 
     @staticmethod
-    def _curvature(jet, w):
-        """Neighbour normal curvature in the directions w (n, K, 3) at the n corner jets."""
-        n, K = w.shape[:2]
-        jj = _Jet.__new__(_Jet)
-        for name in ("C1", "C2", "D", "D1", "E", "n"):
-            setattr(jj, name, np.repeat(getattr(jet, name), K, axis=0))
-        ml = jj.coeffs(w.reshape(-1, 3))
-        return (jj.second(ml) / (jj.bv(ml) ** 2).sum(1)).reshape(n, K)
+    def _curvature(jet, bis, e2):
+        """Neighbour normal curvature in the directions cos th bis + sin th e2 at the n corner jets.
+
+        (mu, lambda) of :meth:`_Jet.coeffs` are linear in the direction, so they
+        are found for bis and e2 (n, 3) once; II(B_v, B_v) and |B_v|^2 are
+        quadratic forms in them.  Returns a function of th (n, K) -> (n, K).
+        """
+        a, b = jet.coeffs(bis), jet.coeffs(e2)                      # (n, 2) each
+        n = jet.n
+        en, d1n, c2n = (jet.E * n).sum(1), (jet.D1 * n).sum(1), (jet.C2 * n).sum(1)
+        dd, dc, cc = (jet.D * jet.D).sum(1), (jet.D * jet.C1).sum(1), (jet.C1 * jet.C1).sum(1)
+
+        def kappa(th):
+            c, s = np.cos(th), np.sin(th)
+            mu = c * a[:, :1] + s * b[:, :1]
+            lam = c * a[:, 1:] + s * b[:, 1:]
+            two = mu * mu, mu * lam, lam * lam
+            second = two[0] * en[:, None] - 2 * two[1] * d1n[:, None] + two[2] * c2n[:, None]
+            # |B_v|^2 = |-mu D + lambda C'|^2
+            return second / (two[0] * dd[:, None] - 2 * two[1] * dc[:, None]
+                             + two[2] * cc[:, None])
+        return kappa
 
     def _corners(self):
         """All corners at once (k: side k-1 ends, side k starts); fills self.ends.
@@ -216,27 +271,34 @@ class Boundary:
         e2 = cross(nc, bis)
         out_a, out_b = -cross(a.n, t1), -cross(b.n, t2)
 
+        kap_a, kap_b = self._curvature(a, bis, e2), self._curvature(b, bis, e2)
+        oa = np.stack([(bis * out_a).sum(1), (e2 * out_a).sum(1)], axis=1)[:, :, None]
+        ob = np.stack([(bis * out_b).sum(1), (e2 * out_b).sum(1)], axis=1)[:, :, None]
+
         def mismatch(th):                                  # th (n, K)
-            w = np.cos(th)[..., None] * bis[:, None] + np.sin(th)[..., None] * e2[:, None]
-            ok = ((w * out_a[:, None]).sum(2) > 0.05) & ((w * out_b[:, None]).sum(2) > 0.05)
+            c, s = np.cos(th), np.sin(th)
+            ok = (c * oa[:, 0] + s * oa[:, 1] > 0.05) & (c * ob[:, 0] + s * ob[:, 1] > 0.05)
             ok[~ok.any(axis=1)] = True
-            ka, kb = self._curvature(a, w), self._curvature(b, w)
+            ka, kb = kap_a(th), kap_b(th)
             mis = np.abs(ka - kb)
             kscale = np.maximum(np.maximum(np.abs(ka), np.abs(kb)), 1.0 / size)
             cost = mis + CORNER_PREFER * kscale * np.abs(th - th0[:, None])
-            return np.where(ok, cost, np.inf), mis, ka, kb, w
+            return np.where(ok, cost, np.inf), mis, ka, kb
 
         rows = np.arange(n)
         # preferred: the free direction (the chord from the pole, as along the sides);
         # left only where that lowers the curvature mismatch by more than noise
         g = 0.5 * (a.C + b.C) - self.O
         th0 = np.clip(np.arctan2((g * e2).sum(1), (g * bis).sum(1)), *np.radians([-85, 85]))
-        th = np.c_[np.tile(np.radians(np.linspace(-85, 85, 69)), (n, 1)), th0]
+        th = np.concatenate([np.tile(np.radians(np.linspace(-85, 85, 69)), (n, 1)),
+                             th0[:, None]], axis=1)
         best = th[rows, np.argmin(mismatch(th)[0], axis=1)]
-        th = np.c_[best[:, None] + np.radians(np.linspace(-2.5, 2.5, 51))[None], th0]
-        cost, mis, ka, kb, w = mismatch(th)
+        th = np.concatenate([best[:, None] + np.radians(np.linspace(-2.5, 2.5, 51))[None],
+                             th0[:, None]], axis=1)
+        cost, mis, ka, kb = mismatch(th)
         i = np.argmin(cost, axis=1)
-        wi, mi = w[rows, i], mis[rows, i]
+        thi = th[rows, i][:, None]
+        wi, mi = np.cos(thi) * bis + np.sin(thi) * e2, mis[rows, i]
         V = np.linalg.norm(arc_scale(g, nc), axis=1)[:, None] * wi          # (n, 3)
         ml_a, ml_b = a.coeffs(V), b.coeffs(V)
         bv_a, bv_b = a.bv(ml_a), b.bv(ml_b)
@@ -244,37 +306,25 @@ class Boundary:
         W = 0.5 * (bvv_a + bvv_b)
         #: corner k: boundary point (side k-1's end), common B_v and B_vv, each (n, 3)
         self.corner_values = (a.C, V, W)
+        kscale = np.maximum(np.maximum(np.abs(ka[rows, i]), np.abs(kb[rows, i])), 1.0 / size)
+        cos_n = (a.n * b.n).sum(1)
+        rel = mi / kscale
+        angle = np.degrees(np.arccos(np.clip(cos_n, -1, 1)))
+        direction = np.degrees(th[rows, i])
         out = []
         for k in range(n):
             self.ends[(k - 1) % n]["end"] = {"ml": ml_a[k], "bv": bv_a[k], "bvv": bvv_a[k],
                                              "dv": V[k] - bv_a[k], "dvv": W[k] - bvv_a[k]}
             self.ends[k]["start"] = {"ml": ml_b[k], "bv": bv_b[k], "bvv": bvv_b[k],
                                      "dv": V[k] - bv_b[k], "dvv": W[k] - bvv_b[k]}
-            kscale = max(abs(ka[k, i[k]]), abs(kb[k, i[k]]), 1.0 / size)
-            cos_n = float(a.n[k] @ b.n[k])
             out.append({"corner": k, "sides": (sides[k - 1].name, sides[k].name),
-                        "normal_angle_deg": float(np.degrees(np.arccos(np.clip(cos_n, -1, 1)))),
-                        "curvature_mismatch_rel": float(mi[k] / kscale),
-                        "direction_deg": float(np.degrees(th[k, i[k]])),
-                        "blended": bool(mi[k] / kscale > 1e-9 or cos_n < 1 - 1e-12)})
+                        "normal_angle_deg": float(angle[k]),
+                        "curvature_mismatch_rel": float(rel[k]),
+                        "direction_deg": float(direction[k]),
+                        "blended": bool(rel[k] > 1e-9 or cos_n[k] < 1 - 1e-12)})
         return out
 
     # -- along the sides (vectorised over all sides) ------------------------------
-    def _sets(self):
-        """TaylorSets of all sides' C, D, E (built once)."""
-        if getattr(self, "_tsets", None) is None:
-            sides = self.hole.sides
-            missing = [repr(s.name) for s in sides if s.E is None]
-            if self.need_e and missing:
-                raise FillError(f"side(s) {', '.join(missing)} have no second derivative E;"
-                                " G2 needs it: give continuity=1 or extract the jets with E")
-            sets = [taylor_set([getattr(s, name) for s in sides])
-                    for name in ("C", "D")]
-            has_e = all(s.E is not None for s in sides)     # E is used where known
-            sets.append(taylor_set([s.E for s in sides]) if has_e else None)
-            self._tsets = sets
-        return self._tsets
-
     def _end_tables(self):
         """Per-side corner data, arrays (n, 2) / (n, 3), built once (n > 1)."""
         if getattr(self, "_ends", None) is None:
@@ -293,38 +343,61 @@ class Boundary:
 
     def jets_at(self, k, t):
         """Jets of side k[i] at t[i] (a :class:`_Jet` over mixed sides)."""
-        sc, sd, se = self._sets()
         jet = _Jet.__new__(_Jet)
-        jet.C, jet.C1, jet.C2 = sc(k, t, 2)
-        jet.D, jet.D1 = sd(k, t, 1)
-        jet.E = se(k, t)[0] if se is not None else np.zeros_like(jet.D)
+        (C, C1, C2), (D, D1), E = self.jets.jets_cm(k, t)
+        jet.C, jet.C1, jet.C2, jet.D, jet.D1, jet.E = C.T, C1.T, C2.T, D.T, D1.T, E.T
         jet.n = _unit(cross(jet.C1, jet.D))
         return jet
 
     def data(self, k, t):
         """B_o, B_v, B_vv of side k[i] at side parameter t[i], each shape (len(t), 3)."""
+        d = self.data_cm(k, t)
+        return d[0:3].T, d[3:6].T, d[6:9].T
+
+    def data_cm(self, k, t):
+        """B_o, B_v, B_vv of side k[i] at side parameter t[i], component-major (9, len(t)).
+
+        The formulas of the module docstring (:meth:`_Jet.coeffs`,
+        :func:`arc_scale`, :meth:`_Jet.second`) on contiguous (3, m) rows.
+        """
         k = np.asarray(k, int)
         t = np.asarray(t, float)
-        jet = self.jets_at(k, t)
-        ml = jet.coeffs(arc_scale(jet.C - self.O, jet.n))
+        (C, C1, C2), (D, D1), E = self.jets.jets_cm(k, t)
+        n = _cross_cm(C1, D)
+        n /= np.sqrt(_dot(n, n))
+        # free B_v: arc_scale(C - O, n) = -mu D + lambda C' (2x2 normal equations)
+        g = C - self.O[:, None]
+        gn = _dot(g, n)
+        gp = g - gn * n
+        psi = np.arctan2(np.abs(gn), np.sqrt(_dot(gp, gp)))
+        vp = gp * np.where(psi > 1e-8, 2 * psi / np.sin(2 * np.maximum(psi, 1e-8)), 1.0)
+        vp -= _dot(vp, n) * n
+        aa, ab, bb = _dot(D, D), -_dot(D, C1), _dot(C1, C1)
+        ra, rb = -_dot(vp, D), _dot(vp, C1)
+        det = aa * bb - ab * ab
+        mu, lam = (bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det
         if self.hole.n > 1:
             e = self._end_tables()
-            ml = ml + (1 - t)[:, None] * e["d_ml0"][k] + t[:, None] * e["d_ml1"][k]
-        bad = ml[:, 0] <= 0
+            mu += (1 - t) * e["d_ml0"][k, 0] + t * e["d_ml1"][k, 0]
+            lam += (1 - t) * e["d_ml0"][k, 1] + t * e["d_ml1"][k, 1]
+        bad = mu <= 0
         if bad.any():
             raise FillError(f"side {self.hole.sides[int(k[bad][0])].name!r}: the"
                             " cross-boundary derivative would point into the hole (is the"
                             " loop convex seen from the pole?); give a pole position or"
                             " split the hole")
-        bv = jet.bv(ml)
-        bvv = jet.second(ml)[:, None] * jet.n
+        out = np.empty((9, t.size))
+        out[0:3] = C
+        out[3:6] = lam * C1 - mu * D
+        out[6:9] = (mu * mu * _dot(E, n) - 2 * mu * lam * _dot(D1, n)
+                    + lam * lam * _dot(C2, n)) * n
         if self.hole.n > 1:
             d = self.blend
-            ps = (1 - bump_step(t / d))[:, None]
-            pe = (1 - bump_step((1 - t) / d))[:, None]
-            bv = bv + ps * e["dv0"][k] + pe * e["dv1"][k]
-            bvv = bvv + ps * e["dvv0"][k] + pe * e["dvv1"][k]
-        return jet.C, bv, bvv
+            ps = 1 - bump_step(t / d)
+            pe = 1 - bump_step((1 - t) / d)
+            out[3:6] += ps * e["dv0"][k].T + pe * e["dv1"][k].T
+            out[6:9] += ps * e["dvv0"][k].T + pe * e["dvv1"][k].T
+        return out
 
     def side_data(self, k, t):
         """B_o, B_v, B_vv of side k at side parameters t, each shape (len(t), 3)."""
@@ -352,9 +425,13 @@ class Boundary:
     def points(self, u):
         """B_o at u (the boundary points only), shape (len(u), 3)."""
         k, t = self.side_of(np.asarray(u, float))
-        return self._sets()[0](k, t)[0]
+        return self.jets.points(k, t)[0]
 
     def __call__(self, u):
         """B_o, B_v, B_vv at u, shape (3, len(u), 3)."""
+        return self.rows(u).reshape(-1, 3, 3).transpose(1, 0, 2)
+
+    def rows(self, u):
+        """B_o, B_v, B_vv at u as rows (len(u), 9): x, y, z of each in turn."""
         k, t = self.side_of(np.asarray(u, float))
-        return np.array(self.data(k, t))
+        return self.data_cm(k, t).T

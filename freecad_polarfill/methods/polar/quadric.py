@@ -25,12 +25,10 @@ from math import comb
 
 import numpy as np
 
-from scipy import sparse
-from scipy.sparse.linalg import splu
-
 from . import space
 from .construct import frame
 from .hermite import elevate_v
+from .join import cross
 
 #: Largest relative residual (smallest / largest singular value) of a usable quadric.
 QUADRIC_RTOL = 1e-6
@@ -57,15 +55,16 @@ def _rows(q, nrm):
     with ``Q = a_xx x^2 + ... + 2 a_xy x y + ... + b . x + c``.
     """
     x, y, z = q.T
-    one, zero = np.ones_like(x), np.zeros_like(x)
-    val = np.c_[x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, x, y, z, one]
-    gx = np.c_[2 * x, zero, zero, 2 * y, 2 * z, zero, one, zero, zero, zero]
-    gy = np.c_[zero, 2 * y, zero, 2 * x, zero, 2 * z, zero, one, zero, zero]
-    gz = np.c_[zero, zero, 2 * z, zero, 2 * x, 2 * y, zero, zero, one, zero]
-    t1 = np.cross(nrm, np.eye(3)[np.argmin(np.abs(nrm), axis=1)])
+    k = x.size
+    val = np.stack([x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, x, y, z,
+                    np.ones(k)], axis=1)
+    grad = np.zeros((k, 3, 10))                                  # d/dx, d/dy, d/dz
+    grad[:, 0, 0], grad[:, 0, 3], grad[:, 0, 4], grad[:, 0, 6] = 2 * x, 2 * y, 2 * z, 1.0
+    grad[:, 1, 1], grad[:, 1, 3], grad[:, 1, 5], grad[:, 1, 7] = 2 * y, 2 * x, 2 * z, 1.0
+    grad[:, 2, 2], grad[:, 2, 4], grad[:, 2, 5], grad[:, 2, 8] = 2 * z, 2 * x, 2 * y, 1.0
+    t1 = cross(nrm, np.eye(3)[np.argmin(np.abs(nrm), axis=1)])
     t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    t2 = np.cross(nrm, t1)
-    grad = np.stack([gx, gy, gz], axis=1)                       # (k, 3, 10)
+    t2 = cross(nrm, t1)
     return np.vstack([val, np.einsum("ki,kij->kj", t1, grad),
                       np.einsum("ki,kij->kj", t2, grad)])
 
@@ -112,7 +111,7 @@ def fit_pole(pts, nrm, O, N, size):
         return None
     Nq = grad / gn * np.sign(grad @ N)
     X, Y, Nq = frame(Nq)
-    P = np.c_[X, Y]
+    P = np.stack([X, Y], axis=1)
     II = -2 * P.T @ A @ P / (grad @ Nq) / size           # back to model units
     return (c + size * p, Nq, (float(II[0, 0]), float(II[0, 1]), float(II[1, 1])),
             float(sv[-1] / sv[0]), (A, b, cc, c, size))
@@ -129,7 +128,7 @@ def follow(rows, quad, knots):
     ``FOLLOW_V``: at every u-sample the best move along the quadric normal
     ``n`` is ``x = sum_r B_5(v_r) d_r / sum_r B_5(v_r)^2`` (Bernstein B_5 of
     degree 8), and ``Y`` takes the weighted least-squares fit of ``-x n``
-    (sparse normal equations of the periodic u-space).  A hole cut from an
+    (cyclic-banded normal equations of the periodic u-space, :func:`space.cyclic_lsq`).  A hole cut from an
     ellipsoid: the cap follows the ellipsoid instead of the radial
     Hermite's own bulge.
 
@@ -148,14 +147,15 @@ def follow(rows, quad, knots):
     A, b, cc, c, size = quad
     q, k = FOLLOW_DEGREE, FOLLOW_ROW
     v = FOLLOW_V
-    Nu = space.collocation(knots, 6, space.sample_params(knots, 6, FOLLOW_PER_SPAN))[0]
+    m = rows.shape[0]
+    Bu, cols = space.design_rows(knots, 6, space.sample_params(knots, 6, FOLLOW_PER_SPAN))
 
     def bernstein(q):
         return np.array([comb(q, i) * v ** i * (1 - v) ** (q - i) for i in range(q + 1)]).T
 
-    def surface(rows, Bv):                         # (r, s, 3) points at rings x samples
-        cols = np.einsum("ri,mid->rmd", Bv, rows[:, :, :3])
-        return np.stack([Nu @ cr for cr in cols])
+    def surface(rows, Bv):                         # (s, r, 3) points at samples x rings
+        cols_v = (Bv @ rows[:, :, :3]).reshape(m, -1)             # (m, r * 3): rings of poles
+        return np.matmul(Bu[:, None, :], cols_v[cols])[:, 0].reshape(len(Bu), len(v), 3)
 
     def dist(P):                                   # signed distance and unit gradient
         g = (P - c) / size
@@ -170,13 +170,11 @@ def follow(rows, quad, knots):
     rows = elevate_v(rows, q).copy()
     Bv = bernstein(q)
     bk = Bv[:, k]
-    W = sparse.diags(np.full(Nu.shape[0], bk @ bk))
-    NtN = (Nu.T @ W @ Nu).tocsc()
-    NtN = NtN + sparse.identity(NtN.shape[0]) * (1e-12 * NtN.diagonal().max())
-    solve = splu(NtN).solve
+    w = np.sqrt(bk @ bk)
     for _ in range(FOLLOW_STEPS):
-        d, n = dist(surface(rows, Bv))                           # (r, s), (r, s, 3)
-        x = np.einsum("r,rs,rsd->sd", bk, d, n)                 # (s, 3): W x-hat n
-        rows[:, k, :3] -= solve(np.asarray(Nu.T @ x))
+        d, n = dist(surface(rows, Bv))                           # (s, r), (s, r, 3)
+        x = np.matmul((d * bk)[:, None, :], n)[:, 0]            # (s, 3): W x-hat n
+        # (W N^T N + eps) y = N^T x: the cyclic-banded least squares of sqrt(W) N y = x / sqrt(W)
+        rows[:, k, :3] -= space.cyclic_lsq(Bu * w, cols, x / w, m, 1e-12)
     after = float(np.abs(dist(surface(rows, Bv))[0]).max())
     return rows, before, after

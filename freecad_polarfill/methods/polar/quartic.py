@@ -18,7 +18,6 @@ it is corrected by a least-squares fit in the u-space until ``F4`` is the
 best quartic form (5 coefficients, fitted too).
 """
 import numpy as np
-from scipy.interpolate import BSpline
 
 from . import space
 
@@ -66,20 +65,19 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H):
     collocation rows (:func:`space.cyclic_lsq`).
     """
     m = rows.shape[0]
-    T = np.c_[X, Y]                                         # (3, 2)
+    T = np.stack([X, Y], axis=1)                            # (3, 2)
     d1, d2, d3, d4 = _derivatives(rows)
     g = (d1 @ T) @ H                                        # (m, 2): H q1 at each pole
     per_pole = np.column_stack([d1 @ T, d2 @ T, d3 @ T, d4 @ N])        # (m, 7)
     t = space.sample_params(knots, 6, POINTS)
-    D = BSpline.design_matrix(t, knots, 6)
-    B = D.data.reshape(-1, 7)
-    cols = D.indices.reshape(-1, 7) % m                      # (k, 7)
+    B, cols = space.design_rows(knots, 6, t)                # (k, 7) each
     vals = np.einsum("kj,kjd->kd", B, per_pole[cols])
     q1, q2, q3, z4 = vals[:, 0:2], vals[:, 2:4], vals[:, 4:6], vals[:, 6]
     q1H = q1 @ H
     f4 = z4 / 24 - np.einsum("ij,ij->i", q1H, q3) / 6 - np.einsum("ij,jk,ik->i", q2, H, q2) / 8
     a, b = q1[:, 0], q1[:, 1]
-    form = np.c_[a ** 4, a ** 3 * b, a * a * b * b, a * b ** 3, b ** 4]
+    a2, b2 = a * a, b * b
+    form = np.stack([a2 * a2, a2 * a * b, a2 * b2, a * b2 * b, b2 * b2], axis=1)
     scale = max(np.abs(f4).max(), 1e-300)
     res = f4 - form @ np.linalg.lstsq(form, f4, rcond=None)[0]
     # rows of the correction's collocation: M[k, cols[k, j]] = Mv[k, j] / 6

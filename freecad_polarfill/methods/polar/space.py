@@ -13,7 +13,7 @@ import functools
 import numpy as np
 from scipy import sparse
 from scipy.interpolate import BSpline
-from scipy.linalg import solveh_banded
+from scipy.linalg import cho_solve_banded, cholesky_banded, solveh_banded
 from scipy.sparse import linalg as splinalg
 
 from ...errors import FillError
@@ -69,7 +69,7 @@ def collocation(knots, degree, t, nder=0):
     t = np.asarray(t, float)
     if nder == 0 and t.size and t.min() >= knots[p] and t.max() < knots[-p - 1]:
         # scipy's compiled de Boor (same basis); fold the p wrapped columns
-        A = BSpline.design_matrix(t, knots, p)
+        A = BSpline.design_matrix(t, knots, p, extrapolate=True)
         A.indices %= m
         return [sparse.csr_matrix((A.data, A.indices, A.indptr), shape=(t.size, m))]
     span = basis.find_span(knots, p, t, m + p)
@@ -190,50 +190,108 @@ def _cyclic_free_order(m, fixed):
     return order[isfree[order]]
 
 
-def banded_fit_fixed(knots, degree, t, values, fixed, fixed_values):
-    """:func:`fit_fixed` by a banded solve, for fixed poles that cut the period.
+def design_rows(knots, degree, t):
+    """Non-zero basis values at t and their (wrapped) pole indices, both (k, p + 1).
+
+    scipy's compiled de Boor (``BSpline.design_matrix``); ``extrapolate=True``
+    only skips its Python-level bounds check (t must lie in the domain).
+    """
+    p, m = degree, n_ctrl(knots, degree)
+    D = BSpline.design_matrix(np.asarray(t, float), knots, p, extrapolate=True)
+    return D.data.reshape(-1, p + 1), D.indices.reshape(-1, p + 1) % m
+
+
+def _grouped_rows(B, cols):
+    """Collocation rows of ``BSpline.design_matrix`` grouped by span, or None.
+
+    ``B, cols`` (k, p + 1): :func:`design_rows`.  Returns (B (S, q, p + 1),
+    cols (S, p + 1)) when the points come in runs of
+    q that share their p + 1 columns (as :func:`sample_params` gives them), so
+    the normal equations can be assembled per span (S x (p + 1)^2 products
+    instead of k x (p + 1)^2 scattered ones).
+    """
+    first = np.flatnonzero(np.r_[True, np.any(cols[1:] != cols[:-1], axis=1)])
+    q = cols.shape[0] // max(first.size, 1)
+    if q * first.size != cols.shape[0] or np.any(first != q * np.arange(first.size)):
+        return None
+    return B.reshape(first.size, q, -1), cols[::q]
+
+
+class BandedFit:
+    """Least squares in a periodic space with fixed poles that cut the period (banded).
 
     With the poles of every corner of a polar cap fixed, no basis function
     row couples free poles on both sides of a corner, so the free poles in
     cyclic order from a corner give a banded SPD normal matrix (bandwidth
-    ``degree``): assembled from the compiled collocation rows by ``bincount``
-    and solved by ``scipy.linalg.solveh_banded`` -- O(m) work, no sparse
-    matrices.
+    ``degree``): assembled per span (points of one span share their columns:
+    local Gram matrices ``B_s^T B_s`` by batched products), factored once by
+    ``scipy.linalg.cholesky_banded``; :meth:`solve` then serves any number of
+    right-hand sides -- O(m) work, no sparse matrices.
+
+    ``ok`` is False when the structure is not banded or the points do not come
+    in runs per span (then use :func:`fit_fixed`).
+
+    Parameters
+    ----------
+    knots, degree : the space
+    t : ndarray (k,), fit points (:func:`sample_params`)
+    fixed : ndarray of int (f,), the fixed poles
+    """
+
+    def __init__(self, knots, degree, t, fixed):
+        p, m = degree, n_ctrl(knots, degree)
+        self.ok = False
+        grp = _grouped_rows(*design_rows(knots, p, np.asarray(t, float)))
+        if grp is None:
+            return
+        B, cols = grp                                               # (S, q, p+1), (S, p+1)
+        free = _cyclic_free_order(m, fixed)
+        nf = free.size
+        pos = np.full(m, -1)
+        pos[free] = np.arange(nf)
+        P = pos[cols]                                               # (S, p + 1)
+        iu, ju = np.triu_indices(p + 1)                             # local pairs i <= j
+        pi, pj = P[:, iu], P[:, ju]
+        pair = (pi >= 0) & (pj >= 0)
+        band = (pj - pi)[pair]
+        if band.size and (band.max() > p or band.min() < 0):
+            return
+        G = np.matmul(B.transpose(0, 2, 1), B)                      # (S, p+1, p+1)
+        ab = np.bincount((p - band) * nf + pj[pair], weights=G[:, iu, ju][pair],
+                         minlength=(p + 1) * nf).reshape(p + 1, nf)
+        self.chol = cholesky_banded(ab)
+        self.B, self.cols, self.P, self.m = B, cols, P, m
+        self.fixed, self.free, self.ok = fixed, free, True
+
+    def solve(self, values, fixed_values):
+        """Poles (m, d) and the fitted values at t (k, d) for ``values`` (k, d)."""
+        B, cols, P = self.B, self.cols, self.P
+        S, q = B.shape[:2]
+        d = values.shape[1]
+        x = np.zeros((self.m, d))
+        x[self.fixed] = fixed_values
+        r = values.reshape(S, q, d) - np.matmul(B, x[cols])
+        g_loc = np.matmul(B.transpose(0, 2, 1), r)                  # (S, p+1, d)
+        ok = P >= 0
+        g = np.bincount((P[ok][:, None] * d + np.arange(d)).ravel(), weights=g_loc[ok].ravel(),
+                        minlength=self.free.size * d).reshape(-1, d)
+        x[self.free] = cho_solve_banded((self.chol, False), g)
+        return x, np.matmul(B, x[cols]).reshape(-1, d)
+
+
+def banded_fit_fixed(knots, degree, t, values, fixed, fixed_values):
+    """:func:`fit_fixed` by a banded solve, for fixed poles that cut the period (:class:`BandedFit`).
 
     Returns
     -------
     poles (m, d), fitted values at t (k, d) ; or None when the structure is
     not banded (then use :func:`fit_fixed`).
     """
-    p, m = degree, n_ctrl(knots, degree)
-    values = np.asarray(values, float).reshape(len(t), -1)
-    d = values.shape[1]
-    D = BSpline.design_matrix(np.asarray(t, float), knots, p)
-    B = D.data.reshape(-1, p + 1)
-    cols = (D.indices.reshape(-1, p + 1)) % m                       # (k, p + 1)
-    x = np.zeros((m, d))
-    x[fixed] = fixed_values
-    free = _cyclic_free_order(m, fixed)
-    nf = free.size
-    pos = np.full(m, -1)
-    pos[free] = np.arange(nf)
-    P = pos[cols]
-    r = values - np.matmul(B[:, None, :], x[cols])[:, 0]
-    iu, ju = np.triu_indices(p + 1)                                 # local pairs i <= j
-    pi, pj = P[:, iu], P[:, ju]
-    pair = (pi >= 0) & (pj >= 0)
-    band = (pj - pi)[pair]
-    if band.size and (band.max() > p or band.min() < 0):
+    fit = BandedFit(knots, degree, t, fixed)
+    if not fit.ok:
         return None
-    ab = np.bincount((p - band) * nf + pj[pair], weights=(B[:, iu] * B[:, ju])[pair],
-                     minlength=(p + 1) * nf).reshape(p + 1, nf)
-    ok = P >= 0
-    Pk = P[ok]
-    wk = (B[..., None] * r[:, None, :])[ok]                          # (q, d)
-    g = np.bincount((Pk[:, None] * d + np.arange(d)).ravel(), weights=wk.ravel(),
-                    minlength=nf * d).reshape(nf, d)
-    x[free] = solveh_banded(ab, g)
-    return x, np.matmul(B[:, None, :], x[cols])[:, 0]
+    values = np.asarray(values, float).reshape(len(t), -1)
+    return fit.solve(values, np.asarray(fixed_values, float).reshape(len(fixed), -1))
 
 
 def corner_poles(knots, degree, u, M=None):
@@ -335,13 +393,13 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0):
 
     Parameters
     ----------
-    rows : ndarray (k, q), cols : ndarray of int (k, q), r : ndarray (k,)
+    rows : ndarray (k, q), cols : ndarray of int (k, q), r : ndarray (k,) or (k, d)
     m : int, number of unknowns
     regular : float, ``eps`` relative to the largest diagonal entry
 
     Returns
     -------
-    x : ndarray (m,)
+    x : ndarray (m,) or (m, d)
     """
     q = rows.shape[1]
     half = min(2 * q - 1, m - 1)
@@ -350,13 +408,25 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0):
     order[1::2] = m - 1 - np.arange(m // 2)
     pos = np.empty(m, int)
     pos[order] = np.arange(m)
-    P = pos[cols]
+    r2 = r.reshape(r.shape[0], -1)
+    d = r2.shape[1]
+    grp = _grouped_rows(rows, cols)
+    if grp is None:                      # one "span" per row
+        Bs, cs, rs = rows[:, None, :], cols, r2[:, None, :]
+    else:                                # rows sharing their columns: local Gram matrices
+        Bs, cs = grp
+        rs = r2.reshape(Bs.shape[0], Bs.shape[1], d)
+    Bt = Bs.transpose(0, 2, 1)
+    G, gl = np.matmul(Bt, Bs), np.matmul(Bt, rs)                    # (S, q, q), (S, q, d)
+    P = pos[cs]
     a, b = np.meshgrid(np.arange(q), np.arange(q), indexing="ij")
     pi, pj = P[:, a.ravel()], P[:, b.ravel()]
-    w = rows[:, a.ravel()] * rows[:, b.ravel()]
+    w = G.reshape(G.shape[0], -1)
     up = pi <= pj
     ab = np.bincount((half + pi - pj)[up] * m + pj[up], weights=w[up],
                      minlength=(half + 1) * m).reshape(half + 1, m)
     ab[half] += regular * max(ab[half].max(), 1e-300)
-    g = np.bincount(P.ravel(), weights=(rows * r[:, None]).ravel(), minlength=m)
-    return solveh_banded(ab, g)[pos]
+    g = np.bincount((P[:, :, None] * d + np.arange(d)).ravel(), weights=gl.ravel(),
+                    minlength=m * d).reshape(m, d)
+    x = solveh_banded(ab, g)[pos]
+    return x.reshape((m,) + r.shape[1:])

@@ -12,6 +12,7 @@ derivatives follow from the quotient rule (NURBS Book eq. 4.8).
 import math
 
 import numpy as np
+from scipy.interpolate import BSpline
 
 from ...nurbs import basis
 
@@ -32,6 +33,22 @@ def _project(h):
     """
     return np.moveaxis(basis.rational_derivatives(np.moveaxis(h, 0, 1)), 1, 0)
 
+def _derivative_tables(coef):
+    """Taylor coefficients of derivatives 0..NMAX from those of the curve.
+
+    ``coef`` (r, p + 1, d): coefficients c_j of x^j; returns (r, NMAX + 1, p + 1, d)
+    with the d-th derivative's c_j j! / (j - d)! at x^(j - d).
+    """
+    r, q, dim = coef.shape
+    p = q - 1
+    fact = np.array([math.factorial(k) for k in range(p + 1)], float)
+    out = np.zeros((r, NMAX + 1, p + 1, dim))
+    for d in range(min(NMAX, p) + 1):
+        j = np.arange(d, p + 1)
+        out[:, d, :p + 1 - d] = coef[:, j] * (fact[j] / fact[j - d])[None, :, None]
+    return out
+
+
 class PiecewiseTaylor:
     """Taylor form of ``curve`` on its domain.
 
@@ -48,12 +65,7 @@ class PiecewiseTaylor:
         p = curve.degree
         der = curve.homogeneous_derivatives(brk, p)              # (r, p + 1, d + 1)
         fact = np.array([math.factorial(k) for k in range(p + 1)], float)
-        coef = der / fact[None, :, None]                          # Taylor coefficients
-        # coefficients of the d-th derivative (d <= NMAX): c_j j! / (j - d)! at x^(j - d)
-        self.dcoef = np.zeros((brk.size, NMAX + 1, p + 1, der.shape[2]))
-        for d in range(min(NMAX, p) + 1):
-            j = np.arange(d, p + 1)
-            self.dcoef[:, d, :p + 1 - d] = coef[:, j] * (fact[j] / fact[j - d])[None, :, None]
+        self.dcoef = _derivative_tables(der / fact[None, :, None])
         self.degree, self.rational = p, curve.rational
         self.a, self.b, self.periodic = a, b, curve.periodic
 
@@ -74,6 +86,32 @@ class PiecewiseTaylor:
         return _project(h)
 
 
+def _shared_knot_tables(curves):
+    """Taylor tables of curves with one degree, knot vector and periodicity.
+
+    Their homogeneous poles are stacked side by side into one ``BSpline``
+    (scipy's compiled de Boor), evaluated with derivatives 0..p at the span
+    starts -- as :class:`PiecewiseTaylor` does curve by curve.
+
+    Returns
+    -------
+    starts (r,), dcoef (r, NMAX + 1, p + 1, d + 1, len(curves))
+    """
+    c0 = curves[0]
+    p = c0.degree
+    a, b = c0.domain
+    brk = breaks_and_mults(c0.knots, KNOT_TOL)[0]
+    brk = brk[(brk >= a - KNOT_TOL) & (brk < b - KNOT_TOL)]
+    q = np.stack([c.unwrapped_cpw() for c in curves], axis=2)      # (n, d + 1, g)
+    spline = BSpline(c0.knots, q.reshape(q.shape[0], -1), p, extrapolate=True)
+    t = c0.wrap(brk)
+    fact = np.array([math.factorial(k) for k in range(p + 1)], float)
+    coef = np.stack([spline(t, nu=k) / fact[k] for k in range(p + 1)], axis=1)
+    coef = coef.reshape(brk.size, p + 1, q.shape[1], q.shape[2])     # (r, p + 1, d + 1, g)
+    dc = _derivative_tables(coef.reshape(brk.size, p + 1, -1))
+    return brk, dc.reshape(dc.shape[:3] + q.shape[1:])
+
+
 class TaylorSet:
     """Several curves' Taylor forms evaluated together: curve ``k[i]`` at ``t[i]``.
 
@@ -88,30 +126,118 @@ class TaylorSet:
     """
 
     def __init__(self, tays):
-        P = max(t.degree for t in tays)
-        d = tays[0].dcoef.shape[3]
-        self.tays, self.degree = tays, P
-        self.offset = np.cumsum([0] + [t.starts.size for t in tays])
-        coef = np.zeros((self.offset[-1], NMAX + 1, P + 1, d))
-        for tay, o in zip(tays, self.offset):
-            coef[o:o + tay.starts.size, :, :tay.degree + 1] = tay.dcoef
-        self.dcoef = coef
+        self._build([(t.starts, t.dcoef, t.degree, t.a, t.b, t.periodic) for t in tays])
+        self.tays = tays
+        self.rational = any(t.rational for t in tays)
+
+    @classmethod
+    def from_curves(cls, curves):
+        """The set of ``curves`` (nurbs.Curve), built without per-curve objects.
+
+        Same tables as ``TaylorSet([PiecewiseTaylor(c) for c in curves])``, from
+        one compiled de Boor evaluation per derivative order for all curves that
+        share a knot vector (:func:`_shared_knot_tables`; a hole's C, D, E mostly do).
+        """
+        self = cls.__new__(cls)
+        parts = [None] * len(curves)
+        groups = {}
+        for i, c in enumerate(curves):
+            groups.setdefault((c.degree, c.periodic, c.knots.tobytes()), []).append(i)
+        for idx in groups.values():
+            st, dcoef = _shared_knot_tables([curves[i] for i in idx])
+            for g, i in enumerate(idx):
+                parts[i] = (st, dcoef[..., g], curves[i].degree) + curves[i].domain \
+                    + (curves[i].periodic,)
+        self._build(parts)
+        self.tays = None
+        self.rational = any(c.rational for c in curves)
+        return self
+
+    def _build(self, parts):
+        """Stack per-curve tables ``(starts, dcoef, degree, a, b, periodic)``."""
+        P = max(x[2] for x in parts)
+        d = parts[0][1].shape[3]
+        self.degree = P
+        self.offset = np.cumsum([0] + [x[0].size for x in parts])
+        coef = np.zeros((self.offset[-1], P + 1, d))
+        for x, o in zip(parts, self.offset):
+            coef[o:o + x[0].size, :x[2] + 1] = x[1][:, 0]
+        #: Taylor coefficients of every span, (spans, P + 1, d), and component-major
+        self.coef = coef
+        self.coef_cm = np.ascontiguousarray(coef.transpose(1, 2, 0))    # (P + 1, d, spans)
         #: keys curve index * 4 + local start (local parameters mapped to [0, 1])
-        self.keys = np.concatenate([4.0 * i + (t.starts - t.a) / (t.b - t.a)
-                                    for i, t in enumerate(tays)])
-        self.a = np.array([t.a for t in tays])
-        self.span = np.array([t.b - t.a for t in tays])
-        self.starts = np.concatenate([t.starts for t in tays])
-        self.periodic = np.array([t.periodic for t in tays])
+        self.keys = np.concatenate([4.0 * i + (x[0] - x[3]) / (x[4] - x[3])
+                                    for i, x in enumerate(parts)])
+        self.a = np.array([x[3] for x in parts])
+        self.span = np.array([x[4] - x[3] for x in parts])
+        self.starts = np.concatenate([x[0] for x in parts])
+        self.periodic = np.array([x[5] for x in parts])
+
+    def homogeneous(self, k, t, n=0):
+        """Homogeneous derivatives 0..n (n <= 2) of curve k[i] at t[i] in [0, 1], (n + 1, m, d + 1).
+
+        One gather of the spans' Taylor coefficients and a Horner scheme that
+        carries the first n derivatives along (synthetic division).
+        """
+        k = np.asarray(k, int)
+        loc = np.asarray(t, float)
+        if self.periodic.any():
+            loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
+        i = np.searchsorted(self.keys, 4.0 * k + loc, side="right") - 1
+        i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
+        x = (self.a[k] + self.span[k] * loc - self.starts[i])[:, None]
+        c = self.coef[i]                                        # (m, P + 1, d)
+        out = np.zeros((n + 1, c.shape[0], c.shape[2]))
+        out[0] = c[:, -1]
+        for j in range(self.degree - 1, -1, -1):
+            for d in range(min(n, self.degree - j), 0, -1):
+                out[d] *= x
+                out[d] += out[d - 1]
+            out[0] *= x
+            out[0] += c[:, j]
+        if n >= 2:
+            out[2] *= 2.0
+        return out
 
     def __call__(self, k, t, n=0):
         """Cartesian derivatives 0..n (n <= 2) of curve k[i] at t[i] in [0, 1], (n + 1, m, d)."""
+        return _project(self.homogeneous(k, t, n))
+
+    def columns(self, k, t, n=0):
+        """Cartesian derivatives 0..n (n <= 2) component-major, shape (n + 1, d, m).
+
+        Same values as :meth:`__call__`; the Horner scheme runs on contiguous
+        (d, m) rows (about twice as fast as on (m, d)), and the quotient rule
+        (NURBS Book eq. 4.8, up to the second derivative) is skipped when no
+        curve of the set is rational.
+        """
         k = np.asarray(k, int)
         loc = np.asarray(t, float)
-        loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
+        if self.periodic.any():
+            loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
         i = np.searchsorted(self.keys, 4.0 * k + loc, side="right") - 1
         i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
-        x = (self.a[k] + self.span[k] * loc - self.starts[i])[:, None] \
-            ** np.arange(self.degree + 1)
-        h = np.einsum("kj,knjd->nkd", x, self.dcoef[i, :n + 1])
-        return _project(h)
+        x = self.a[k] + self.span[k] * loc - self.starts[i]
+        P, d = self.degree, self.coef.shape[2]
+        nd = d if self.rational else d - 1
+        c = self.coef_cm[:, :nd, i]                                     # (P + 1, nd, m)
+        out = np.zeros((n + 1, nd, k.size))
+        out[0] = c[-1]
+        for j in range(P - 1, -1, -1):
+            for r in range(min(n, P - j), 0, -1):
+                out[r] *= x
+                out[r] += out[r - 1]
+            out[0] *= x
+            out[0] += c[j]
+        if n >= 2:
+            out[2] *= 2.0
+        if not self.rational:
+            return out
+        w = out[:, -1]
+        res = np.empty((n + 1, d - 1, k.size))
+        res[0] = out[0, :-1] / w[0]
+        if n >= 1:
+            res[1] = (out[1, :-1] - w[1] * res[0]) / w[0]
+        if n >= 2:
+            res[2] = (out[2, :-1] - 2 * w[1] * res[1] - w[2] * res[0]) / w[0]
+        return res
