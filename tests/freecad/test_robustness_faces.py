@@ -173,9 +173,7 @@ CASES = {
     "revolution_cap": (revolution_cap, 1, {"SurfaceOfRevolution"}, {}),
     "revolution_sheet_seam": (revolution_sheet_seam, 2, {"SurfaceOfRevolution"}, {}),
     "extrusion_sheet": (extrusion_sheet, 4, {"SurfaceOfExtrusion"}, {}),
-    "tube_end": (tube_end, 1, {"SurfaceOfExtrusion"}, {
-        "polar": "FillError: 'a neighbour's normal is (nearly) perpendicular to the mean"
-                 " normal of the hole' on a tube end (neighbour normals sum to ~0)"}),
+    "tube_end": (tube_end, 1, {"SurfaceOfExtrusion"}, {}),
     "offset_sheet": (offset_sheet, 3, {"OffsetSurface"}, {
         "polar": "HoleError: E jet of an OffsetSurface edge not fitted (error 0.075 vs"
                  " tolerance 4.4e-7)"}),
