@@ -54,6 +54,17 @@ def _halves(c):
     return left, reversed_unit(right)
 
 
+def _side_halves(cw, fw):
+    """:func:`_halves` of a side's edge and field; one split when they share their knots."""
+    if cw.degree != fw.degree or not np.array_equal(cw.knots, fw.knots):
+        return _halves(cw), _halves(fw)
+    a, b = spline(cw), spline(fw)
+    both = _halves(Spline(a.degree, a.knots, np.concatenate([a.points, b.points], axis=1)))
+    d = a.dim
+    return tuple(tuple(Spline(h.degree, h.knots, h.points[:, sl]) for h in both)
+                 for sl in (slice(0, d), slice(d, None)))
+
+
 def split_halves(sides):
     """The two halves at every corner.
 
@@ -69,7 +80,7 @@ def split_halves(sides):
     """
     first, second = [], []
     for k, s in enumerate(sides):
-        (cl, cr), (fl, fr) = _halves(s.Cw), _halves(s.Fw)
+        (cl, cr), (fl, fr) = _side_halves(s.Cw, s.Fw)
         first.append(Half(cl, fl, k))
         second.append(Half(cr, fr, k))
     n = len(sides)

@@ -53,8 +53,30 @@ def _mid_speed(cpw):
     return float(np.linalg.norm((d[:3] - d[3] * h[:3] / h[3]) / h[3]))
 
 
+def _speed_coefficients(p0, p3, ts, te, w0, w3, wt):
+    """``h(alpha) = h0 + alpha h1`` and ``d(alpha) = d0 + alpha d1`` (4 floats each).
+
+    The homogeneous poles of eq. 8 / 11 are affine in alpha: ``P^w_1 =
+    (w_0 P_0, w_0) + alpha (wt P_0 + w_0 T_s / 3, wt)``, ``P^w_2 = (w_2 P_3, w_2)
+    - alpha (w_3 T_e / 3, 0)``; so are the point ``h = B^w(1/2)`` and the
+    derivative ``d = B^w'(1/2)`` (de Casteljau at 1/2 in closed form).
+    """
+    w2 = (w0 + 2.0 * w3) / 3.0
+    a0 = np.array([np.r_[p0 * w0, w0], np.r_[p0 * w0, w0], np.r_[p3 * w2, w2],
+                   np.r_[p3 * w3, w3]])
+    a1 = np.array([np.r_[p0 * wt + w0 * ts / 3.0, wt], np.r_[-w3 * te / 3.0, 0.0]])
+    h0 = (a0[0] + 3.0 * (a0[1] + a0[2]) + a0[3]) / 8.0
+    d0 = 0.75 * (a0[3] + a0[2] - a0[1] - a0[0])
+    return [x.tolist() for x in (h0, 3.0 * (a1[0] + a1[1]) / 8.0, d0, 0.75 * (a1[1] - a1[0]))]
+
+
 def solve_alpha(p0, p3, ts, te, w0=1.0, w3=1.0, wt=0.0):
     """Tangent length alpha of eq. 9: equal speed at t = 0, 1/2, 1.
+
+    ``g(alpha) = |CI'(1/2; alpha)| - alpha`` is evaluated on plain floats
+    from :func:`_speed_coefficients` (the same value as
+    :func:`_mid_speed` of :func:`_homogeneous_cubic`), bracketed and solved by
+    ``brentq``.
 
     Parameters
     ----------
@@ -74,9 +96,18 @@ def solve_alpha(p0, p3, ts, te, w0=1.0, w3=1.0, wt=0.0):
     if chord <= 0.0:
         raise FillError("a side midpoint coincides with the central point; the hole is"
                         " degenerate")
+    h0, h1, d0, d1 = _speed_coefficients(p0, p3, ts, te, w0, w3, wt)
+    w0, wt = float(w0), float(wt)
 
     def g(a):
-        return _mid_speed(_homogeneous_cubic(p0, p3, ts, te, w0, w3, wt, a)) - a
+        if w0 + a * wt <= 0.0:
+            raise FillError("inner curve: the second weight (eq. 11) is not positive;"
+                            " the cross derivative's weight decreases too fast at a midpoint")
+        h = [x + a * y for x, y in zip(h0, h1)]
+        d = [x + a * y for x, y in zip(d0, d1)]
+        r = d[3] / h[3]
+        s = sum((d[i] - r * h[i]) ** 2 for i in range(3)) ** 0.5
+        return s / h[3] - a
 
     hi = chord
     while g(hi) > 0.0:

@@ -26,9 +26,9 @@ from ...nurbs import Curve
 from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
 from . import tangential
-from .merge import is_flat, join, join_flat
+from .merge import JOIN_DEG, join, join_flat
 from .spline4 import Spline, split_unit
-from .splines import field4, h4
+from .splines import angle_deg, at, field4, h4, to3
 
 #: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
 MIN_SIDES, MAX_SIDES = 3, 12
@@ -86,8 +86,19 @@ class SideData:
 
 
 def _sub(curve, a, b):
-    """The piece of an open or periodic curve on [a, b], reparameterized onto [0, 1]."""
+    """The piece of an open or periodic curve on [a, b], reparameterized onto [0, 1].
+
+    An open curve on [0, 1] is cut by Boehm insertion on its homogeneous poles
+    (:func:`spline4.split_unit`, exact); others by the kernel's split.
+    """
     lo, hi = curve.domain
+    if not curve.periodic and (lo, hi) == (0.0, 1.0):
+        h = Spline(curve.degree, curve.knots, curve.cpw)
+        if b < 1.0:
+            h = split_unit(h, b)[0]
+        if a > 0.0:
+            h = split_unit(h, a / b)[1]
+        return Curve.from_homogeneous(h.degree, h.knots, h.points, rational=curve.rational)
     piece = curve
     if a > lo:
         piece = piece.split(a)[1]
@@ -111,56 +122,68 @@ def split_sides(sides, with_tol=False, smooth=False):
     each piece on its own moved them apart within the fit tolerance, and the
     flat corner's two twists then disagreed off the tangent plane).
     """
-    def data(s):
-        tol = _fit_tol(s)
-        C, D = (smooth_knots(s.C, tol), smooth_knots(s.D, tol)) if smooth else (s.C, s.D)
-        return C, D, (tol,) if with_tol else ()
-
+    tols = [_fit_tol(s) for s in sides]
+    curves = [c for s in sides for c in (s.C, s.D)]
+    if smooth:
+        curves = smooth_all(curves, [t for t in tols for _ in (0, 1)])
+    data = [(curves[2 * i], curves[2 * i + 1], (tol,) if with_tol else ())
+            for i, tol in enumerate(tols)]
     n = len(sides)
     if n >= MIN_SIDES:
-        return [(C, D, s.name) + extra for s in sides for C, D, extra in [data(s)]]
+        return [(C, D, s.name) + extra for s, (C, D, extra) in zip(sides, data)]
     cuts = {1: 3, 2: 2}[n]
     out = []
     t = np.linspace(0.0, 1.0, cuts + 1)
-    for s in sides:
-        C, D, extra = data(s)
+    for s, (C, D, extra) in zip(sides, data):
         for i in range(cuts):
             out.append((_sub(C, t[i], t[i + 1]), _sub(D, t[i], t[i + 1]),
                         f"{s.name} part {i + 1}/{cuts}") + extra)
     return out
 
 
-def _check(triples, size):
+def _check(triples):
+    """Side count and curve structure (open, on [0, 1], 3D) of the (C, D, name) triples."""
     n = len(triples)
     if n > MAX_SIDES:
         raise FillError(f"the hole has {n} sides; the Coons fill handles {MIN_SIDES} to"
                         f" {MAX_SIDES}: merge sides or use method='polar'")
-    one = np.array([1.0])
-    for k, (C, D, name) in enumerate(triples):
+    for C, D, name in triples:
         for c, what in ((C, "boundary"), (D, "cross derivative")):
             if c.periodic or c.domain != (0.0, 1.0):
                 raise HoleError(f"side {name}: its {what} must be an open curve on [0, 1]"
                                 f" (got domain {c.domain}); rebuild the hole's jets")
         if C.dim != 3 or D.dim != 3:
             raise HoleError(f"side {name}: boundary and cross derivative must be 3D curves")
-        prev = triples[k - 1]
-        gap = float(np.linalg.norm(prev[0](one)[0] - C(np.array([0.0]))[0]))
-        if gap > CORNER_GAP_RTOL * size:
-            raise HoleError(f"side {prev[2]} ends {gap:.3g} away from where side {name}"
-                            " starts; order the edges into a closed loop")
 
 
-def _inward(triples):
+def _samples(raw, m=33):
+    """3D points (n, m, 3) of every side's ``C^w`` (:class:`Spline`) at m uniform parameters."""
+    t = np.linspace(0.0, 1.0, m)
+    h = np.stack([cw(t) for cw, _ in raw])
+    return h[..., :3] / h[..., 3:]
+
+
+def _check_gaps(triples, pts, size):
+    """HoleError where side k-1 does not end where side k starts (relative CORNER_GAP_RTOL)."""
+    gap = np.linalg.norm(np.roll(pts[:, -1], 1, axis=0) - pts[:, 0], axis=1)
+    for k in np.flatnonzero(gap > CORNER_GAP_RTOL * size):
+        raise HoleError(f"side {triples[k - 1][2]} ends {gap[k]:.3g} away from where side"
+                        f" {triples[k][2]} starts; order the edges into a closed loop")
+
+
+def _inward(raw, pts):
     """Flip flags: D(1/2) must point towards the centroid of the side midpoints.
 
-    Only a clearly outward D is flipped (cosine below ``-INWARD_COS``): where
-    D is perpendicular to the direction to the centroid (the walls of a tube
-    end, whose cross derivatives leave the hole's plane), the test says
-    nothing and the jets' own orientation (into the hole) is kept.
+    ``raw`` holds each side's ``(C^w, (A, 0))`` and ``pts`` its samples
+    (:func:`_samples`, odd count: the middle one is t = 1/2); ``A = w_D D`` is
+    a positive multiple of D, so it gives D's cosine.  Only a clearly
+    outward D is flipped (cosine below ``-INWARD_COS``): where D is
+    perpendicular to the direction to the centroid (the walls of a tube end,
+    whose cross derivatives leave the hole's plane), the test says nothing
+    and the jets' own orientation (into the hole) is kept.
     """
-    half = np.array([0.5])
-    mids = np.array([C(half)[0] for C, _, _ in triples])
-    d = np.array([D(half)[0] for _, D, _ in triples])
+    mids = pts[:, pts.shape[1] // 2]
+    d = np.array([fw(0.5)[0, :3] for _, fw in raw])
     to_c = mids.mean(axis=0) - mids
     cos = np.sum(d * to_c, axis=1) / np.maximum(
         np.linalg.norm(d, axis=1) * np.linalg.norm(to_c, axis=1), 1e-300)
@@ -172,44 +195,86 @@ def _collocation(U, p, n, t):
     return BSpline.construct_fast(U, np.eye(n), p)(t)
 
 
-def _piece_derivatives(H, spans, v):
-    """Derivatives 0..p-1 at ``v[i]`` of the polynomial piece of H on ``spans[i]``.
+def _windows(H, spans):
+    """Local knots ``U[s-p+1 .. s+p]`` (m, 2p) and poles ``P[s-p .. s]`` (m, p+1, d) of spans."""
+    p, s = H.degree, np.asarray(spans)
+    return H.knots[s[:, None] + np.arange(1 - p, p + 1)], H.cpw[s[:, None] - p + np.arange(p + 1)]
+
+
+def _local_derivatives(p, K, Q, v):
+    """Derivatives 0..p-1 at ``v[i]`` of the degree-p polynomial piece given by local data.
 
     Derivative poles by NURBS Book A3.3 (``P^(k)_i = (p-k+1) (P^(k-1)_{i+1} -
     P^(k-1)_i) / (u_{i+p+1} - u_{i+k})``), each evaluated at ``v`` by de Boor
-    (A3.1 triangle) on the given span, vectorised over the parameters; ``v``
-    may lie outside the span (the piece is extended).
+    (A3.1 triangle), vectorised over the rows; the rows may come from
+    different curves of one degree (:func:`_windows` of each).
+
+    Parameters
+    ----------
+    p : int
+    K : ndarray, shape (m, 2p)
+        Knots ``u_{s-p+1} .. u_{s+p}`` around each row's span s.
+    Q : ndarray, shape (m, p + 1, d)
+        Poles ``P_{s-p} .. P_s``.
+    v : ndarray, shape (m,)
+        May lie outside the span (the piece is extended).
 
     Returns
     -------
-    ndarray, shape (len(v), p, d)
+    ndarray, shape (m, p, d)
     """
-    p, U = H.degree, H.knots
-    s = np.asarray(spans)
-    Q = H.cpw[s[:, None] - p + np.arange(p + 1)]                      # (m, p + 1, d)
-    out = np.empty((s.size, p, Q.shape[2]))
+    out = np.empty((v.size, p, Q.shape[2]))
     for k in range(p):
         q = p - k
         if k:
-            g = s[:, None] - p + np.arange(q + 1)
-            Q = (q + 1) * np.diff(Q, axis=1) / (U[g + p + 1] - U[g + k])[:, :, None]
+            j = np.arange(q + 1)
+            Q = (q + 1) * np.diff(Q, axis=1) / (K[:, j + p] - K[:, j + k - 1])[:, :, None]
         d = Q.copy()
         for r in range(1, q + 1):
             jr = np.arange(r, q + 1)
-            lo, hi = U[s[:, None] - q + jr], U[s[:, None] + 1 - r + jr]
+            lo, hi = K[:, jr + k - 1], K[:, jr - r + p]
             a = ((v[:, None] - lo) / (hi - lo))[:, :, None]
             d[:, r:] = d[:, r - 1:q] + a * (d[:, r:] - d[:, r - 1:q])     # RHS built first
         out[:, k] = d[:, q]
     return out
 
 
-def _pieces_at_knots(H, vals):
-    """Derivatives (left, right), each (m, p, d), of the two pieces meeting at each knot."""
-    U, m = H.knots, len(vals)
+def _piece_derivatives(H, spans, v):
+    """Derivatives 0..p-1 at ``v[i]`` of the polynomial piece of H on ``spans[i]``.
+
+    :func:`_local_derivatives` on H's :func:`_windows`.
+
+    Returns
+    -------
+    ndarray, shape (len(v), p, d)
+    """
+    K, Q = _windows(H, spans)
+    return _local_derivatives(H.degree, K, Q, np.asarray(v, dtype=float))
+
+
+def _knot_spans(H, vals):
+    """Spans (2m,) of the pieces left and right of each knot value, and the values twice."""
+    U = H.knots
     first = np.searchsorted(U, vals - KNOT_GROUP_TOL, side="left")
     last = np.searchsorted(U, vals + KNOT_GROUP_TOL, side="right") - 1
-    both = _piece_derivatives(H, np.r_[first - 1, last], np.r_[vals, vals])
-    return both[:m], both[m:]
+    return np.concatenate([first - 1, last]), np.concatenate([vals, vals])
+
+
+def _pieces_at_knots(H, vals):
+    """Derivatives (left, right), each (m, p, d), of the two pieces meeting at each knot."""
+    both = _piece_derivatives(H, *_knot_spans(H, vals))
+    return both[:len(vals)], both[len(vals):]
+
+
+def _smooth_orders(left, right, rtol):
+    """Leading derivative orders (m,) in which the two pieces at each knot agree to rtol.
+
+    ``rtol`` is a float or one value per knot (m,).
+    """
+    nl, nr = np.linalg.norm(left, axis=2), np.linalg.norm(right, axis=2)
+    scale = np.maximum(np.maximum(nl, nr), 1e-12 * nl[:, 1:2])
+    ok = np.linalg.norm(left - right, axis=2) <= np.reshape(rtol, (-1, 1)) * scale   # (m, p)
+    return np.argmin(np.concatenate([ok[:, 1:], np.zeros((len(ok), 1), bool)], axis=1), axis=1)
 
 
 def _true_multiplicities(H, vals, mult, rtol, pieces=None):
@@ -220,25 +285,146 @@ def _true_multiplicities(H, vals, mult, rtol, pieces=None):
     continuity is the number of leading derivative orders that agree to
     ``rtol``.
     """
-    p = H.degree
     left, right = _pieces_at_knots(H, vals) if pieces is None else pieces
-    nl, nr = np.linalg.norm(left, axis=2), np.linalg.norm(right, axis=2)
-    scale = np.maximum(np.maximum(nl, nr), 1e-12 * nl[:, 1:2])
-    ok = np.linalg.norm(left - right, axis=2) <= rtol * scale                # (m, p)
-    r = np.argmin(np.c_[ok[:, 1:], np.zeros(len(vals), bool)], axis=1)      # smooth orders
-    return np.minimum(mult, np.maximum(p - r, 1))
+    return np.minimum(mult, np.maximum(H.degree - _smooth_orders(left, right, rtol), 1))
 
 
 def _refit(H, vals, mult):
+    """Least-squares poles of H (columns may stack several curves) with the new multiplicities.
+
+    Samples: p + 2 per span of H's breaks and the end, so the space's
+    collocation is well posed (Schoenberg-Whitney).  Returns the knots, the
+    poles (n, d) and the largest deviation per column (d,).
+    """
     p, U = H.degree, H.knots
-    U2 = np.r_[U[:p + 1], np.repeat(vals, mult), U[-p - 1:]]
-    brk = np.r_[U[p], vals, U[-p - 1]]
-    t = np.concatenate([np.linspace(a, b, p + 3)[:-1] for a, b in zip(brk[:-1], brk[1:])]
-                       + [brk[-1:]])
+    U2 = np.concatenate([U[:p + 1], np.repeat(vals, mult), U[-p - 1:]])
+    brk = np.concatenate([U[p:p + 1], vals, U[-p - 1:-p]])
+    f = np.arange(p + 2) / (p + 2.0)
+    t = np.append((brk[:-1, None] + np.diff(brk)[:, None] * f).ravel(), brk[-1])
     X = H(t)
     B = _collocation(U2, p, U2.size - p - 1, t)
     P = lstsq(B, X, lapack_driver="gelsy", check_finite=False)[0]     # QR: fast, banded B
-    return U2, P, float(np.abs(B @ P - X).max())
+    return U2, P, np.abs(B @ P - X).max(axis=0)
+
+
+class _Job:
+    """One curve whose knot multiplicities may be lowered (:func:`smooth_all`)."""
+
+    def __init__(self, curve, atol):
+        p, U = curve.degree, curve.knots
+        self.curve, self.atol = curve, atol
+        self.vals, self.cnt = breaks_and_mults(U[p + 1:-p - 1], KNOT_GROUP_TOL)
+        self.H = Spline(p, U, curve.cpw)
+        self.strict = SMOOTH_FIT_RTOL * float(np.abs(curve.cpw).max())
+        self.tries = []
+
+    def candidates(self, left, right):
+        """Multiplicities to try, with the deviation each may cause (loose first)."""
+        levels = [(0, LOOSE_JUMP_RTOL, self.atol)] if self.atol > 0 else []
+        for level, rtol, tol in levels + [(1, SMOOTH_JUMP_RTOL, self.strict)]:
+            r = _smooth_orders(left, right, rtol)
+            new = np.minimum(self.cnt, np.maximum(self.curve.degree - r, 1))
+            if not np.array_equal(new, self.cnt):
+                self.tries.append((level, new, max(tol, self.strict)))
+
+
+def _derivatives_at_knots(jobs):
+    """:func:`_pieces_at_knots` of every job, one :func:`_local_derivatives` per degree."""
+    by_shape = {}
+    for i, j in enumerate(jobs):
+        by_shape.setdefault((j.curve.degree, j.H.cpw.shape[1]), []).append(i)
+    out = [None] * len(jobs)
+    for (p, _), idx in by_shape.items():
+        rows = [(_windows(jobs[i].H, s), v) for i in idx for s, v in [_knot_spans(jobs[i].H,
+                                                                               jobs[i].vals)]]
+        d = _local_derivatives(p, np.concatenate([r[0][0] for r in rows]),
+                               np.concatenate([r[0][1] for r in rows]),
+                               np.concatenate([r[1] for r in rows]))
+        ends = np.cumsum([0] + [r[1].size for r in rows])
+        for i, a, b in zip(idx, ends[:-1], ends[1:]):
+            m = (b - a) // 2
+            out[i] = d[a:a + m], d[a + m:b]
+    return out
+
+
+def _groups(jobs, results):
+    """Jobs to refit together: same degree, knots and try level (a fitted side's C and D).
+
+    A group's multiplicities are the largest of its members' tries: that
+    space contains each member's own, so no member fits worse.  Where they
+    lower nothing together, the members are refitted one by one.
+    """
+    groups = {}
+    for i, j in enumerate(jobs):
+        if results[i] is None and j.tries:
+            key = (j.curve.degree, j.curve.knots.tobytes(), j.tries[0][0])
+            groups.setdefault(key, []).append(i)
+    out = []
+    for idx in groups.values():
+        new = np.max([jobs[i].tries[0][1] for i in idx], axis=0)
+        if len(idx) > 1 and np.array_equal(new, jobs[idx[0]].cnt):
+            out += [([i], jobs[i].tries[0][1]) for i in idx]
+        else:
+            out.append((idx, new))
+    return out
+
+
+def _refit_round(jobs, results):
+    """Each job's next try refitted (:func:`_groups` share one lstsq); False when none is left."""
+    groups = _groups(jobs, results)
+    for idx, new in groups:
+        j0 = jobs[idx[0]]
+        cols = np.cumsum([0] + [jobs[i].H.points.shape[1] for i in idx])
+        H = Spline(j0.curve.degree, j0.curve.knots,
+                   np.concatenate([jobs[i].H.points for i in idx], axis=1))
+        U2, P, err = _refit(H, j0.vals, new)
+        for i, a, b in zip(idx, cols[:-1], cols[1:]):
+            _, _, tol = jobs[i].tries.pop(0)
+            if err[a:b].max() <= tol:
+                c = jobs[i].curve
+                results[i] = Curve.from_homogeneous(c.degree, U2, P[:, a:b],
+                                                    rational=c.rational)
+    return bool(groups)
+
+
+def smooth_all(curves, atols):
+    """:func:`smooth_knots` of several curves, batched.
+
+    The pieces at every knot of every curve come from one vectorised
+    evaluation per degree; the refits of curves with the same knots (a fitted
+    side's C and D) share one collocation matrix and one QR least-squares
+    solve with their poles as the columns of the right-hand side.
+
+    Parameters
+    ----------
+    curves : list of Curve
+    atols : list of float
+        Allowed deviation of each (:func:`smooth_knots`).
+
+    Returns
+    -------
+    list of Curve
+        A curve that is not changed is returned itself.
+    """
+    jobs, where = [], []
+    for i, (c, atol) in enumerate(zip(curves, atols)):
+        p = c.degree
+        if c.periodic or c.knots.size <= 2 * p + 2:
+            continue
+        job = _Job(c, atol)
+        if job.cnt.max() > 1:                 # simple knots: no multiplicity can be lowered
+            jobs.append(job)
+            where.append(i)
+    for job, (left, right) in zip(jobs, _derivatives_at_knots(jobs)):
+        job.candidates(left, right)
+    results = [None] * len(jobs)
+    while _refit_round(jobs, results):
+        pass
+    out = list(curves)
+    for i, r in zip(where, results):
+        if r is not None:
+            out[i] = r
+    return out
 
 
 def smooth_knots(curve, atol=0.0):
@@ -252,7 +438,8 @@ def smooth_knots(curve, atol=0.0):
     result is kept only if it stays within ``atol`` (fitted jets: their own fit
     error) or ``SMOOTH_FIT_RTOL`` relative (exact jets: round-off only).
     C0 knots make the tangential term of §7.1 discontinuous and the patches
-    only C0 inside, so this matters for fitted jets.
+    only C0 inside, so this matters for fitted jets.  (:func:`smooth_all`
+    does several curves at once.)
 
     Parameters
     ----------
@@ -260,25 +447,7 @@ def smooth_knots(curve, atol=0.0):
     atol : float
         Allowed deviation (homogeneous coordinates, model units).
     """
-    p, U = curve.degree, curve.knots
-    inner = U[p + 1:-p - 1]
-    if curve.periodic or inner.size == 0:
-        return curve
-    vals, cnt = breaks_and_mults(inner, KNOT_GROUP_TOL)
-    if cnt.max() <= 1:
-        return curve                     # simple knots: no multiplicity can be lowered
-    H = Spline(p, U, curve.cpw)
-    scale = np.abs(curve.cpw).max()
-    tries = [(LOOSE_JUMP_RTOL, atol)] if atol > 0 else []
-    pieces = _pieces_at_knots(H, vals)
-    for rtol, tol in tries + [(SMOOTH_JUMP_RTOL, SMOOTH_FIT_RTOL * scale)]:
-        new = _true_multiplicities(H, vals, cnt, rtol, pieces)
-        if np.array_equal(new, cnt):
-            continue
-        U2, P, err = _refit(H, vals, new)
-        if err <= max(tol, SMOOTH_FIT_RTOL * scale):
-            return Curve.from_homogeneous(p, U2, P, rational=curve.rational)
-    return curve
+    return smooth_all([curve], [atol])[0]
 
 
 def _strip(curve):
@@ -290,12 +459,14 @@ def _flip(curve):
     return curve.with_cpw(np.concatenate([-curve.cpw[:, :-1], curve.cpw[:, -1:]], axis=1))
 
 
-def _unit_end_weights(C, D):
-    """Möbius-reparameterized ``C^w`` with end weights 1, and the field of D mapped alike."""
+def _unit_end_weights(C, D, Cw=None, Fw=None):
+    """Möbius-reparameterized ``C^w`` with end weights 1, and the field of D mapped alike.
+
+    ``Cw``, ``Fw``: ``h4(C)``, ``field4(D)`` if already built.
+    """
     w = C.cpw[:, -1]
-    Cw, Fw = h4(C), field4(D)
     if abs(w[0] - 1.0) <= WEIGHT_ONE_TOL and abs(w[-1] - 1.0) <= WEIGHT_ONE_TOL:
-        return Cw, Fw, 0.5
+        return (h4(C) if Cw is None else Cw), (field4(D) if Fw is None else Fw), 0.5
     alpha = reparam.mobius_alpha_for_end_weights(C, 1.0, 1.0)
     Cm = reparam.mobius(C, alpha)
     Cm = reparam.scale_weights(Cm, 1.0 / Cm.cpw[-1, -1])
@@ -325,19 +496,25 @@ def prepare(hole, rational=True, cancel_tangential=True):
     triples = split_sides(hole.sides, smooth=True)
     if not rational:
         triples = [(_strip(C), _strip(D), name) for C, D, name in triples]
-    _check(triples, hole.size())
+    _check(triples)
+    raw = [(h4(C), field4(D)) for C, D, _ in triples]
+    pts = _samples(raw)
+    size = float(np.linalg.norm(np.ptp(pts.reshape(-1, 3), axis=0)))   # Hole.size()'s
+    _check_gaps(triples, pts, size)
     out = []
-    for (C, D, name), flip in zip(triples, _inward(triples)):
+    for (C, D, name), (cw, fw), flip in zip(triples, raw, _inward(raw, pts)):
         if flip:
-            D = _flip(D)
-        Cw, Fw, alpha = _unit_end_weights(C, D)
+            D, fw = _flip(D), Spline(fw.degree, fw.knots, -fw.points)     # (A, 0) -> (-A, 0)
+        Cw, Fw, alpha = _unit_end_weights(C, D, cw, fw)
         changed = False
         if cancel_tangential:
             Fw, changed = tangential.cancel_tangential(Cw, Fw)
         sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
         sd.pieces = [sd]
         out.append(sd)
-    return move_flat_corners(join_flat(out), hole.size())
+    if not any(flat_flags(out)):
+        return out                               # nothing to join or to move
+    return move_flat_corners(join_flat(out), size)
 
 
 # -- flat corners where the boundary's normal curvature jumps ---------------------------
@@ -357,7 +534,31 @@ def _normal_curvature(side, t):
     return float(n @ x2 / (np.linalg.norm(n) * (x1 @ x1)))
 
 
-def curvature_jumps(sides, size):
+def flat_flags(sides):
+    """``flags[k]``: sides k-1 and k meet at a flat corner (:func:`merge.is_flat`), vectorised.
+
+    The same test as :func:`merge.is_flat` (unit tangents and unit normals
+    ``C' x D`` within ``JOIN_DEG`` of each other) on the ends of all sides at
+    once.
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    c0 = np.array([at(s.Cw, 0.0, 1) for s in sides])                   # (n, 2, 4)
+    c1 = np.array([at(s.Cw, 1.0, 1) for s in sides])
+    f0 = np.array([at(s.Fw, 0.0)[0] for s in sides])
+    f1 = np.array([at(s.Fw, 1.0)[0] for s in sides])
+
+    def frame(c, f):
+        tan = to3(c[:, 0], c[:, 1])
+        return tan, np.cross(tan, to3(c[:, 0], f))
+
+    (ta, na), (tb, nb) = frame(np.roll(c1, 1, axis=0), np.roll(f1, 1, axis=0)), frame(c0, f0)
+    return (angle_deg(ta, tb) < JOIN_DEG) & (angle_deg(na, nb) < JOIN_DEG)
+
+
+def curvature_jumps(sides, size, flat=None):
     """Flat corners k (sides k-1, k meet at 180 degrees) where the normal curvature jumps.
 
     At a flat corner the Coons patch is a singular point and its twist
@@ -368,15 +569,14 @@ def curvature_jumps(sides, size):
     closed B-spline edge that is only C1 at its start) no twist keeps the
     patch's tangent planes near the corner (the §7.2 angle does not shrink
     with the span), so such a corner must not be a patch corner.
+    ``flat``: :func:`flat_flags` if already known.
     """
+    flat = flat_flags(sides) if flat is None else flat
     out = []
-    for k, s in enumerate(sides):
-        prev = sides[k - 1]
-        if not is_flat(prev, s):
-            continue
-        a, b = _normal_curvature(prev, 1.0), _normal_curvature(s, 0.0)
+    for k in np.flatnonzero(flat):
+        a, b = _normal_curvature(sides[k - 1], 1.0), _normal_curvature(sides[k], 0.0)
         if abs(a - b) > CURVATURE_JUMP_RTOL * (abs(a) + abs(b) + 1.0 / size):
-            out.append(k)
+            out.append(int(k))
     return out
 
 
@@ -440,7 +640,8 @@ def move_flat_corners(sides, size):
     real corners is left (moving it there made the patches fold on the
     cylinder / revolution / cone hole; see the report of this change).
     """
-    if not all(is_flat(sides[k - 1], sides[k]) for k in range(len(sides))):
-        return sides                                  # stops at the first real corner
-    bad = curvature_jumps(sides, size)
+    flat = flat_flags(sides)
+    if not flat.all():
+        return sides
+    bad = curvature_jumps(sides, size, flat)
     return _resplit_loop(sides, bad) if bad else sides

@@ -30,6 +30,7 @@ import numpy as np
 from ...nurbs import Curve
 from ...nurbs.product import product
 from .space import Space, combine, merged_space
+from .spline4 import Spline
 from .splines import hodograph, to3
 
 #: Tangential change per unit parameter, relative to the field's size, above which
@@ -40,17 +41,29 @@ RATE_SAMPLES = 257
 
 
 def _beta(H, dH, F, t):
-    e, e1, f = H(t), dH(t), F(t)
+    return _beta_of(H(t), dH(t), F(t))
+
+
+def _beta_of(e, e1, f):
+    """``beta = (D . T) / (T . T)``, the tangential length ``beta |T|`` and ``|D|`` (m,) each."""
     T, D = to3(e, e1), to3(e, f)
-    tt = np.sum(T * T, axis=1)
-    beta = np.sum(D * T, axis=1) / tt
-    return beta, beta * np.sqrt(tt), np.linalg.norm(D, axis=1)
+    tt = np.einsum("ij,ij->i", T, T)
+    beta = np.einsum("ij,ij->i", D, T) / tt
+    return beta, beta * np.sqrt(tt), np.sqrt(np.einsum("ij,ij->i", D, D))
+
+
+#: Parameters of the rate test.
+_RATE_T = np.linspace(0.0, 1.0, RATE_SAMPLES)
 
 
 def tangential_rate(H, F, m=RATE_SAMPLES):
     """``max |d tau / dt| / max |D|`` of the field ``F`` along the 4D edge ``H`` (float)."""
-    t = np.linspace(0.0, 1.0, m)
-    _, tau, size = _beta(H, hodograph(H), F, t)
+    t = _RATE_T if m == RATE_SAMPLES else np.linspace(0.0, 1.0, m)
+    if isinstance(H, Spline):                       # H' from the same evaluator, no hodograph
+        s = H.spline()
+        _, tau, size = _beta_of(s(t), s(t, nu=1), F(t))
+    else:
+        _, tau, size = _beta(H, hodograph(H), F, t)
     return float(np.abs(np.diff(tau)).max() * (m - 1) / max(size.max(), 1e-300))
 
 
