@@ -94,40 +94,60 @@ def _exact_terms(H, F, c0, c1, r0, r1):
     return terms
 
 
-def _values(H, F, c0, c1, r0, r1, t):
-    """``D~(t)`` and ``H(t), H'(t)`` (m, 4) each, from one evaluation per curve."""
-    bs = H.spline()
-    h, dh, f = bs(t), bs(t, nu=1), F.spline()(t)
-    s = t[:, None]
-    lin = lambda a: (1.0 - s) * a[0] + s * a[1]                       # noqa: E731
-    d = (lin((c0[0], c1[0])) * f + lin((c0[1], c1[1])) * dh + lin((c0[2], c1[2])) * h
-         + (1.0 - s) * r0 + s * r1)
-    return d, h, dh
-
-
 def _check_points(U):
     br = np.unique(U)
     return (br[:-1, None] + np.diff(br)[:, None] * CHECK_FRACTIONS[None, :]).ravel()
 
 
-def _lean(H, F, c0, c1, r0, r1, tolerance):
-    """``D~`` in the lean space if its planes stay within ``tolerance`` degrees, else None."""
+def _lean_group(items, tolerance):
+    """``D~`` in the lean space where its planes stay within ``tolerance`` degrees (else
+    None), for halves whose ``H`` and ``F`` have the same degrees and knots.
+
+    One lean space, one scipy evaluation per curve kind (the halves' poles side
+    by side), one collocation solve and one angle check for all of them: the
+    same fields as one half at a time.
+
+    Parameters
+    ----------
+    items : list of (Spline, Spline, ndarray (3,), ndarray (3,), ndarray (4,), ndarray (4,))
+        ``(H, F, c0, c1, r0, r1)`` per half.
+    tolerance : float
+
+    Returns
+    -------
+    list of (Spline or None)
+    """
     from .compat import angles
+    H, F = items[0][0], items[0][1]
+    k = len(items)
     lean = space.merged_space([F, H], extra=1)
     p, U = H.degree, H.knots
     dH = SimpleNamespace(degree=p - 1, knots=U[1:-1])                 # the space of H'
     same = space._merged_knots([F, dH, H], None, [1, 1, 1])[1].size == lean.knots.size
     g = lean.greville
     tc = np.zeros(0) if same else _check_points(lean.knots)
-    d, h, dh = _values(H, F, c0, c1, r0, r1, np.r_[g, tc])
-    P = lean.solve(d[:g.size])
+    t = np.concatenate([g, tc])
+    if k == 1:
+        bs, fs = H.spline(), F.spline()
+    else:
+        bs = BSpline.construct_fast(U, np.concatenate([it[0].points for it in items], 1), p)
+        fs = BSpline.construct_fast(F.knots, np.concatenate([it[1].points for it in items], 1),
+                                    F.degree)
+    h, dh, f = (v.reshape(t.size, k, 4) for v in (bs(t), bs(t, nu=1), fs(t)))
+    c0, c1, r0, r1 = (np.stack([it[i] for it in items]) for i in range(2, 6))
+    sv = t[:, None, None]
+    lin = lambda j: (1.0 - sv) * c0[None, :, j, None] + sv * c1[None, :, j, None]  # noqa: E731
+    d = lin(0) * f + lin(1) * dh + lin(2) * h + (1.0 - sv) * r0[None] + sv * r1[None]
+    P = lean.solve(d[:g.size].reshape(g.size, 4 * k))
+    ok = np.ones(k, bool)
     if not same:
-        dl = BSpline.construct_fast(lean.knots, P, lean.degree)(tc)
-        k = g.size
-        ang = angles(h[k:], dh[k:], np.concatenate([dl, d[k:]], axis=1))
-        if not ang.max() <= tolerance:
-            return None
-    return Spline(lean.degree, lean.knots, P)
+        n = g.size
+        dl = BSpline.construct_fast(lean.knots, P, lean.degree)(tc).reshape(tc.size, k, 4)
+        flat = lambda a: a.transpose(1, 0, 2).reshape(-1, a.shape[2])      # noqa: E731
+        ang = angles(flat(h[n:]), flat(dh[n:]), flat(np.concatenate([dl, d[n:]], axis=2)))
+        ok = ang.reshape(k, tc.size).max(axis=1) <= tolerance
+    return [Spline(lean.degree, lean.knots, P[:, 4 * i:4 * i + 4]) if ok[i] else None
+            for i in range(k)]
 
 
 def cross_fields(halves, starts, ends, names, tolerance=None):
@@ -150,7 +170,7 @@ def cross_fields(halves, starts, ends, names, tolerance=None):
         ``D~`` and the relative residual at the corner, per half.
     """
     c, res, M = _fit_ends(halves, starts, ends)
-    out = []
+    prep, groups = [], {}
     for i, h in enumerate(halves):
         c0, c1 = c[i, 0].copy(), c[i, 1]
         r0, r1 = res[i, 0], res[i, 1]
@@ -163,10 +183,18 @@ def cross_fields(halves, starts, ends, names, tolerance=None):
                             " inverted angle, which a Coons patch cannot fill; split the"
                             " side there or fill with method='polar'")
         H, F = spline(h.edge), spline(h.field)
-        D = None
+        prep.append((H, F, c0, c1, r0, r1))
         if tolerance is not None and c0[0] != 0.0 and not c0_knots(H).size:
-            D = _lean(H, F, c0, c1, r0, r1, tolerance)
+            key = (H.degree, H.knots.tobytes(), F.degree, F.knots.tobytes())
+            groups.setdefault(key, []).append(i)
+    lean = {}
+    for idx in groups.values():
+        lean.update(zip(idx, _lean_group([prep[i] for i in idx], tolerance)))
+    out = []
+    for i, (H, F, c0, c1, r0, r1) in enumerate(prep):
+        D = lean.get(i)
         if D is None:
             D = spline(combine(_exact_terms(H, F, c0, c1, r0, r1)))
+        start = np.asarray(starts[i], float)
         out.append((D, float(np.linalg.norm(r0) / np.linalg.norm(start))))
     return out

@@ -26,7 +26,7 @@ from .compat import average_twist, corner_steps, impose_batch, restrict_twists
 from .cross import inner_cross
 from .inner import inner_curves
 from . import space
-from .patch import coons_patch
+from .patch import coons_patch, coons_patches  # noqa: F401 (coons_patch)
 from .merge import is_flat
 from .prepare import prepare
 from .spline4 import spline
@@ -189,8 +189,7 @@ def back_half(out, inn, ci, xa, xb, budget, names=None, tolerance=None):
     """
     corners = impose_all(all_corner_twists(out, inn, ci, xa, xb, names, tolerance), budget)
     surfs, info = [], []
-    for cd in corners:
-        S, lin = coons_patch(*cd.curves(), cd.twists)
+    for cd, (S, lin) in zip(corners, coons_patches([(cd.curves(), cd.twists) for cd in corners])):
         surfs.append(S)
         info.append({**cd.info, **lin})
     return surfs, info

@@ -23,6 +23,8 @@ import numpy as np
 from ...errors import FillError
 from ...nurbs import Surface
 from ...nurbs.tolerances import MIN_WEIGHT
+from scipy.interpolate import BSpline
+
 from . import space
 from .bcross import end_data
 from .spline4 import spline
@@ -65,12 +67,51 @@ def _direction(curves):
     ndarray (n, 4)
         ``R`` with poles_here = R @ Bézier poles (the cubic blends' change of space).
     """
-    sp = space.merged_space(curves, degree=3)
-    g = sp.greville
-    s = (g - g[0]) / (g[-1] - g[0])
-    bern = np.stack([(1 - s) ** 3, 3 * s * (1 - s) ** 2, 3 * s * s * (1 - s), s ** 3], 1)
-    X = sp.solve(np.concatenate([spline(c).spline()(g) for c in curves] + [bern], axis=1))
-    return sp, X[:, :16].reshape(-1, 4, 4).transpose(1, 0, 2), X[:, 16:]
+    return _directions([curves])[0]
+
+
+def _key(curves):
+    return tuple((c.degree, c.knots.tobytes()) for c in curves)
+
+
+def _directions(groups):
+    """:func:`_direction` of many quadruples of curves; those with the same degrees and
+    knots share one space, one scipy evaluation per curve slot and one solve.
+
+    Parameters
+    ----------
+    groups : list of sequence of 4 Curve
+
+    Returns
+    -------
+    list of (Space, ndarray (4, n, 4), ndarray (n, 4))
+    """
+    by_key = {}
+    for i, curves in enumerate(groups):
+        by_key.setdefault(_key(curves), []).append(i)
+    out = [None] * len(groups)
+    for idx in by_key.values():
+        curves = [[spline(c) for c in groups[i]] for i in idx]
+        sp = space.merged_space(curves[0], degree=3)
+        g = sp.greville
+        s = (g - g[0]) / (g[-1] - g[0])
+        bern = np.stack([(1 - s) ** 3, 3 * s * (1 - s) ** 2, 3 * s * s * (1 - s), s ** 3], 1)
+        if len(idx) == 1:
+            vals = [c.spline()(g) for c in curves[0]]
+        else:                       # slot j of every quadruple in one evaluation
+            vals = []
+            for j in range(4):
+                c0 = curves[0][j]
+                P = np.concatenate([cs[j].points for cs in curves], axis=1)
+                v = BSpline.construct_fast(c0.knots, P, c0.degree)(g)
+                vals.append(v.reshape(g.size, len(idx), 4))
+            vals = [vals[j][:, q] for q in range(len(idx)) for j in range(4)]
+        X = sp.solve(np.concatenate(vals + [bern], axis=1))
+        R = X[:, -4:]
+        for q, i in enumerate(idx):
+            Xi = X[:, 16 * q:16 * q + 16]
+            out[i] = (sp, Xi.reshape(-1, 4, 4).transpose(1, 0, 2), R)
+    return out
 
 
 def _surface(pu, pv, ku, kv, cpw):
@@ -118,6 +159,23 @@ def _lin_rule(Pu, Pv, Pt, out):
     return n
 
 
+def coons_patches(data):
+    """:func:`coons_patch` of several patches, their directions' changes of space batched.
+
+    Parameters
+    ----------
+    data : list of (tuple of 8 Curve, dict)
+        The curves in :func:`coons_patch`'s order and the twists, per patch.
+
+    Returns
+    -------
+    list of (Surface, dict)
+    """
+    dirs = _directions([c[:4] for c, _ in data] + [c[4:] for c, _ in data])
+    n = len(data)
+    return [_patch(curves, tw, dirs[i], dirs[n + i]) for i, (curves, tw) in enumerate(data)]
+
+
 def coons_patch(C0, D0, C1, D1, E0, F0, E1, F1, twists):
     """Homogeneous bicubically blended Coons patch in NURBS form (Lin's rule).
 
@@ -137,8 +195,14 @@ def coons_patch(C0, D0, C1, D1, E0, F0, E1, F1, twists):
     dict
         ``lin_points``: poles set by Lin's product rule.
     """
-    spu, Xu, ru = _direction([C0, D0, C1, D1])
-    spv, Xv, rv = _direction([E0, F0, E1, F1])
+    curves = (C0, D0, C1, D1, E0, F0, E1, F1)
+    return _patch(curves, twists, _direction(curves[:4]), _direction(curves[4:]))
+
+
+def _patch(curves, twists, du, dv):
+    """:func:`coons_patch` from the two directions' :func:`_direction` results."""
+    C0, D0, C1, D1, E0, F0, E1, F1 = curves
+    (spu, Xu, ru), (spv, Xv, rv) = du, dv
     G = _corner_jets([end_data(spline(C0)), end_data(spline(C1))],
                      [end_data(spline(E0)), end_data(spline(E1))], twists)
     ru, rv = ru @ HERMITE, rv @ HERMITE                                 # (nu, 4), (nv, 4)
