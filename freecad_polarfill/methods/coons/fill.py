@@ -27,8 +27,7 @@ from .cross import inner_cross
 from .inner import inner_curves
 from . import space
 from .patch import coons_patch, coons_patches  # noqa: F401 (coons_patch)
-from .merge import is_flat
-from .prepare import prepare
+from .prepare import flat_flags, prepare
 from .spline4 import spline
 from .splines import angle_deg, h4, plane_normals
 
@@ -232,7 +231,7 @@ class _Reference:
 
 def flat_corners(sides):
     """Indices k of corners where sides k-1 and k meet at ~180 degrees (singular points)."""
-    return [k for k, s in enumerate(sides) if is_flat(sides[k - 1], s)]
+    return [int(k) for k in np.flatnonzero(flat_flags(sides))]
 
 
 def _metrics(surfs, ref, flat):
