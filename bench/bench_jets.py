@@ -10,7 +10,7 @@ face replaced (6 planar neighbours, exact jets), the filleted box corner
 B-spline surface (plane-section / boolean edges, fitted jets), and the 4-sided
 hole in the rational ellipsoid of bench/cases.py (fitted jets crossing its C^1
 equator, geodesic E).  Prints the
-median wall time of ``--repeat`` runs of ``engine_hole`` (ordering, orienting
+median CPU time (``time.process_time``; ``--wall``: wall time) of ``--repeat`` runs of ``engine_hole`` (ordering, orienting
 and jets; G2, default fit tolerance), split into ordering and jets.
 """
 import argparse
@@ -52,19 +52,27 @@ CASES = {
 }
 
 
+#: The clock of the timings: CPU time of this process (the machine is shared, and
+#: wall time counts the other processes' turns), or wall time with --wall.
+CLOCK = time.process_time
+
+
 def _median_ms(fn, repeat):
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         out = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(CLOCK() - t0)
     return 1e3 * statistics.median(times), out
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--wall", action="store_true", help="wall time instead of process CPU time")
     args = ap.parse_args()
+    global CLOCK
+    CLOCK = time.perf_counter if args.wall else time.process_time
     print(f"{'case':38s} {'sides':>5s} {'order ms':>9s} {'jets ms':>8s} {'total ms':>9s}"
           f" {'exact':>6s} {'max fit err':>12s}")
     for name, make in CASES.items():

@@ -72,16 +72,26 @@ class Analytic:
         fu, gv = _basis_1d(self.kinds[0], u, k), _basis_1d(self.kinds[1], v, l)
         return np.einsum("ma,abd,mb->md", fu, self.coef, gv)
 
-    def jets(self, uv):
-        """(m, 6, 3): S, S_u, S_v, S_uu, S_uv, S_vv (the :func:`_surface_evaluator` form).
+    def jets(self, uv, order=2):
+        """(m, 6, 3): S, S_u, S_v, S_uu, S_uv, S_vv (the :func:`_surface_evaluator` form);
+        ``order`` 1: (m, 3, 3), S, S_u, S_v.
 
-        One plain matmul T = F_u(m * 3, a) C(a, b * 3), then the six needed
-        contractions with G_v(m, 3, b) in one einsum."""
-        m = uv.shape[0]
+        One plain matmul T = F_u(m * 3, a) C(a, b * 3), then the six (three)
+        needed contractions with G_v(m, 3, b) in one einsum."""
+        m, n = uv.shape[0], (6 if order >= 2 else 3)
         na, nb = self.coef.shape[:2]
         fu, gv = _basis_stack(self.kinds[0], uv[:, 0]), _basis_stack(self.kinds[1], uv[:, 1])
         rows = (fu.reshape(m * 3, na) @ self.coef.reshape(na, nb * 3)).reshape(m, 3, nb, 3)
-        return np.einsum("mjb,mjbd->mjd", gv[:, JET_L], rows[:, JET_K])
+        return np.einsum("mjb,mjbd->mjd", gv[:, JET_L[:n]], rows[:, JET_K[:n]])
+
+    def _along(self, fix, c0, x, n_fix, along):
+        """d^j/d(fixed)^j d^along/d(along)^along S on the iso-line ``fix = c0`` at the
+        along-values x, for j < n_fix, shape (n_fix, m, 3) (two basis stacks, one einsum)."""
+        kinds = self.kinds
+        f_fix = np.concatenate([_basis_1d(kinds[fix], [c0], j) for j in range(n_fix)])
+        f_along = _basis_1d(kinds[1 - fix], x, along)
+        spec = "ja,abd,mb->jmd" if fix == 0 else "jb,abd,ma->jmd"
+        return np.einsum(spec, f_fix, self.coef, f_along)
 
     def iso_jets(self, direction, c0, xa, xb, continuity=2, sigma=1.0):
         """Exact C, D = sigma S_x, E = S_xx along the iso-line ``direction = c0``, x from xa to xb.
@@ -94,27 +104,36 @@ class Analytic:
         """
         fix = 0 if direction == "u" else 1
         kind = self.kinds[1 - fix]
-        orders = range(3 if continuity >= 2 else 2)
-
-        def f(x, j, n_along):
-            k = (j, n_along) if fix == 0 else (n_along, j)     # (u order, v order)
-            uu = np.full(x.size, c0) if fix == 0 else x
-            vv = x if fix == 0 else np.full(x.size, c0)
-            return self.derivative(uu, vv, *k) * (sigma if j == 1 else 1.0)
-
+        n_fix = 3 if continuity >= 2 else 2
+        signs = np.array([1.0, sigma, 1.0])[:n_fix, None, None]
         if kind == "lin":
-            x = np.array([xa, xb])
-            return [Curve(1, [0.0, 0.0, 1.0, 1.0], f(x, j, 0)) for j in orders]
+            ends = self._along(fix, c0, np.array([xa, xb]), n_fix, 0) * signs
+            knots = np.array([0.0, 0.0, 1.0, 1.0])
+            return [trusted_curve(1, knots, np.column_stack([e, np.ones(2)]), False)
+                    for e in ends]
         n_seg = max(1, int(np.ceil(abs(xb - xa) / (0.5 * np.pi) - 1e-9)))
         x = np.linspace(xa, xb, n_seg + 1)
         phi = 0.5 * (xb - xa) / n_seg
         knots = np.r_[0.0, 0.0, 0.0, np.repeat(np.arange(1, n_seg) / n_seg, 2), 1.0, 1.0, 1.0]
         weights = np.r_[np.tile([1.0, np.cos(phi)], n_seg), 1.0]
-        curves = []
-        for j in orders:
-            ends, slope = f(x, j, 0), f(x[:-1], j, 1)
-            pts = np.empty((2 * n_seg + 1, 3))
-            pts[0::2] = ends
-            pts[1::2] = ends[:-1] + np.tan(phi) * slope
-            curves.append(Curve(2, knots, pts, weights))
-        return curves
+        ends = self._along(fix, c0, x, n_fix, 0) * signs
+        slopes = self._along(fix, c0, x[:-1], n_fix, 1) * signs
+        pts = np.empty((n_fix, 2 * n_seg + 1, 3))
+        pts[:, 0::2] = ends
+        pts[:, 1::2] = ends[:, :-1] + np.tan(phi) * slopes
+        cpw = np.concatenate([pts * weights[:, None], np.broadcast_to(weights[:, None],
+                                                                       (n_fix, weights.size, 1))],
+                             axis=2)
+        return [trusted_curve(2, knots, c, True) for c in cpw]
+
+
+def trusted_curve(degree, knots, cpw, rational):
+    """A :class:`~freecad_polarfill.nurbs.Curve` from arrays valid by construction
+    (clamped knots, positive weights), without the checks of ``Curve.__init__``
+    (they cost more than building the jets of a side); the same attributes as
+    ``Curve._init`` sets (a test compares them)."""
+    c = Curve.__new__(Curve)
+    c.degree, c.periodic, c.rational = degree, False, rational
+    c.knots = np.asarray(knots, dtype=float)
+    c.cpw = np.ascontiguousarray(cpw, dtype=float)
+    return c

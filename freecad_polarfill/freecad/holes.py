@@ -60,6 +60,10 @@ class HolePair(tuple):
     def face(self):
         return self[1]
 
+    #: Bounding-box diagonal of the whole loop (set by :func:`order_hole` and
+    #: :func:`find_holes`), or None.
+    hole_size = None
+
     @property
     def name(self):
         return f"{self.edge_name} ({self.face_name})"
@@ -82,9 +86,17 @@ class HolePair(tuple):
 
     def _keep(self, other):
         """Share the cached end points and pcurve of ``other`` (same edge and face)."""
-        for key in ("_ends", "_pcd"):
+        for key in ("_ends", "_pcd", "_sense", "hole_size"):
             if getattr(other, key, None) is not None:
                 setattr(self, key, getattr(other, key))
+        return self
+
+    def _known_sense(self, other):
+        """Remember :func:`edge_sense` of the edge and face from an oriented ``other``
+        (its sense, undone if it was reversed to fit a loop: ``flipped``), so that
+        ordering pairs that were ordered before costs no classification."""
+        if other.sense in (1, -1) and getattr(self, "_sense", None) is None:
+            self._sense = -other.sense if other.flipped else other.sense
         return self
 
     def reversed(self):
@@ -116,7 +128,8 @@ def _as_pairs(pairs):
     out = []
     for k, item in enumerate(pairs):
         if isinstance(item, HolePair):
-            out.append(HolePair(item.edge, item.face, item.edge_name, item.face_name)._keep(item))
+            out.append(HolePair(item.edge, item.face, item.edge_name, item.face_name)._keep(item)
+                       ._known_sense(item))
             continue
         try:
             e, f = item
@@ -274,17 +287,28 @@ def _chain(pool, tol):
 
 
 def _majority(loop):
-    """Reverse the loop if most of its sides had to be flipped."""
-    if 2 * sum(p.flipped for p in loop) <= len(loop):
-        return loop
-    return [p.reversed() for p in loop[::-1]]
+    """Reverse the loop if most of its sides had to be flipped; record its size."""
+    if 2 * sum(p.flipped for p in loop) > len(loop):
+        loop = [p.reversed() for p in loop[::-1]]
+    box = loop[0].edge.BoundBox
+    for p in loop[1:]:
+        box.add(p.edge.BoundBox)
+    for p in loop:
+        p.hole_size = box.DiagonalLength
+    return loop
 
 
 def _oriented(pairs):
+    """The pairs with their :func:`edge_sense` (known from an earlier ordering, or computed)."""
     cache = {}
-    return [HolePair(p.edge, p.face, p.edge_name, p.face_name,
-                     edge_sense(p.edge, p.face, p.name, cache, p.pcurve()))._keep(p)
-            for p in pairs]
+    out = []
+    for p in pairs:
+        sense = getattr(p, "_sense", None)
+        if sense is None:
+            sense = edge_sense(p.edge, p.face, p.name, cache, p.pcurve())
+        out.append(HolePair(p.edge, p.face, p.edge_name, p.face_name, sense)._keep(p))
+        out[-1]._sense = sense
+    return out
 
 
 def order_hole(pairs):

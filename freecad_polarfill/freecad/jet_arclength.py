@@ -90,7 +90,7 @@ class ArcLengthMap:
     def _g(self, u, k):
         """k-th u-derivative of g(u) = gamma(t0 + u delta), shape (m, 2) (zero above the degree)."""
         if k > self.spline.k:
-            return np.zeros((np.size(u), 2))
+            return np.zeros((np.size(u), self.spline.c.shape[1]))
         return self.spline(self.t0 + np.asarray(u) * self.delta, k) * self.delta ** k
 
     def _hermite(self, nodes, total):

@@ -11,7 +11,7 @@ from scipy.interpolate import BSpline
 
 import Part  # noqa: F401
 
-from .analytic import JET_K, JET_L, Analytic
+from .analytic import JET_K, JET_L, JET_ORDERS, Analytic
 
 def _open_copy(bs):
     """Non-periodic copy of a Part.BSplineSurface (exact knot insertion by OCC)."""
@@ -70,8 +70,9 @@ def _basis_rows(knots, p, n_ctrl, t, n):
 def _quotient2(hom):
     """Derivatives of x = a / w from those of (a, w) in two variables (NURBS Book eq. 4.20).
 
-    hom : (m, 6, 4), the homogeneous S, S_u, S_v, S_uu, S_uv, S_vv.
-    Returns (m, 6, 3): the same for the rational surface.
+    hom : (m, 6, 4), the homogeneous S, S_u, S_v, S_uu, S_uv, S_vv, or (m, 3, 4)
+    (S, S_u, S_v only).
+    Returns (m, 6, 3) or (m, 3, 3): the same for the rational surface.
     """
     a, w = hom[:, :, :3], hom[:, :, 3:]
     iw = 1.0 / w[:, 0]
@@ -79,9 +80,10 @@ def _quotient2(hom):
     s = out[:, 0] = a[:, 0] * iw
     su = out[:, 1] = (a[:, 1] - w[:, 1] * s) * iw
     sv = out[:, 2] = (a[:, 2] - w[:, 2] * s) * iw
-    out[:, 3] = (a[:, 3] - 2 * w[:, 1] * su - w[:, 3] * s) * iw
-    out[:, 4] = (a[:, 4] - w[:, 1] * sv - w[:, 2] * su - w[:, 4] * s) * iw
-    out[:, 5] = (a[:, 5] - 2 * w[:, 2] * sv - w[:, 5] * s) * iw
+    if hom.shape[1] > 3:
+        out[:, 3] = (a[:, 3] - 2 * w[:, 1] * su - w[:, 3] * s) * iw
+        out[:, 4] = (a[:, 4] - w[:, 1] * sv - w[:, 2] * su - w[:, 4] * s) * iw
+        out[:, 5] = (a[:, 5] - 2 * w[:, 2] * sv - w[:, 5] * s) * iw
     return out
 
 
@@ -106,29 +108,33 @@ class _NetEvaluator:
         self.rows_u = BSpline(ku, pw.reshape(pw.shape[0], -1), pu)
         self.basis_v = BSpline(self.kv, np.eye(self.nv), self.pv)
 
-    def __call__(self, uv):
+    def __call__(self, uv, order=2):
+        """S and its partial derivatives at uv (m, 2): (m, 6, 3) in the order of
+        JET_ORDERS, or (m, 3, 3) (S, S_u, S_v) for ``order`` 1."""
         uv = np.array(uv, dtype=float)
         for axis in (0, 1):
             if self.periodic[axis]:
                 lo, hi = self.bounds[2 * axis], self.bounds[2 * axis + 1]
                 uv[:, axis] = lo + np.mod(uv[:, axis] - lo, hi - lo)
-        m = uv.shape[0]
+        m, n = uv.shape[0], order + 1
         zero = np.zeros((m, self.nv))
-        rv = np.stack([self.basis_v(uv[:, 1], l) if l <= self.pv else zero for l in range(3)],
-                      axis=1)                                             # (m, 3, nv)
-        au = np.empty((m, self.nv, 3, 4))                                 # A_k(u), k <= 2
-        for k in range(3):
+        rv = np.stack([self.basis_v(uv[:, 1], l) if l <= self.pv else zero for l in range(n)],
+                      axis=1)                                             # (m, n, nv)
+        au = np.empty((m, self.nv, n, 4))                                 # A_k(u), k <= order
+        for k in range(n):
             au[:, :, k] = (self.rows_u(uv[:, 0], k) if k <= self.rows_u.k
                            else np.zeros((m, self.nv * 4))).reshape(m, self.nv, 4)
-        both = np.matmul(rv, au.reshape(m, self.nv, 12)).reshape(m, 3, 3, 4)   # [m, l, k]
-        hom = both[:, JET_L, JET_K]                                     # (m, 6, 4)
+        both = np.matmul(rv, au.reshape(m, self.nv, 4 * n)).reshape(m, n, n, 4)  # [m, l, k]
+        jets = 6 if order >= 2 else 3
+        hom = both[:, JET_L[:jets], JET_K[:jets]]                       # (m, jets, 4)
         if not self.rational:                                  # weights 1: no quotient
             return hom[:, :, :3]
         return _quotient2(hom)
 
 
 def _surface_evaluator(face):
-    """Function uv (m, 2) -> S, S_u, S_v, S_uu, S_uv, S_vv, shape (m, 6, 3).
+    """Function (uv (m, 2), order=2) -> S, S_u, S_v, S_uu, S_uv, S_vv, shape (m, 6, 3)
+    (order 1: S, S_u, S_v, (m, 3, 3)).
 
     B-spline faces: :class:`_NetEvaluator`; planes, cylinders, cones, spheres
     and tori: :class:`Analytic` (both exact and vectorised); others: Part
@@ -141,12 +147,12 @@ def _surface_evaluator(face):
     if analytic is not None:
         return analytic.jets
 
-    def ders_part(uv):
-        out = np.empty((uv.shape[0], 6, 3))
+    def ders_part(uv, order=2):
+        jets = 6 if order >= 2 else 3
+        out = np.empty((uv.shape[0], jets, 3))
         for i, (u, v) in enumerate(uv):
-            out[i] = (tuple(s.value(u, v)), tuple(s.getDN(u, v, 1, 0)), tuple(s.getDN(u, v, 0, 1)),
-                      tuple(s.getDN(u, v, 2, 0)), tuple(s.getDN(u, v, 1, 1)),
-                      tuple(s.getDN(u, v, 0, 2)))
+            out[i] = [tuple(s.value(u, v))] + [tuple(s.getDN(u, v, k, l))
+                                               for k, l in JET_ORDERS[1:jets]]
         return out
     return ders_part
 
@@ -164,12 +170,20 @@ def _normal_part(e, su, sv):
 
 
 def _surface_breaks(face):
-    """Knot lines of a B-spline face: [(axis, value, continuity of S)]."""
-    s = face.Surface
+    """Knot lines of a B-spline face: [(axis, value, continuity of S)].
+
+    An offset of a B-spline surface (``Part.OffsetSurface``) has its basis's
+    knot lines, one order less smooth (the offset adds the normal, made of
+    first derivatives): there E jumps where the basis is only C^2 (a cubic with
+    simple knots), tangentially (its curvature is continuous), so those sides
+    take the geodesic E (:class:`.jet_sample._Sampler`)."""
+    s, loss = face.Surface, 0
+    if isinstance(s, Part.OffsetSurface):
+        s, loss = s.BasisSurface, 1
     if not isinstance(s, Part.BSplineSurface):
         return []
     out = []
     for axis, ks, ms, p in ((0, s.getUKnots(), s.getUMultiplicities(), s.UDegree),
                             (1, s.getVKnots(), s.getVMultiplicities(), s.VDegree)):
-        out += [(axis, k, p - m) for k, m in zip(ks[1:-1], ms[1:-1])]
+        out += [(axis, k, p - m - loss) for k, m in zip(ks[1:-1], ms[1:-1])]
     return out

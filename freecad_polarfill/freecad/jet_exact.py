@@ -243,18 +243,17 @@ def _signed(pair, pc, a, b, c, d):
     return d
 
 
-def _analytic_exact(pair, continuity, pc, a, b, direction, cache):
+def _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface):
     """Exact jets of an iso-line edge of an analytic face (:meth:`Analytic.iso_jets`)."""
     key = ("analytic", pair.face.hashCode())
     if key not in cache:
-        cache[key] = Analytic.of(pair.face.Surface)
+        cache[key] = Analytic.of(surface)
     surf = cache[key]
     ta, tb = (a, b) if pair.sense == 1 else (b, a)
     pa, pb, pm = (_xy(pc.value(t)) for t in (ta, tb, 0.5 * (a + b)))
     fix = 0 if direction == "u" else 1
-    uu, vv = np.array([pm[0]]), np.array([pm[1]])
-    s_fix = surf.derivative(uu, vv, 1 - fix, fix)[0]          # d S / d(fixed parameter)
-    s_along = surf.derivative(uu, vv, fix, 1 - fix)[0]
+    first = surf.jets(np.array([pm]), order=1)[0]              # S, S_u, S_v
+    s_fix, s_along = first[1 + fix], first[2 - fix]            # d S / d(fixed), d(along)
     tangent = s_along * np.sign(pb[1 - fix] - pa[1 - fix])
     sigma = _into_hole(pair, pm, tangent, s_fix)
     jets3 = surf.iso_jets(direction, pm[fix], pa[1 - fix], pb[1 - fix], continuity, sigma)
@@ -271,8 +270,9 @@ def _try_exact(pair, continuity, cache, pcd=None):
     direction = _iso_direction(pc, a, b)
     if direction is None:                     # iso on S <=> iso on its NURBS form
         return None
-    if type(pair.face.Surface).__name__ in ANALYTIC_KINDS:
-        return _analytic_exact(pair, continuity, pc, a, b, direction, cache)
+    surface = pair.face.Surface
+    if type(surface).__name__ in ANALYTIC_KINDS:
+        return _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface)
     key = pair.face.hashCode()
     if key not in cache:
         cache[key] = nurbs_surface(pair.face)

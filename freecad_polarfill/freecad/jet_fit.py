@@ -15,7 +15,7 @@ try:  # scipy's compiled design-matrix routine (private; see _design_rows)
 except ImportError:  # pragma: no cover - other scipy versions
     _bspl = None
 
-from ..nurbs import Curve
+from .analytic import trusted_curve
 
 #: Degree of the least-squares jet fits.
 FIT_DEGREE = 5
@@ -25,6 +25,19 @@ MAX_SPANS = 512
 FIRST_SPANS = 12
 #: Knot density factor on top of the h^(p+1) error law when refining a fit.
 REFINE_SAFETY = 1.5
+#: Convergence order assumed where a fit misses the tolerance.  OCC's intersection
+#: curves (degree 6 to 8, short end spans) make the error there fall like h^2.5 to
+#: h^3 over the first refinement, not h^6, so 3 (with REFINE_PASSED and a safety of
+#: 1.8) fits the B-spline hexagon and the ellipsoid in two rounds instead of three;
+#: but the polar cap's figures move with the knots (bumpy hole truth 0.031 -> 0.041,
+#: over its test's bar 0.0345; ellipsoid pole spread at 1e-3 7.9e-6 -> 1.5e-5, over
+#: 1e-5), so the default stays the h^(p+1) law.
+REFINE_RATE = FIT_DEGREE + 1.0
+#: Refine the intervals that passed but are within REFINE_SAFETY^(p+1) of the tolerance.
+REFINE_PASSED = False
+#: At most this many times as many knots in an interval per refinement round (a fit
+#: far off the tolerance first learns where its error is, before reaching MAX_SPANS).
+REFINE_MAX_FACTOR = 8.0
 
 
 def _with_breaks(simple, breaks):
@@ -55,8 +68,12 @@ def _refine_knots(knots, xc, ratio, breaks=()):
 
     ``ratio`` (m,) is error / tolerance at the check parameters ``xc``.  The
     error of a degree-p least-squares fit falls like h^(p+1), so an interval
-    with worst ratio r > 1 needs f = REFINE_SAFETY r^(1/(p+1)) times as many knots
-    (f = 1 elsewhere).  The new simple knots equidistribute that density (the
+    with worst ratio r needs f = REFINE_SAFETY r^(1/(p+1)) times as many knots
+    (at least 1: intervals are never merged); where r > 1 the order assumed is
+    REFINE_RATE instead (measured: far from the asymptotic range).  The safety applies to the
+    intervals that passed too (those above REFINE_SAFETY^-(p+1) of the
+    tolerance): refining their neighbours moves their error, and a third
+    round costs more than the few knots.  The new simple knots equidistribute that density (the
     inverse of its piecewise linear integral at integer levels), so the
     refinement is not restricted to whole subdivisions (8 uniform spans that
     need 12 get 12, not 16); the breaks are added back (:func:`_with_breaks`).
@@ -66,7 +83,10 @@ def _refine_knots(knots, xc, ratio, breaks=()):
     worst = np.zeros(br.size - 1)
     used, start = np.unique(cell, return_index=True)          # cell is sorted (xc is)
     worst[used] = np.maximum.reduceat(ratio, start)
-    density = np.where(worst > 1.0, REFINE_SAFETY * worst ** (1.0 / (FIT_DEGREE + 1)), 1.0)
+    rate = np.where(worst > 1.0, REFINE_RATE, FIT_DEGREE + 1.0)
+    density = np.clip(REFINE_SAFETY * worst ** (1.0 / rate), 1.0, REFINE_MAX_FACTOR)
+    if not REFINE_PASSED:
+        density = np.where(worst > 1.0, density, 1.0)
     cum = np.concatenate([[0.0], np.cumsum(density)])
     total = max(int(np.ceil(cum[-1] - 1e-9)), br.size)          # at least one more span
     simple = np.interp(np.arange(1, total) * (cum[-1] / total), cum, br)
@@ -198,13 +218,8 @@ def _batch_tolerances(ys, fit_rtol):
 
 
 def _fit_curve(knots, points):
-    """Non-rational degree-FIT_DEGREE Curve on valid arrays, without Curve's checks.
-
-    The fit's knots (clamped, sorted, multiplicities <= FIT_DEGREE inside) and
-    finite points are valid by construction, and the checks of
-    ``Curve.__init__`` cost more than the fit of a side; this sets the same
-    attributes as ``Curve._init`` (a test compares the two)."""
-    c = Curve.__new__(Curve)
-    c.degree, c.periodic, c.rational, c.knots = FIT_DEGREE, False, False, knots
-    c.cpw = np.concatenate([points, np.ones((points.shape[0], 1))], axis=1)
-    return c
+    """Non-rational degree-FIT_DEGREE Curve on valid arrays, without Curve's checks
+    (:func:`.analytic.trusted_curve`; the fit's knots are clamped, sorted, with
+    multiplicities <= FIT_DEGREE inside, and its points finite by construction)."""
+    return trusted_curve(FIT_DEGREE, knots,
+                         np.concatenate([points, np.ones((points.shape[0], 1))], axis=1), False)

@@ -1,25 +1,56 @@
 """Sampled jets of a fitted side: the pcurve, the transversal and the chain rule (module jets).
 
 :class:`_PCurve` evaluates the edge's pcurve with its first derivative
-(vectorised), :class:`_Sampler` turns pcurve points and surface jets into
-C, D, E samples of one side (docstring of :mod:`.jets`), and
-:func:`_sample_sides` evaluates all sides on one face in one surface call.
+(vectorised), :class:`_Sampler` turns the side's face parameters and surface
+jets into C, D, E samples of one side (docstring of :mod:`.jets`), and
+:func:`_sample_sides` evaluates all sides on one face in one surface call
+(two with the foot points).  Where the edge's 3D curve Gamma can be evaluated
+(:mod:`.jet_edge`) the face parameters are the foot points of Gamma on the
+surface (:mod:`.jet_project`, from the pcurve's uv), so that C lies on the
+surface and on the edge; the side's breaks are then Gamma's knots.
 """
 import numpy as np
 from scipy.interpolate import BSpline
 
-from ..nurbs.tolerances import KINK_RTOL
+from ..nurbs.tolerances import EDGE_FOLLOW_RTOL, KINK_RTOL
 from .holes import pcurve
 from .jet_arclength import ArcLengthMap
+from .jet_edge import EdgeCurve
 from .jet_eval import _normal_part, _surface_breaks, _surface_evaluator
 from .jet_exact import _xy
 from .jet_fit import FIRST_SPANS, FIT_DEGREE
+from .jet_project import foot_points, foot_velocity
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
-#: (:mod:`.jet_arclength`).  Off: it fixes the cone and cylinder robustness cases
-#: (G0/G1 of the fill) but the Coons fill of the 2-sided cylinder-seam hole and the
-#: polar cap of the sphere 4-gon across the seam get worse with it (see the report).
-USE_ARCLENGTH = False
+#: (:mod:`.jet_arclength`).  It fixes the cone and cylinder 1-edge loops (G0/G1 of
+#: the fill).  With the pcurve alone it made the Coons fill of the 2-sided
+#: cylinder-seam hole and the polar cap of the sphere 4-gon worse; following the
+#: 3D curve, and mapping only where the pcurve's knots are the 3D curve's (so the
+#: map removes the speed kinks of both; the sphere's circle edges have none), both
+#: are met.
+USE_ARCLENGTH = True
+#: Only on closed edges (1-edge loops, no corners): on the 4-sided ellipsoid hole the
+#: map leaves the jets' fit as good but the polar cap's pole spread at v = 1e-3 rises
+#: from 8.4e-6 to 2.9e-5 and its G2 from 3.7e-5 to 2.7e-4 (the methods' corner and pole
+#: data react to the parameter speed).
+ARCLENGTH_CLOSED_ONLY = True
+#: The curve whose arc length the map follows: "pcurve" or "base" (:attr:`_Sampler.base`).
+ARCLENGTH_OF = "pcurve"
+#: Take the fitted jets at the foot points of the edge's 3D curve (module docstring).
+USE_EDGE_CURVE = True
+#: The transversal of a side that follows its 3D curve: from the curve's derivative
+#: (True), or from the pcurve's (False).
+TRANSVERSAL_FROM_EDGE = True
+#: Samples of the check that decides whether a side follows its 3D curve (spaced
+#: irregularly: a reparameterised pcurve may agree with the 3D curve at regular points).
+FOOT_PROBES = 65
+#: A side follows its 3D curve when the foot points of the probes are within this
+#: many edge tolerances of the curve (and converged); else the pcurve.
+FOOT_TOL_FACTOR = 2.0
+#: ... and their last Gauss-Newton step is below this (relative to the edge's length;
+#: Part's derivatives of an offset surface are approximate, so its iteration stalls
+#: at ~1e-11 instead of converging to PROJECT_RTOL).
+FOOT_STEP_RTOL = 1e-9
 #: Finite-difference steps (in x) for the first- and second-derivative jumps.
 JUMP_STEPS = (1e-4, 1e-3)
 
@@ -74,7 +105,7 @@ class _PCurve:
         """:class:`.jet_arclength.ArcLengthMap` from t0 to t1 if the pcurve is a
         non-rational, non-periodic B-spline with interior knots there, [t0, t1]
         inside its domain (and the map is monotone), else None."""
-        if not USE_ARCLENGTH or self.spline is None or self.rational or self.pc.isPeriodic():
+        if self.spline is None or self.rational or self.pc.isPeriodic():
             return None
         span = 1e-12 * abs(t1 - t0)
         if min(t0, t1) < self.lo - span or max(t0, t1) > self.hi + span:
@@ -113,21 +144,81 @@ class _Sampler:
         pc, a, b = pcurve(pair.edge, pair.face, pair.name) if pcd is None else pcd
         self.pcurve = _PCurve(pc, a, b)
         self.t0, self.t1 = (a, b) if pair.sense == 1 else (b, a)
-        self.amap = self.pcurve.arclength_map(self.t0, self.t1)
         cache = {} if cache is None else cache
         key = ("evaluator", pair.face.hashCode())
         if key not in cache:
             cache[key] = (_surface_evaluator(pair.face), _surface_breaks(pair.face))
         self.surface, self.lines = cache[key]
         self.face, self.continuity = pair.face, continuity
+        self.scale = max(pair.edge.Length, 1e-300)
+        size = pair.hole_size if getattr(pair, "hole_size", None) else \
+            pair.edge.BoundBox.DiagonalLength
+        self.edge3d, self.amap = None, None
+        if USE_EDGE_CURVE:
+            self.edge3d = EdgeCurve.of(pair.edge)
+            if self.edge3d is not None and not self._follows_edge(pair, size):
+                self.edge3d = None
+        #: the curve whose parameter the side follows: the 3D curve, or the pcurve
+        self.base = self.pcurve if self.edge3d is None else self.edge3d
+        if USE_ARCLENGTH and (pair.edge.isClosed() or not ARCLENGTH_CLOSED_ONLY):
+            self.amap = self._arclength_map()
         crossings = self._crossings()
         # A knot line where S is only C^1 (E in C^(k - 2), k - 2 < 0) makes the
         # chain-rule E jump; the jump is tangential where the surface is curvature
         # continuous (OCC's rational sphere / ellipsoid: C^1 arcs at the equator),
         # so such sides take the geodesic E (:func:`_normal_part`), continuous there.
         self.geodesic = continuity >= 2 and any(k < 0 for _, k in crossings)
-        self._breaks = [(x, k) for x, k in self._pcurve_breaks() + crossings
+        own = self._pcurve_breaks()
+        self._breaks = [(x, k) for x, k in own + crossings
                         if 1e-9 < x < 1 - 1e-9 and k < FIT_DEGREE]
+
+    def _follows_edge(self, pair, size):
+        """True if, at FOOT_PROBES samples, the pcurve's image is within FOOT_TOL_FACTOR
+        edge tolerances of the 3D curve at the same parameter (OCC's SameParameter: the
+        bench's sphere_round circle breaks it by 0.6, a reparameterised pcurve) and the
+        foot points converge (FOOT_STEP_RTOL) as close; else the side keeps the pcurve.
+
+        The side follows its 3D curve only where the pcurve's image misses it by more
+        than EDGE_FOLLOW_RTOL times the hole's size (the G0 it would cost), or where
+        the pcurve has C^0 knots (its derivative, hence D, jumps there; transformGeometry
+        leaves them): elsewhere the pcurve's jets are as good for G0, and the fill
+        methods' figures (polar's G2 and truth) move by more than the change of the
+        data when the jets move by 1e-8 of the size (see the report)."""
+        x = (np.arange(FOOT_PROBES) + 0.5 + 0.1 * np.sin(np.arange(FOOT_PROBES))) / FOOT_PROBES
+        uv0, _, pts, _ = self.start(x)
+        start = np.linalg.norm(self.surface(uv0, 1)[:, 0] - pts, axis=1)
+        kinks = [k for t, k in self.pcurve.breaks() if k <= 0]
+        if start.max() <= EDGE_FOLLOW_RTOL * size and not kinks:
+            return False
+        _, jets, moved, _ = foot_points(self.surface, uv0, pts, np.full(x.size, self.scale))
+        gap = np.linalg.norm(jets[:, 0] - pts, axis=1)
+        tol = FOOT_TOL_FACTOR * max(pair.edge.Tolerance, 1e-300)
+        return bool(np.all(moved <= FOOT_STEP_RTOL * self.scale) and gap.max() <= tol
+                    and start.max() <= tol)
+
+    def start(self, x):
+        """Pcurve uv and its x-derivative (m, 2), and the 3D curve's points and
+        x-derivatives (m, 3) (None without :attr:`edge3d`) at x."""
+        t, dt = self.edge_param(x)
+        uv, duv = self.pcurve.evaluate(t)
+        if self.edge3d is None:
+            return uv, duv * dt[:, None], None, None
+        pts, tangent = self.edge3d.evaluate(t)
+        return uv, duv * dt[:, None], pts, tangent * dt[:, None]
+
+    def _arclength_map(self):
+        """The arc-length-like map of :mod:`.jet_arclength` (None where it does not apply):
+        of the pcurve (ARCLENGTH_OF "pcurve", also for a side that follows its 3D
+        curve when both curves have the same interior knots) or of :attr:`base`."""
+        if ARCLENGTH_OF == "pcurve":
+            if self.pcurve.spline is None:
+                return None
+            inner = self.pcurve.inner_knots(self.t0, self.t1)
+            if self.edge3d is not None and not np.array_equal(
+                    inner, self.edge3d.inner_knots(self.t0, self.t1)):
+                return None
+            return self.pcurve.arclength_map(self.t0, self.t1)
+        return self.base.arclength_map(self.t0, self.t1)
 
     def edge_param(self, x):
         """Edge parameters t(x) and dt/dx, each (m,): affine, or the arc-length-like
@@ -159,14 +250,13 @@ class _Sampler:
 
     def __call__(self, x):
         """C, D (unsigned), E stacked, shape (m, 9)."""
-        uv, duv = self.params(x)
-        return self.combine(self.surface(uv), duv)
+        return _sample_sides([self], [np.asarray(x, dtype=float)])[0]
 
     def params(self, x):
-        """Face parameters (u, v) of the side at x and their x-derivatives, each (m, 2)."""
-        t, dt = self.edge_param(x)
-        uv, duv = self.pcurve.evaluate(t)
-        return uv, duv * dt[:, None]
+        """Face parameters (u, v) of the side at x and their x-derivatives, each (m, 2)
+        (the foot points of the 3D curve where the side follows it, else the pcurve)."""
+        uv, duv, _ = _surface_samples([self], [np.asarray(x, dtype=float)])[0]
+        return uv, duv
 
     def combine(self, d, duv):
         """C, D, E (m, 9) from the surface jets d (m, 6, 3) by the chain rule
@@ -189,9 +279,10 @@ class _Sampler:
         return self._breaks
 
     def _pcurve_breaks(self):
-        """The pcurve's breaks [(x, k)] (k: continuity of E).
+        """The breaks [(x, k)] (k: continuity of E) of the side's curve :attr:`base`
+        (the 3D curve, else the pcurve).
 
-        Without the arc-length map a C^k knot of the pcurve gives E in
+        Without the arc-length map a C^k knot of the curve gives E in
         C^(k - 1).  With it (:mod:`.jet_arclength`), the composed pcurve is C^3
         up to the jumps of the curve's own curvature and its derivative at the
         knot, which are measured (:meth:`_jumps`; a jump J_k of the k-th
@@ -202,10 +293,10 @@ class _Sampler:
         """
         if self.amap is None:
             span = self.t1 - self.t0
-            return [((t - self.t0) / span, k - 1) for t, k in self.pcurve.breaks()]
-        inner = self.pcurve.inner_knots(self.t0, self.t1)
+            return [((t - self.t0) / span, k - 1) for t, k in self.base.breaks()]
+        inner = self.base.inner_knots(self.t0, self.t1)
         where = dict(zip(inner.tolist(), self.amap.xk.tolist()))
-        got = [(where[float(t)], k) for t, k in self.pcurve.breaks() if float(t) in where]
+        got = [(where[float(t)], k) for t, k in self.base.breaks() if float(t) in where]
         if not got:
             return []
         x = np.array([b[0] for b in got])
@@ -243,12 +334,13 @@ class _Sampler:
         return rel[0].max(axis=1), rel[1].max(axis=1)
 
     def _crossings(self):
-        """Crossings of the face's knot lines, [(x, k)] with E in C^k there."""
+        """Crossings of the face's knot lines, [(x, k)] with E in C^k there (located on
+        the pcurve, refined on the side's own parameters :meth:`params`)."""
         crossings = []
         if self.lines:                        # sign changes of pcurve - line, all lines at once
             axes, values, ks = (np.array(c) for c in zip(*self.lines))
             x = np.linspace(0.0, 1.0, 257)
-            uv = self.params(x)[0]
+            uv = self.start(x)[0]
             f = uv[:, axes] - values                                      # (257, lines)
             i, j = np.nonzero(f[:-1] * f[1:] < 0)
             if i.size:
@@ -259,12 +351,22 @@ class _Sampler:
         return crossings
 
     def _newton(self, x, axes, values, steps=6):
-        """Newton's method for pcurve(x)[axis] = value, vectorised over the crossings
+        """Newton's method for params(x)[axis] = value, vectorised over the crossings
         (stops when every step is below 1e-13: quadratic convergence from the
-        secant start on 256 intervals takes two or three steps)."""
+        secant start on 256 intervals takes two or three steps).  On the pcurve
+        first (no surface evaluation), then, where the side follows its 3D curve,
+        on the foot points: one step (they are a few 1e-6 away, so the root moves by
+        ~1e-6 and one Newton step leaves ~1e-12)."""
         rows = np.arange(x.size)
+        x = self._newton_on(lambda y: self.start(y)[:2], x, rows, axes, values, steps)
+        if self.edge3d is not None:
+            x = self._newton_on(self.params, x, rows, axes, values, 1)
+        return x
+
+    @staticmethod
+    def _newton_on(params, x, rows, axes, values, steps):
         for _ in range(steps):
-            uv, duv = self.params(x)
+            uv, duv = params(x)
             f, df = uv[rows, axes] - values, duv[rows, axes]
             step = f / np.where(df == 0, 1.0, df)
             x = np.minimum(np.maximum(x - step, 0.0), 1.0)
@@ -278,19 +380,41 @@ def sample_jets(pair, x, continuity=2):
     return _Sampler(pair, continuity)(np.asarray(x, dtype=float))
 
 
-def _sample_sides(samplers, xs):
-    """The samplers' jets at their parameters xs: list of (m_i, 9).
+def _surface_samples(samplers, xs):
+    """Face parameters, their x-derivatives and the surface jets of the samplers
+    at their parameters xs: list of (uv (m_i, 2), duv (m_i, 2), jets (m_i, 6, 3)).
 
-    The sides on one face are evaluated together: one vectorised surface
-    call per face (the pcurves differ, so they are evaluated per side)."""
-    params = [sm.params(x) for sm, x in zip(samplers, xs)]
-    jets_of = [None] * len(samplers)
+    The sides on one face are evaluated together: one vectorised surface call
+    per face, two where sides follow their 3D curve (:func:`.jet_project.foot_points`:
+    a first step on S, S_u, S_v, then the jets, more steps only where needed)."""
+    starts = [sm.start(x) for sm, x in zip(samplers, xs)]
+    out = [None] * len(samplers)
     groups = {}
     for i, sm in enumerate(samplers):
         groups.setdefault(id(sm.surface), []).append(i)
     for idx in groups.values():
-        d = samplers[idx[0]].surface(np.concatenate([params[i][0] for i in idx]))
-        cuts = np.cumsum([params[i][0].shape[0] for i in idx])[:-1]
-        for i, di in zip(idx, np.split(d, cuts)):
-            jets_of[i] = samplers[i].combine(di, params[i][1])
-    return jets_of
+        surface = samplers[idx[0]].surface
+        uv = np.concatenate([starts[i][0] for i in idx])
+        sizes = [starts[i][0].shape[0] for i in idx]
+        feet = [i for i in idx if starts[i][2] is not None]
+        foot = np.concatenate([np.full(n, starts[i][2] is not None) for i, n in zip(idx, sizes)])
+        jets = np.empty((uv.shape[0], 6, 3))
+        if feet:
+            pts = np.concatenate([starts[i][2] for i in feet])
+            scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
+                                    for i in feet])
+            uv[foot], jets[foot], _, _ = foot_points(surface, uv[foot], pts, scale)
+        if len(feet) < len(idx):
+            jets[~foot] = surface(uv[~foot])
+        cuts = np.cumsum(sizes)[:-1]
+        for i, uv_i, d_i in zip(idx, np.split(uv, cuts), np.split(jets, cuts)):
+            _, duv, _, tangent = starts[i]
+            if tangent is not None and TRANSVERSAL_FROM_EDGE:
+                duv = foot_velocity(d_i, tangent)
+            out[i] = (uv_i, duv, d_i)
+    return out
+
+
+def _sample_sides(samplers, xs):
+    """The samplers' jets at their parameters xs: list of (m_i, 9) (:func:`_surface_samples`)."""
+    return [sm.combine(d, duv) for sm, (_, duv, d) in zip(samplers, _surface_samples(samplers, xs))]

@@ -45,7 +45,12 @@ Fitted (any other edge)
     error law) until the max error on the midpoints between the fitting
     samples is below ``fit_rtol`` times the data's scale (C: its bounding-box
     diagonal, D: max |D|, E: max |E| + max |D|^2 / size); the measured error
-    is stored in ``Side.fit_error``.
+    is stored in ``Side.fit_error``.  Where the pcurve's image misses the
+    edge's 3D curve by more than EDGE_FOLLOW_RTOL x the hole size (or the
+    pcurve has C^0 knots), (u(t), v(t)) are instead the foot points of the 3D
+    curve on S (:mod:`.jet_project`) and (u', v') follows from its derivative
+    (:mod:`.jet_edge`): C then lies on the surface and on the edge.  Closed
+    edges are sampled in the pcurve's arc length (:mod:`.jet_arclength`).
 
 ``sigma = +-1`` makes D point into the hole: ``D . (n x C') > 0`` with ``n`` the
 face's outward normal, so ``C' x D`` is along ``+n``."""

@@ -21,7 +21,9 @@ import _robust_checks as rc  # noqa: E402
 
 @pytest.fixture
 def arclength(monkeypatch):
+    """The map on every fitted side (by default only on closed edges)."""
     monkeypatch.setattr(jet_sample, "USE_ARCLENGTH", True)
+    monkeypatch.setattr(jet_sample, "ARCLENGTH_CLOSED_ONLY", False)
 
 
 def _ellipsoid_pairs():
@@ -29,7 +31,9 @@ def _ellipsoid_pairs():
 
 
 def test_map_is_monotone_exact_at_the_ends_and_of_nearly_constant_speed(arclength):
-    """Speed |d uv / dx| within 1e-4 of its mean (measured 3.3e-5 on the ellipsoid)."""
+    """Speed |d uv / dx| of the pcurve within 1e-4 of its mean (measured 3.3e-5 on the
+    ellipsoid; the map is the pcurve's also where the side follows its 3D curve, whose
+    foot points' parameter speed differs from the pcurve's by up to 6e-4)."""
     for pair in _ellipsoid_pairs():
         sm = jets._Sampler(pair, 2)
         assert sm.amap is not None
@@ -37,7 +41,7 @@ def test_map_is_monotone_exact_at_the_ends_and_of_nearly_constant_speed(arclengt
         t, dt = sm.edge_param(x)
         assert t[0] == sm.t0 and t[-1] == sm.t1
         assert np.all(np.diff(t) * np.sign(sm.t1 - sm.t0) > 0) and np.all(dt * (sm.t1 - sm.t0) > 0)
-        speed = np.linalg.norm(sm.params(x)[1], axis=1)
+        speed = np.linalg.norm(sm.start(x)[1], axis=1)           # the pcurve's own speed
         assert np.ptp(speed) < 1e-4 * speed.mean(), np.ptp(speed) / speed.mean()
 
 
@@ -49,7 +53,7 @@ def test_map_removes_the_speed_kinks_at_the_pcurve_knots(arclength):
     d = 1e-5
     for xk in sm.amap.xk:
         x = xk + d * np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
-        s = np.linalg.norm(sm.params(x)[1], axis=1)
+        s = np.linalg.norm(sm.start(x)[1], axis=1)
         left, right = (3 * s[2] - 4 * s[1] + s[0]) / (2 * d), (-3 * s[2] + 4 * s[3] - s[4]) / (2 * d)
         assert abs(right - left) < 1e-5 * s[2], (xk, right - left)
 
@@ -59,13 +63,17 @@ def _coefficients(pairs):
     return [s.C.cpw.shape[0] for s in hole.sides], hole
 
 
-def test_arclength_fits_meet_the_tolerance_with_fewer_coefficients(monkeypatch):
+def test_arclength_fits_meet_the_tolerance_with_about_as_many_coefficients(monkeypatch):
     pairs = _ellipsoid_pairs()
+    monkeypatch.setattr(jet_sample, "USE_ARCLENGTH", False)
     before, _ = _coefficients(pairs)
     monkeypatch.setattr(jet_sample, "USE_ARCLENGTH", True)
+    monkeypatch.setattr(jet_sample, "ARCLENGTH_CLOSED_ONLY", False)
     after, hole = _coefficients(pairs)
     print("coefficients per side", before, "->", after)
-    assert sum(after) < sum(before)
+    # following the 3D curve the map saves nothing on the ellipsoid (measured 179 -> 189;
+    # 196 -> 166 on the pcurve alone): its use is the kinks of the 1-edge loops (cone)
+    assert sum(after) <= 1.1 * sum(before)
     for side in hole.sides:
         scale = [np.ptp(side.C(np.linspace(0, 1, 33)), axis=0).max(), np.abs(side.D([0.5])).max(),
                  1.0]

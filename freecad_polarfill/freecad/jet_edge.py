@@ -1,0 +1,147 @@
+"""The hole edge's own 3D curve, evaluated vectorised (fitted jets follow it).
+
+A boolean or an intersection gives an edge two curves: the 3D curve Gamma(t)
+and its pcurve (u(t), v(t)) on the face, both approximations of the exact
+intersection, within the edge's tolerance of each other (5e-6 on the
+ellipsoid hole) while Gamma lies on the face's surface much more closely
+(6e-8).  The fill must meet Gamma (the G0 metric samples it), so the fitted
+jets project Gamma's points onto the surface (:mod:`.jet_project`), starting
+from the pcurve's uv at the same parameter (OCC's SameParameter property).
+
+:class:`EdgeCurve` evaluates Gamma and Gamma' at arrays of parameters:
+lines and circles in closed form, B-splines (rational ones in homogeneous
+form, NURBS Book eq. 4.8) by scipy's de Boor and the quotient rule.
+"""
+import numpy as np
+from scipy.interpolate import BSpline
+
+import Part  # noqa: F401
+
+from .jet_arclength import ArcLengthMap
+from .jet_fit import FIT_DEGREE
+
+#: Sample the side in the arc length of its 3D curve (:mod:`.jet_arclength`) where
+#: ``jet_sample.USE_ARCLENGTH`` is on.
+USE_ARCLENGTH_3D = True
+#: Max distance (relative to the edge's length) between this evaluation and
+#: ``edge.valueAt`` at the check parameters for the curve to be used.
+SAME_CURVE_RTOL = 1e-9
+
+
+def _vec(p):
+    return np.array([p.x, p.y, p.z], dtype=float)
+
+
+class EdgeCurve:
+    """Gamma(t) and Gamma'(t) of an edge, vectorised; build with :meth:`of`.
+
+    Attributes
+    ----------
+    kind : str
+        "line", "circle" or "bspline".
+    """
+
+    def __init__(self, kind, data, domain=None):
+        self.kind, self.data, self.domain = kind, data, domain
+        self.range = None
+
+    @classmethod
+    def of(cls, edge):
+        """The edge's curve, or None when its type has no vectorised form here or
+        the evaluation disagrees with ``edge.valueAt`` (a location not applied)."""
+        try:
+            crv = edge.Curve
+        except Exception:  # noqa: BLE001 - e.g. degenerate edges have no curve
+            return None
+        name = type(crv).__name__
+        if name in ("Line", "LineSegment"):          # affine in t: two values fix it
+            p0 = _vec(crv.value(0.0))
+            out = cls("line", (p0, _vec(crv.value(1.0)) - p0))
+        elif name == "Circle":
+            out = cls("circle", (_vec(crv.Center), crv.Radius, _vec(crv.XAxis),
+                                 _vec(crv.YAxis)))
+        elif name == "BSplineCurve":
+            out = cls._bspline(crv)
+        else:
+            return None
+        if not out._agrees(edge):
+            return None
+        out.range = edge.ParameterRange
+        return out
+
+    @classmethod
+    def _bspline(cls, crv):
+        bc = crv.copy()
+        if bc.isPeriodic():
+            bc.setNotPeriodic()
+        flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
+        pts = np.array([tuple(q) for q in bc.getPoles()], dtype=float)
+        w = np.array(bc.getWeights(), dtype=float)
+        rational = bool(np.ptp(w) > 0)
+        coef = np.column_stack([pts * w[:, None], w]) if rational else pts
+        spline = BSpline(flat, coef, bc.Degree)
+        return cls("bspline", (spline, rational, crv), (flat[0], flat[-1]))
+
+    def _agrees(self, edge):
+        a, b = edge.ParameterRange
+        t = np.array([a, 0.5 * (a + b), b])
+        got = self.evaluate(t)[0]
+        ref = np.array([_vec(edge.valueAt(float(x))) for x in t])
+        tol = SAME_CURVE_RTOL * max(edge.Length, 1e-300)
+        return bool(np.all(np.isfinite(got)) and np.abs(got - ref).max() <= tol)
+
+    def evaluate(self, t):
+        """Points and first derivatives at parameters t, each (m, 3)."""
+        t = np.asarray(t, dtype=float)
+        if self.kind == "line":
+            p0, d = self.data
+            return p0 + t[:, None] * d, np.tile(d, (t.size, 1))
+        if self.kind == "circle":
+            c, r, xa, ya = self.data
+            cs, sn = np.cos(t)[:, None], np.sin(t)[:, None]
+            return c + r * (cs * xa + sn * ya), r * (cs * ya - sn * xa)
+        spline, rational, _ = self.data
+        t = np.minimum(np.maximum(t, self.domain[0]), self.domain[1])
+        h0, h1 = spline(t), spline(t, 1)
+        if not rational:
+            return h0, h1
+        pt = h0[:, :3] / h0[:, 3:]
+        return pt, (h1[:, :3] - h1[:, 3:] * pt) / h0[:, 3:]
+
+    @property
+    def spline(self):
+        """The scipy BSpline of a non-rational B-spline curve, else None."""
+        return self.data[0] if self.kind == "bspline" and not self.data[1] else None
+
+    def inner_knots(self, t0, t1):
+        """The B-spline's distinct knots strictly between t0 and t1, sorted from t0."""
+        if self.kind != "bspline":
+            return np.zeros(0)
+        lo, hi = min(t0, t1), max(t0, t1)
+        ks = np.asarray(self.data[2].getKnots(), dtype=float)
+        ks = ks[(ks > lo + 1e-12 * (hi - lo)) & (ks < hi - 1e-12 * (hi - lo))]
+        return ks if t1 > t0 else ks[::-1]
+
+    def breaks(self):
+        """Interior knots of a B-spline curve inside the edge and its continuity C^k
+        there: [(t, k)] (k <= FIT_DEGREE only: smoother knots do not show in a fit)."""
+        if self.kind != "bspline":
+            return []
+        crv = self.data[2]
+        a, b = self.range
+        lo, hi = min(a, b), max(a, b)
+        eps = 1e-12 * (hi - lo)
+        return [(k, crv.Degree - m) for k, m in zip(crv.getKnots(), crv.getMultiplicities())
+                if lo + eps < k < hi - eps and crv.Degree - m < FIT_DEGREE + 1]
+
+    def arclength_map(self, t0, t1):
+        """:class:`.jet_arclength.ArcLengthMap` of the curve from t0 to t1 (its 3D arc
+        length) if it is a non-rational B-spline with interior knots there, else None."""
+        spline = self.spline
+        if not USE_ARCLENGTH_3D or spline is None or self.data[2].isPeriodic():
+            return None
+        inner = self.inner_knots(t0, t1)
+        if inner.size == 0:
+            return None
+        amap = ArcLengthMap(spline, t0, t1, inner)
+        return amap if amap.ok else None

@@ -1,0 +1,90 @@
+"""Foot points of the edge's 3D curve on the neighbour surface (fitted jets, module jets).
+
+The jets of a fitted side are taken at the foot points uv*(t) of the edge's
+3D curve Gamma(t) on the face's surface S (see :mod:`.jet_edge`), found by
+Gauss-Newton iteration from the pcurve's uv, vectorised over all samples of
+a face: with r = S(uv) - Gamma and J = [S_u S_v],
+
+    (J^T J) delta = -J^T r,    uv <- uv + delta,
+
+the normal equations of min |S(uv) - Gamma|^2 without the r . S'' terms
+(|r| is the edge's tolerance, so the iteration contracts by about |r| times
+the curvature per step; from the pcurve's start, a few 1e-6 away, one step
+leaves ~1e-11).  The parameter velocity of the foot-point curve follows
+from Gamma' the same way, uv*' = (J^T J)^-1 J^T Gamma' (dropping r . S''
+terms again: any smooth transversal in the tangent plane is admissible, and
+D' . n = II(C', D) holds for the jets taken at uv*(t) whatever it is).
+"""
+import numpy as np
+
+from ..nurbs.tolerances import PROJECT_RTOL
+
+#: Gauss-Newton steps at most (each one surface evaluation); the first is taken
+#: on S, S_u, S_v only, the jets are evaluated after it.
+MAX_STEPS = 4
+
+
+def _solve_tangent(su, sv, rhs):
+    """(J^T J)^-1 J^T rhs for J = [su sv] (each (m, 3)), shape (m, 2); Cramer's rule,
+    with the determinant (m,) (0 where J is singular: the solution is 0 there)."""
+    g11, g12, g22 = (np.einsum("md,md->m", a, b) for a, b in ((su, su), (su, sv), (sv, sv)))
+    b1, b2 = np.einsum("md,md->m", su, rhs), np.einsum("md,md->m", sv, rhs)
+    det = g11 * g22 - g12 * g12
+    ok = det > 1e-24 * g11 * g22
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    return np.column_stack([(g22 * b1 - g12 * b2) * inv, (g11 * b2 - g12 * b1) * inv]), det
+
+
+def foot_points(evaluate, uv0, target, scale):
+    """Foot points of ``target`` on S from ``uv0``, with the surface jets there.
+
+    Parameters
+    ----------
+    evaluate : callable (uv (m, 2), order) -> (m, 6 or 3, 3)
+        The face's evaluator (:func:`.jet_eval._surface_evaluator`).
+    uv0 : (m, 2)
+        Starting parameters (the pcurve's).
+    target : (m, 3)
+        The edge's points Gamma(t).
+    scale : (m,)
+        Length scale per point (the edge's length): converged when the
+        tangential step |J delta| is below PROJECT_RTOL times it.
+
+    Returns
+    -------
+    uv : (m, 2)
+    jets : (m, 6, 3)
+        S, S_u, S_v, S_uu, S_uv, S_vv at uv.
+    moved : (m,)
+        Length of the last step taken, |J delta| (model units): 0 where the
+        iteration converged, else the size of the remaining correction.
+    start : (m,)
+        |S(uv0) - target|, the distance of the start from the target.
+    """
+    d1 = evaluate(uv0, 1)
+    start = np.linalg.norm(d1[:, 0] - target, axis=1)
+    step, _ = _solve_tangent(d1[:, 1], d1[:, 2], target - d1[:, 0])
+    uv = uv0 + step
+    jets = evaluate(uv, 2)
+    todo = np.arange(uv.shape[0])
+    last = np.zeros(uv.shape[0])
+    for _ in range(MAX_STEPS - 1):
+        d = jets[todo]
+        step, _ = _solve_tangent(d[:, 1], d[:, 2], target[todo] - d[:, 0])
+        moved = np.linalg.norm(step[:, :1] * d[:, 1] + step[:, 1:] * d[:, 2], axis=1)
+        big = ~(moved <= PROJECT_RTOL * scale[todo])          # NaN counts as not converged
+        todo = todo[big]
+        if todo.size == 0:
+            break
+        last[todo] = moved[big]
+        uv[todo] += step[big]
+        jets[todo] = evaluate(uv[todo], 2)
+    done = np.ones(uv.shape[0], dtype=bool)
+    done[todo] = False
+    last[done] = 0.0
+    return uv, jets, last, start
+
+
+def foot_velocity(jets, tangent):
+    """uv*' = (J^T J)^-1 J^T Gamma' at the foot points, shape (m, 2) (module docstring)."""
+    return _solve_tangent(jets[:, 1], jets[:, 2], tangent)[0]
