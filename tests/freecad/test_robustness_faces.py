@@ -175,17 +175,12 @@ CASES = {
     "extrusion_sheet": (extrusion_sheet, 4, {"SurfaceOfExtrusion"}, {}),
     "tube_end": (tube_end, 1, {"SurfaceOfExtrusion"}, {}),
     "offset_sheet": (offset_sheet, 3, {"OffsetSurface"}, {
-        "polar": "HoleError: E jet of an OffsetSurface edge not fitted (error 0.075 vs"
-                 " tolerance 4.4e-7)"}),
+        "polar": "G2 on the middle 80% = 7.8e-3 > 1e-3 (G1 1.4e-3 deg, G0 1.6e-8 x size);"
+                 " the jets are fitted (checked against the surface to ~8e-9)"}),
     "torus": (torus_hole, 3, {"Toroid"}, {}),
     "torus_seam": (torus_seam, 4, {"Toroid"}, {}),
-    "cone": (cone_hole, 1, {"Cone"}, {
-        "polar": "G0 = 1.7e-7 x size > 1e-7 on a 1-edge intersection loop",
-        "coons": "G0 = 3.0e-7 x size > 1e-7 and G1 = 2.1 deg > 0.1 on a 1-edge"
-                 " intersection loop"}),
-    "cylinder": (cylinder_hole, 1, {"Cylinder"}, {
-        "polar": "G0 = 1.0e-6 x size > 1e-7 and G1 = 2.2e-3 deg > 2e-3 on a 1-edge"
-                 " saddle loop"}),
+    "cone": (cone_hole, 1, {"Cone"}, {}),
+    "cylinder": (cylinder_hole, 1, {"Cylinder"}, {}),
     "cylinder_seam": (cylinder_seam, 2, {"Cylinder"}, {}),
     "sphere_4gon_seam": (sphere_4gon_seam, 5, {"Sphere"}, {}),
     "capsule_junction": (capsule_junction, 3, {"Cylinder", "Sphere"}, {

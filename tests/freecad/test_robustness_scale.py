@@ -70,10 +70,8 @@ def filled(base, mode, s, method):
 COMBOS = [("bspline_square", "similar"), ("bspline_square", "transform"),
           ("fillet_corner", "transform")]
 #: (base, mode): why it fails today (the same at every scale, 1 included)
-FAILS = {("bspline_square", "transform"):
-         "HoleError at every scale (1 too): the cross-derivative jet of Edge6 on the"
-         " transformGeometry'd B-spline sheet is not fitted (D error 8.2e-5, polar's E"
-         " 1.2e-4, vs tolerance 2.9e-7 / 5.9e-7, identical at every scale)"}
+FAILS = {}   # (bspline_square, transform) passes since the jets follow the 3D edges
+#            where transformGeometry leaves C0 knots in the pcurves
 
 
 def combos():
