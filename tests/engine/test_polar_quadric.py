@@ -81,9 +81,10 @@ def test_quadric_rejects_round_and_non_quadric_holes():
         return out
     bent = mapped_hole(sphere_ngon(5, phase=0.3), F, J)
     assert _fit(bent)[0] is None
-    # still filled, by the circle-arc pole
+    # still filled: by the circle-arc pole, or (once fill passes the second-order data
+    # to quadric.fit_pole) by the height field of polar.pole_height, degree 8
     (S,), rep = get("polar")(bent, continuity=1)
-    assert rep["quadric_residual"] is None and S.degree_v == 6
+    assert (rep["quadric_residual"] is None and S.degree_v == 6) or S.degree_v == 8
 
 
 @pytest.mark.parametrize("n", [4, 5])

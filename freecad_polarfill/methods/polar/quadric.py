@@ -25,7 +25,7 @@ from math import comb
 
 import numpy as np
 
-from . import space
+from . import pole_height, space
 from .construct import frame
 from .hermite import elevate_v
 from .join import cross
@@ -69,20 +69,39 @@ def _rows(q, nrm):
                       np.einsum("ki,kij->kj", t2, grad)])
 
 
-def fit_pole(pts, nrm, O, N, size):
-    """Pole, normal and (L, M, R) on the implicit quadric through the boundary, or None.
+def fit_pole(pts, nrm, O, N, size, second=None):
+    """Pole, normal and (L, M, R) on the quadric, else the height field, through the boundary.
+
+    Where the boundary lies on no unique quadric (or the quadric gives no
+    pole near O) and the boundary's second-order data ``second`` are given,
+    the pole data come from the degree-6 height polynomial of
+    :func:`pole_height.fit_pole` (a hole cut from a smooth non-quadric
+    surface), if that fits the boundary.
 
     Parameters
     ----------
     pts, nrm : ndarray (k, 3), boundary points and unit neighbour normals
     O, N : ndarray (3,), first estimate of the pole and its unit normal
     size : float, hole size
+    second : tuple or callable, optional
+        :func:`pole_height.second_order` at the samples of ``pts`` (or a
+        function returning it, called only when no quadric fits): enables
+        the height-field fallback.
 
     Returns
     -------
-    (O (3,), N (3,), (L, M, R), residual, (A, b, c, centre, size)) or None when the boundary lies on no
-    unique quadric or the quadric gives no pole near O.
+    (O (3,), N (3,), (L, M, R), residual, model) or None: ``model`` is
+    ``(A, b, c, centre, size)`` of the quadric or a :class:`pole_height.HeightField`
+    (both taken by :func:`follow`); None when neither fits.
     """
+    out = _fit_quadric(pts, nrm, O, N, size)
+    if out is None and second is not None:
+        out = pole_height.fit_pole(pts, nrm, size, second() if callable(second) else second)
+    return out
+
+
+def _fit_quadric(pts, nrm, O, N, size):
+    """:func:`fit_pole` on the implicit quadric only (None where there is no usable one)."""
     c = pts.mean(axis=0)
     sv, vt = np.linalg.svd(_rows((pts - c) / size, nrm), full_matrices=False)[1:]
     if not (sv[-1] <= QUADRIC_RTOL * sv[0] and sv[-1] <= QUADRIC_GAP * sv[-2]):
@@ -117,6 +136,21 @@ def fit_pole(pts, nrm, O, N, size):
             float(sv[-1] / sv[0]), (A, b, cc, c, size))
 
 
+def _distance_function(quad):
+    """(signed distance and unit normal of points (..., 3), size) of a :func:`fit_pole` model."""
+    if isinstance(quad, pole_height.HeightField):
+        return quad.distance, quad.size
+    A, b, cc, c, size = quad
+
+    def dist(P):                                   # signed distance and unit gradient
+        g = (P - c) / size
+        G = 2 * g @ A + b
+        Q = 0.5 * np.einsum("...i,...i->...", g, G + b) + cc      # g A g + b g + c
+        gn = np.linalg.norm(G, axis=-1)
+        return size * Q / gn, G / gn[..., None]
+    return dist, size
+
+
 def follow(rows, quad, knots):
     """Radial rows raised to degree 8 whose free row brings the cap onto its quadric.
 
@@ -130,12 +164,14 @@ def follow(rows, quad, knots):
     degree 8), and ``Y`` takes the weighted least-squares fit of ``-x n``
     (cyclic-banded normal equations of the periodic u-space, :func:`space.cyclic_lsq`).  A hole cut from an
     ellipsoid: the cap follows the ellipsoid instead of the radial
-    Hermite's own bulge.
+    Hermite's own bulge.  With a height field (:mod:`pole_height`) rows 3
+    and 4 first take the field's cubic and quartic terms at the pole
+    (:func:`pole_height.match_pole`, normal parts only).
 
     Parameters
     ----------
     rows : ndarray (m, 7, 4), homogeneous radial Bezier rows with weights 1
-    quad : the last item of :func:`fit_pole`'s result
+    quad : the last item of :func:`fit_pole`'s result (quadric tuple or height field)
     knots : periodic degree-6 u-knots of the rows
 
     Returns
@@ -144,7 +180,6 @@ def follow(rows, quad, knots):
     size of the quadric already --, max |distance| at the samples before and
     after (model units)
     """
-    A, b, cc, c, size = quad
     q, k = FOLLOW_DEGREE, FOLLOW_ROW
     v = FOLLOW_V
     m = rows.shape[0]
@@ -157,17 +192,14 @@ def follow(rows, quad, knots):
         cols_v = (Bv @ rows[:, :, :3]).reshape(m, -1)             # (m, r * 3): rings of poles
         return np.matmul(Bu[:, None, :], cols_v[cols])[:, 0].reshape(len(Bu), len(v), 3)
 
-    def dist(P):                                   # signed distance and unit gradient
-        g = (P - c) / size
-        G = 2 * g @ A + b
-        Q = 0.5 * np.einsum("...i,...i->...", g, G + b) + cc      # g A g + b g + c
-        gn = np.linalg.norm(G, axis=-1)
-        return size * Q / gn, G / gn[..., None]
+    dist, size = _distance_function(quad)
 
     before = float(np.abs(dist(surface(rows, bernstein(rows.shape[1] - 1)))[0]).max())
     if before <= FOLLOW_RTOL * size:
         return rows, before, before
     rows = elevate_v(rows, q).copy()
+    if isinstance(quad, pole_height.HeightField):
+        rows = pole_height.match_pole(rows, quad, quad.pole()[1])
     Bv = bernstein(q)
     bk = Bv[:, k]
     w = np.sqrt(bk @ bk)
