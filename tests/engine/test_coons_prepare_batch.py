@@ -34,25 +34,57 @@ def test_smooth_all_matches_one_by_one_on_unrelated_curves():
         assert g.n_ctrl < c.n_ctrl and np.abs(g(T) - c(T)).max() <= 1e-11
 
 
+def _mult(u, knots):
+    return int(np.count_nonzero(np.abs(knots - u) < 1e-12))
+
+
+def _counting_refit(monkeypatch):
+    calls = []
+    real = prepare._refit
+    monkeypatch.setattr(prepare, "_refit", lambda *a: calls.append(a[0].dim) or real(*a))
+    return calls
+
+
 def test_side_with_shared_knots_is_refitted_once(monkeypatch):
-    """C and D on the same knots (a fitted side) share one least-squares solve; a curve
-    whose knots really jump keeps them, the other one is lowered in the common space."""
+    """C and D on the same knots, both smooth there (a fitted side), share one
+    least-squares solve, and each comes out as smoothed on its own."""
+    rng = np.random.default_rng(4)
+    c = _fake_bezier(_smooth_curve(rng, 5, [0.3, 0.6]))
+    d = _fake_bezier(_smooth_curve(rng, 5, [0.3, 0.6]))
+    assert np.array_equal(c.knots, d.knots)
+    one = [prepare.smooth_knots(x) for x in (c, d)]
+    calls = _counting_refit(monkeypatch)
+    got = prepare.smooth_all([c, d], [0.0, 0.0])
+    assert calls == [2 * (c.dim + 1)]                      # one solve, both cpw side by side
+    for x, g, o in zip((c, d), got, one):
+        assert np.array_equal(g.knots, o.knots) and np.abs(g.cpw - o.cpw).max() <= 1e-12
+        assert g.n_ctrl < x.n_ctrl and np.abs(g(T) - x(T)).max() <= 1e-11
+        assert _mult(0.3, g.knots) == 1 and _mult(0.6, g.knots) == 1
+
+
+def test_shared_knots_do_not_lend_a_jump_to_the_smooth_curve(monkeypatch):
+    """C and D on the same knots where only D really jumps at 0.3: C is still lowered
+    there (its own space), D keeps the jump.  A common space with the larger
+    multiplicities gave C back its C0 knots, and the Coons fill of the random
+    3-hole (seed 0, radius 0.8, centre (3, 2.4)) folded: G1 166 deg."""
     rng = np.random.default_rng(4)
     c = _fake_bezier(_smooth_curve(rng, 5, [0.3, 0.6]))
     kinked = c.cpw.copy()
     j = int(np.searchsorted(c.knots, 0.3, side="right")) - c.degree
     kinked[j + 1, :3] += 0.5                               # a real jump at 0.3
     d = Curve.from_homogeneous(c.degree, c.knots, kinked, rational=False)
-    calls = []
-    real = prepare._refit
-    monkeypatch.setattr(prepare, "_refit", lambda *a: calls.append(a[0].dim) or real(*a))
+    one = [prepare.smooth_knots(x) for x in (c, d)]
+    calls = _counting_refit(monkeypatch)
     out_c, out_d = prepare.smooth_all([c, d], [0.0, 0.0])
-    assert calls == [2 * (c.dim + 1)]                      # one solve, both cpw side by side
-    assert np.array_equal(out_c.knots, out_d.knots)
-    assert out_c.n_ctrl < c.n_ctrl and out_c.n_ctrl == out_d.n_ctrl
-    assert np.abs(out_c(T) - c(T)).max() <= 1e-11 and np.abs(out_d(T) - d(T)).max() <= 1e-11
-    mult = lambda u, k: int(np.count_nonzero(np.abs(k - u) < 1e-12))   # noqa: E731
-    assert mult(0.3, out_d.knots) >= 2 and mult(0.6, out_d.knots) < c.degree
+    assert calls == [c.dim + 1, d.dim + 1]                 # different spaces: a solve each
+    for x, g, o in zip((c, d), (out_c, out_d), one):
+        assert np.array_equal(g.knots, o.knots) and np.abs(g.cpw - o.cpw).max() <= 1e-12
+        assert np.abs(g(T) - x(T)).max() <= 1e-11
+    assert _mult(0.3, out_c.knots) == 1 and _mult(0.6, out_c.knots) == 1
+    assert _mult(0.3, out_d.knots) >= 2 and _mult(0.6, out_d.knots) < c.degree
+    u = np.array([0.3 - 1e-9, 0.3 + 1e-9])
+    tan = out_c.evaluate(u, 1)[:, 1]
+    assert np.abs(tan[0] - tan[1]).max() <= 1e-6 * np.abs(tan).max()   # C1 at 0.3
 
 
 @pytest.mark.parametrize("n, jitter", [(4, 0.0), (5, 0.2), (6, 0.1)])

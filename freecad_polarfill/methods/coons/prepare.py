@@ -348,25 +348,27 @@ def _derivatives_at_knots(jobs):
 
 
 def _groups(jobs, results):
-    """Jobs to refit together: same degree, knots and try level (a fitted side's C and D).
+    """Jobs to refit together: same degree, knots and new multiplicities (a side's C and D).
 
-    A group's multiplicities are the largest of its members' tries: that
-    space contains each member's own, so no member fits worse.  Where they
-    lower nothing together, the members are refitted one by one.
+    Only curves whose next tries ask for the very same multiplicities share a
+    solve, so each gets exactly its own space (as :func:`smooth_knots` one by
+    one).  A common space with the larger of two members' multiplicities
+    would fit both, but it puts the kept knots of one curve into the other: a
+    boundary C that is smooth where its cross derivative D really jumps kept
+    D's C0 knots and the patches folded (random 3-hole, seed 0: G1 166 deg).
+
+    Returns
+    -------
+    list of (list of int, ndarray of int)
+        The job indices of each group and the multiplicities (m,) of their breaks.
     """
     groups = {}
     for i, j in enumerate(jobs):
         if results[i] is None and j.tries:
-            key = (j.curve.degree, j.curve.knots.tobytes(), j.tries[0][0])
-            groups.setdefault(key, []).append(i)
-    out = []
-    for idx in groups.values():
-        new = np.max([jobs[i].tries[0][1] for i in idx], axis=0)
-        if len(idx) > 1 and np.array_equal(new, jobs[idx[0]].cnt):
-            out += [([i], jobs[i].tries[0][1]) for i in idx]
-        else:
-            out.append((idx, new))
-    return out
+            new = j.tries[0][1]
+            key = (j.curve.degree, j.curve.knots.tobytes(), new.tobytes())
+            groups.setdefault(key, ([], new))[0].append(i)
+    return list(groups.values())
 
 
 def _refit_round(jobs, results):
@@ -391,9 +393,11 @@ def smooth_all(curves, atols):
     """:func:`smooth_knots` of several curves, batched.
 
     The pieces at every knot of every curve come from one vectorised
-    evaluation per degree; the refits of curves with the same knots (a fitted
-    side's C and D) share one collocation matrix and one QR least-squares
-    solve with their poles as the columns of the right-hand side.
+    evaluation per degree; the refits of curves with the same knots and the
+    same new multiplicities (a fitted side's C and D, mostly) share one
+    collocation matrix and one QR least-squares solve with their poles as the
+    columns of the right-hand side; each curve gets the result
+    :func:`smooth_knots` gives it alone.
 
     Parameters
     ----------
