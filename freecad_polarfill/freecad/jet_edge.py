@@ -13,12 +13,12 @@ lines and circles in closed form, B-splines (rational ones in homogeneous
 form, NURBS Book eq. 4.8) by scipy's de Boor and the quotient rule.
 """
 import numpy as np
-from scipy.interpolate import BSpline
 
 import Part  # noqa: F401
 
 from .jet_arclength import ArcLengthMap
 from .jet_fit import FIT_DEGREE
+from .jet_spline import FastSpline
 
 #: Sample the side in the arc length of its 3D curve (:mod:`.jet_arclength`) where
 #: ``jet_sample.USE_ARCLENGTH`` is on.
@@ -79,8 +79,12 @@ class EdgeCurve:
         w = np.array(bc.getWeights(), dtype=float)
         rational = bool(np.ptp(w) > 0)
         coef = np.column_stack([pts * w[:, None], w]) if rational else pts
-        spline = BSpline(flat, coef, bc.Degree)
-        return cls("bspline", (spline, rational, crv), (flat[0], flat[-1]))
+        fast = FastSpline(flat, coef, bc.Degree)
+        out = cls("bspline", (fast.spline, rational, crv), (flat[0], flat[-1]))
+        out.fast = fast
+        out.knots = np.asarray(crv.getKnots(), dtype=float)
+        out.mults = list(crv.getMultiplicities())
+        return out
 
     def _agrees(self, edge):
         a, b = edge.ParameterRange
@@ -100,9 +104,9 @@ class EdgeCurve:
             c, r, xa, ya = self.data
             cs, sn = np.cos(t)[:, None], np.sin(t)[:, None]
             return c + r * (cs * xa + sn * ya), r * (cs * ya - sn * xa)
-        spline, rational, _ = self.data
+        rational = self.data[1]
         t = np.minimum(np.maximum(t, self.domain[0]), self.domain[1])
-        h0, h1 = spline(t), spline(t, 1)
+        h0, h1 = self.fast(t), self.fast(t, 1)
         if not rational:
             return h0, h1
         pt = h0[:, :3] / h0[:, 3:]
@@ -118,7 +122,7 @@ class EdgeCurve:
         if self.kind != "bspline":
             return np.zeros(0)
         lo, hi = min(t0, t1), max(t0, t1)
-        ks = np.asarray(self.data[2].getKnots(), dtype=float)
+        ks = self.knots
         ks = ks[(ks > lo + 1e-12 * (hi - lo)) & (ks < hi - 1e-12 * (hi - lo))]
         return ks if t1 > t0 else ks[::-1]
 
@@ -131,7 +135,7 @@ class EdgeCurve:
         a, b = self.range
         lo, hi = min(a, b), max(a, b)
         eps = 1e-12 * (hi - lo)
-        return [(k, crv.Degree - m) for k, m in zip(crv.getKnots(), crv.getMultiplicities())
+        return [(k, crv.Degree - m) for k, m in zip(self.knots.tolist(), self.mults)
                 if lo + eps < k < hi - eps and crv.Degree - m < FIT_DEGREE + 1]
 
     def arclength_map(self, t0, t1):

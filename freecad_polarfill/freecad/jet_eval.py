@@ -12,6 +12,7 @@ from scipy.interpolate import BSpline
 import Part  # noqa: F401
 
 from .analytic import JET_K, JET_L, JET_ORDERS, Analytic
+from .jet_spline import FastSpline
 
 def _open_copy(bs):
     """Non-periodic copy of a Part.BSplineSurface (exact knot insertion by OCC)."""
@@ -105,8 +106,8 @@ class _NetEvaluator:
         pu, self.pv, ku, self.kv, pw = _net(_open_copy(bs))
         self.nv = pw.shape[1]
         self.rational = bool(np.ptp(pw[..., 3]) > 0)
-        self.rows_u = BSpline(ku, pw.reshape(pw.shape[0], -1), pu)
-        self.basis_v = BSpline(self.kv, np.eye(self.nv), self.pv)
+        self.rows_u = FastSpline(ku, pw.reshape(pw.shape[0], -1), pu)
+        self.basis_v = FastSpline(self.kv, np.eye(self.nv), self.pv)
 
     def __call__(self, uv, order=2):
         """S and its partial derivatives at uv (m, 2): (m, 6, 3) in the order of
@@ -117,13 +118,11 @@ class _NetEvaluator:
                 lo, hi = self.bounds[2 * axis], self.bounds[2 * axis + 1]
                 uv[:, axis] = lo + np.mod(uv[:, axis] - lo, hi - lo)
         m, n = uv.shape[0], order + 1
-        zero = np.zeros((m, self.nv))
-        rv = np.stack([self.basis_v(uv[:, 1], l) if l <= self.pv else zero for l in range(n)],
-                      axis=1)                                             # (m, n, nv)
+        rv = np.empty((m, n, self.nv))                                    # v-basis rows
         au = np.empty((m, self.nv, n, 4))                                 # A_k(u), k <= order
-        for k in range(n):
-            au[:, :, k] = (self.rows_u(uv[:, 0], k) if k <= self.rows_u.k
-                           else np.zeros((m, self.nv * 4))).reshape(m, self.nv, 4)
+        for k in range(n):                       # FastSpline: zeros above the degree
+            rv[:, k] = self.basis_v(uv[:, 1], k)
+            au[:, :, k] = self.rows_u(uv[:, 0], k).reshape(m, self.nv, 4)
         both = np.matmul(rv, au.reshape(m, self.nv, 4 * n)).reshape(m, n, n, 4)  # [m, l, k]
         jets = 6 if order >= 2 else 3
         hom = both[:, JET_L[:jets], JET_K[:jets]]                       # (m, jets, 4)

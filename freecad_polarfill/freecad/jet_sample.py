@@ -10,7 +10,6 @@ surface (:mod:`.jet_project`, from the pcurve's uv), so that C lies on the
 surface and on the edge; the side's breaks are then Gamma's knots.
 """
 import numpy as np
-from scipy.interpolate import BSpline
 
 from ..nurbs.tolerances import EDGE_FOLLOW_RTOL, KINK_RTOL
 from .holes import pcurve
@@ -20,6 +19,7 @@ from .jet_eval import _normal_part, _surface_breaks, _surface_evaluator
 from .jet_exact import _xy
 from .jet_fit import FIRST_SPANS, FIT_DEGREE
 from .jet_project import foot_points, foot_velocity
+from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
 #: (:mod:`.jet_arclength`).  It fixes the cone and cylinder 1-edge loops (G0/G1 of
@@ -76,8 +76,12 @@ class _PCurve:
             w = np.array(bc.getWeights(), dtype=float)
             self.rational = bool(np.ptp(w) > 0)
             coef = np.column_stack([pts * w[:, None], w]) if self.rational else pts
-            self.spline = BSpline(flat, coef, bc.Degree)
+            self.fast = FastSpline(flat, coef, bc.Degree)
+            self.spline = self.fast.spline
             self.lo, self.hi = flat[0], flat[-1]
+            #: the pcurve's own (possibly periodic) distinct knots and multiplicities
+            self.knots = np.asarray(pc.getKnots(), dtype=float)
+            self.mults = list(pc.getMultiplicities())
         elif self.kind.startswith("Line2d"):
             self.p0 = np.array(_xy(pc.value(a)))
             self.dp = (np.array(_xy(pc.value(b))) - self.p0) / (b - a)
@@ -87,7 +91,7 @@ class _PCurve:
         t = np.asarray(t, dtype=float)
         if self.spline is not None:
             t = np.minimum(np.maximum(t, self.lo), self.hi)
-            h0, h1 = self.spline(t), self.spline(t, 1)
+            h0, h1 = self.fast(t), self.fast(t, 1)
             if not self.rational:
                 return h0, h1
             pt = h0[:, :2] / h0[:, 2:]
@@ -119,7 +123,7 @@ class _PCurve:
     def inner_knots(self, t0, t1):
         """The B-spline pcurve's distinct knots strictly between t0 and t1, sorted from t0."""
         lo, hi = min(t0, t1), max(t0, t1)
-        ks = np.asarray(self.pc.getKnots(), dtype=float)
+        ks = self.knots
         ks = ks[(ks > lo + 1e-12 * (hi - lo)) & (ks < hi - 1e-12 * (hi - lo))]
         return ks if t1 > t0 else ks[::-1]
 
@@ -127,7 +131,7 @@ class _PCurve:
         """Interior knots of a B-spline pcurve and their continuity C^k: [(t, k)]."""
         if self.spline is None:
             return []
-        ks, ms = self.pc.getKnots(), self.pc.getMultiplicities()
+        ks, ms = self.knots.tolist(), self.mults
         p = self.pc.Degree
         return [(k, p - m) for k, m in zip(ks, ms)
                 if self.a < k < self.b and p - m < FIT_DEGREE + 1]
@@ -140,7 +144,7 @@ class _Sampler:
     sides on one face; ``pcd`` is the edge's ``pcurve`` triple if known.
     """
 
-    def __init__(self, pair, continuity, cache=None, pcd=None):
+    def __init__(self, pair, continuity, cache=None, pcd=None, setup=True):
         pc, a, b = pcurve(pair.edge, pair.face, pair.name) if pcd is None else pcd
         self.pcurve = _PCurve(pc, a, b)
         self.t0, self.t1 = (a, b) if pair.sense == 1 else (b, a)
@@ -151,50 +155,32 @@ class _Sampler:
         self.surface, self.lines = cache[key]
         self.face, self.continuity = pair.face, continuity
         self.scale = max(pair.edge.Length, 1e-300)
-        size = pair.hole_size if getattr(pair, "hole_size", None) else \
+        self.size = pair.hole_size if getattr(pair, "hole_size", None) else \
             pair.edge.BoundBox.DiagonalLength
-        self.edge3d, self.amap = None, None
-        if USE_EDGE_CURVE:
-            self.edge3d = EdgeCurve.of(pair.edge)
-            if self.edge3d is not None and not self._follows_edge(pair, size):
-                self.edge3d = None
-        #: the curve whose parameter the side follows: the 3D curve, or the pcurve
-        self.base = self.pcurve if self.edge3d is None else self.edge3d
-        if USE_ARCLENGTH and (pair.edge.isClosed() or not ARCLENGTH_CLOSED_ONLY):
-            self.amap = self._arclength_map()
-        crossings = self._crossings()
+        self.closed = pair.edge.isClosed()
+        self.follow_tol = FOOT_TOL_FACTOR * max(pair.edge.Tolerance, 1e-300)
+        self.amap = None
+        #: the 3D curve while a candidate (:func:`setup_samplers` decides), None if not followed
+        self.edge3d = EdgeCurve.of(pair.edge) if USE_EDGE_CURVE else None
+        if setup:
+            setup_samplers([self])
+
+    def _finish(self, crossings):
+        """Geodesic E and breaks, once :attr:`edge3d` and the arc-length map are
+        decided and the knot-line crossings known (:func:`setup_samplers`)."""
         # A knot line where S is only C^1 (E in C^(k - 2), k - 2 < 0) makes the
         # chain-rule E jump; the jump is tangential where the surface is curvature
         # continuous (OCC's rational sphere / ellipsoid: C^1 arcs at the equator),
         # so such sides take the geodesic E (:func:`_normal_part`), continuous there.
-        self.geodesic = continuity >= 2 and any(k < 0 for _, k in crossings)
+        self.geodesic = self.continuity >= 2 and any(k < 0 for _, k in crossings)
         own = self._pcurve_breaks()
         self._breaks = [(x, k) for x, k in own + crossings
                         if 1e-9 < x < 1 - 1e-9 and k < FIT_DEGREE]
 
-    def _follows_edge(self, pair, size):
-        """True if, at FOOT_PROBES samples, the pcurve's image is within FOOT_TOL_FACTOR
-        edge tolerances of the 3D curve at the same parameter (OCC's SameParameter: the
-        bench's sphere_round circle breaks it by 0.6, a reparameterised pcurve) and the
-        foot points converge (FOOT_STEP_RTOL) as close; else the side keeps the pcurve.
-
-        The side follows its 3D curve only where the pcurve's image misses it by more
-        than EDGE_FOLLOW_RTOL times the hole's size (the G0 it would cost), or where
-        the pcurve has C^0 knots (its derivative, hence D, jumps there; transformGeometry
-        leaves them): elsewhere the pcurve's jets are as good for G0, and the fill
-        methods' figures (polar's G2 and truth) move by more than the change of the
-        data when the jets move by 1e-8 of the size (see the report)."""
-        x = (np.arange(FOOT_PROBES) + 0.5 + 0.1 * np.sin(np.arange(FOOT_PROBES))) / FOOT_PROBES
-        uv0, _, pts, _ = self.start(x)
-        start = np.linalg.norm(self.surface(uv0, 1)[:, 0] - pts, axis=1)
-        kinks = [k for t, k in self.pcurve.breaks() if k <= 0]
-        if start.max() <= EDGE_FOLLOW_RTOL * size and not kinks:
-            return False
-        _, jets, moved, _ = foot_points(self.surface, uv0, pts, np.full(x.size, self.scale))
-        gap = np.linalg.norm(jets[:, 0] - pts, axis=1)
-        tol = FOOT_TOL_FACTOR * max(pair.edge.Tolerance, 1e-300)
-        return bool(np.all(moved <= FOOT_STEP_RTOL * self.scale) and gap.max() <= tol
-                    and start.max() <= tol)
+    @property
+    def base(self):
+        """The curve whose parameter the side follows: the 3D curve, or the pcurve."""
+        return self.pcurve if self.edge3d is None else self.edge3d
 
     def start(self, x):
         """Pcurve uv and its x-derivative (m, 2), and the 3D curve's points and
@@ -333,46 +319,132 @@ class _Sampler:
         rel = [np.linalg.norm(r - l, axis=2) / scale for l, r in ((left1, right1), (left2, right2))]
         return rel[0].max(axis=1), rel[1].max(axis=1)
 
-    def _crossings(self):
-        """Crossings of the face's knot lines, [(x, k)] with E in C^k there (located on
-        the pcurve, refined on the side's own parameters :meth:`params`)."""
-        crossings = []
-        if self.lines:                        # sign changes of pcurve - line, all lines at once
-            axes, values, ks = (np.array(c) for c in zip(*self.lines))
-            x = np.linspace(0.0, 1.0, 257)
-            uv = self.start(x)[0]
-            f = uv[:, axes] - values                                      # (257, lines)
-            i, j = np.nonzero(f[:-1] * f[1:] < 0)
-            if i.size:
-                lo = x[i] - f[i, j] * (x[i + 1] - x[i]) / (f[i + 1, j] - f[i, j])
-                roots = self._newton(lo, axes[j], values[j])
-                crossings = [(r, k - 2) for r, k in zip(roots.tolist(), ks[j].tolist())
-                             if 1e-9 < r < 1 - 1e-9]
-        return crossings
+    def _pcurve_crossings(self):
+        """Crossings of the face's knot lines located on the pcurve: parameters x (k,),
+        line axes (k,), values (k,) and continuity of S there (k,), or None (sign
+        changes of pcurve - line at 257 samples, all lines at once, then Newton on
+        the pcurve; :func:`_crossings` refines them on the foot points)."""
+        axes, values, ks = (np.array(c) for c in zip(*self.lines))
+        x = np.linspace(0.0, 1.0, 257)
+        f = self._pcurve_uv(x)[0][:, axes] - values                       # (257, lines)
+        i, j = np.nonzero(f[:-1] * f[1:] < 0)
+        if not i.size:
+            return None
+        lo = x[i] - f[i, j] * (x[i + 1] - x[i]) / (f[i + 1, j] - f[i, j])
+        roots = self._newton_on(self._pcurve_uv, lo, np.arange(lo.size), axes[j], values[j], 6)
+        return roots, axes[j], values[j], ks[j]
 
-    def _newton(self, x, axes, values, steps=6):
-        """Newton's method for params(x)[axis] = value, vectorised over the crossings
-        (stops when every step is below 1e-13: quadratic convergence from the
-        secant start on 256 intervals takes two or three steps).  On the pcurve
-        first (no surface evaluation), then, where the side follows its 3D curve,
-        on the foot points: one step (they are a few 1e-6 away, so the root moves by
-        ~1e-6 and one Newton step leaves ~1e-12)."""
-        rows = np.arange(x.size)
-        x = self._newton_on(lambda y: self.start(y)[:2], x, rows, axes, values, steps)
-        if self.edge3d is not None:
-            x = self._newton_on(self.params, x, rows, axes, values, 1)
-        return x
+    def _pcurve_uv(self, x):
+        """The pcurve's uv and its x-derivative at x, each (m, 2) (:meth:`start`
+        without the 3D curve)."""
+        t, dt = self.edge_param(x)
+        uv, duv = self.pcurve.evaluate(t)
+        return uv, duv * dt[:, None]
 
     @staticmethod
     def _newton_on(params, x, rows, axes, values, steps):
+        """Newton's method for params(x)[axis] = value, vectorised over the crossings
+        (stops when every step is below 1e-13: quadratic convergence from the
+        secant start on 256 intervals takes two or three steps)."""
         for _ in range(steps):
             uv, duv = params(x)
-            f, df = uv[rows, axes] - values, duv[rows, axes]
-            step = f / np.where(df == 0, 1.0, df)
-            x = np.minimum(np.maximum(x - step, 0.0), 1.0)
+            x, step = _newton_step(x, uv, duv, rows, axes, values)
             if np.abs(step).max() < 1e-13:
                 break
         return x
+
+
+def _newton_step(x, uv, duv, rows, axes, values):
+    """One Newton step for uv(x)[axis] = value from uv, duv (m, 2) at x, clipped to
+    [0, 1]: the new x and the step, each (m,)."""
+    f, df = uv[rows, axes] - values, duv[rows, axes]
+    step = f / np.where(df == 0, 1.0, df)
+    return np.minimum(np.maximum(x - step, 0.0), 1.0), step
+
+
+def _probe_parameters():
+    """The FOOT_PROBES parameters (FOOT_PROBES,) of the follow check (irregular)."""
+    return (np.arange(FOOT_PROBES) + 0.5 + 0.1 * np.sin(np.arange(FOOT_PROBES))) / FOOT_PROBES
+
+
+def _decide_follow(samplers):
+    """Keep :attr:`_Sampler.edge3d` only on the sides that follow their 3D curve.
+
+    A side follows it when, at FOOT_PROBES samples, the pcurve's image is within
+    FOOT_TOL_FACTOR edge tolerances of the 3D curve at the same parameter (OCC's
+    SameParameter: the bench's sphere_round circle breaks it by 0.6, a
+    reparameterised pcurve) and the foot points converge (FOOT_STEP_RTOL) as
+    close; and only where the pcurve's image misses it by more than
+    EDGE_FOLLOW_RTOL times the hole's size (the G0 it would cost), or where the
+    pcurve has C^0 knots (its derivative, hence D, jumps there;
+    transformGeometry leaves them): elsewhere the pcurve's jets are as good for
+    G0, and the fill methods' figures (polar's G2 and truth) move by more than
+    the change of the data when the jets move by 1e-8 of the size.
+
+    The probes of all sides on one face are evaluated in one surface call, the
+    foot points of those that need them in one more (both pointwise, so the
+    decisions are those of one side at a time)."""
+    x, groups = _probe_parameters(), {}
+    for sm in samplers:
+        if sm.edge3d is not None:
+            groups.setdefault(id(sm.surface), []).append(sm)
+    for group in groups.values():
+        starts = [sm.start(x) for sm in group]
+        uv0 = np.concatenate([st[0] for st in starts])
+        pts = np.concatenate([st[2] for st in starts])
+        surface = group[0].surface
+        gap0 = np.linalg.norm(surface(uv0, 1)[:, 0] - pts, axis=1).reshape(len(group), -1)
+        need = [k for k, sm in enumerate(group)
+                if gap0[k].max() > EDGE_FOLLOW_RTOL * sm.size
+                or any(c <= 0 for _, c in sm.pcurve.breaks())]
+        keep = np.zeros(len(group), dtype=bool)
+        if need:
+            rows = (np.array(need)[:, None] * x.size + np.arange(x.size)).ravel()
+            scale = np.repeat([group[k].scale for k in need], x.size)
+            _, jets, moved, _ = foot_points(surface, uv0[rows], pts[rows], scale)
+            gap = np.linalg.norm(jets[:, 0] - pts[rows], axis=1).reshape(len(need), -1)
+            moved = moved.reshape(len(need), -1)
+            for r, k in enumerate(need):
+                sm = group[k]
+                keep[k] = bool(np.all(moved[r] <= FOOT_STEP_RTOL * sm.scale)
+                               and gap[r].max() <= sm.follow_tol
+                               and gap0[k].max() <= sm.follow_tol)
+        for sm, kept in zip(group, keep):
+            if not kept:
+                sm.edge3d = None
+
+
+def _crossings(samplers):
+    """Crossings of the face's knot lines per sampler, [(x, k)] with E in C^k there.
+
+    Located on the pcurve (:meth:`_Sampler._pcurve_crossings`), then, where the
+    side follows its 3D curve, one Newton step on the foot points (they are a
+    few 1e-6 away, so the root moves by ~1e-6 and one step leaves ~1e-12), for
+    all such sides in one :func:`_surface_samples` call."""
+    found = [sm._pcurve_crossings() if sm.lines else None for sm in samplers]
+    feet = [i for i, (sm, f) in enumerate(zip(samplers, found))
+            if f is not None and sm.edge3d is not None]
+    if feet:
+        got = _surface_samples([samplers[i] for i in feet], [found[i][0] for i in feet])
+        for i, (uv, duv, _) in zip(feet, got):
+            x, axes, values, ks = found[i]
+            found[i] = (_newton_step(x, uv, duv, np.arange(x.size), axes, values)[0],
+                        axes, values, ks)
+    return [[] if f is None else [(r, k - 2) for r, k in zip(f[0].tolist(), f[3].tolist())
+                                  if 1e-9 < r < 1 - 1e-9] for f in found]
+
+
+def setup_samplers(samplers):
+    """Finish samplers made with ``setup=False``, all sides of a hole together: which
+    sides follow their 3D curve (:func:`_decide_follow`), the arc-length maps, the
+    knot-line crossings (:func:`_crossings`) and the breaks.  Returns ``samplers``."""
+    _decide_follow(samplers)
+    for sm in samplers:
+        if USE_ARCLENGTH and (sm.closed or not ARCLENGTH_CLOSED_ONLY):
+            sm.amap = sm._arclength_map()
+    for sm, crossings in zip(samplers, _crossings(samplers)):
+        sm._finish(crossings)
+    return samplers
 
 
 def sample_jets(pair, x, continuity=2):

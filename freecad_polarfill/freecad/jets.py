@@ -64,7 +64,7 @@ from .jet_eval import _NetEvaluator, _surface_evaluator, nurbs_surface  # noqa: 
 from .jet_exact import _try_exact, banded_solve, exact_jets  # noqa: F401
 from .jet_fit import (FIRST_SPANS, FIT_DEGREE, MAX_SPANS, _Batch, _batch_tolerances,  # noqa: F401
                       _design_rows, _fit_curve, _fit_knots, _grid, _refine_knots)
-from .jet_sample import _PCurve, _Sampler, _sample_sides, sample_jets  # noqa: F401
+from .jet_sample import _PCurve, _Sampler, _sample_sides, sample_jets, setup_samplers  # noqa: F401
 
 
 def _fit_sides(samplers, names, fit_rtol):
@@ -171,7 +171,8 @@ def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL):
         if got is not None:
             sides[i] = Side(*got, name=pair.name, exact=True, fit_error=np.zeros(3))
         else:
-            pending.append((i, pair, _Sampler(pair, continuity, cache, pcd)))
+            pending.append((i, pair, _Sampler(pair, continuity, cache, pcd, setup=False)))
+    setup_samplers([sm for _, _, sm in pending])     # the sides' setup batched per face
     fits = _fit_sides([sm for _, _, sm in pending], [p.name for _, p, _ in pending], fit_rtol)
     for (i, pair, sampler), fitted in zip(pending, fits):
         curves = _fitted_curves(pair, sampler, fitted, continuity, cache)

@@ -233,3 +233,21 @@ def test_ordering_an_ordered_hole_classifies_nothing(monkeypatch):
     fresh = holes.order_hole(mixed)
     assert calls
     assert len(fresh) == len(pairs)
+
+
+@pytest.mark.parametrize("name", ["ellipsoid_hole", "bumpy_hole", "saddle_hole"])
+def test_batched_setup_equals_one_side_at_a_time(name):
+    """setup_samplers (the follow checks and knot-line crossings of all sides, one surface
+    call per face) decides as the per-side setup does, bit for bit: which sides follow their
+    3D curve, the breaks (crossings located on the foot points), the geodesic E and the
+    samples (the evaluators and foot points are pointwise)."""
+    pairs = holes.order_hole(_inner(getattr(cases, name)().shape))
+    one = [jet_sample._Sampler(pair, 2) for pair in pairs]
+    cache = {}
+    batch = jet_sample.setup_samplers([jet_sample._Sampler(pair, 2, cache, setup=False)
+                                       for pair in pairs])
+    assert any(sm.lines or sm.edge3d is not None for sm in one)     # the case exercises it
+    for a, b in zip(one, batch):
+        assert (a.edge3d is None) == (b.edge3d is None)
+        assert a.breaks() == b.breaks() and a.geodesic == b.geodesic
+        assert np.array_equal(a(X), b(X))

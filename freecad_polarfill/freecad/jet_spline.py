@@ -1,0 +1,51 @@
+"""Vectorised B-spline evaluation with one compiled call per derivative (module jets).
+
+scipy's ``BSpline.__call__`` spends most of its time, for the few dozen
+samples of a jet round, in Python-level argument handling before its compiled
+de Boor routine (NURBS Book A2.2/A2.3).  :class:`FastSpline` keeps the
+contiguous knots and coefficients of a ``BSpline`` and calls that routine
+(``scipy.interpolate._bspl.evaluate_spline``, private) directly, with the
+same arguments ``BSpline`` passes, so the numbers are the same bit for bit;
+where the private routine does not exist (other scipy versions) it falls
+back to ``BSpline.__call__``.  A derivative order above the degree returns
+zeros without calling scipy (scipy 1.10 corrupts the heap there).
+"""
+import numpy as np
+from scipy.interpolate import BSpline
+
+try:  # scipy's compiled de Boor (private; the fallback is the public BSpline call)
+    from scipy.interpolate import _bspl
+    _EVALUATE = _bspl.evaluate_spline
+except (ImportError, AttributeError):  # pragma: no cover - other scipy versions
+    _EVALUATE = None
+
+
+class FastSpline:
+    """A non-periodic (extrapolating) B-spline evaluated with one compiled call.
+
+    Parameters
+    ----------
+    knots : (n + k + 1,) array
+    coef : (n, ...) array
+        Coefficients; the trailing shape is kept in the output.
+    degree : int
+    """
+
+    def __init__(self, knots, coef, degree):
+        self.spline = BSpline(np.asarray(knots, dtype=float), np.asarray(coef, dtype=float),
+                              int(degree))
+        self.t = np.ascontiguousarray(self.spline.t)
+        self.k = self.spline.k
+        self.tail = self.spline.c.shape[1:]
+        self.c2d = np.ascontiguousarray(self.spline.c.reshape(self.spline.c.shape[0], -1))
+
+    def __call__(self, x, nu=0):
+        """Values of the nu-th derivative at the points x (m,): shape (m,) + coef tail."""
+        x = np.ascontiguousarray(x, dtype=float).ravel()
+        if nu > self.k:
+            return np.zeros((x.size,) + self.tail)
+        if _EVALUATE is None:  # pragma: no cover - other scipy versions
+            return self.spline(x, nu)
+        out = np.empty((x.size, self.c2d.shape[1]))
+        _EVALUATE(self.t, self.c2d, self.k, x, nu, True, out)
+        return out.reshape((x.size,) + self.tail)
