@@ -31,7 +31,7 @@ from scipy.interpolate import BSpline
 from ...errors import FillError
 from . import space
 from .spline4 import Spline, spline
-from .splines import c0_knots, combine, corner_term, hodograph, bezier
+from .splines import bezier, c0_knots, combine, corner_term, hodograph, tangent_field
 
 #: Relative |mu_0| below which a corner is flat (as :data:`compat.FLAT_RTOL`).
 FLAT_RTOL = 1e-5
@@ -83,7 +83,11 @@ def _fit_ends(halves, starts, ends):
 def _exact_terms(H, F, c0, c1, r0, r1):
     """The terms of :func:`space.combine` for the exact space (and C0 knots of H)."""
     dH = hodograph(H)
-    if c0_knots(H).size:         # H' jumps at a C0 knot: confine the tangential term
+    G, ab = tangent_field(H, dH) if c0_knots(H).size else (None, None)
+    if G is not None:            # G1 joins: a continuous tangent field G, G(1) = a H' + b H
+        lam1 = c1[1] / ab[0]
+        terms = [((c0[0], c1[0]), F), ((c0[1], lam1), G), ((c0[2], c1[2] - lam1 * ab[1]), H)]
+    elif c0_knots(H).size:       # H' jumps at a crease: confine the tangential term
         terms = [((c0[0], c1[0]), F), (None, corner_term(H, dH, c0[1])),
                  ((c0[2], c1[2]), H)]
         r1 = r1 + c1[1] * np.asarray(dH.points[-1])

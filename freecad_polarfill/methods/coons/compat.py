@@ -40,6 +40,7 @@ from ...errors import FillError
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
 from .spline4 import Spline, insert, spline
 from .splines import hodograph
+from .twist import spread_end, whole_field_points
 
 #: Knot insertions allowed per curve end before giving up.
 MAX_TWIST_KNOTS = 40
@@ -224,9 +225,10 @@ def restrict_twists(twists, C0, C1, E0, E1, steps_u, steps_v):
 class _Planes:
     """The 3D tangent planes ``span(C', X)`` along one edge: samples for :func:`angles`."""
 
-    def __init__(self, edge):
+    def __init__(self, edge, basis=None):
         self.edge = spline(edge).spline()
         self.tangent = hodograph(edge).spline()          # construct_fast (no checks)
+        self.basis = None if basis is None else spline(basis).spline()
 
     def samples(self, p, U, PR, t):
         """``(C, C', [new field, exact field])`` at t, shapes (m, 4), (m, 4), (m, 8)."""
@@ -272,7 +274,7 @@ class _End:
 
     def __init__(self, planes, p, U, PR, T, end):
         self.planes, self.p, self.U, self.PR, self.T, self.end = planes, p, U, PR, T, end
-        self.inserted, self.angle = [], None
+        self.inserted, self.angle, self.refined = [], None, 0
 
     def trial(self):
         """Poles with the pole next to the end set for ``X'(end) = T`` (eq. 13), and samples."""
@@ -315,14 +317,61 @@ def _rounds(ends, budget):
         pending = [e for e, a in zip(pending, worst) if not e.step(float(a), budget)]
 
 
-def impose_batch(jobs, budget):
+def _spread(state, twists, end, budget):
+    """:func:`twist.spread_end` on every state (in place); ``refined`` counts the knots.
+
+    A state whose ``M`` does not fit keeps its field (Yang's step 3 alone).
+    """
+    for s, T in zip(state, twists):
+        if s.planes.basis is None:
+            continue
+        got = spread_end(s.planes, s.p, s.U, s.PR, T, end, budget, angles)
+        if got is not None:
+            n0 = s.U.size
+            s.U, s.PR, _ = got
+            s.refined = s.U.size - n0
+
+
+def _whole_field_ok(ends, budget):
+    """Per end state: its final field keeps the planes within budget over the whole edge."""
+    ok = []
+    for e in ends:
+        t = whole_field_points(e.p, e.U)
+        ok.append(float(angles(*e.planes.samples(e.p, e.U, e.PR, t)).max()) <= budget)
+    return ok
+
+
+def _impose(jobs, budget, spread):
+    state = []
+    for job in jobs:
+        edge, X, t0 = job[:3]
+        X = spline(X)
+        p, U, P = X.degree, X.knots, X.points
+        if X.n_ctrl < 4:
+            U, P = insert(p, U, P, 0.5 * (U[0] + U[-1]))
+        basis = (job[4] if len(job) > 4 and job[4] is not None else X) if spread else None
+        state.append(_End(_Planes(edge, basis), p, U, np.concatenate([P, P], axis=1), t0, 0))
+    _spread(state, [j[2] for j in jobs], 0, budget)
+    _rounds(state, budget)
+    second = [_End(s.planes, s.p, s.U, s.PR, j[3], 1) for s, j in zip(state, jobs)]
+    _spread(second, [j[3] for j in jobs], 1, budget)
+    _rounds(second, budget)
+    return state, second
+
+
+def impose_batch(jobs, budget, spread=False):
     """:func:`impose_twists` for many cross derivatives at once.
 
     Parameters
     ----------
-    jobs : list of (Curve, Curve, ndarray (4,), ndarray (4,))
-        ``(edge, X, t0, t1)`` per cross derivative.
+    jobs : list of (Curve, Curve, ndarray (4,), ndarray (4,)[, Curve])
+        ``(edge, X, t0, t1[, P])`` per cross derivative; ``P`` a field in the
+        same tangent planes, transversal at the ends (default ``X``).
     budget : float
+    spread : bool
+        (Off by default, see :mod:`.twist`.)  First add the tangential part of each twist change over the whole field
+        (:mod:`.twist`); a field whose planes then leave the budget anywhere is
+        redone without it.
 
     Returns
     -------
@@ -333,18 +382,16 @@ def impose_batch(jobs, budget):
     the field changed at t = 0), exactly as one field at a time; the angles of
     every pending end are evaluated together per round.
     """
-    state = []
-    for edge, X, t0, t1 in jobs:
-        X = spline(X)
-        p, U, P = X.degree, X.knots, X.points
-        if X.n_ctrl < 4:
-            U, P = insert(p, U, P, 0.5 * (U[0] + U[-1]))
-        state.append(_End(_Planes(edge), p, U, np.concatenate([P, P], axis=1), t0, 0))
-    _rounds(state, budget)
-    second = [_End(s.planes, s.p, s.U, s.PR, t1, 1) for s, (_, _, _, t1) in zip(state, jobs)]
-    _rounds(second, budget)
+    state, second = _impose(jobs, budget, spread)
+    if spread:
+        bad = [i for i, ok in enumerate(_whole_field_ok(second, budget)) if not ok]
+        if bad:
+            redo = _impose([jobs[i] for i in bad], budget, False)
+            for i, a, b in zip(bad, *redo):
+                state[i], second[i] = a, b
     return [(Spline(b.p, b.U, b.PR[:, :4]),
-             {"knots": a.inserted + b.inserted, "angle": (a.angle, b.angle)})
+             {"knots": a.inserted + b.inserted, "angle": (a.angle, b.angle),
+              "refined": a.refined + b.refined})
             for a, b in zip(state, second)]
 
 

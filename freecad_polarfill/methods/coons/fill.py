@@ -37,6 +37,8 @@ CENTRE_MODES = ("plane", "raised")
 REPORT_SAMPLES = 101
 #: Samples per side for the nearest-point search of the report, and Newton steps after.
 REF_SAMPLES = 401
+#: Parameter step inside the edges at which the report's G1 is measured too (:func:`_metrics`).
+INSIDE_STEP = 1e-7
 NEWTON_STEPS = 4
 #: Share of epsilon given to each of the two cross derivatives along an edge.
 BUDGET_SHARE = 0.45
@@ -234,9 +236,19 @@ def flat_corners(sides):
     return [int(k) for k in np.flatnonzero(flat_flags(sides))]
 
 
-def _metrics(surfs, ref, flat):
-    """Boundary G0 (distance to the given sides), boundary and inner-edge G1 (degrees)."""
-    g0, g1, gi = 0.0, 0.0, 0.0
+def _metrics(surfs, ref, flat, step=INSIDE_STEP):
+    """Boundary G0 (distance to the given sides), boundary and inner-edge G1 (degrees),
+    and G1 a step inside all edges (degrees; the report's ``engine_g1_inside_max_deg``).
+
+    G1 is also measured a parameter ``step`` inside every edge (rows ``v = step``,
+    columns ``u = step``, and ``1 - step`` on the inner edges), against the
+    neighbour's normal at the nearest point: a strip where the patch's normal
+    turns fast next to an edge (a micro-fold) is G1 on the edge itself but not a
+    step inside, where a projection of the edge points onto the patch lands (the
+    Part metric's projections are off the edge by 1e-9 .. 1e-7 in parameter).  The
+    inside rows leave out the end samples (within 1/100 of a patch corner).
+    """
+    g0, g1, gi, gin = 0.0, 0.0, 0.0, 0.0
     n = len(surfs)
     full = np.linspace(0.0, 1.0, REPORT_SAMPLES)
     for k, S in enumerate(surfs):
@@ -247,11 +259,18 @@ def _metrics(surfs, ref, flat):
             dist, m = ref.nearest(p)
             g0 = max(g0, float(dist.max()))
             g1 = max(g1, float(angle_deg(nrm, m).max()))
+            if step > 0.0:       # not at the ends: the corners' own tangent planes
+                p, nrm = _normals(S, np.maximum(u, step)[1:-1], np.maximum(v, step)[1:-1])
+                gin = max(gin, float(angle_deg(nrm, ref.nearest(p)[1]).max()))
         one = np.ones_like(full)
-        _, na = _normals(S, one, full)
-        _, nb = _normals(surfs[(k + 1) % n], full, one)
-        gi = max(gi, float(angle_deg(na, nb).max()))
-    return g0, g1, gi
+        nxt = surfs[(k + 1) % n]
+        for h in (0.0, step) if step > 0.0 else (0.0,):
+            inner = full if h == 0.0 else full[1:-1]
+            _, na = _normals(S, one[:inner.size] - h, inner)
+            _, nb = _normals(nxt, inner, one[:inner.size] - h)
+            a = float(angle_deg(na, nb).max())
+            gi, gin = (max(gi, a), gin) if h == 0.0 else (gi, max(gin, a))
+    return g0, g1, gi, gin
 
 
 def _size(sides):
@@ -317,9 +336,10 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
     if measure:
         ref_sides = sides if rational else prepare(hole, rational=True)
         ref = _Reference([p for s in ref_sides for p in s.pieces])
-        g0, g1, gi = _metrics(surfs, ref, flat)
+        g0, g1, gi, gin = _metrics(surfs, ref, flat)
         report.update(engine_g0_max=g0, engine_g1_max_deg=max(g1, gi),
-                      engine_g1_boundary_max_deg=g1, g1_inner_max_deg=gi)
+                      engine_g1_boundary_max_deg=g1, g1_inner_max_deg=gi,
+                      engine_g1_inside_max_deg=gin)
     return surfs, report
 
 
@@ -355,7 +375,9 @@ def fill(hole, angular_tolerance=0.1, centre="plane", measure=False, cancel_tang
         (per patch) and total, ``smallest_knot_span``, ``seconds`` and
         diagnostics; with ``measure``: ``engine_g0_max`` (distance of the
         patch edges from the given sides), ``engine_g1_boundary_max_deg``,
-        ``g1_inner_max_deg`` (the inner-edge angle), ``engine_g1_max_deg``.
+        ``g1_inner_max_deg`` (the inner-edge angle), ``engine_g1_max_deg``, and
+        ``engine_g1_inside_max_deg`` (G1 a parameter step ``INSIDE_STEP`` inside
+        every edge: a micro-fold there is invisible on the edge itself).
     """
     return _run(hole, float(angular_tolerance), True, "coons", centre, measure,
                 bool(cancel_tangential))

@@ -123,6 +123,88 @@ def corner_term(curve, deriv, lam0):
     return Spline(D, knots, pts)
 
 
+#: Relative 4D residual of ``H'(k+) = a H'(k-) + b H(k)`` up to which a C0 knot of an edge
+#: is a tangent (G1) join for :func:`tangent_field` (the residual, carried by a term
+#: decaying over the next piece, tilts the tangent plane by about this many radians
+#: times |H'| / |D|); above it the join is a crease and :func:`corner_term` is used.
+G1_JOIN_RTOL = 1e-7
+
+
+def _one_sided(curve, deriv, k, tol=C0_TOL):
+    """``C'(k-)``, ``C'(k+)`` and ``C(k)`` at a C0 knot k, from the hodograph's poles.
+
+    At a knot of multiplicity p (``u_{j+1} = ... = u_{j+p} = k``) the curve passes
+    through ``P_j`` and its hodograph (NURBS Book eq. 3.4) has ``Q_{j-1} = C'(k-)``
+    and ``Q_j = C'(k+)``.  None when the knot's copies are not exactly equal.
+    """
+    p, U = curve.degree, curve.knots
+    j = int(np.searchsorted(U, k - tol, side="left")) - 1
+    if not np.all(U[j + 1:j + p + 1] == U[j + 1]) or abs(U[j + 1] - k) > tol:
+        return None
+    Q = spline(deriv).points
+    return Q[j - 1], Q[j], spline(curve).points[j]
+
+
+def tangent_field(curve, deriv):
+    """A continuous tangent field ``G`` of an edge with G1 C0 knots, or None at a crease.
+
+    ``H'`` jumps at a C0 knot ``k_i`` of ``H`` (a side joined from edges).  Where
+    the join is tangent in 3D, ``H'(k+) = a H'(k-) + b H(k)`` (4D, ``a > 0``), and
+
+        G = a_i H' + b_i H + r_i (1 - s_i)   on [k_i, k_i+1],  s_i = (t - k_i) / (k_i+1 - k_i),
+
+    with ``a_0 = 1, b_0 = r_0 = 0`` and ``(a_i, b_i)`` the least-squares fit of
+    ``G(k_i-)`` by ``[H'(k_i+), H(k_i)]`` (residual ``r_i``), is continuous and, up to
+    ``r_i``, tangent: ``to3(H, H) = 0``, so ``G`` has the 3D direction of ``C'``.
+    It lies exactly in degree p on ``H'``'s knots with multiplicities + 1 (capped at
+    p: C0 at the ``k_i``), so collocation there (:mod:`.space`) represents it exactly.
+    ``lambda G`` replaces the confined ``lambda H'`` of :func:`corner_term`, whose
+    factor falls to 0 within the first piece: next to a corner that is a fast turn of
+    the cross derivative (a 0.008 first piece gave ``|D'(0)| = 310`` against
+    ``|D| = 1.3`` and a micro-fold of the patch after the twist was imposed).
+
+    Parameters
+    ----------
+    curve : Spline
+        The edge ``H`` (4D, clamped on [0, 1]) with C0 knots.
+    deriv : Spline
+        Its hodograph.
+
+    Returns
+    -------
+    Spline or None
+        ``G`` (4D); None when a join is not tangent (``a <= 0`` or relative
+        residual above :data:`G1_JOIN_RTOL`).
+    ndarray (2,)
+        ``(a, b)`` of the last piece: ``G(1) = a H'(1) + b H(1)``.
+    """
+    ks = c0_knots(curve)
+    coef, g = [(1.0, 0.0, np.zeros(4))], None
+    for k in ks:
+        ends = _one_sided(curve, deriv, k)
+        if ends is None:
+            return None, None
+        left, right, point = ends
+        a0, b0, _ = coef[-1]
+        g = a0 * left + b0 * point
+        M = np.stack([right, point], axis=1)
+        (a, b), *_ = np.linalg.lstsq(M, g, rcond=None)
+        r = g - M @ np.array([a, b])
+        if not a > 0.0 or np.linalg.norm(r) > G1_JOIN_RTOL * np.linalg.norm(g):
+            return None, None
+        coef.append((float(a), float(b), r))
+    sp = _space.merged_space([deriv], extra=1)
+    t = sp.greville
+    bounds = np.r_[0.0, ks, 1.0]
+    idx = np.clip(np.searchsorted(ks, t, side="right"), 0, ks.size)
+    a, b = (np.array([c[i] for c in coef]) for i in (0, 1))
+    r = np.array([c[2] for c in coef])
+    s = (t - bounds[idx]) / (bounds[idx + 1] - bounds[idx])
+    vals = (a[idx, None] * spline(deriv)(t) + b[idx, None] * spline(curve)(t)
+            + (1.0 - s)[:, None] * r[idx])
+    return sp.curve(vals), np.array([a[-1], b[-1]])
+
+
 def linear(f0, f1):
     """Scalar degree-1 Bézier ``(1 - t) f0 + t f1`` on [0, 1]."""
     return Spline(1, np.array([0.0, 0.0, 1.0, 1.0]), np.array([[f0], [f1]], dtype=float))
