@@ -183,9 +183,7 @@ CASES = {
     "cylinder": (cylinder_hole, 1, {"Cylinder"}, {}),
     "cylinder_seam": (cylinder_seam, 2, {"Cylinder"}, {}),
     "sphere_4gon_seam": (sphere_4gon_seam, 5, {"Sphere"}, {}),
-    "capsule_junction": (capsule_junction, 3, {"Cylinder", "Sphere"}, {
-        "coons": "G1 = 4.2 deg > 0.1 on the Part faces across a cylinder/sphere junction"
-                 " (0.041 deg against the engine's jets: the jets near the junction)"}),
+    "capsule_junction": (capsule_junction, 3, {"Cylinder", "Sphere"}, {}),
     "cylinder_revolution_cone": (cylinder_revolution_cone, 6,
                                  {"Cylinder", "SurfaceOfRevolution", "Cone"}, {
         "polar": "G2 on the middle 80% = 2.3e-3 > 1e-3 along a cylinder edge next to a"
