@@ -189,6 +189,8 @@ def test_relative_figures_do_not_depend_on_scale(scale):
     m0 = edge_metrics(S0, ref_hole, r0["pole"], trim=0.1)
     m = edge_metrics(S, hole, r["pole"], trim=0.1)
     assert m[0] == pytest.approx(m0[0], rel=1e-2, abs=1e-12)
-    assert m[1] == pytest.approx(m0[1], rel=1e-3) and m[2] == pytest.approx(m0[2], rel=1e-3)
+    # G1 in degrees through arccos of a cosine near 1: resolved to ~sqrt(2 eps) rad = 1.2e-6 deg
+    assert m[1] == pytest.approx(m0[1], rel=1e-3, abs=3e-6)
+    assert m[2] == pytest.approx(m0[2], rel=1e-3)
     assert np.allclose(np.array(r["principal_curvatures"]) * scale, r0["principal_curvatures"],
                        rtol=1e-9)

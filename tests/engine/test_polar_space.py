@@ -86,7 +86,10 @@ def test_boundary_fit_one_pass_exact_corners(n):
     bnd = Boundary(hole, O)
     knots, (bo, bv, bvv), per_side, err, _ = fill.fit_boundary(bnd)
     assert bnd.fit_passes == 1 and np.all(err <= np.array(fill.FIT_TOL))
-    assert sum(per_side) * fill.FIT_POINTS == space.sample_params(knots, 6, fill.FIT_POINTS).size
+    left, width, mult = space.span_table(knots, 6)
+    assert left.size == sum(per_side)
+    counts = np.clip(mult + fill.FIT_EXTRA, fill.FIT_MIN, fill.FIT_POINTS)
+    assert fill.fit_params(knots).size == counts.sum()
     cu = bnd.breaks[:-1]
     mats = space.collocation(knots, 6, cu, 2)
     data = bnd(cu)

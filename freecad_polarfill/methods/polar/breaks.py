@@ -142,20 +142,66 @@ def side_breaks(bnd, k):
     return a + (b - a) * np.concatenate([s0, s]), np.concatenate([m0, mult])
 
 
+def all_jet_breaks(bnd):
+    """The jet knots kept as breaks (:func:`side_breaks`), of every side at once.
+
+    The distinct knots of all the sides' jet curves (curves sharing a degree,
+    domain and knot vector looked at once, with the largest loss, as in
+    :func:`_jet_knots`) in one concatenated pass: breaks where the knots of a
+    curve differ by more than ``KNOT_TOL``, the smallest continuity of a side's
+    curves at each of its breaks, then the ``MAX_JET_BREAKS`` rule per side.
+
+    Returns
+    -------
+    t (r,) side parameters, mult (r,) multiplicities, side (r,) side indices;
+    sorted by side, then t
+    """
+    curves = {}
+    for k, side in enumerate(bnd.hole.sides):
+        for curve, loss in ((side.C, 2), (side.D, 1), (side.E if bnd.need_e else None, 0)):
+            if curve is not None:
+                key = (k, curve.degree, curve.domain, curve.knots.tobytes())
+                if key not in curves or loss > curves[key][1]:
+                    curves[key] = (curve, loss)
+    keys, vals = list(curves), list(curves.values())
+    kn = [np.asarray(c.knots, float) for c, _ in vals]
+    cid = np.repeat(np.arange(len(kn)), [x.size for x in kn])
+    K = np.concatenate(kn)
+    start = np.flatnonzero(np.r_[True, (np.diff(K) > KNOT_TOL) | (np.diff(cid) != 0)])
+    mlt = np.diff(np.append(start, K.size))
+    c = cid[start]
+    dom = np.array([x[2] for x in keys], float)                     # (curves, 2)
+    t = (K[start] - dom[c, 0]) / (dom[c, 1] - dom[c, 0])
+    inner = (t > MERGE_TOL) & (t < 1 - MERGE_TOL)
+    c, t = c[inner], np.round(t[inner], 12)
+    deg = np.array([x[1] for x in keys])
+    loss = np.array([v[1] for v in vals])
+    cont = deg[c] - mlt[inner] - loss[c]
+    side = np.array([x[0] for x in keys])[c]
+    order = np.lexsort((cont, t, side))                   # smallest continuity first
+    side, t, cont = side[order], t[order], cont[order]
+    first = np.r_[True, (side[1:] != side[:-1]) | (t[1:] != t[:-1])][:side.size]
+    side, t, cont = side[first], t[first], cont[first]
+    # many knots: keep only the kinks (data at most C0 there), where uniform spans
+    # converge slowest; the many knots of a long fitted side join almost smoothly
+    n = bnd.hole.n
+    many = np.bincount(side, minlength=n) > MAX_JET_BREAKS
+    kinks = np.bincount(side, weights=cont <= KINK_CONT, minlength=n)
+    keep = ~many[side] | ((cont <= KINK_CONT) & (kinks[side] <= MAX_JET_BREAKS))
+    return t[keep], np.clip(DEGREE - np.maximum(cont[keep], 0), 1, DEGREE), side[keep]
+
+
 def all_breaks(bnd):
     """:func:`side_breaks` of every side in one pass, concatenated (u, mult), unsorted.
 
-    The jet knots of all sides go through one :func:`smoothstep_inverse`.
+    The jet knots of all sides (:func:`all_jet_breaks`) go through one
+    :func:`smoothstep_inverse`.
     """
     n = bnd.hole.n
-    jk = [_side_jet_breaks(bnd, k) for k in range(n)]
+    t, mult, ks = all_jet_breaks(bnd)
     j = n - 1 - np.arange(n)
     a, b = bnd.breaks[j], bnd.breaks[j + 1]
-    cnt = np.array([x[0].size for x in jk])
-    t = np.concatenate([x[0] for x in jk])
-    mult = np.concatenate([x[1] for x in jk])
     s = 1 - t if n == 1 else smoothstep_inverse(1 - t)
-    ks = np.repeat(np.arange(n), cnt)
     u = a[ks] + (b - a)[ks] * s
     if n == 1:
         s0, m0 = np.arange(8) / 8, np.full(8, C2_MULT)     # coarse breaks of the cubic D_v
@@ -194,16 +240,6 @@ def seam_mult(side):
     jump = np.abs(a - b).max(axis=1) > SEAM_RTOL * np.maximum(mag, max(mag[0], 1e-300))
     jump[0] = False                          # the loop is closed (checked by the hole)
     return DEGREE if jump.any() else C2_MULT
-
-
-def _side_jet_breaks(bnd, k):
-    """Jet knots t of side k kept as breaks and their multiplicities (:func:`side_breaks`)."""
-    t, cont = _jet_knots(bnd.hole.sides[k], bnd.need_e)
-    if t.size > MAX_JET_BREAKS:
-        kink = cont <= KINK_CONT
-        t, cont = (t[kink], cont[kink]) if kink.sum() <= MAX_JET_BREAKS else \
-            (np.zeros(0), np.zeros(0, int))
-    return t, np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
 
 
 def merge(u, mult):

@@ -19,9 +19,8 @@ import time
 import numpy as np
 
 from ...errors import FillError
-from ...nurbs import basis
 from ...nurbs.surface import Surface
-from . import breaks, hermite, quadric, quartic, space
+from . import breaks, hermite, predict, quadric, quartic, space
 from .conditions import fit_lmr
 from .construct import frame
 from .join import Boundary, HoleJets, arc_scale
@@ -48,10 +47,24 @@ HEIGHT_DEGREE = 4
 ARC_RTOL = 1e-6
 #: Smallest gap between two D_v breaks, as a fraction of the mean gap.
 DV_MIN_GAP = 0.25
-#: Fit points per span (Gauss-Legendre); the fit's residual there is the check.
-FIT_POINTS = 7
+#: Fit points per span (Gauss-Legendre); the fit's residual there is the check: at most
+#: FIT_POINTS, at least FIT_MIN, and FIT_EXTRA more than the multiplicity of the span's
+#: left break (the basis functions that start there: the fit stays regular and overdetermined).
+#: Measured with FIT_MIN 4-5: the same figures on smooth jets, but the fits of fitted
+#: (noisy) jets follow their noise more and need another pass; the cost of a pass is
+#: mostly per call, not per point, so 7 everywhere.
+FIT_POINTS, FIT_MIN, FIT_EXTRA = 7, 7, 2
 #: Maximum number of spans per piece between two data breaks.
 MAX_SPANS = 64
+#: First spans of a piece from the a priori error of B_o (:mod:`predict`): the least-squares
+#: constant K of ``K |a_7| w^7`` (measured on the benchmark holes: 0.007-0.036, median 0.03)
+#: and the error ratio aimed at (the refinement below ends at 0.1-0.9 of the tolerance;
+#: 0.1 gives 5-20 % more u-spans, and the float noise of the curvature next to the pole
+#: of a 12-gon then exceeds 1e-9).
+PREDICT_CONST, PREDICT_TARGET = 0.03, 0.25
+#: B_o's tolerance at a corner piece is at least this times the gap between the two
+#: sides' jets at the corner (relative to the hole size).
+GAP_FLOOR = 2.0
 #: Assumed convergence order of the degree-6 fit and safety factor of the span prediction.
 RATE, SAFETY = 6.0, 1.2
 #: After the first refinement, a piece is refined again only above RETRY x the tolerance
@@ -323,7 +336,7 @@ def _tolerances(bnd, scale):
     n, jets = bnd.hole.n, bnd.jets
     sets = 3 if jets.has_e else 2
     kk = np.repeat(np.arange(sets * n), 9)
-    vals = jets.set(kk, np.tile(np.linspace(0, 1, 9), sets * n))[0]
+    vals = jets.set.columns(kk, np.tile(np.linspace(0, 1, 9), sets * n))[0].T    # (k, 3)
     mag = np.abs(vals).reshape(sets, n, -1).max(axis=2).min(axis=1)   # C, D, E over the sides
     mag = np.append(mag, [np.inf] * (3 - sets))
     rel = JET_FRACTION * err / np.maximum(mag, 1e-300) * np.array([mag[0] / scale[0], 1, 1])
@@ -345,16 +358,23 @@ def _corner_fixed(knots, cu, ders):
     system of value and derivatives (for ``(V, 0, 0)`` all three are V).
     """
     # basis derivatives 0..2 at the corners (NURBS Book A2.3; C2 there: either side's span)
-    p, m = 6, space.n_ctrl(knots, 6)
-    span = basis.find_span(knots, p, cu, m + p)
-    loc = basis.basis_derivatives(knots, p, span, cu, 2)           # (r, 3, p + 1)
-    cols = (span[:, None] - p + np.arange(p + 1)) % m
+    cols, loc = space.basis_at(knots, 6, cu, 2)                    # (r, 7), (r, 3, 7)
     # the poles whose basis functions do not vanish there (space.corner_poles)
     q = int((np.abs(loc[:, 0]) > 1e-13).sum(axis=1).max())
     order = np.argsort(-np.abs(loc[:, 0]), axis=1, kind="stable")[:, :q]
     idx = np.take_along_axis(cols, order, axis=1)
     loc = np.take_along_axis(loc, order[:, None, :].repeat(3, axis=1), axis=2)
     return idx.ravel(), np.linalg.solve(loc, ders).reshape(-1, ders.shape[2])
+
+
+def fit_params(knots):
+    """Fit points of the degree-6 boundary space: Gauss points per span, shape (k,).
+
+    A span gets ``FIT_EXTRA`` more points than the multiplicity of its left
+    break, within ``[FIT_MIN, FIT_POINTS]`` (:func:`space.span_table`).
+    """
+    left, width, mult = space.span_table(knots, 6)
+    return space.gauss_points(left, width, np.clip(mult + FIT_EXTRA, FIT_MIN, FIT_POINTS))
 
 
 def _pass_data(bnd, t, new, kept, extra):
@@ -375,13 +395,59 @@ def _pass_data(bnd, t, new, kept, extra):
     return out
 
 
+def _first_pieces(bnd, u, spans0):
+    """First spans of every piece, the error ratio that refines it after the first pass,
+    and the per-piece tolerances.
+
+    ``spans0`` spans per 1/15 of u (a round hole's pieces are smooth: 1/16 of
+    that; too many u-spans cost time and accuracy at the pole), raised to the
+    spans B_o needs by its a priori error (:func:`predict.spans_needed`, n > 1):
+    a piece so raised counts as refined once (``RETRY``).  Tolerances
+    (:func:`_tolerances`, relative, depending on the hole size only):
+    ``CORNER_TOL`` x on the pieces at a blended corner, and B_o's there not
+    under ``GAP_FLOOR`` x the gap between the two sides' jets at the corner
+    (the corner pole takes one side's point: no span removes that error).
+
+    Returns
+    -------
+    pieces (r,) int, thresh (r,), tolp (3, r) relative tolerances of B_o, B_v, B_vv
+    """
+    n = bnd.hole.n
+    length = np.diff(np.append(u, 1.0))
+    # (ceil of a value a rounding above an integer would add a span at some scales only)
+    pieces = np.maximum(1, np.ceil(spans0 * PIECE_U * length * (1 if n > 1 else 1 / 16)
+                                   - 1e-6)).astype(int)
+    tol = _tolerances(bnd, [bnd.size, 1.0, 1.0]) * (1.0 if n > 1 else ROUND_RELAX)
+    tolp = np.repeat(tol[:, None], u.size, axis=1)
+    if n == 1:
+        return pieces, np.ones(u.size), tolp
+    # corner j at u = cu[j] is corner (n - j) % n; pieces starting / ending there
+    j = np.arange(n)
+    corner = (n - j) % n
+    start = np.searchsorted(np.round(u, 12), np.round(bnd.breaks[:-1], 12))
+    end = (start - 1) % u.size
+    blended = np.array([bnd.corners[c]["blended"] for c in corner])
+    at_corner = np.zeros(u.size, bool)
+    at_corner[start[blended]] = at_corner[end[blended]] = True
+    tolp[:, at_corner] *= CORNER_TOL
+    floor = np.zeros(u.size)
+    gap = GAP_FLOOR * bnd.corner_gap[corner] / bnd.size
+    np.maximum.at(floor, start, gap)
+    np.maximum.at(floor, end, gap)
+    tolp[0] = np.maximum(tolp[0], floor)
+    need = np.minimum(predict.spans_needed(bnd, u, bnd.size * tolp[0] * PREDICT_TARGET, pieces,
+                                           const=PREDICT_CONST), MAX_SPANS)
+    return np.maximum(pieces, need), np.where(need > pieces, RETRY, 1.0), tolp
+
+
 def fit_boundary(bnd, spans0=8, extra=None, brk=None):
     """B_o, B_v, B_vv as degree-6 periodic poles on data-placed breaks, adaptively refined.
 
     The breaks come from :mod:`breaks` (corners, blend ends, jet knots, coarse
     breaks); each piece between two breaks starts with ``spans0`` uniform
-    spans and is refined where the residual at the fit points (9 Gauss
-    points per span for about one new pole per span) exceeds ``FIT_TOL``,
+    spans (raised a priori to what B_o needs, :func:`_first_pieces`) and is
+    refined where the residual at the fit points (:func:`fit_params`, Gauss
+    points per span for about one new pole per span) exceeds the tolerance,
     up to ``MAX_SPANS`` per piece.  At a corner B_o is the corner point and
     its first two u-derivatives vanish: the 3 poles there are fixed
     (:func:`space.corner_poles`) and the sides' poles decouple
@@ -400,16 +466,12 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
 
     Returns
     -------
-    knots, poles (3, m, 3), spans per side (n,), errors (3,) relative, extra poles (m, e)
+    knots, poles (3, m, 3), spans per side (n,), errors (3,) relative, extra poles (m, e);
+    ``bnd.fit_passes`` and ``bnd.fit_trace`` (per pass: spans and error ratio per piece)
+    are set.
     """
     n = bnd.hole.n
     u, mult = data_breaks(bnd) if brk is None else brk
-    # spans0 per 1/15 of the period (a round hole's pieces are smooth: 1/16 of that);
-    # too many u-spans cost time and accuracy at the pole
-    length = np.diff(np.append(u, 1.0))
-    # (ceil of a value a rounding above an integer would add a span at some scales only)
-    pieces = np.maximum(1, np.ceil(spans0 * PIECE_U * length * (1 if n > 1 else 1 / 16) - 1e-6))
-    pieces = pieces.astype(int)
     cu = bnd.breaks[:-1] if n > 1 else np.zeros(0)
     ne = 0 if extra is None else extra[1].shape[2]
     if n > 1:
@@ -417,45 +479,37 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         ders[:, 0, :9] = bnd.at_corners().transpose(1, 0, 2).reshape(cu.size, 9)
         if ne:
             ders[:, :, 9:] = extra[1]
-    tol, last, done = None, np.full(u.size, np.inf), np.zeros(u.size, bool)
-    # the pieces at a blended corner (CORNER_TOL); corner j at u = cu[j] is corner (n - j) % n
-    cb = np.round(cu[[bnd.corners[(n - j) % n]["blended"] for j in range(cu.size)]], 12) \
-        if n > 1 else np.zeros(0)
-    at_corner = np.isin(np.round(u, 12), cb) | \
-        np.isin(np.round(np.append(u[1:], 1.0) % 1.0, 12), cb)
-    bnd.fit_passes = 0
+    pieces, thresh, tolp = _first_pieces(bnd, u, spans0)
+    last, done = np.full(u.size, np.inf), np.zeros(u.size, bool)
+    bnd.fit_passes, bnd.fit_trace = 0, []
     rhs, fresh = None, np.ones(u.size, bool)
     while True:
         bnd.fit_passes += 1
         knots = breaks.knots_from_pieces(u, mult, pieces)
-        t = space.sample_params(knots, 6, FIT_POINTS)
+        t = fit_params(knots)
         piece = np.minimum(np.maximum(np.searchsorted(u, t, side="right") - 1, 0), u.size - 1)
         rhs = _pass_data(bnd, t, fresh[piece], rhs, extra)
         vals = rhs[:, :9].reshape(-1, 3, 3).transpose(1, 0, 2)
         fixed = _corner_fixed(knots, cu, ders) if n > 1 else (None, None)
         fitter = space.BandedFit(knots, 6, t, fixed[0]) if n > 1 else None
-        if fitter is not None and fitter.ok:       # B_o, B_v, B_vv now, the extra at the end
-            poles, got = fitter.solve(rhs[:, :9], fixed[1][:, :9])
+        if fitter is not None and fitter.ok:       # B_o, B_v, B_vv and the extra: one solve
+            poles, got = fitter.solve(rhs, fixed[1])
         else:
             fitter = None
             A = space.collocation(knots, 6, t)[0]
             poles = space.fit_fixed(knots, 6, t, rhs, *fixed, A=A)
             got = A @ poles
         scale = [bnd.size, np.abs(vals[1]).max(), max(np.abs(vals[2]).max(), 1e-300)]
-        if tol is None:
-            tol = _tolerances(bnd, scale)[:, None] * (1.0 if n > 1 else ROUND_RELAX)
-            tol_c = CORNER_TOL * tol
         err = (np.abs(got[:, :9] - rhs[:, :9]).reshape(-1, 3, 3).max(axis=2)
                / np.array(scale)).T                             # (3, k)
         # t and the pieces are sorted: the largest error ratio of every piece by reduceat
-        first = np.searchsorted(piece, np.arange(u.size))
-        ratio = np.maximum.reduceat((err / tol).max(axis=0), first)
-        ratio_c = np.maximum.reduceat((err / tol_c).max(axis=0), first)
-        ratio = np.where(at_corner, ratio_c, ratio)
+        ratio = np.maximum.reduceat((err / tolp[:, piece]).max(axis=0),
+                                    np.searchsorted(piece, np.arange(u.size)))
+        bnd.fit_trace.append((pieces.copy(), ratio))
         # a piece whose error stopped falling has hit the noise of the jets
         done |= ratio > STALL * last
         # after the first refinement only a piece well over the tolerance pays a pass
-        bad = (ratio > (1.0 if bnd.fit_passes == 1 else RETRY)) & ~done & (pieces < MAX_SPANS)
+        bad = (ratio > (thresh if bnd.fit_passes == 1 else RETRY)) & ~done & (pieces < MAX_SPANS)
         if not bad.any():
             break
         rhs, fresh = rhs[~bad[piece]], bad
@@ -463,9 +517,6 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         last = np.where(bad, ratio, np.inf)
         grow = np.maximum(1.5, SAFETY * ratio[bad] ** (1 / RATE))
         pieces[bad] = np.minimum(np.ceil(pieces[bad] * grow), MAX_SPANS).astype(int)
-    if ne and fitter is not None:                   # same factorization, the extra columns
-        pe, ge = fitter.solve(rhs[:, 9:], fixed[1][:, 9:])
-        poles, got = np.concatenate([poles, pe], axis=1), np.concatenate([got, ge], axis=1)
     if ne:      # the extra functions lie in the space: their fit is exact to rounding
         e = np.abs(got[:, 9:] - rhs[:, 9:]).max()
         if e > 1e-9 * max(np.abs(rhs[:, 9:]).max(), np.finfo(float).tiny):
@@ -526,8 +577,10 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if continuity not in (1, 2):
         raise FillError(f"continuity must be 1 or 2, got {continuity!r}")
     jets = HoleJets(hole)
-    size = jets.size()
     smp = _samples(hole, jets=jets)
+    # n > 1: the samples are HoleJets.size()'s points (33 a side, ends included)
+    size = jets.size() if hole.n == 1 else \
+        float(np.linalg.norm(smp[0].max(axis=0) - smp[0].min(axis=0)))
     O, N, lmr_q = estimate_pole(hole, smp, size)
     quad = quadric.fit_pole(*smp, O, N, size) \
         if implicit_quadric and hole.n > 1 else None
@@ -538,7 +591,8 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if normal is not None:
         N = np.asarray(normal, float) / np.linalg.norm(normal)
     X, Y, N = frame(N)
-    bnd = Boundary(hole, O, continuity, corner_blend, jets, size)
+    bnd = Boundary(hole, O, continuity, corner_blend, jets, size,
+                   smp[0] if hole.n > 1 else None)
     # D_v: eq. (10) as a least-squares cubic periodic fit on the coarse breaks
     brk = data_breaks(bnd)
     k3 = _coarse_knots(bnd)

@@ -28,6 +28,9 @@ import numpy as np
 from ...errors import FillError
 from .taylor import PiecewiseTaylor, TaylorSet
 
+#: Directions searched at a corner (radians from the bisector): coarse, then fine around the best.
+_COARSE = np.radians(np.linspace(-85, 85, 69))
+_FINE = np.radians(np.linspace(-2.5, 2.5, 51))
 #: Relative curvature mismatch (x the curvature scale, per radian of turn) that a
 #: corner's B_v direction must save to leave the free (chord) direction: above
 #: the noise of fitted jets (~1e-10), far below any real mismatch.
@@ -170,12 +173,17 @@ class _Jet:
             self.E = _taylor(side.E)(t)[0]
 
     def coeffs(self, vec):
-        """(mu, lambda) with P_n(vec) = -mu D + lambda C', shape (k, 2) (2x2 normal equations)."""
+        """(mu, lambda) with P_n(vec) = -mu D + lambda C', shape (k, 2) (2x2 normal equations).
+
+        The normal matrix of (-D, C') is formed once per jet and kept.
+        """
         n, a, b = self.n, -self.D, self.C1
         vp = vec - (vec * n).sum(1)[:, None] * n
-        aa, ab, bb = (a * a).sum(1), (a * b).sum(1), (b * b).sum(1)
+        if getattr(self, "_gram", None) is None:
+            aa, ab, bb = (a * a).sum(1), (a * b).sum(1), (b * b).sum(1)
+            self._gram = (aa, ab, bb, aa * bb - ab * ab)
+        aa, ab, bb, det = self._gram
         ra, rb = (vp * a).sum(1), (vp * b).sum(1)
-        det = aa * bb - ab * ab
         return np.stack([(bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det], axis=1)
 
     def second(self, ml):
@@ -201,9 +209,12 @@ class Boundary:
     blend : float
         Fraction of each side, at each end, over which corner mismatches are
         blended (G2 is kept exactly on the rest).
+    jets : HoleJets, optional; size : float, optional (the hole size)
+    points : ndarray (33 n, 3), optional
+        The sides' points at ``linspace(0, 1, 33)`` each, if known (the side lengths).
     """
 
-    def __init__(self, hole, O, continuity=2, blend=0.1, jets=None, size=None):
+    def __init__(self, hole, O, continuity=2, blend=0.1, jets=None, size=None, points=None):
         self.hole, self.O, self.blend = hole, np.asarray(O, float), blend
         self.need_e = continuity >= 2
         n = hole.n
@@ -213,7 +224,8 @@ class Boundary:
                             " G2 needs it: give continuity=1 or extract the jets with E")
         self.jets = HoleJets(hole) if jets is None else jets
         m = 33
-        pts = self.jets.points(np.repeat(np.arange(n), m), np.tile(np.linspace(0, 1, m), n))[0]
+        pts = self.jets.points(np.repeat(np.arange(n), m), np.tile(np.linspace(0, 1, m), n))[0] \
+            if points is None else points
         length = np.linalg.norm(np.diff(pts.reshape(n, m, 3), axis=1), axis=2).sum(axis=1)
         self.breaks = np.concatenate([[0.0], np.cumsum(length[::-1]) / length.sum()])
         self.size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) \
@@ -222,12 +234,6 @@ class Boundary:
         self.corners = [] if n == 1 else self._corners()
 
     # -- corners ---------------------------------------------------------------
-    def _corner_jets(self):
-        """Jets at the corners: side k-1 at its end and side k at its start, (n,) each."""
-        n = self.hole.n
-        k = np.arange(n)
-        return self.jets_at((k - 1) % n, np.ones(n)), self.jets_at(k, np.zeros(n))
-
     @staticmethod
     def _curvature(jet, bis, e2):
         """Neighbour normal curvature in the directions cos th bis + sin th e2 at the n corner jets.
@@ -258,56 +264,60 @@ class Boundary:
         The common B_v points out of the hole in the direction inside the
         corner's angle where the two neighbours' normal curvatures agree best
         (coarse search over (-85, 85) degrees from the bisector, then a fine
-        one around the best).
+        one around the best).  Both sides of every corner are one stacked
+        (2 n,) jet: rows ``:n`` the ending sides (a), ``n:`` the starting ones (b).
         """
         sides, size, n = self.hole.sides, self.size, self.hole.n
-        a, b = self._corner_jets()
-        nc = _unit(a.n + b.n)
-        t1, t2 = _unit(a.C1), _unit(b.C1)
+        k = np.arange(n)
+        jet = self.jets_at(np.concatenate([(k - 1) % n, k]), np.repeat([1.0, 0.0], n))
+        T = _unit(jet.C1)
+        nc = _unit(jet.n[:n] + jet.n[n:])
+        t1, t2 = T[:n], T[n:]
         bis = -cross(nc, t1 + t2)
         small = np.linalg.norm(bis, axis=1) < 1e-6
         bis[small] = (t1 - t2)[small]
         bis = _unit(bis - (bis * nc).sum(1)[:, None] * nc)
         e2 = cross(nc, bis)
-        out_a, out_b = -cross(a.n, t1), -cross(b.n, t2)
-
-        kap_a, kap_b = self._curvature(a, bis, e2), self._curvature(b, bis, e2)
-        oa = np.stack([(bis * out_a).sum(1), (e2 * out_a).sum(1)], axis=1)[:, :, None]
-        ob = np.stack([(bis * out_b).sum(1), (e2 * out_b).sum(1)], axis=1)[:, :, None]
+        bis2, e22 = np.concatenate([bis, bis]), np.concatenate([e2, e2])
+        out = -cross(jet.n, T)                                      # (2 n, 3)
+        kap = self._curvature(jet, bis2, e22)
+        o = np.stack([(bis2 * out).sum(1), (e22 * out).sum(1)], axis=1)   # (2 n, 2)
 
         def mismatch(th):                                  # th (n, K)
             c, s = np.cos(th), np.sin(th)
-            ok = (c * oa[:, 0] + s * oa[:, 1] > 0.05) & (c * ob[:, 0] + s * ob[:, 1] > 0.05)
-            ok[~ok.any(axis=1)] = True
-            ka, kb = kap_a(th), kap_b(th)
+            side_ok = (c * o[:n, :1] + s * o[:n, 1:] > 0.05) & (c * o[n:, :1] + s * o[n:, 1:] > 0.05)
+            side_ok[~side_ok.any(axis=1)] = True
+            kk = kap(np.concatenate([th, th]))
+            ka, kb = kk[:n], kk[n:]
             mis = np.abs(ka - kb)
             kscale = np.maximum(np.maximum(np.abs(ka), np.abs(kb)), 1.0 / size)
             cost = mis + CORNER_PREFER * kscale * np.abs(th - th0[:, None])
-            return np.where(ok, cost, np.inf), mis, ka, kb
+            return np.where(side_ok, cost, np.inf), mis, ka, kb
 
         rows = np.arange(n)
         # preferred: the free direction (the chord from the pole, as along the sides);
         # left only where that lowers the curvature mismatch by more than noise
-        g = 0.5 * (a.C + b.C) - self.O
+        g = 0.5 * (jet.C[:n] + jet.C[n:]) - self.O
         th0 = np.clip(np.arctan2((g * e2).sum(1), (g * bis).sum(1)), *np.radians([-85, 85]))
-        th = np.concatenate([np.tile(np.radians(np.linspace(-85, 85, 69)), (n, 1)),
-                             th0[:, None]], axis=1)
+        th = np.concatenate([np.tile(_COARSE, (n, 1)), th0[:, None]], axis=1)
         best = th[rows, np.argmin(mismatch(th)[0], axis=1)]
-        th = np.concatenate([best[:, None] + np.radians(np.linspace(-2.5, 2.5, 51))[None],
-                             th0[:, None]], axis=1)
+        th = np.concatenate([best[:, None] + _FINE[None], th0[:, None]], axis=1)
         cost, mis, ka, kb = mismatch(th)
         i = np.argmin(cost, axis=1)
         thi = th[rows, i][:, None]
         wi, mi = np.cos(thi) * bis + np.sin(thi) * e2, mis[rows, i]
         V = np.linalg.norm(arc_scale(g, nc), axis=1)[:, None] * wi          # (n, 3)
-        ml_a, ml_b = a.coeffs(V), b.coeffs(V)
-        bv_a, bv_b = a.bv(ml_a), b.bv(ml_b)
-        bvv_a, bvv_b = a.second(ml_a)[:, None] * a.n, b.second(ml_b)[:, None] * b.n
+        ml = jet.coeffs(np.concatenate([V, V]))
+        bv, bvv = jet.bv(ml), jet.second(ml)[:, None] * jet.n
+        ml_a, ml_b, bv_a, bv_b, bvv_a, bvv_b = ml[:n], ml[n:], bv[:n], bv[n:], bvv[:n], bvv[n:]
         W = 0.5 * (bvv_a + bvv_b)
         #: corner k: boundary point (side k-1's end), common B_v and B_vv, each (n, 3)
-        self.corner_values = (a.C, V, W)
+        self.corner_values = (jet.C[:n], V, W)
+        #: corner k: distance between the two sides' boundary points (the jets' gap), (n,)
+        self.corner_gap = np.linalg.norm(jet.C[:n] - jet.C[n:], axis=1)
+        a_n, b_n = jet.n[:n], jet.n[n:]
         kscale = np.maximum(np.maximum(np.abs(ka[rows, i]), np.abs(kb[rows, i])), 1.0 / size)
-        cos_n = (a.n * b.n).sum(1)
+        cos_n = (a_n * b_n).sum(1)
         rel = mi / kscale
         angle = np.degrees(np.arccos(np.clip(cos_n, -1, 1)))
         direction = np.degrees(th[rows, i])

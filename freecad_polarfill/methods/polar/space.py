@@ -97,8 +97,14 @@ def values(knots, degree, poles, t, nu=0):
 
 
 def lsq_dense(knots, degree, t, vals):
-    """Least-squares fit in a small periodic space (dense, for a few dozen poles)."""
-    A = collocation(knots, degree, t)[0].toarray()
+    """Least-squares fit in a small periodic space (dense, for a few dozen poles).
+
+    The dense collocation matrix from :func:`design_rows` (t in the domain),
+    then ``numpy.linalg.lstsq``.  Returns poles (m, d).
+    """
+    rows, cols = design_rows(knots, degree, t)
+    A = np.zeros((rows.shape[0], n_ctrl(knots, degree)))
+    np.add.at(A, (np.arange(rows.shape[0])[:, None], cols), rows)   # wrapped columns add up
     return np.linalg.lstsq(A, np.asarray(vals, float).reshape(len(t), -1), rcond=None)[0]
 
 
@@ -109,6 +115,74 @@ def sample_params(knots, degree, per_span=None):
     brk = np.unique(knots[(knots >= a) & (knots <= b)])
     g = _gauss(per_span)
     return (brk[:-1, None] + np.diff(brk)[:, None] * g[None, :]).ravel()
+
+
+def basis_at(knots, degree, t, nder):
+    """Non-zero basis functions and derivatives 0..nder at a few parameters (NURBS Book A2.3).
+
+    scipy's compiled ``evaluate_all_bspl`` per point and order where it exists
+    (a private routine: the package's :func:`basis.basis_derivatives`
+    otherwise, same numbers); for the handful of corner parameters of a cap.
+
+    Parameters
+    ----------
+    knots : unwrapped periodic knots; degree : int
+    t : ndarray (r,), in [0, 1); nder : int <= degree (scipy 1.10: never above it)
+
+    Returns
+    -------
+    cols (r, p + 1) pole indices (wrapped), ders (r, nder + 1, p + 1)
+    """
+    p, m = degree, n_ctrl(knots, degree)
+    t = np.asarray(t, float)
+    span = np.searchsorted(knots, t, side="right") - 1          # knots[span] <= t < next
+    cols = (span[:, None] - p + np.arange(p + 1)) % m
+    try:
+        from scipy.interpolate._bspl import evaluate_all_bspl
+        kn = np.ascontiguousarray(knots, float)
+        ders = np.array([[evaluate_all_bspl(kn, p, float(x), int(i), nu)[:p + 1]
+                          for nu in range(nder + 1)] for x, i in zip(t, span)])
+    except (ImportError, AttributeError, TypeError, ValueError):
+        ders = basis.basis_derivatives(knots, p, span, t, nder)
+    return cols, ders.reshape(t.size, nder + 1, p + 1)
+
+
+def span_table(knots, degree):
+    """Non-empty spans of the period: left ends, widths and left-break multiplicities, (S,) each.
+
+    The multiplicity of the break at a span's left end is the number of basis
+    functions whose support starts there (Schoenberg-Whitney: a least-squares
+    fit is regular when every span holds at least that many distinct points).
+    """
+    a, b = knots[degree], knots[-degree - 1]
+    brk, mult = np.unique(knots[(knots >= a) & (knots <= b)], return_counts=True)
+    return brk[:-1], np.diff(brk), mult[:-1]
+
+
+@functools.lru_cache(maxsize=None)
+def _gauss_table(q):
+    """Row j: the j Gauss-Legendre nodes on [0, 1], zero-padded, shape (q + 1, q)."""
+    tab = np.zeros((q + 1, q))
+    for j in range(1, q + 1):
+        tab[j, :j] = _gauss(j)
+    return tab
+
+
+def gauss_points(left, width, counts):
+    """``counts[i]`` Gauss-Legendre points in span i, in span order, shape (sum(counts),).
+
+    Parameters
+    ----------
+    left, width : ndarray (S,), the spans (:func:`span_table`)
+    counts : ndarray of int (S,), >= 1
+    """
+    counts = np.asarray(counts, int)
+    if counts.size and np.all(counts == counts[0]):       # one count: an outer product
+        return (left[:, None] + width[:, None] * _gauss(int(counts[0]))[None]).ravel()
+    tab = _gauss_table(int(counts.max()))
+    sidx = np.repeat(np.arange(counts.size), counts)
+    loc = np.arange(sidx.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    return left[sidx] + width[sidx] * tab[counts[sidx], loc]
 
 
 def fit(knots, degree, t, values, constraints=()):
@@ -184,21 +258,30 @@ def _cyclic_free_order(m, fixed):
     """Free pole indices in cyclic order starting right after a fixed pole, (m - f,)."""
     isfree = np.ones(m, bool)
     isfree[fixed] = False
-    after = np.flatnonzero(~isfree & np.roll(isfree, -1))        # fixed, next one free
-    start = (after[0] + 1) % m if after.size else 0
-    order = (start + np.arange(m)) % m
+    after = np.flatnonzero(~isfree[:-1] & isfree[1:])             # fixed, next one free
+    start = after[0] + 1 if after.size else 0          # else the last pole is fixed: 0
+    order = np.r_[start:m, 0:start]
     return order[isfree[order]]
 
 
 def design_rows(knots, degree, t):
     """Non-zero basis values at t and their (wrapped) pole indices, both (k, p + 1).
 
-    scipy's compiled de Boor (``BSpline.design_matrix``); ``extrapolate=True``
-    only skips its Python-level bounds check (t must lie in the domain).
+    scipy's compiled de Boor: its private ``_make_design_matrix`` where it
+    exists (``BSpline.design_matrix`` runs Python-level checks and builds a
+    sparse matrix around it), the public function otherwise (same numbers).
+    t must lie in the domain.
     """
     p, m = degree, n_ctrl(knots, degree)
-    D = BSpline.design_matrix(np.asarray(t, float), knots, p, extrapolate=True)
-    return D.data.reshape(-1, p + 1), D.indices.reshape(-1, p + 1) % m
+    t = np.ascontiguousarray(t, dtype=float)
+    try:
+        from scipy.interpolate import _bspl
+        data, idx = _bspl._make_design_matrix(t, np.ascontiguousarray(knots, float), p, True,
+                                              np.empty(t.size * (p + 1), dtype=np.int32))
+    except (ImportError, AttributeError, TypeError, ValueError):
+        D = BSpline.design_matrix(t, knots, p, extrapolate=True)
+        data, idx = D.data, D.indices
+    return np.asarray(data).reshape(-1, p + 1), np.asarray(idx).reshape(-1, p + 1) % m
 
 
 def _grouped_rows(B, cols):
@@ -217,6 +300,32 @@ def _grouped_rows(B, cols):
     return B.reshape(first.size, q, -1), cols[::q]
 
 
+def _padded_rows(B, cols):
+    """Collocation rows grouped by span, zero-padded to the longest run.
+
+    ``B, cols`` (k, p + 1): :func:`design_rows` of points sorted by span (any
+    number per span).  Returns (B (S, q, p + 1), cols (S, p + 1), valid (S, q)
+    bool or None when every span has q points): zero rows add nothing to the
+    local Gram matrices, so spans with fewer points need no other code.
+    """
+    c0 = cols[:, 0]
+    first = np.flatnonzero(np.r_[True, c0[1:] != c0[:-1]])       # a span = its first pole
+    counts = np.diff(np.append(first, cols.shape[0]))
+    q = int(counts.max())
+    if np.all(counts == q):
+        return B.reshape(first.size, q, -1), cols[first], None
+    valid = np.arange(q)[None, :] < counts[:, None]
+    Bp = np.zeros((first.size, q, B.shape[1]))
+    Bp[valid] = B
+    return Bp, cols[first], valid
+
+
+@functools.lru_cache(maxsize=None)
+def _triu(q):
+    """``np.triu_indices(q)``, cached."""
+    return np.triu_indices(q)
+
+
 class BandedFit:
     """Least squares in a periodic space with fixed poles that cut the period (banded).
 
@@ -228,29 +337,27 @@ class BandedFit:
     ``scipy.linalg.cholesky_banded``; :meth:`solve` then serves any number of
     right-hand sides -- O(m) work, no sparse matrices.
 
-    ``ok`` is False when the structure is not banded or the points do not come
-    in runs per span (then use :func:`fit_fixed`).
+    ``ok`` is False when the structure is not banded (then use
+    :func:`fit_fixed`).  The points must be sorted; spans may hold different
+    numbers of them (:func:`_padded_rows`).
 
     Parameters
     ----------
     knots, degree : the space
-    t : ndarray (k,), fit points (:func:`sample_params`)
+    t : ndarray (k,), sorted fit points (:func:`sample_params`, :func:`gauss_points`)
     fixed : ndarray of int (f,), the fixed poles
     """
 
     def __init__(self, knots, degree, t, fixed):
         p, m = degree, n_ctrl(knots, degree)
         self.ok = False
-        grp = _grouped_rows(*design_rows(knots, p, np.asarray(t, float)))
-        if grp is None:
-            return
-        B, cols = grp                                               # (S, q, p+1), (S, p+1)
+        B, cols, self.valid = _padded_rows(*design_rows(knots, p, np.asarray(t, float)))
         free = _cyclic_free_order(m, fixed)
         nf = free.size
         pos = np.full(m, -1)
         pos[free] = np.arange(nf)
         P = pos[cols]                                               # (S, p + 1)
-        iu, ju = np.triu_indices(p + 1)                             # local pairs i <= j
+        iu, ju = _triu(p + 1)                                       # local pairs i <= j
         pi, pj = P[:, iu], P[:, ju]
         pair = (pi >= 0) & (pj >= 0)
         band = (pj - pi)[pair]
@@ -270,13 +377,19 @@ class BandedFit:
         d = values.shape[1]
         x = np.zeros((self.m, d))
         x[self.fixed] = fixed_values
-        r = values.reshape(S, q, d) - np.matmul(B, x[cols])
+        if self.valid is None:
+            vals = values.reshape(S, q, d)
+        else:                                                       # zero rows: no weight
+            vals = np.zeros((S, q, d))
+            vals[self.valid] = values
+        r = vals - np.matmul(B, x[cols])
         g_loc = np.matmul(B.transpose(0, 2, 1), r)                  # (S, p+1, d)
         ok = P >= 0
         g = np.bincount((P[ok][:, None] * d + np.arange(d)).ravel(), weights=g_loc[ok].ravel(),
                         minlength=self.free.size * d).reshape(-1, d)
         x[self.free] = cho_solve_banded((self.chol, False), g)
-        return x, np.matmul(B, x[cols]).reshape(-1, d)
+        got = np.matmul(B, x[cols])
+        return x, got.reshape(-1, d) if self.valid is None else got[self.valid]
 
 
 def banded_fit_fixed(knots, degree, t, values, fixed, fixed_values):

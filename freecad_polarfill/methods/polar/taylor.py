@@ -137,6 +137,9 @@ class TaylorSet:
         Same tables as ``TaylorSet([PiecewiseTaylor(c) for c in curves])``, from
         one compiled de Boor evaluation per derivative order for all curves that
         share a knot vector (:func:`_shared_knot_tables`; a hole's C, D, E mostly do).
+        (Knot vectors shifted end to end into one evaluation were measured: the
+        shift rounds nearly equal knots of fitted jets together and moves their
+        high Taylor coefficients by up to 1e-6.)
         """
         self = cls.__new__(cls)
         parts = [None] * len(curves)
@@ -220,7 +223,7 @@ class TaylorSet:
         x = self.a[k] + self.span[k] * loc - self.starts[i]
         P, d = self.degree, self.coef.shape[2]
         nd = d if self.rational else d - 1
-        c = self.coef_cm[:, :nd, i]                                     # (P + 1, nd, m)
+        c = self.coef_cm[:, :, i][:, :nd]              # (P + 1, nd, m); the full gather is faster
         out = np.zeros((n + 1, nd, k.size))
         out[0] = c[-1]
         for j in range(P - 1, -1, -1):
@@ -241,3 +244,29 @@ class TaylorSet:
         if n >= 2:
             res[2] = (out[2, :-1] - 2 * w[1] * res[1] - w[2] * res[0]) / w[0]
         return res
+
+    def taylor(self, k, t, n):
+        """Homogeneous Taylor coefficients 0..n of curve k[i] at local t[i] in [0, 1].
+
+        ``f^(r)(t) / r!`` with respect to the local parameter (the curve's
+        domain mapped to [0, 1]; zero above the degree), by the synthetic
+        division of :meth:`columns`.  Shape (n + 1, d + 1, m).
+        """
+        k = np.asarray(k, int)
+        loc = np.asarray(t, float)
+        if self.periodic.any():
+            loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
+        i = np.searchsorted(self.keys, 4.0 * k + loc, side="right") - 1
+        i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
+        x = self.a[k] + self.span[k] * loc - self.starts[i]
+        P = self.degree
+        c = self.coef_cm[:, :, i]                                       # (P + 1, d + 1, m)
+        out = np.zeros((n + 1,) + c.shape[1:])
+        out[0] = c[-1]
+        for j in range(P - 1, -1, -1):
+            for r in range(min(n, P - j), 0, -1):
+                out[r] *= x
+                out[r] += out[r - 1]
+            out[0] *= x
+            out[0] += c[j]
+        return out * (self.span[k] ** np.arange(n + 1)[:, None])[:, None, :]
