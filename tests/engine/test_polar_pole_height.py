@@ -185,9 +185,12 @@ def _graph_distance(S, m=(161, 41)):
 @pytest.mark.parametrize("n", [5, 6])
 def test_cap_follows_the_graph(n, monkeypatch):
     hole = graph_hole(n)
-    (S0,), rep0 = get("polar")(hole)                 # as fill calls it today
-    _with_second_order(monkeypatch)
-    (S,), rep = get("polar")(hole)
+    (S,), rep = get("polar")(hole)                   # fill passes the second-order data
+    fit = quadric.fit_pole
+    monkeypatch.setattr(quadric, "fit_pole",          # the degree-4 pole of before
+                        lambda pts, nrm, O, N, size, second=None: fit(pts, nrm, O, N, size))
+    (S0,), rep0 = get("polar")(hole)
+    assert rep["pole_model"] == "height" and rep0["pole_model"] is None
     d, d0 = _graph_distance(S), _graph_distance(S0)
     size = hole.size()
     print(n, "distance from the graph: height field", d, "before", d0, rep["quadric_distance"])

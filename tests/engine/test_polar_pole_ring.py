@@ -13,8 +13,12 @@ from polar_cases import mapped_hole, sphere_ngon
 RINGS = (1e-3, 1e-4, 1e-5)
 
 
-def _cap(n, shift, axis_normal):
-    """Polar cap of a sphere n-gon moved by ``shift``; the pole normal is +z, or tilted."""
+SNAP = pole_ring.planar_first_ring
+
+
+def _cap(n, shift, axis_normal, monkeypatch=None):
+    """Polar cap of a sphere n-gon moved by ``shift``; the pole normal is +z, or tilted.
+    With ``monkeypatch``: as built, without fill's snapping of the first ring."""
     hole = sphere_ngon(n, r=2.0, theta=0.6, phase=0.3)
     if not axis_normal:
         c, s = np.cos(0.7), np.sin(0.7)
@@ -23,16 +27,22 @@ def _cap(n, shift, axis_normal):
                            lambda x: np.broadcast_to(Rm, (len(x), 3, 3)))
     else:
         hole = mapped_hole(hole, lambda x: x + shift, lambda x: np.broadcast_to(np.eye(3), (len(x), 3, 3)))
-    (S,), rep = get("polar")(hole)
+    if monkeypatch is None:
+        (S,), rep = get("polar")(hole)
+        return S, rep
+    with monkeypatch.context() as mp:
+        mp.setattr(pole_ring, "planar_first_ring", lambda rows, normal=None: (rows, 0.0, 0.0))
+        (S,), rep = get("polar")(hole)
     return S, rep
 
 
 @pytest.mark.parametrize("axis_normal", [True, False])
-def test_snapped_ring_is_planar_and_moves_by_ulps(axis_normal):
+def test_snapped_ring_is_planar_and_moves_by_ulps(axis_normal, monkeypatch):
     shift = np.array([7.3, -11.1, 9.7])
-    S, rep = _cap(5, shift, axis_normal)
+    S, rep = _cap(5, shift, axis_normal, monkeypatch)
     rows = S.cpw
-    out, before, after = pole_ring.planar_first_ring(rows, rep["normal"])
+    out, before, after = SNAP(rows, rep["normal"])
+    assert np.array_equal(_cap(5, shift, axis_normal)[0].cpw, out)   # what fill builds
     changed = np.ones(rows.shape[1], bool)
     changed[1] = False
     assert np.array_equal(out[:, changed], rows[:, changed])
@@ -47,12 +57,12 @@ def test_snapped_ring_is_planar_and_moves_by_ulps(axis_normal):
     assert pc["g1"] and pc["g2"]
 
 
-def test_snapped_ring_pole_spread_shrinks():
+def test_snapped_ring_pole_spread_shrinks(monkeypatch):
     """A cap far from the origin (|O| ~ 17): as built, the ring curvature at v = 1e-5 is
     float noise of the first ring's normal rounding (~1/v); snapped, the spread falls
     with v down to the rounding floor of the measurement (~eps / v^2, 1e-8 at 1e-4)."""
-    S, rep = _cap(5, np.array([7.3, -11.1, 9.7]), True)
-    out, _, _ = pole_ring.planar_first_ring(S.cpw, rep["normal"])
+    S, rep = _cap(5, np.array([7.3, -11.1, 9.7]), True, monkeypatch)
+    out, _, _ = SNAP(S.cpw, rep["normal"])
     sp0 = pole_spread(S, "v0", RINGS)["spread_rel"]
     sp1 = pole_spread(S.with_cpw(out), "v0", RINGS)["spread_rel"]
     print("as built", sp0, "snapped", sp1)

@@ -186,9 +186,6 @@ CASES = {
     "capsule_junction": (capsule_junction, 3, {"Cylinder", "Sphere"}, {}),
     "cylinder_revolution_cone": (cylinder_revolution_cone, 6,
                                  {"Cylinder", "SurfaceOfRevolution", "Cone"}, {
-        "polar": "G2 on the middle 80% = 2.3e-3 > 1e-3 along a cylinder edge next to a"
-                 " creased corner (8.7 deg); G0 and G1 met (the G0 = 0.22 x size once"
-                 " reported was a lost projection in the metrics)",
         "coons": "FillError: 'twist compatibility: 40 knots did not bring the angular"
                  " deviation under epsilon' at the flat corner Edge12/Edge8 where the"
                  " normal curvature jumps (the hole also has creased corners)"}),

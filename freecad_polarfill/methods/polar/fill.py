@@ -20,7 +20,7 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs.surface import Surface
-from . import breaks, hermite, predict, quadric, quartic, space
+from . import breaks, hermite, pole_height, pole_ring, predict, quadric, quartic, space
 from .conditions import fit_lmr
 from .construct import frame
 from .join import Boundary, HoleJets, arc_scale
@@ -582,7 +582,9 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     size = jets.size() if hole.n == 1 else \
         float(np.linalg.norm(smp[0].max(axis=0) - smp[0].min(axis=0)))
     O, N, lmr_q = estimate_pole(hole, smp, size)
-    quad = quadric.fit_pole(*smp, O, N, size) \
+    # second-order boundary data only when no quadric fits (pole_height's fallback)
+    quad = quadric.fit_pole(*smp, O, N, size,
+                            second=lambda: pole_height.second_order(jets, *_sample_at(hole))) \
         if implicit_quadric and hole.n > 1 else None
     if quad is not None:
         O, N = quad[0], quad[1]
@@ -639,6 +641,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
             and curvatures is None and rows.shape[1] == 7:
         rows, *follow = quadric.follow(rows, quad[4], knots)
         radial_degree = rows.shape[1] - 1
+    rows = pole_ring.planar_first_ring(rows, N)[0]   # first ring on the tangent plane, to the ulp
     surf = Surface.from_homogeneous(6, radial_degree, knots, hermite.bezier_knots(radial_degree),
                                     rows, rational=False, periodic_u=True)
     k1, k2 = np.linalg.eigvalsh([[L, M], [M, R]])[::-1]
@@ -649,6 +652,8 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
                                 "B_vv": float(fit_err[2])},
               "pole_quartic_residual": quartic_res,
               "quadric_residual": None if quad is None else quad[3],
+              "pole_model": None if quad is None else
+              ("height" if isinstance(quad[4], pole_height.HeightField) else "quadric"),
               "quadric_distance": follow,
               "spans_per_side": [int(s) for s in sp], "fit_passes": bnd.fit_passes,
               "corners": bnd.corners,
