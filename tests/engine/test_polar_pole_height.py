@@ -202,3 +202,19 @@ def test_cap_follows_the_graph(n, monkeypatch):
     print("pole spread", sp)
     assert sp[1e-4] <= 1e-3 and sp[1e-4] < sp[1e-3] < sp[1e-2]
     assert S.weights.min() > 0
+
+
+def test_height_field_partials_equal_the_monomial_sums():
+    """HeightField.partials (power tables and a coefficient matrix) equals the sum
+    over the monomials' own partials, to rounding, up to second order."""
+    rng = np.random.default_rng(3)
+    ex = pole_height._exponents(6)
+    coef = rng.normal(size=len(ex))
+    e = np.eye(3)
+    H = pole_height.HeightField(np.zeros(3), e[0], e[1], e[2], 1.0, coef, (0.0, 0.0), 1.0)
+    x, y = rng.uniform(-1, 1, (2, 500))
+    got = H.partials(x, y, 2)
+    want = [pole_height._monomials(x, y, ex, o - dy, dy) @ coef
+            for o in range(3) for dy in range(o + 1)]
+    for a, b in zip(got, want):
+        assert np.abs(a - b).max() <= 1e-13 * max(1.0, np.abs(b).max())

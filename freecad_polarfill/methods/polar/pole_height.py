@@ -85,6 +85,28 @@ def _monomials(x, y, ex, dx=0, dy=0):
     return ci * cj * x[:, None] ** np.maximum(i - dx, 0) * y[:, None] ** np.maximum(j - dy, 0)
 
 
+def _powers(x, deg):
+    """``x[:, None] ** arange(deg + 1)`` by repeated products, shape (len(x), deg + 1)."""
+    out = np.empty((len(x), deg + 1))
+    out[:, 0] = 1.0
+    for k in range(1, deg + 1):
+        out[:, k] = out[:, k - 1] * x
+    return out
+
+
+def _differentiate(A, times, axis):
+    """Coefficient matrix (deg + 1, deg + 1) of a polynomial ``sum A[i, j] x^i y^j``
+    differentiated ``times`` times in x (axis 0) or y (axis 1)."""
+    for _ in range(times):
+        k = np.arange(A.shape[axis], dtype=float)
+        A = np.roll(A * (k[:, None] if axis == 0 else k[None, :]), -1, axis=axis)
+        if axis == 0:
+            A[-1, :] = 0.0
+        else:
+            A[:, -1] = 0.0
+    return A
+
+
 class HeightField:
     """``z = F(x, y)`` over the frame ``(X0, Y0, N0)`` at ``c``, coordinates scaled by ``rho``.
 
@@ -109,11 +131,22 @@ class HeightField:
 
     def partials(self, x, y, order=1):
         """F and its partials up to ``order`` at scaled (x, y) (k,): list of (k,) arrays
-        ``[F, F_x, F_y, F_xx, F_xy, F_yy, ...]`` (scaled units)."""
+        ``[F, F_x, F_y, F_xx, F_xy, F_yy, ...]`` (scaled units).
+
+        With the coefficients as a matrix ``A[i, j]`` of ``x^i y^j``, a partial
+        is ``sum_ij A'[i, j] x^i y^j = rowsum((Xp @ A') * Yp)`` for the power
+        tables ``Xp[:, i] = x^i``, ``Yp[:, j] = y^j`` (built by repeated
+        products): a few (k, deg + 1) products instead of one power per monomial.
+        """
+        deg = int(self.ex.max())
+        A = np.zeros((deg + 1, deg + 1))
+        A[self.ex[:, 0], self.ex[:, 1]] = self.coef
+        Xp, Yp = _powers(np.asarray(x, float), deg), _powers(np.asarray(y, float), deg)
         out = []
         for o in range(order + 1):
             for dy in range(o + 1):
-                out.append(_monomials(x, y, self.ex, o - dy, dy) @ self.coef)
+                D = _differentiate(_differentiate(A, o - dy, 0), dy, 1)
+                out.append(np.sum((Xp @ D) * Yp, axis=1))
         return out
 
     def distance(self, P):

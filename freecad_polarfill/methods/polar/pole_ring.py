@@ -77,8 +77,10 @@ def planar_first_ring(rows, normal=None, reach=REACH):
     before = float(np.abs(d @ N).max())
     R1 = O + (d - np.outer(d @ N, N))                             # projected, then rounded
     ulp = np.spacing(np.abs(R1))                                  # (m, 3)
-    cand = R1[:, None, :] + _offsets(reach)[None] * ulp[:, None, :]   # (m, K, 3), on the grid
-    off = (cand - O) @ N                                          # (m, K)
-    best = np.argmin(np.abs(off), axis=1)                          # ties keep the smallest move
-    out[:, 1, :3] = cand[np.arange(len(R1)), best]
-    return out, before, float(np.abs(off[np.arange(len(R1)), best]).max())
+    steps = _offsets(reach)                                       # (K, 3), in ulps
+    # candidate k of point i: R1[i] + steps[k] * ulp[i] (on the grid); its height over
+    # the plane, linear in the steps (a first estimate, exact heights for the choice)
+    est = ((R1 - O) @ N)[:, None] + (ulp * N) @ steps.T           # (m, K)
+    best = np.argmin(np.abs(est), axis=1)                          # ties keep the smallest move
+    out[:, 1, :3] = R1 + steps[best] * ulp
+    return out, before, float(np.abs((out[:, 1, :3] - O) @ N).max())
