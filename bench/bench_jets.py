@@ -33,6 +33,7 @@ import Part  # noqa: E402
 import _hole_shapes as hs  # noqa: E402
 from bench import cases  # noqa: E402
 from freecad_polarfill.freecad import holes, jets  # noqa: E402
+from freecad_polarfill.blas import single_threaded  # noqa: E402
 
 
 def hex_prism_top():
@@ -78,7 +79,8 @@ def main():
     for name, make in CASES.items():
         pairs = make()
         t_order, ordered = _median_ms(lambda: holes.order_hole(pairs), args.repeat)
-        t_total, hole = _median_ms(lambda: jets.engine_hole(pairs), args.repeat)
+        with single_threaded():       # as api.fill_hole runs it (BLAS threads inflate CPU time)
+            t_total, hole = _median_ms(lambda: jets.engine_hole(pairs), args.repeat)
         exact = sum(s.exact for s in hole.sides)
         err = max(float(np.max(s.fit_error)) for s in hole.sides)
         print(f"{name:38s} {hole.n:5d} {t_order:9.2f} {t_total - t_order:8.2f} {t_total:9.2f}"
