@@ -215,23 +215,11 @@ class TaylorSet:
         curve of the set is rational.
         """
         k = np.asarray(k, int)
-        loc = np.asarray(t, float)
-        if self.periodic.any():
-            loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
-        i = np.searchsorted(self.keys, 4.0 * k + loc, side="right") - 1
-        i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
-        x = self.a[k] + self.span[k] * loc - self.starts[i]
-        P, d = self.degree, self.coef.shape[2]
+        i, x = self._locate(k, t)
+        d = self.coef.shape[2]
         nd = d if self.rational else d - 1
         c = self.coef_cm[:, :, i][:, :nd]              # (P + 1, nd, m); the full gather is faster
-        out = np.zeros((n + 1, nd, k.size))
-        out[0] = c[-1]
-        for j in range(P - 1, -1, -1):
-            for r in range(min(n, P - j), 0, -1):
-                out[r] *= x
-                out[r] += out[r - 1]
-            out[0] *= x
-            out[0] += c[j]
+        out = _synthetic_division(c, x, n)
         if n >= 2:
             out[2] *= 2.0
         if not self.rational:
@@ -245,6 +233,15 @@ class TaylorSet:
             res[2] = (out[2, :-1] - 2 * w[1] * res[1] - w[2] * res[0]) / w[0]
         return res
 
+    def _locate(self, k, t):
+        """Piece index i (m,) and offset x (m,) of curve k[i] at local t[i] in [0, 1]."""
+        loc = np.asarray(t, float)
+        if self.periodic.any():
+            loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
+        i = np.searchsorted(self.keys, 4.0 * k + loc, side="right") - 1
+        i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
+        return i, self.a[k] + self.span[k] * loc - self.starts[i]
+
     def taylor(self, k, t, n):
         """Homogeneous Taylor coefficients 0..n of curve k[i] at local t[i] in [0, 1].
 
@@ -253,20 +250,22 @@ class TaylorSet:
         division of :meth:`columns`.  Shape (n + 1, d + 1, m).
         """
         k = np.asarray(k, int)
-        loc = np.asarray(t, float)
-        if self.periodic.any():
-            loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
-        i = np.searchsorted(self.keys, 4.0 * k + loc, side="right") - 1
-        i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
-        x = self.a[k] + self.span[k] * loc - self.starts[i]
-        P = self.degree
+        i, x = self._locate(k, t)
         c = self.coef_cm[:, :, i]                                       # (P + 1, d + 1, m)
-        out = np.zeros((n + 1,) + c.shape[1:])
-        out[0] = c[-1]
-        for j in range(P - 1, -1, -1):
-            for r in range(min(n, P - j), 0, -1):
-                out[r] *= x
-                out[r] += out[r - 1]
-            out[0] *= x
-            out[0] += c[j]
+        out = _synthetic_division(c, x, n)
         return out * (self.span[k] ** np.arange(n + 1)[:, None])[:, None, :]
+
+
+def _synthetic_division(c, x, n):
+    """Taylor coefficients 0..n at offsets x (m,) of the power-basis pieces c (P + 1, d, m)
+    (coefficient j of x^j in c[j]): Horner's synthetic division, shape (n + 1, d, m)."""
+    P = c.shape[0] - 1
+    out = np.zeros((n + 1,) + c.shape[1:])
+    out[0] = c[-1]
+    for j in range(P - 1, -1, -1):
+        for r in range(min(n, P - j), 0, -1):
+            out[r] *= x
+            out[r] += out[r - 1]
+        out[0] *= x
+        out[0] += c[j]
+    return out
