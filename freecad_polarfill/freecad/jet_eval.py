@@ -4,7 +4,8 @@ The face's NURBS form (:func:`nurbs_surface`, used by the exact iso-line jets),
 its homogeneous net, and the evaluators behind the fitted jets: B-spline faces
 by scipy's compiled de Boor on the net and the quotient rule
 (:class:`_NetEvaluator`), analytic faces in closed form
-(:class:`.analytic.Analytic`), anything else through Part's ``getDN``.
+(:class:`.analytic.Analytic`), offset surfaces from their basis
+(:mod:`.jet_offset`; OCC's ``getDN`` is wrong there), anything else through Part's ``getDN``.
 """
 import numpy as np
 from scipy.interpolate import BSpline
@@ -12,6 +13,7 @@ from scipy.interpolate import BSpline
 import Part  # noqa: F401
 
 from .analytic import JET_K, JET_L, JET_ORDERS, Analytic
+from .jet_offset import offset_partials
 from .jet_spline import FastSpline
 
 def _open_copy(bs):
@@ -136,8 +138,8 @@ def _surface_evaluator(face):
     (order 1: S, S_u, S_v, (m, 3, 3)).
 
     B-spline faces: :class:`_NetEvaluator`; planes, cylinders, cones, spheres
-    and tori: :class:`Analytic` (both exact and vectorised); others: Part
-    getDN point by point.
+    and tori: :class:`Analytic` (both exact and vectorised); offset surfaces:
+    :func:`.jet_offset.offset_partials`; others: Part getDN point by point.
     """
     s = face.Surface
     if isinstance(s, Part.BSplineSurface):
@@ -145,6 +147,8 @@ def _surface_evaluator(face):
     analytic = Analytic.of(s)
     if analytic is not None:
         return analytic.jets
+    if isinstance(s, Part.OffsetSurface):    # OCC's getDN is wrong in u (jet_offset)
+        return lambda uv, order=2: offset_partials(s, uv)[:, :6 if order >= 2 else 3]
 
     def ders_part(uv, order=2):
         jets = 6 if order >= 2 else 3

@@ -37,7 +37,9 @@ Fitted (any other edge)
     so such a side takes the *geodesic* transversal instead, whose E is the
     normal part ``(E . n) n = II(D, D) n`` (the tangential part of E is free
     for G2).  Samples (closed forms for analytic faces, scipy's de Boor on the
-    net for B-spline faces, Part's ``getDN`` otherwise; one vectorised call
+    net for B-spline faces, exact offset partials from the basis surface for
+    offset faces (jet_offset.py: OCC 0.20's ``getDN`` is wrong in u there),
+    Part's ``getDN`` otherwise; one vectorised call
     per face and round for all its sides) are fitted by least squares
     (degree 5, uniform knots plus knots where the pcurve or the face's knot
     lines make the data less smooth; both ends interpolated), refining the

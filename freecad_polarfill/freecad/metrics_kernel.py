@@ -37,6 +37,11 @@ class KernelFace:
         Kernel parameter box (the face's ``ParameterRange``; None: the domain).
     same : bool
         Kernel parameters are the Part ones (B-spline faces).
+    exact : bool
+        The kernel form is the surface itself; False for ``Part.OffsetSurface``,
+        whose ``toNurbs`` is an approximation (its normal curvature off by ~1e-2
+        relative on the offset sheet of test_offset_partials): :meth:`on_face`
+        then measures on the Part surface (exact partials, ``jet_offset``).
     sign : float
         +1 or -1 such that ``sign * S_u x S_v`` points like ``face.normalAt``.
     grid : (int, int)
@@ -49,6 +54,7 @@ class KernelFace:
         self.face, self.surface, self.box, self.same, self.sign = face, None, None, True, 1.0
         self.fallbacks = 0      # points measured by OCC instead (a diagnostic)
         s = face.Surface
+        self.exact = not isinstance(s, Part.OffsetSurface)
         try:
             if isinstance(s, Part.BSplineSurface):
                 self.surface, self.box = convert.surface_from_part(s), tuple(face.ParameterRange)
@@ -160,8 +166,12 @@ class KernelFace:
         """Partials (m, 3, 3, 3) and oriented normals (m, 3) at edge samples lying on the face.
 
         Kernel projection; where it fails or lands off the point (more than
-        ``VERTEX_RTOL * size``) the Part path of :func:`neighbour_uv`.
+        ``VERTEX_RTOL * size``) the Part path of :func:`neighbour_uv`; everywhere
+        the Part path for a face whose kernel form is not exact (``exact``).
         """
+        if not self.exact:
+            uv = neighbour_uv(self.face, edge, t, pts, size)
+            return surface_jet(self.face.Surface, uv), face_normals(self.face, uv)
         dist, ders, nrm, ok, _ = self.project(pts, size)
         bad = ~ok | ~(dist <= VERTEX_RTOL * size)
         self.fallbacks += int(np.count_nonzero(bad))

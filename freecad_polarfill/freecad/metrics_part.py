@@ -75,6 +75,13 @@ def surface_jet(surf, uv):
         layout of the kernel's ``Surface.derivatives(u, v, 2)``.
     """
     out = np.zeros((len(uv), 3, 3, 3))
+    import Part
+    if isinstance(surf, Part.OffsetSurface):    # OCC's getDN is wrong in u (jet_offset)
+        from .jet_offset import offset_partials
+        jet = offset_partials(surf, uv)
+        for j, (k, l) in enumerate(((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))):
+            out[:, k, l] = jet[:, j]
+        return out
     for i, (u, v) in enumerate(uv):
         out[i, 0, 0] = _vec(surf.value(u, v))
         for k, l in ((1, 0), (0, 1), (2, 0), (1, 1), (0, 2)):

@@ -174,9 +174,7 @@ CASES = {
     "revolution_sheet_seam": (revolution_sheet_seam, 2, {"SurfaceOfRevolution"}, {}),
     "extrusion_sheet": (extrusion_sheet, 4, {"SurfaceOfExtrusion"}, {}),
     "tube_end": (tube_end, 1, {"SurfaceOfExtrusion"}, {}),
-    "offset_sheet": (offset_sheet, 3, {"OffsetSurface"}, {
-        "polar": "G2 on the middle 80% = 7.8e-3 > 1e-3 (G1 1.4e-3 deg, G0 1.6e-8 x size);"
-                 " the jets are fitted (checked against the surface to ~8e-9)"}),
+    "offset_sheet": (offset_sheet, 3, {"OffsetSurface"}, {}),
     "torus": (torus_hole, 3, {"Toroid"}, {}),
     "torus_seam": (torus_seam, 4, {"Toroid"}, {}),
     "cone": (cone_hole, 1, {"Cone"}, {}),
