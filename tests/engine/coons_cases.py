@@ -154,3 +154,39 @@ def bumped_paraboloid_hole(n=5, seed=4, amp=3.0, side=0):
     sides = list(hole.sides)
     sides[side] = bumped
     return Hole(sides)
+
+
+def mobius_sphere_hole(n=5, alpha=0.35, jitter=0.3, seed=7):
+    """``sphere_hole(n)`` with Moebius-reparameterized sides (weights no longer 1 at the
+    ends) and the exact sphere field of the new parameterization."""
+    from freecad_polarfill.nurbs import reparam
+    base = sphere_hole(n, jitter=jitter, seed=seed)
+    sides = [Side(reparam.mobius(s.C, alpha), None, None, s.name) for s in base.sides]
+    return Hole([Side(s.C, sphere_field(s.C), None, s.name) for s in sides])
+
+
+def front_half(hole):
+    """Yang sections 2-6 on ``hole``: (sides, out, inn, centre, inner curves, alphas, xa, xb)."""
+    from freecad_polarfill.methods.coons.boundary import split_halves
+    from freecad_polarfill.methods.coons.center import centre
+    from freecad_polarfill.methods.coons.cross import inner_cross
+    from freecad_polarfill.methods.coons.inner import inner_curves
+    from freecad_polarfill.methods.coons.prepare import prepare
+    data = prepare(hole)
+    out, inn = split_halves(data)
+    cen = centre(data)
+    ci, alphas = inner_curves(cen, data)
+    xa, xb = inner_cross(ci, out, inn, cen)
+    return data, out, inn, cen, ci, alphas, xa, xb
+
+
+def hyperplane_residual(ci, xa, xb, t):
+    """Largest scaled det |X_a X_b CI' CI| over the inner curves at parameters t (Yang
+    matrix 12): 0 where both sides' cross derivatives span one hyperplane with CI."""
+    worst = 0.0
+    for j in range(len(ci)):
+        c = ci[j].evaluate(t, 1)
+        M = np.stack([xa[j](t), xb[j](t), c[:, 1], c[:, 0]], axis=1)
+        scale = np.prod(np.linalg.norm(M, axis=2), axis=1)
+        worst = max(worst, float(np.abs(np.linalg.det(M) / scale).max()))
+    return worst

@@ -17,7 +17,7 @@ from freecad_polarfill.methods.coons.spline4 import spline
 from freecad_polarfill.methods.coons.splines import angle_deg, at, plane_normals
 from freecad_polarfill.nurbs import Curve, reparam
 
-from coons_cases import sphere_hole
+from coons_cases import hyperplane_residual, sphere_hole
 
 T = np.linspace(0.0, 1.0, 41)
 
@@ -83,11 +83,8 @@ def test_scaled_fields_keep_g1_along_the_inner_curve_and_exact_ends(heavy):
     xa, xb = inner_cross(ci, out, inn, cen)
     xa1, xb1 = inner_cross(ci, out, inn, cen, ratio=1.0)
     n = len(ci)
+    assert hyperplane_residual(ci, xa, xb, T) < 1e-12
     for j in range(n):
-        c = ci[j].evaluate(T, 1)
-        M = np.stack([xa[j](T), xb[j](T), c[:, 1], c[:, 0]], axis=1)
-        scale = np.prod(np.linalg.norm(M, axis=2), axis=1)
-        assert np.abs(np.linalg.det(M) / scale).max() < 1e-12
         for x, x1 in ((xa[j], xa1[j]), (xb[j], xb1[j])):
             assert np.allclose(at(x, 0.0)[0], at(x1, 0.0)[0], atol=1e-13)
             assert np.allclose(at(x, 1.0)[0], at(x1, 1.0)[0], atol=1e-13)

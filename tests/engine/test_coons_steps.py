@@ -2,34 +2,23 @@
 import numpy as np
 import pytest
 
-from freecad_polarfill.methods.coons.boundary import split_halves, weight_margins
-from freecad_polarfill.methods.coons.center import centre
+from freecad_polarfill.methods.coons.boundary import weight_margins
 from freecad_polarfill.methods.coons.compat import average_twist, boundary_cross, impose_twists
-from freecad_polarfill.methods.coons.cross import inner_cross
 from freecad_polarfill.methods.coons.fill import corner_data
-from freecad_polarfill.methods.coons.inner import inner_curves, solve_alpha, _rational_cubic
+from freecad_polarfill.methods.coons.inner import solve_alpha, _rational_cubic
 from freecad_polarfill.methods.coons.patch import coons_patch
-from freecad_polarfill.methods.coons.prepare import prepare
 from freecad_polarfill.methods.coons.splines import angle_deg, at, plane_normals, to3
-from freecad_polarfill.hole import Hole, Side
 from freecad_polarfill.nurbs import reparam
 
-from coons_cases import sphere_field, sphere_hole
+from coons_cases import front_half, hyperplane_residual, mobius_sphere_hole
 
 T = np.linspace(0.0, 1.0, 41)
 
 
 @pytest.fixture(scope="module")
 def steps():
-    base = sphere_hole(5, jitter=0.3, seed=7)
-    sides = [Side(reparam.mobius(s.C, 0.35), None, None, s.name) for s in base.sides]
-    sides = [Side(s.C, sphere_field(s.C), None, s.name) for s in sides]
-    data = prepare(Hole(sides))
-    out, inn = split_halves(data)
-    cen = centre(data)
-    ci, alphas = inner_curves(cen, data)
-    xa, xb = inner_cross(ci, out, inn, cen)
-    return sides, data, out, inn, cen, ci, alphas, xa, xb
+    hole = mobius_sphere_hole(5)
+    return (hole.sides,) + front_half(hole)
 
 
 def test_prepare_unit_end_weights_same_geometry(steps):
@@ -94,11 +83,8 @@ def test_inner_cross_derivatives_span_one_hyperplane(steps):
     """Matrix (12): det |X_a X_b CI' CI| = 0 along every inner curve; ends exact."""
     out, inn, ci, xa, xb = steps[2], steps[3], steps[5], steps[7], steps[8]
     n = len(ci)
+    assert hyperplane_residual(ci, xa, xb, T) < 1e-12
     for j in range(n):
-        c = ci[j].evaluate(T, 1)
-        M = np.stack([xa[j](T), xb[j](T), c[:, 1], c[:, 0]], axis=1)
-        scale = np.prod(np.linalg.norm(M, axis=2), axis=1)
-        assert np.abs(np.linalg.det(M) / scale).max() < 1e-12
         assert np.allclose(at(xa[j], 0.0)[0], at(out[j].edge, 1.0, 1)[1], atol=1e-13)
         assert np.allclose(at(xb[j], 0.0)[0], at(inn[(j + 1) % n].edge, 1.0, 1)[1],
                            atol=1e-13)

@@ -2,22 +2,15 @@
 import numpy as np
 import pytest
 
-from freecad_polarfill.hole import Hole, Side
 from freecad_polarfill.methods.coons import compat
-from freecad_polarfill.methods.coons.boundary import split_halves
-from freecad_polarfill.methods.coons.center import centre
 from freecad_polarfill.methods.coons.compat import (corner_steps, corner_weights,
                                                     impose_twists, restrict_twist,
                                                     restrict_twists)
-from freecad_polarfill.methods.coons.cross import inner_cross
 from freecad_polarfill.methods.coons.fill import corner_data, fill
-from freecad_polarfill.methods.coons.inner import inner_curves
 from freecad_polarfill.methods.coons.patch import coons_patch
-from freecad_polarfill.methods.coons.prepare import prepare
 from freecad_polarfill.methods.coons.splines import at
-from freecad_polarfill.nurbs import reparam
 
-from coons_cases import paraboloid_hole, sphere_field, sphere_hole
+from coons_cases import front_half, mobius_sphere_hole, paraboloid_hole, sphere_hole
 
 K = 1                       # the patch looked at
 BUDGET = 4.5                # 0.45 * epsilon for epsilon = 10 degrees (Yang Fig. 10a)
@@ -26,14 +19,7 @@ BUDGET = 4.5                # 0.45 * epsilon for epsilon = 10 degrees (Yang Fig.
 @pytest.fixture(scope="module")
 def corner():
     """Patch K of a rational 5-sided sphere hole (Möbius-reparameterized sides)."""
-    base = sphere_hole(5, jitter=0.3, seed=7)
-    sides = [Side(reparam.mobius(s.C, 0.35), None, None, s.name) for s in base.sides]
-    sides = [Side(s.C, sphere_field(s.C), None, s.name) for s in sides]
-    data = prepare(Hole(sides))
-    out, inn = split_halves(data)
-    cen = centre(data)
-    ci, _ = inner_curves(cen, data)
-    xa, xb = inner_cross(ci, out, inn, cen)
+    _, out, inn, _, ci, _, xa, xb = front_half(mobius_sphere_hole(5))
     cd = corner_data(K, out, inn, ci, xa, xb, BUDGET)
     return out, inn, ci, xa, xb, cd
 

@@ -15,13 +15,8 @@ from freecad_polarfill.freecad import features  # noqa: E402
 
 def corner_shell(radius):
     """Box corner with three fillets of ``radius``, the corner face removed."""
-    box = Part.makeBox(10, 10, 10)
-    c = FreeCAD.Vector(10, 10, 10)
-    fil = box.makeFillet(radius, [e for e in box.Edges
-                                  if any(v.Point.isEqual(c, 1e-9) for v in e.Vertexes)])
-    idx = [i for i, f in enumerate(fil.Faces)
-           if all((v.Point - c).Length < 1.8 * radius for v in f.Vertexes)][0]
-    return Part.Shell([f for i, f in enumerate(fil.Faces) if i != idx])
+    fil, name = filleted_box(radius)
+    return Part.Shell([f for i, f in enumerate(fil.Faces) if f"Face{i + 1}" != name])
 
 
 def hole_faces(shape):
