@@ -158,24 +158,6 @@ def test_match_pole_puts_radial_curves_on_the_field():
     assert 6 < r0 < 10 and 24 < r1 < 40
 
 
-def _with_second_order(monkeypatch):
-    """Give fill's quadric.fit_pole the hole's second-order data (a no-op once fill does)."""
-    state = {}
-    samples = polar_fill._samples
-
-    def spy(hole, m=33, jets=None):
-        state["hole"], state["jets"] = hole, HoleJets(hole) if jets is None else jets
-        return samples(hole, m, state["jets"])
-    fit = quadric.fit_pole
-
-    def fit_pole(pts, nrm, O, N, size, second=None):
-        if second is None:
-            second = pole_height.second_order(state["jets"], *polar_fill._sample_at(state["hole"]))
-        return fit(pts, nrm, O, N, size, second=second)
-    monkeypatch.setattr(polar_fill, "_samples", spy)
-    monkeypatch.setattr(quadric, "fit_pole", fit_pole)
-
-
 def _graph_distance(S, m=(161, 41)):
     u, v = np.meshgrid(np.linspace(0, 1, m[0]), np.linspace(0, 1, m[1]))
     P = S.evaluate(u.ravel(), v.ravel())
