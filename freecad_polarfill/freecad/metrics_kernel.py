@@ -112,16 +112,14 @@ class KernelFace:
         if self.surface is None:
             return (np.full(m, np.inf), np.zeros((m, 3, 3, 3)), np.full((m, 3), np.nan),
                     np.zeros(m, bool), np.zeros((m, 2)))
-        uv, ok = self._newton(pts, size, centres=False)
+        uv, ders, dist, ok = self._newton(pts, size, centres=False)
         if not ok.all():   # e.g. stalled at a pole: again from the grid's cell centres
             bad = np.flatnonzero(~ok)
-            uv[bad], ok[bad] = self._newton(pts[bad], size, centres=True)
-        ders = self.surface.derivatives(uv[:, 0], uv[:, 1], 2)
-        dist = np.linalg.norm(ders[:, 0, 0] - pts, axis=1)
+            uv[bad], ders[bad], dist[bad], ok[bad] = self._newton(pts[bad], size, centres=True)
         return dist, ders, self.normals(ders), ok, uv
 
     def _newton(self, pts, size, centres):
-        """Newton from the nearest start-grid node (or cell centre).
+        """Newton from the nearest start-grid node (or cell centre), with the partials there.
 
         A run that converges to a stationary point farther from the point than
         its start node (it left the start's basin, e.g. through the singular
@@ -131,14 +129,17 @@ class KernelFace:
         Returns
         -------
         uv : ndarray, shape (m, 2)
+        ders : ndarray, shape (m, 3, 3, 3), partials to order 2 at uv
+        dist : ndarray, shape (m,), distance of each point from S(uv)
         ok : ndarray of bool, shape (m,)
         """
         uv0 = analysis.grid_start(self.surface, pts, self.box, self.grid, centres=centres)
         d0 = np.linalg.norm(self.surface.derivatives(uv0[:, 0], uv0[:, 1], 0)[:, 0, 0] - pts,
                             axis=1)
         uv, ok = analysis.closest_points(self.surface, pts, uv0, self.box, PROJECT_RTOL * size)
-        d = np.linalg.norm(self.surface.derivatives(uv[:, 0], uv[:, 1], 0)[:, 0, 0] - pts, axis=1)
-        return uv, ok & (d <= d0 + PROJECT_RTOL * size)
+        ders = self.surface.derivatives(uv[:, 0], uv[:, 1], 2)
+        dist = np.linalg.norm(ders[:, 0, 0] - pts, axis=1)
+        return uv, ders, dist, ok & (dist <= d0 + PROJECT_RTOL * size)
 
     def normals(self, ders):
         """Unit normals (m, 3) oriented like ``face.normalAt``; NaN where a first
