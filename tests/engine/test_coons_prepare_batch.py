@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from freecad_polarfill.methods.coons import inner, merge, prepare
+from freecad_polarfill.methods.coons.splines import at
 from freecad_polarfill.nurbs import Curve
 
 from coons_cases import sphere_hole
@@ -87,11 +88,24 @@ def test_shared_knots_do_not_lend_a_jump_to_the_smooth_curve(monkeypatch):
     assert np.abs(tan[0] - tan[1]).max() <= 1e-6 * np.abs(tan).max()   # C1 at 0.3
 
 
+def _flat_by_definition(prev, side):
+    """Tangents and normals C' x D at the corner agree within JOIN_DEG, one corner."""
+    def frame(s, t):
+        c, f = at(s.Cw, t, 1), at(s.Fw, t)[0]                          # (2, 4), (4,)
+        tan = c[1, :3] * c[0, 3] - c[0, :3] * c[1, 3]
+        return tan, np.cross(tan, f[:3] * c[0, 3] - c[0, :3] * f[3])
+    (ta, na), (tb, nb) = frame(prev, 1.0), frame(side, 0.0)
+    ang = lambda a, b: np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b),
+                                                    -1, 1)))  # noqa: E731
+    return bool(ang(ta, tb) < merge.JOIN_DEG and ang(na, nb) < merge.JOIN_DEG)
+
+
 @pytest.mark.parametrize("n, jitter", [(4, 0.0), (5, 0.2), (6, 0.1)])
-def test_flat_flags_are_is_flat(n, jitter):
+def test_flat_flags_are_the_definition(n, jitter):
     sides = prepare.prepare(sphere_hole(n, jitter=jitter, seed=n))
-    want = [merge.is_flat(sides[k - 1], s) for k, s in enumerate(sides)]
+    want = [_flat_by_definition(sides[k - 1], s) for k, s in enumerate(sides)]
     assert prepare.flat_flags(sides).tolist() == want
+    assert [merge.is_flat(sides[k - 1], s) for k, s in enumerate(sides)] == want
 
 
 def test_flat_flags_see_a_split_side():
@@ -103,6 +117,7 @@ def test_flat_flags_see_a_split_side():
     sides = prepare.prepare(hole)
     assert prepare.flat_flags(sides).all()
     assert all(merge.is_flat(sides[k - 1], s) for k, s in enumerate(sides))
+    assert all(_flat_by_definition(sides[k - 1], s) for k, s in enumerate(sides))
 
 
 def test_solve_alpha_speeds_agree():

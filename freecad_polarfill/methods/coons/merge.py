@@ -22,18 +22,32 @@ from .splines import angle_deg, at, combine, hodograph, to3
 JOIN_DEG = 0.1
 
 
-def _frame(cw, fw, t):
-    p = at(cw, t, 1)
-    tan = to3(p[0], p[1])
-    nrm = np.cross(tan, to3(p[0], at(fw, t)[0]))
-    return tan / np.linalg.norm(tan), nrm / np.linalg.norm(nrm)
+def flat_flags(sides):
+    """``flags[k]``: sides k-1 and k meet at a flat corner, for all corners at once.
+
+    A corner is flat where the end tangent of side k-1 and the start tangent
+    of side k, and the unit normals ``C' x D`` there, agree within ``JOIN_DEG``.
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    c0 = np.array([at(s.Cw, 0.0, 1) for s in sides])                   # (n, 2, 4)
+    c1 = np.array([at(s.Cw, 1.0, 1) for s in sides])
+    f0 = np.array([at(s.Fw, 0.0)[0] for s in sides])
+    f1 = np.array([at(s.Fw, 1.0)[0] for s in sides])
+
+    def frame(c, f):
+        tan = to3(c[:, 0], c[:, 1])
+        return tan, np.cross(tan, to3(c[:, 0], f))
+
+    (ta, na), (tb, nb) = frame(np.roll(c1, 1, axis=0), np.roll(f1, 1, axis=0)), frame(c0, f0)
+    return (angle_deg(ta, tb) < JOIN_DEG) & (angle_deg(na, nb) < JOIN_DEG)
 
 
 def is_flat(prev, side):
     """True if side ``prev`` ends where ``side`` starts tangentially, same normal."""
-    t0, n0 = _frame(prev.Cw, prev.Fw, 1.0)
-    t1, n1 = _frame(side.Cw, side.Fw, 0.0)
-    return bool(angle_deg(t0, t1) < JOIN_DEG and angle_deg(n0, n1) < JOIN_DEG)
+    return bool(flat_flags([prev, side])[1])
 
 
 def _concat(c1, c2, a):
@@ -71,16 +85,11 @@ def join(s1, s2):
 def join_flat(sides, min_sides=3):
     """Sides with every flat corner joined away (while more than ``min_sides`` remain)."""
     sides = list(sides)
-    changed = True
-    while changed and len(sides) > min_sides:
-        changed = False
-        for k in range(len(sides)):
-            if is_flat(sides[k - 1], sides[k]):
-                merged = join(sides[k - 1], sides[k])
-                if k == 0:
-                    sides = [merged] + sides[1:-1]
-                else:
-                    sides = sides[:k - 1] + [merged] + sides[k + 1:]
-                changed = True
-                break
+    while len(sides) > min_sides:
+        flat = np.flatnonzero(flat_flags(sides))
+        if not flat.size:
+            break
+        k = int(flat[0])                       # the first flat corner, as before
+        merged = join(sides[k - 1], sides[k])
+        sides = [merged] + sides[1:-1] if k == 0 else sides[:k - 1] + [merged] + sides[k + 1:]
     return sides

@@ -26,9 +26,9 @@ from ...nurbs import Curve
 from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
 from . import tangential
-from .merge import JOIN_DEG, join, join_flat
+from .merge import flat_flags, join, join_flat
 from .spline4 import Spline, split_unit
-from .splines import angle_deg, at, field4, h4, to3
+from .splines import field4, h4
 
 #: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
 MIN_SIDES, MAX_SIDES = 3, 12
@@ -536,30 +536,6 @@ def _normal_curvature(side, t):
     x2 = (h[2, :3] - 2.0 * w[1] * x1 - w[2] * x) / w[0]
     n = np.cross(x1, (f[:3] - f[3] * x) / w[0])
     return float(n @ x2 / (np.linalg.norm(n) * (x1 @ x1)))
-
-
-def flat_flags(sides):
-    """``flags[k]``: sides k-1 and k meet at a flat corner (:func:`merge.is_flat`), vectorised.
-
-    The same test as :func:`merge.is_flat` (unit tangents and unit normals
-    ``C' x D`` within ``JOIN_DEG`` of each other) on the ends of all sides at
-    once.
-
-    Returns
-    -------
-    ndarray of bool, shape (n,)
-    """
-    c0 = np.array([at(s.Cw, 0.0, 1) for s in sides])                   # (n, 2, 4)
-    c1 = np.array([at(s.Cw, 1.0, 1) for s in sides])
-    f0 = np.array([at(s.Fw, 0.0)[0] for s in sides])
-    f1 = np.array([at(s.Fw, 1.0)[0] for s in sides])
-
-    def frame(c, f):
-        tan = to3(c[:, 0], c[:, 1])
-        return tan, np.cross(tan, to3(c[:, 0], f))
-
-    (ta, na), (tb, nb) = frame(np.roll(c1, 1, axis=0), np.roll(f1, 1, axis=0)), frame(c0, f0)
-    return (angle_deg(ta, tb) < JOIN_DEG) & (angle_deg(na, nb) < JOIN_DEG)
 
 
 def curvature_jumps(sides, size, flat=None):
