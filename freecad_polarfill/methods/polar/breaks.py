@@ -249,10 +249,8 @@ def merge(u, mult):
     order = np.argsort(u, kind="stable")
     u, mult = u[order], np.asarray(mult, int)[order]
     new = np.r_[True, np.diff(u) > MERGE_TOL]
-    grp = np.cumsum(new) - 1
-    mm = np.zeros(grp[-1] + 1, int)
-    np.maximum.at(mm, grp, mult)
-    return u[new], mm
+    # sorted: every group is a run, its largest multiplicity one reduceat
+    return u[new], np.maximum.reduceat(mult, np.flatnonzero(new))
 
 
 def knots_from_pieces(u, mult, pieces):

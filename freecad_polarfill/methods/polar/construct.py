@@ -8,6 +8,8 @@ are formed with the symbolic product of B-splines
 denominator ``w^2``.  The three central rings come from
 :func:`hermite.bezier_rows`.
 """
+import math
+
 import numpy as np
 
 from ...errors import PolarFillError
@@ -55,9 +57,10 @@ def circle_alpha_beta():
 def frame(normal, direction=None):
     """Orthonormal ``X, Y, N`` with X along ``direction`` projected into the plane."""
     N = np.asarray(normal, float)
-    if N.shape != (3,) or np.linalg.norm(N) < 1e-300:
+    # |v| as sqrt(v . v): what np.linalg.norm computes for a vector, without its overhead
+    if N.shape != (3,) or math.sqrt(N @ N) < 1e-300:
         raise PolarFillError(f"normal {normal!r} must be a non-zero 3-vector")
-    N = N / np.linalg.norm(N)
+    N = N / math.sqrt(N @ N)
     d = None if direction is None else np.asarray(direction, float)
     if d is None or np.linalg.norm(d - (d @ N) * N) < 1e-9 * max(np.linalg.norm(d), 1e-300):
         if direction is not None:
@@ -65,7 +68,7 @@ def frame(normal, direction=None):
                                  " give a tangent direction")
         d = np.eye(3)[np.argmin(np.abs(N))]
     X = d - (d @ N) * N
-    X /= np.linalg.norm(X)
+    X /= math.sqrt(X @ X)
     Y = np.array([N[1] * X[2] - N[2] * X[1], N[2] * X[0] - N[0] * X[2], N[0] * X[1] - N[1] * X[0]])
     return X, Y, N
 

@@ -14,6 +14,7 @@ fourth-order term made a quartic form (:mod:`quartic`).  Where the boundary
 lies on one implicit quadric (sphere, ellipsoid, cylinder), the pole, normal and
 L, M, R come from it and a free radial row makes the cap follow it (:mod:`quadric`).
 """
+import functools
 import time
 
 import numpy as np
@@ -209,11 +210,9 @@ def _height_pole(q, sx, sy, c, X0, Y0, N0, size, deg=HEIGHT_DEGREE):
     O (3,), N (3,) unit
     """
     x, y, z = q.T
-    ex = np.array([(i, j) for i in range(deg + 1) for j in range(deg + 1 - i)])
-    i, j = ex[:, 0], ex[:, 1]
-    V = x[:, None] ** i * y[:, None] ** j
-    Vx = i * x[:, None] ** np.maximum(i - 1, 0) * y[:, None] ** j
-    Vy = j * x[:, None] ** i * y[:, None] ** np.maximum(j - 1, 0)
+    ex = pole_height._exponents(deg)
+    Xp, Yp = pole_height._powers(x, deg), pole_height._powers(y, deg)   # power tables
+    V, Vx, Vy = (pole_height._design(Xp, Yp, ex, *d) for d in ((0, 0), (1, 0), (0, 1)))
     co = np.linalg.lstsq(np.vstack([V, Vx, Vy]), np.concatenate([z, sx, sy]), rcond=None)[0]
     h0, g1, g2 = co[0], co[deg + 1], co[1]     # (0, 0), (1, 0), (0, 1)
     N = N0 - g1 * X0 - g2 * Y0
@@ -581,13 +580,13 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     # n > 1: the samples are HoleJets.size()'s points (33 a side, ends included)
     size = jets.size() if hole.n == 1 else \
         float(np.linalg.norm(smp[0].max(axis=0) - smp[0].min(axis=0)))
-    O, N, lmr_q = estimate_pole(hole, smp, size)
+    # the first estimate only where it is used (a quadric's pole, no model, or its L, M, R)
+    est = functools.lru_cache(maxsize=None)(lambda: estimate_pole(hole, smp, size))
     # second-order boundary data only when no quadric fits (pole_height's fallback)
-    quad = quadric.fit_pole(*smp, O, N, size,
+    quad = quadric.fit_pole(*smp, lambda: est()[:2], None, size,
                             second=lambda: pole_height.second_order(jets, *_sample_at(hole))) \
         if implicit_quadric and hole.n > 1 else None
-    if quad is not None:
-        O, N = quad[0], quad[1]
+    O, N = (quad[0], quad[1]) if quad is not None else est()[:2]
     if pole is not None:
         O = np.asarray(pole, float)
     if normal is not None:
@@ -608,7 +607,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     elif quad is not None and pole is None and normal is None:
         L, M, R = quad[2]
     elif curvature_fit == "quadric" or continuity == 1:
-        L, M, R = lmr_q
+        L, M, R = est()[2]
     elif curvature_fit == "paper":       # §7: parabola through O, B_o[i] (eq. 3)
         (L, M, R), _ = fit_lmr(a_s, b_s, 2 * (chord @ N) * (a_s ** 2 + b_s ** 2)
                                / np.sum((chord - np.outer(chord @ N, N)) ** 2, axis=1))

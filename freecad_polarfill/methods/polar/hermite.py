@@ -102,11 +102,11 @@ def elevate_v(rows, q):
     """
     while rows.shape[1] - 1 < q:
         n = rows.shape[1]                      # current degree + 1
-        i = np.arange(n + 1)[None, :, None] / n
-        pad = np.zeros_like(rows[:, :1])
-        prev = np.concatenate([pad, rows], axis=1)
-        cur = np.concatenate([rows, pad], axis=1)
-        rows = i * prev + (1 - i) * cur
+        i = (np.arange(1, n) / n)[None, :, None]
+        out = np.empty((rows.shape[0], n + 1) + rows.shape[2:])
+        out[:, 0], out[:, n] = rows[:, 0], rows[:, n - 1]     # end rows are kept
+        out[:, 1:n] = i * rows[:, :-1] + (1 - i) * rows[:, 1:]
+        rows = out
     return rows
 
 

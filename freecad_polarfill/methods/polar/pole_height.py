@@ -26,11 +26,13 @@ a tangent vector's graph coordinates are its X0, Y0 components).  The field
 also gives the signed distance used by :func:`quadric.follow` to bring the
 cap's free radial row onto it.
 """
-from math import comb
+from functools import lru_cache
+from math import comb, factorial
 
 import numpy as np
 
 from .construct import frame
+from .taylor import _synthetic_division
 
 #: Total degree of the height polynomial.
 DEGREE = 6
@@ -68,43 +70,82 @@ def second_order(jets, k, t):
             np.sum(E * n, axis=1) if jets.has_e else None)
 
 
+@lru_cache(maxsize=None)
+def _exponents_cached(deg):
+    ex = np.array([(i, j) for i in range(deg + 1) for j in range(deg + 1 - i)])
+    ex.setflags(write=False)
+    return ex
+
+
 def _exponents(deg):
-    """Exponents (i, j), i + j <= deg, shape (k, 2); (0, 0), (0, 1), ... (1, 0) ..."""
-    return np.array([(i, j) for i in range(deg + 1) for j in range(deg + 1 - i)])
+    """Exponents (i, j), i + j <= deg, shape (k, 2); (0, 0), (0, 1), ... (1, 0) ...
+
+    A read-only table, built once per degree.
+    """
+    return _exponents_cached(int(deg))
+
+
+@lru_cache(maxsize=None)
+def _falling(deg, d):
+    """Falling factorials ``i (i - 1) ... (i - d + 1)`` (0 for i < d) and the powers
+    ``max(i - d, 0)`` left, i = 0..deg: shapes (deg + 1,) float and int (read-only)."""
+    i = np.arange(deg + 1)
+    c = np.ones(deg + 1)
+    for r in range(d):
+        c = c * np.maximum(i - r, 0)
+    out = (c, np.maximum(i - d, 0))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+def _design(Xp, Yp, ex, dx=0, dy=0):
+    """Partial ``d^(dx+dy) / dx^dx dy^dy`` of every monomial ``x^i y^j`` of ``ex`` (k, 2)
+    from the power tables ``Xp, Yp`` (s, deg + 1) of :func:`_powers`: shape (s, k).
+
+    ``d^a/dx^a x^i = i!/(i-a)! x^(i-a)``: the falling factorials and the shifted
+    powers are per-degree tables (:func:`_falling`), so a design matrix is two
+    gathers and a product, no power per monomial.
+    """
+    deg = Xp.shape[1] - 1
+    (ci, pi), (cj, pj) = _falling(deg, dx), _falling(deg, dy)
+    i, j = ex[:, 0], ex[:, 1]
+    return (ci[i] * cj[j]) * Xp[:, pi[i]] * Yp[:, pj[j]]
 
 
 def _monomials(x, y, ex, dx=0, dy=0):
     """Partial ``d^(dx+dy) / dx^dx dy^dy`` of every monomial, shape (len(x), k)."""
-    i, j = ex[:, 0], ex[:, 1]
-    ci = np.ones(len(ex))
-    cj = np.ones(len(ex))
-    for r in range(dx):
-        ci = ci * np.maximum(i - r, 0)
-    for r in range(dy):
-        cj = cj * np.maximum(j - r, 0)
-    return ci * cj * x[:, None] ** np.maximum(i - dx, 0) * y[:, None] ** np.maximum(j - dy, 0)
+    deg = int(ex.max())
+    return _design(_powers(np.asarray(x, float), deg), _powers(np.asarray(y, float), deg),
+                   ex, dx, dy)
+
+
+def _power_rows(x, deg):
+    """``x[None, :] ** arange(deg + 1)[:, None]`` by repeated products, shape (deg + 1, len(x))."""
+    x = np.asarray(x, float)
+    out = np.empty((deg + 1, x.size))
+    out[0] = 1.0
+    for k in range(1, deg + 1):
+        np.multiply(out[k - 1], x, out=out[k])
+    return out
 
 
 def _powers(x, deg):
     """``x[:, None] ** arange(deg + 1)`` by repeated products, shape (len(x), deg + 1)."""
-    out = np.empty((len(x), deg + 1))
-    out[:, 0] = 1.0
-    for k in range(1, deg + 1):
-        out[:, k] = out[:, k - 1] * x
+    return _power_rows(x, deg).T
+
+
+@lru_cache(maxsize=None)
+def _y_derivative_matrices(deg, order):
+    """``(Dm^T)^b``, b = 0..order, stacked (order + 1, deg + 1, deg + 1), read-only.
+
+    ``Dm[i, i + 1] = i + 1`` differentiates a coefficient matrix ``A[i, j]`` of
+    ``x^i y^j`` in x from the left, ``A Dm^T`` in y (integer entries: exact).
+    """
+    Dm = np.diag(np.arange(1.0, deg + 1), 1)
+    out = np.stack([np.linalg.matrix_power(Dm.T, b) for b in range(order + 1)])
+    out.setflags(write=False)
     return out
-
-
-def _differentiate(A, times, axis):
-    """Coefficient matrix (deg + 1, deg + 1) of a polynomial ``sum A[i, j] x^i y^j``
-    differentiated ``times`` times in x (axis 0) or y (axis 1)."""
-    for _ in range(times):
-        k = np.arange(A.shape[axis], dtype=float)
-        A = np.roll(A * (k[:, None] if axis == 0 else k[None, :]), -1, axis=axis)
-        if axis == 0:
-            A[-1, :] = 0.0
-        else:
-            A[:, -1] = 0.0
-    return A
 
 
 class HeightField:
@@ -129,44 +170,76 @@ class HeightField:
         return (np.asarray(P, float) - self.c) @ np.stack([self.X0, self.Y0, self.N0], axis=1) \
             / self.rho
 
+    def _y_coefficients(self, order):
+        """``A (Dm^T)^b``, b = 0..order, stacked as ((order + 1) (deg + 1), deg + 1): row
+        ``b (deg + 1) + i`` holds the y-polynomial that multiplies ``x^i`` in
+        ``d^b F / dy^b`` (:func:`_y_derivative_matrices`), built once per field and order."""
+        cache = self.__dict__.setdefault("_ycoef", {})
+        if order not in cache:
+            deg = int(self.ex.max())
+            A = np.zeros((deg + 1, deg + 1))
+            A[self.ex[:, 0], self.ex[:, 1]] = self.coef
+            cache[order] = (A @ _y_derivative_matrices(deg, order)).reshape(-1, deg + 1)
+        return cache[order]
+
     def partials(self, x, y, order=1):
-        """F and its partials up to ``order`` at scaled (x, y) (k,): list of (k,) arrays
+        """F and its partials up to ``order`` at scaled (x, y) (k,): array (n, k) of
         ``[F, F_x, F_y, F_xx, F_xy, F_yy, ...]`` (scaled units).
 
-        With the coefficients as a matrix ``A[i, j]`` of ``x^i y^j``, a partial
-        is ``sum_ij A'[i, j] x^i y^j = rowsum((Xp @ A') * Yp)`` for the power
-        tables ``Xp[:, i] = x^i``, ``Yp[:, j] = y^j`` (built by repeated
-        products): a few (k, deg + 1) products instead of one power per monomial.
+        With the coefficients as a matrix ``A[i, j]`` of ``x^i y^j``,
+        ``d^b F / dy^b = sum_i c_ib(y) x^i`` with ``c_ib(y) = sum_j (A (Dm^T)^b)[i, j] y^j``
+        (:meth:`_y_coefficients`: one ((order + 1)(deg + 1), deg + 1) x (deg + 1, k)
+        product with the power table of y, :func:`_power_rows`), and the x-derivatives
+        ``a!`` times the Taylor coefficients of that polynomial in x, by Horner's
+        synthetic division (:func:`taylor._synthetic_division`).
         """
         deg = int(self.ex.max())
-        A = np.zeros((deg + 1, deg + 1))
-        A[self.ex[:, 0], self.ex[:, 1]] = self.coef
-        Xp, Yp = _powers(np.asarray(x, float), deg), _powers(np.asarray(y, float), deg)
-        out = []
-        for o in range(order + 1):
-            for dy in range(o + 1):
-                D = _differentiate(_differentiate(A, o - dy, 0), dy, 1)
-                out.append(np.sum((Xp @ D) * Yp, axis=1))
-        return out
+        x = np.asarray(x, float).ravel()
+        C = (self._y_coefficients(order) @ _power_rows(y, deg)).reshape(order + 1, deg + 1, 1, -1)
+        tay = [_synthetic_division(C[b], x, order - b)[:, 0] for b in range(order + 1)]
+        return np.array([factorial(o - b) * tay[b][o - b]
+                         for o in range(order + 1) for b in range(o + 1)])
 
-    def distance(self, P):
+    def distance(self, P, normals=True):
         """Signed first-order distance of points P (..., 3) from the graph and the unit
-        graph normal at their foot over the plane, shapes (...) and (..., 3).
+        graph normal at their foot over the plane, shapes (...) and (..., 3) (None
+        without ``normals``).
 
-        ``d = (z - F(x, y)) / sqrt(1 + |grad F|^2)`` (model units), positive on the N0 side.
+        ``d = (z - F(x, y)) / sqrt(1 + |grad F|^2)`` (model units), positive on the N0 side;
+        the normal is ``(-F_x X0 - F_y Y0 + N0) / sqrt(1 + |grad F|^2)``.
         """
-        q = self.local(P)
-        shp = q.shape[:-1]
-        x, y, z = (a.ravel() for a in np.moveaxis(q, -1, 0))
+        P = np.asarray(P, float)
+        shp = P.shape[:-1]
+        M = np.stack([self.X0, self.Y0, self.N0])                       # rows X0, Y0, N0
+        x, y, z = M @ (P.reshape(-1, 3) - self.c).T / self.rho           # (3, k)
         F, Fx, Fy = self.partials(x, y, 1)
         g = np.sqrt(1 + Fx * Fx + Fy * Fy)
-        n = (np.outer(-Fx, self.X0) + np.outer(-Fy, self.Y0) + np.outer(np.ones_like(Fx), self.N0))
-        return (self.rho * (z - F) / g).reshape(shp), (n / g[:, None]).reshape(shp + (3,))
+        d = (self.rho * (z - F) / g).reshape(shp)
+        if not normals:
+            return d, None
+        n = np.stack([-Fx, -Fy, np.ones_like(Fx)], axis=1) @ M
+        return d, (n / g[:, None]).reshape(shp + (3,))
+
+    def origin(self):
+        """``F, F_x, F_y, F_xx, F_xy, F_yy`` at (0, 0) (scaled units): ``i! j!`` times the
+        coefficient of ``x^i y^j`` (what :meth:`partials` gives there, without the powers)."""
+        deg = int(self.ex.max())
+        A = np.zeros((max(deg, 2) + 1,) * 2)
+        A[self.ex[:, 0], self.ex[:, 1]] = self.coef
+        return (float(A[0, 0]), float(A[1, 0]), float(A[0, 1]), 2.0 * A[2, 0], float(A[1, 1]),
+                2.0 * A[0, 2])
 
     def pole(self):
-        """Pole O (3,), unit normal N (3,) and (L, M, R) in ``frame(N)`` over the origin."""
-        o = np.zeros(1)
-        F, Fx, Fy, Fxx, Fxy, Fyy = (float(a[0]) for a in self.partials(o, o, 2))
+        """Pole O (3,), unit normal N (3,) and (L, M, R) in ``frame(N)`` over the origin.
+
+        Computed once per field (:func:`fit_pole` and :func:`quadric.follow` both ask).
+        """
+        if getattr(self, "_pole", None) is None:
+            self._pole = self._pole_data()
+        return self._pole
+
+    def _pole_data(self):
+        F, Fx, Fy, Fxx, Fxy, Fyy = self.origin()
         N = self.N0 - Fx * self.X0 - Fy * self.Y0
         g = np.linalg.norm(N)
         N = N / g
@@ -177,27 +250,28 @@ class HeightField:
         return O, N, (float(H[0, 0]), float(H[0, 1]), float(H[1, 1]))
 
 
-def _second_rows(second, frame3, rho, x, y, ex, slope):
-    """Rows and right-hand sides (3 k, c), (3 k,) of the second-order conditions.
+def _second_rows(second, frame3, rho, Xp, Yp, ex, slope):
+    """Rows and right-hand sides (p s, k), (p s,) of the second-order conditions, p <= 3.
 
     Each row is ``(a_h / |a|)^T Hess' (b_h / |b|) / g = rho II(a, b) / (|a| |b|)``
-    (``Hess'`` the Hessian in the scaled coordinates, g the slope factor).
+    (``Hess'`` the Hessian in the scaled coordinates, g the slope factor) for the
+    pairs ``(a, b) = (C', C'), (C', D), (D, D)`` (the last only with E), all pairs
+    in one array expression.  ``Xp, Yp`` (s, deg + 1): power tables (:func:`_powers`).
     """
     C1, D, iicc, iicd, iidd = second
-    hxx, hxy, hyy = (_monomials(x, y, ex, 2, 0), _monomials(x, y, ex, 1, 1),
-                     _monomials(x, y, ex, 0, 2))
-    rows, rhs = [], []
-    for a, b, ii in ((C1, C1, iicc), (C1, D, iicd), (D, D, iidd)):
-        if ii is None:
-            continue
-        la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
-        ah, bh = (a @ frame3)[:, :2] / la[:, None], (b @ frame3)[:, :2] / lb[:, None]
-        w = SECOND_WEIGHT / slope
-        rows.append(w[:, None] * (hxx * (ah[:, 0] * bh[:, 0])[:, None]
-                                  + hxy * (ah[:, 0] * bh[:, 1] + ah[:, 1] * bh[:, 0])[:, None]
-                                  + hyy * (ah[:, 1] * bh[:, 1])[:, None]))
-        rhs.append(SECOND_WEIGHT * rho * ii / (la * lb))
-    return rows, rhs
+    pairs = [(C1, C1, iicc), (C1, D, iicd)] + ([(D, D, iidd)] if iidd is not None else [])
+    a, b = np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs])   # (p, s, 3)
+    ii = np.stack([p[2] for p in pairs])                                      # (p, s)
+    la, lb = np.linalg.norm(a, axis=2), np.linalg.norm(b, axis=2)
+    ah, bh = (a @ frame3)[..., :2] / la[..., None], (b @ frame3)[..., :2] / lb[..., None]
+    hxx, hxy, hyy = (_design(Xp, Yp, ex, 2, 0), _design(Xp, Yp, ex, 1, 1),
+                     _design(Xp, Yp, ex, 0, 2))
+    w = SECOND_WEIGHT / slope
+    cxy = ah[..., 0] * bh[..., 1] + ah[..., 1] * bh[..., 0]
+    rows = w[None, :, None] * (hxx * (ah[..., 0] * bh[..., 0])[..., None]
+                               + hxy * cxy[..., None]
+                               + hyy * (ah[..., 1] * bh[..., 1])[..., None])
+    return rows.reshape(-1, len(ex)), (SECOND_WEIGHT * rho * ii / (la * lb)).ravel()
 
 
 def fit_height(pts, nrm, size, deg=DEGREE, second=None):
@@ -231,12 +305,13 @@ def fit_height(pts, nrm, size, deg=DEGREE, second=None):
     x, y, z = (q / rho).T
     nz = nrm @ N0
     sx, sy = -(nrm @ X0) / nz, -(nrm @ Y0) / nz
-    rows = [_monomials(x, y, ex), _monomials(x, y, ex, 1), _monomials(x, y, ex, 0, 1)]
+    Xp, Yp = _powers(x, deg), _powers(y, deg)
+    rows = [_design(Xp, Yp, ex), _design(Xp, Yp, ex, 1), _design(Xp, Yp, ex, 0, 1)]
     rhs = [z, sx, sy]
     if second is not None:
-        more = _second_rows(second, np.stack([X0, Y0, N0], axis=1), rho, x, y, ex,
+        more = _second_rows(second, np.stack([X0, Y0, N0], axis=1), rho, Xp, Yp, ex,
                             np.sqrt(1 + sx * sx + sy * sy))
-        rows, rhs = rows + more[0], rhs + more[1]
+        rows, rhs = rows + [more[0]], rhs + [more[1]]
     A, b = np.vstack(rows), np.concatenate(rhs)
     coef = np.linalg.lstsq(A, b, rcond=None)[0]
     r = (A[:3 * len(z)] @ coef - b[:3 * len(z)]).reshape(3, -1)
@@ -285,30 +360,75 @@ def _taylor(rows, order):
     return np.stack(out, axis=1)                                  # (m, order + 1, d)
 
 
+@lru_cache(maxsize=None)
+def _cauchy(K):
+    """Cauchy-product table ``T[a K + b, c] = 1`` iff ``a + b = c`` (K K, K), read-only:
+    the truncated product of two series is their outer product times T."""
+    i = np.arange(K)
+    T = (i[:, None, None] + i[None, :, None] == i[None, None, :]).astype(float)
+    T = T.reshape(K * K, K)
+    T.setflags(write=False)
+    return T
+
+
 def _mul(a, b):
-    """Truncated product of power series a, b (m, K) in v."""
-    K = a.shape[1]
-    out = np.zeros_like(a)
-    for i in range(K):
-        out[:, i:] += a[:, i:i + 1] * b[:, :K - i]
-    return out
+    """Truncated product of power series a, b (..., K) in v: ``c_k = sum_{i+j=k} a_i b_j``."""
+    K = a.shape[-1]
+    return (a[..., :, None] * b[..., None, :]).reshape(a.shape[:-1] + (K * K,)) @ _cauchy(K)
 
 
-def _implicit_series(field, taylor):
-    """Series (m, K) in v of ``Phi(S(v)) = z - F(x, y)`` (scaled) along every radial curve."""
+def _series_powers(xy, deg):
+    """Truncated powers ``xy^i``, i = 0..deg, of power series xy (..., K): (deg + 1, ..., K).
+
+    By doubling: the powers ``b+1 .. 2b`` are the known ``1 .. b`` times ``xy^b``,
+    one batched :func:`_mul` per doubling (3 products for degree 6, not 6).
+    """
+    p = np.zeros((deg + 1,) + xy.shape)
+    p[0, ..., 0] = 1.0
+    if deg == 0:
+        return p
+    p[1] = xy
+    b = 1
+    while b < deg:
+        top = min(2 * b, deg)
+        p[b + 1:top + 1] = _mul(p[1:top - b + 1], p[b][None])
+        b = top
+    return p
+
+
+def _series_factors(field, taylor):
+    """Scaled frame coordinates of radial Taylor series (m, K, 3), and the factors of
+    ``F = sum_j G_j y^j`` along them: ``G_j = sum_i A[i, j] x^i`` and ``y^j`` as series,
+    both (deg + 1, m, K) (:func:`_series_powers`, x and y at once)."""
     q = taylor.copy()
     q[:, 0] -= field.c
     q = q @ np.stack([field.X0, field.Y0, field.N0], axis=1) / field.rho    # (m, K, 3)
-    x, y, z = q[..., 0], q[..., 1], q[..., 2]
     deg = int(field.ex.max())
-    one = np.zeros_like(x)
-    one[:, 0] = 1.0
-    px, py = [one], [one]
-    for _ in range(deg):
-        px.append(_mul(px[-1], x))
-        py.append(_mul(py[-1], y))
-    F = sum(c * _mul(px[i], py[j]) for (i, j), c in zip(field.ex, field.coef))
-    return z - F
+    p = _series_powers(np.moveaxis(q[..., :2], -1, 0), deg)                # (deg+1, 2, m, K)
+    A = np.zeros((deg + 1, deg + 1))
+    A[field.ex[:, 0], field.ex[:, 1]] = field.coef
+    return q, np.tensordot(A, p[:, 0], axes=(0, 0)), p[:, 1]
+
+
+def _implicit_series(field, taylor):
+    """Series (m, K) in v of ``Phi(S(v)) = z - F(x, y)`` (scaled) along every radial curve.
+
+    The powers ``x^i, y^i`` (i <= deg) of the coordinate series are truncated
+    products (:func:`_series_powers`); then, with the coefficient matrix
+    ``A[i, j]``, ``F = sum_j (sum_i A[i, j] x^i) y^j``: one contraction over i
+    and one Cauchy product summed over j (:func:`_cauchy`).
+    """
+    q, G, Y = _series_factors(field, taylor)
+    K = q.shape[1]
+    F = (G[..., :, None] * Y[..., None, :]).sum(axis=0).reshape(-1, K * K) @ _cauchy(K)
+    return q[..., 2] - F
+
+
+def _implicit_top(field, taylor):
+    """The last coefficient (m,) of :func:`_implicit_series` (v^(K-1), K terms given):
+    ``z_(K-1) - sum_j sum_a G_j,a y^j_(K-1-a)``, the Cauchy product's top term only."""
+    q, G, Y = _series_factors(field, taylor)
+    return q[:, -1, 2] - np.einsum("jma,jma->m", G, Y[..., ::-1])
 
 
 def match_pole(rows, field, N, orders=MATCH_ORDERS):
@@ -338,10 +458,9 @@ def match_pole(rows, field, N, orders=MATCH_ORDERS):
     """
     rows = rows.copy()
     q = rows.shape[1] - 1
-    o = np.zeros(1)
-    _, Fx, Fy = (float(a[0]) for a in field.partials(o, o, 1))
+    _, Fx, Fy = field.origin()[:3]
     gn = (field.N0 - Fx * field.X0 - Fy * field.Y0) @ N / field.rho      # grad Phi(P0) . N
     for k in sorted(orders):
-        phi = _implicit_series(field, _taylor(rows[..., :3], k))[:, k]
+        phi = _implicit_top(field, _taylor(rows[..., :3], k))
         rows[:, k, :3] -= np.outer(phi / (comb(q, k) * gn), N)
     return rows

@@ -58,15 +58,16 @@ def _rows(q, nrm):
     k = x.size
     val = np.stack([x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, x, y, z,
                     np.ones(k)], axis=1)
-    grad = np.zeros((k, 3, 10))                                  # d/dx, d/dy, d/dz
-    grad[:, 0, 0], grad[:, 0, 3], grad[:, 0, 4], grad[:, 0, 6] = 2 * x, 2 * y, 2 * z, 1.0
-    grad[:, 1, 1], grad[:, 1, 3], grad[:, 1, 5], grad[:, 1, 7] = 2 * y, 2 * x, 2 * z, 1.0
-    grad[:, 2, 2], grad[:, 2, 4], grad[:, 2, 5], grad[:, 2, 8] = 2 * z, 2 * x, 2 * y, 1.0
     t1 = cross(nrm, np.eye(3)[np.argmin(np.abs(nrm), axis=1)])
     t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
     t2 = cross(nrm, t1)
-    return np.vstack([val, np.einsum("ki,kij->kj", t1, grad),
-                      np.einsum("ki,kij->kj", t2, grad)])
+    x2, y2, z2 = 2 * x, 2 * y, 2 * z
+
+    def along(t):                       # t . grad of every coefficient's term, (k, 10)
+        a, b, c = t.T
+        return np.stack([a * x2, b * y2, c * z2, a * y2 + b * x2, a * z2 + c * x2,
+                         b * z2 + c * y2, a, b, c, np.zeros(k)], axis=1)
+    return np.vstack([val, along(t1), along(t2)])
 
 
 def fit_pole(pts, nrm, O, N, size, second=None):
@@ -81,7 +82,9 @@ def fit_pole(pts, nrm, O, N, size, second=None):
     Parameters
     ----------
     pts, nrm : ndarray (k, 3), boundary points and unit neighbour normals
-    O, N : ndarray (3,), first estimate of the pole and its unit normal
+    O, N : ndarray (3,), first estimate of the pole and its unit normal; or O a
+        function returning ``(O, N)`` (N None), called only when a quadric fits
+        (the height field does not need the estimate)
     size : float, hole size
     second : tuple or callable, optional
         :func:`pole_height.second_order` at the samples of ``pts`` (or a
@@ -101,11 +104,17 @@ def fit_pole(pts, nrm, O, N, size, second=None):
 
 
 def _fit_quadric(pts, nrm, O, N, size):
-    """:func:`fit_pole` on the implicit quadric only (None where there is no usable one)."""
+    """:func:`fit_pole` on the implicit quadric only (None where there is no usable one).
+
+    ``O`` may be a function returning the first estimate ``(O, N)``: it is called only
+    once the quadric passes ``QUADRIC_RTOL`` and ``QUADRIC_GAP``.
+    """
     c = pts.mean(axis=0)
     sv, vt = np.linalg.svd(_rows((pts - c) / size, nrm), full_matrices=False)[1:]
     if not (sv[-1] <= QUADRIC_RTOL * sv[0] and sv[-1] <= QUADRIC_GAP * sv[-2]):
         return None
+    if callable(O):
+        O, N = O()
     a = vt[-1]
     A = np.array([[a[0], a[3], a[4]], [a[3], a[1], a[5]], [a[4], a[5], a[2]]])
     b, cc = a[6:9], a[9]
@@ -137,17 +146,20 @@ def _fit_quadric(pts, nrm, O, N, size):
 
 
 def _distance_function(quad):
-    """(signed distance and unit normal of points (..., 3), size) of a :func:`fit_pole` model."""
+    """(signed distance and unit normal of points (..., 3), size) of a :func:`fit_pole` model.
+
+    The function takes ``normals=False`` where only the distance is wanted (normal None).
+    """
     if isinstance(quad, pole_height.HeightField):
         return quad.distance, quad.size
     A, b, cc, c, size = quad
 
-    def dist(P):                                   # signed distance and unit gradient
+    def dist(P, normals=True):                     # signed distance and unit gradient
         g = (P - c) / size
         G = 2 * g @ A + b
         Q = 0.5 * np.einsum("...i,...i->...", g, G + b) + cc      # g A g + b g + c
         gn = np.linalg.norm(G, axis=-1)
-        return size * Q / gn, G / gn[..., None]
+        return size * Q / gn, (G / gn[..., None] if normals else None)
     return dist, size
 
 
@@ -184,17 +196,19 @@ def follow(rows, quad, knots):
     v = FOLLOW_V
     m = rows.shape[0]
     Bu, cols = space.design_rows(knots, 6, space.sample_params(knots, 6, FOLLOW_PER_SPAN))
+    # the samples of a span share its 7 poles: one (per-span x 7) x (7 x r 3) product a span
+    Bs, cs = space._grouped_rows(Bu, cols) or (Bu[:, None, :], cols)
 
     def bernstein(q):
         return np.array([comb(q, i) * v ** i * (1 - v) ** (q - i) for i in range(q + 1)]).T
 
     def surface(rows, Bv):                         # (s, r, 3) points at samples x rings
         cols_v = (Bv @ rows[:, :, :3]).reshape(m, -1)             # (m, r * 3): rings of poles
-        return np.matmul(Bu[:, None, :], cols_v[cols])[:, 0].reshape(len(Bu), len(v), 3)
+        return np.matmul(Bs, cols_v[cs]).reshape(len(Bu), len(v), 3)
 
     dist, size = _distance_function(quad)
 
-    before = float(np.abs(dist(surface(rows, bernstein(rows.shape[1] - 1)))[0]).max())
+    before = float(np.abs(dist(surface(rows, bernstein(rows.shape[1] - 1)), False)[0]).max())
     if before <= FOLLOW_RTOL * size:
         return rows, before, before
     rows = elevate_v(rows, q).copy()
@@ -208,5 +222,5 @@ def follow(rows, quad, knots):
         x = np.matmul((d * bk)[:, None, :], n)[:, 0]            # (s, 3): W x-hat n
         # (W N^T N + eps) y = N^T x: the cyclic-banded least squares of sqrt(W) N y = x / sqrt(W)
         rows[:, k, :3] -= space.cyclic_lsq(Bu * w, cols, x / w, m, 1e-12)
-    after = float(np.abs(dist(surface(rows, Bv))[0]).max())
+    after = float(np.abs(dist(surface(rows, Bv), False)[0]).max())
     return rows, before, after

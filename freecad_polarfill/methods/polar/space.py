@@ -103,16 +103,33 @@ def lsq_dense(knots, degree, t, vals):
     then ``numpy.linalg.lstsq``.  Returns poles (m, d).
     """
     rows, cols = design_rows(knots, degree, t)
-    A = np.zeros((rows.shape[0], n_ctrl(knots, degree)))
-    np.add.at(A, (np.arange(rows.shape[0])[:, None], cols), rows)   # wrapped columns add up
+    k, m = rows.shape[0], n_ctrl(knots, degree)
+    # wrapped columns add up (bincount: the order of np.add.at, without its per-item cost)
+    A = np.bincount((np.arange(k)[:, None] * m + cols).ravel(), weights=rows.ravel(),
+                    minlength=k * m).reshape(k, m)
     return np.linalg.lstsq(A, np.asarray(vals, float).reshape(len(t), -1), rcond=None)[0]
+
+
+def sorted_unique(x, return_counts=False):
+    """``np.unique`` of a sorted 1-D array (a knot vector): the same values and counts,
+    without the sort."""
+    mask = np.empty(x.size, bool)
+    mask[:1] = True
+    np.not_equal(x[1:], x[:-1], out=mask[1:])
+    if not return_counts:
+        return x[mask]
+    first = np.flatnonzero(mask)
+    counts = np.empty(first.size, int)
+    counts[:-1] = first[1:] - first[:-1]
+    counts[-1:] = x.size - first[-1:]
+    return x[first], counts
 
 
 def sample_params(knots, degree, per_span=None):
     """Parameters for fits: ``per_span`` Gauss-like points in every non-empty span."""
     per_span = per_span or degree + 2
     a, b = knots[degree], knots[-degree - 1]
-    brk = np.unique(knots[(knots >= a) & (knots <= b)])
+    brk = sorted_unique(knots[(knots >= a) & (knots <= b)])
     g = _gauss(per_span)
     return (brk[:-1, None] + np.diff(brk)[:, None] * g[None, :]).ravel()
 
@@ -155,7 +172,7 @@ def span_table(knots, degree):
     fit is regular when every span holds at least that many distinct points).
     """
     a, b = knots[degree], knots[-degree - 1]
-    brk, mult = np.unique(knots[(knots >= a) & (knots <= b)], return_counts=True)
+    brk, mult = sorted_unique(knots[(knots >= a) & (knots <= b)], return_counts=True)
     return brk[:-1], np.diff(brk), mult[:-1]
 
 
