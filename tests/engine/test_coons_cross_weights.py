@@ -193,8 +193,10 @@ def test_flat_corner_at_a_curvature_jump_is_moved(monkeypatch):
     assert rep["engine_g0_max"] < 1e-12
     assert rep["engine_g1_boundary_max_deg"] <= 0.1 and rep["g1_inner_max_deg"] <= 0.1
     assert rep["min_weight"] > 0
-    # without the move the jump is a patch corner: the patch there is not G1 at all
+    # without the move the jump is a patch corner: no twist keeps the planes next
+    # to it, so the twist is confined to a short stretch there and reported
     monkeypatch.setattr(prep, "move_flat_corners", lambda sides, size: sides)
     assert curvature_jumps(prepare(hole), hole.size()) == [0]
     _, bad = get("coons")(hole, angular_tolerance=0.1, measure=True)
-    assert bad["engine_g1_boundary_max_deg"] > 45
+    (unmet,) = bad["twist_unmet"]
+    assert unmet["deviation_deg"] > 30

@@ -183,10 +183,7 @@ CASES = {
     "sphere_4gon_seam": (sphere_4gon_seam, 5, {"Sphere"}, {}),
     "capsule_junction": (capsule_junction, 3, {"Cylinder", "Sphere"}, {}),
     "cylinder_revolution_cone": (cylinder_revolution_cone, 6,
-                                 {"Cylinder", "SurfaceOfRevolution", "Cone"}, {
-        "coons": "FillError: 'twist compatibility: 40 knots did not bring the angular"
-                 " deviation under epsilon' at the flat corner Edge12/Edge8 where the"
-                 " normal curvature jumps (the hole also has creased corners)"}),
+                                 {"Cylinder", "SurfaceOfRevolution", "Cone"}, {}),
     "degree9_cut": (degree9_cut, 4, {"BSplineSurface"}, {}),
     "degree9_iso": (degree9_iso, 4, {"BSplineSurface"}, {}),
 }

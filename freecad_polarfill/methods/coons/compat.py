@@ -26,6 +26,12 @@ Yang's ``Delta u_s``, Box I, whose printed form is garbled), then ``V_1`` is
 set again.  The angles of all fields of a fill are evaluated together, one
 vectorized pass per round (:func:`impose_batch`).
 
+At a flat (singular) patch corner the twist alone sets the planes next to the
+corner, so the angle does not shrink with the span there
+(:func:`twist.limit_terms`); where the two neighbours' data are incompatible
+(:func:`fill.singular_twists`) the end is *confined*: its twist is imposed on
+a fixed short stretch and the angle reached is reported, not looped on.
+
 Weight restriction (step 2, eq. 14-16).  Before a twist is imposed, the
 weight of the patch pole diagonal to its corner (``P_11`` at the lower left)
 is computed from the corner data and the patch's first knot spans
@@ -37,6 +43,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ...errors import FillError
+from ...nurbs.tolerances import PLANE_DEGENERATE_SINE
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
 from .spline4 import Spline, insert, spline
 from .splines import hodograph
@@ -254,6 +261,12 @@ def angles(e0, e1, f):
     ``(T x A) . (T x B) = |T|^2 A.B - (T.A)(T.B)`` (Lagrange), so the angle
     is ``atan2(|T| |det|, |T|^2 A.B - (T.A)(T.B))`` without normalising.
 
+    Where the exact plane is degenerate (``|T x A| <= PLANE_DEGENERATE_SINE |T| |A|``:
+    the field tangent to the edge, at a flat corner itself) there is no plane
+    to keep and the angle is 0: the atan2 of two round-offs there once read
+    90 degrees and drove the insertion down to spans of 2e-7 (a micro-fold along
+    the inner edge next to it).
+
     Parameters
     ----------
     e0, e1 : ndarray (m, 4)
@@ -265,19 +278,41 @@ def angles(e0, e1, f):
     T, B, A = ((v[:, :3] - v[:, 3:] * x).T for v in (e1, f[:, :4], f[:, 4:]))
     det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
            + (T[0] * A[1] - T[1] * A[0]) * B[2])
-    tt, ta, tb, ab = (np.einsum("km,km->m", *uv) for uv in ((T, T), (T, A), (T, B), (A, B)))
-    return np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb))
+    tt, ta, tb, ab, aa = (np.einsum("km,km->m", *uv)
+                          for uv in ((T, T), (T, A), (T, B), (A, B), (A, A)))
+    out = np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb))
+    out[tt * aa - ta * ta <= PLANE_DEGENERATE_SINE ** 2 * tt * aa] = 0.0
+    return out
 
 
 class _End:
     """One end of one cross derivative under §7.2 (state of :func:`impose_batch`)."""
 
-    def __init__(self, planes, p, U, PR, T, end):
+    def __init__(self, planes, p, U, PR, T, end, stretch=None):
         self.planes, self.p, self.U, self.PR, self.T, self.end = planes, p, U, PR, T, end
-        self.inserted, self.angle, self.refined = [], None, 0
+        self.inserted, self.angle, self.refined, self.stretch = [], None, 0, stretch
+        if stretch is not None:
+            self._confine(stretch)
+
+    def _confine(self, s):
+        """Knots at ``s`` and ``s / 2`` from end 0 where the first spans are longer.
+
+        Then pole 1 acts on ``[0, s]`` only (``U[p + 2] <= s``): at a corner whose
+        data are incompatible (:func:`twist.balance_singular`) the twist is
+        imposed there and the field is exact beyond (best effort, reported).
+        """
+        p = self.p
+        for u, i in ((s, p + 2), (0.5 * s, p + 1)):
+            if self.U[i] > u:
+                self.U, self.PR = insert(p, self.U, self.PR, u)
+                self.inserted.append(u)
 
     def trial(self):
         """Poles with the pole next to the end set for ``X'(end) = T`` (eq. 13), and samples."""
+        return self.planes.samples(self.p, self.U, *self.trial_poles())
+
+    def trial_poles(self):
+        """The trial poles ``Q`` (n, 8) and the check abscissae ``t`` (m,) of :meth:`trial`."""
         p, U, Q = self.p, self.U, self.PR.copy()
         if self.end == 0:
             self.delta = U[p + 1] - U[0]
@@ -288,12 +323,13 @@ class _End:
             Q[-2, :4] = Q[-1, :4] - self.delta / p * self.T
             t = U[-1] - (U[-1] - U[-p - 3]) * _GRID[1:]
         self.Q = Q
-        return self.planes.samples(p, U, Q, t)
+        return Q, t
 
     def step(self, angle, budget):
-        """True when done (within budget); else one knot is inserted (linear model)."""
+        """True when done (within budget, or confined: :meth:`_confine`); else one knot
+        is inserted (linear model)."""
         self.angle = angle
-        if angle <= budget:
+        if angle <= budget or self.stretch is not None:
             self.PR = self.Q
             return True
         if len(self.inserted) == MAX_TWIST_KNOTS:
@@ -341,16 +377,17 @@ def _whole_field_ok(ends, budget):
     return ok
 
 
-def _impose(jobs, budget, spread):
-    state = []
-    for job in jobs:
+def _impose(jobs, budget, spread, confined=None):
+    state, confined = [], confined or {}
+    for i, job in enumerate(jobs):
         edge, X, t0 = job[:3]
         X = spline(X)
         p, U, P = X.degree, X.knots, X.points
         if X.n_ctrl < 4:
             U, P = insert(p, U, P, 0.5 * (U[0] + U[-1]))
         basis = (job[4] if len(job) > 4 and job[4] is not None else X) if spread else None
-        state.append(_End(_Planes(edge, basis), p, U, np.concatenate([P, P], axis=1), t0, 0))
+        state.append(_End(_Planes(edge, basis), p, U, np.concatenate([P, P], axis=1), t0, 0,
+                          confined.get(i)))
     _spread(state, [j[2] for j in jobs], 0, budget)
     _rounds(state, budget)
     second = [_End(s.planes, s.p, s.U, s.PR, j[3], 1) for s, j in zip(state, jobs)]
@@ -359,7 +396,7 @@ def _impose(jobs, budget, spread):
     return state, second
 
 
-def impose_batch(jobs, budget, spread=False):
+def impose_batch(jobs, budget, spread=False, *, confined=None):
     """:func:`impose_twists` for many cross derivatives at once.
 
     Parameters
@@ -372,6 +409,11 @@ def impose_batch(jobs, budget, spread=False):
         (Off by default, see :mod:`.twist`.)  First add the tangential part of each twist change over the whole field
         (:mod:`.twist`); a field whose planes then leave the budget anywhere is
         redone without it.
+    confined : dict, optional
+        ``{job index: s}``: that field's end at t = 0 is a flat corner whose
+        data are incompatible (:func:`twist.balance_singular`); its twist is
+        imposed on ``[0, s]`` (:meth:`_End._confine`) without the budget
+        check, the angle reached there is returned (best effort, reported).
 
     Returns
     -------
@@ -382,11 +424,13 @@ def impose_batch(jobs, budget, spread=False):
     the field changed at t = 0), exactly as one field at a time; the angles of
     every pending end are evaluated together per round.
     """
-    state, second = _impose(jobs, budget, spread)
+    confined = confined or {}
+    state, second = _impose(jobs, budget, spread, confined)
     if spread:
         bad = [i for i, ok in enumerate(_whole_field_ok(second, budget)) if not ok]
         if bad:
-            redo = _impose([jobs[i] for i in bad], budget, False)
+            redo = _impose([jobs[i] for i in bad], budget, False,
+                           {j: confined[i] for j, i in enumerate(bad) if i in confined})
             for i, a, b in zip(bad, *redo):
                 state[i], second[i] = a, b
     return [(Spline(b.p, b.U, b.PR[:, :4]),

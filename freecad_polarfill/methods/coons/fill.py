@@ -19,6 +19,7 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs import Curve
+from ...nurbs.tolerances import SINGULAR_TWIST_SHARE, SINGULAR_TWIST_STRETCH
 from .boundary import align_flat_corners, split_halves, weight_margins
 from .center import centre
 from .bcross import cross_fields, end_data
@@ -29,7 +30,8 @@ from . import space
 from .patch import coons_patch, coons_patches  # noqa: F401 (coons_patch)
 from .prepare import flat_flags, prepare
 from .spline4 import spline
-from .splines import angle_deg, h4, plane_normals
+from .splines import angle_deg, h4, plane_normals, to3
+from .twist import balance_singular, limit_angle
 
 #: Central point choices: Yang §4 (projected onto the midpoints' plane) or unprojected.
 CENTRE_MODES = ("plane", "raised")
@@ -136,6 +138,68 @@ def _corner(k, out, inn, ci, xa, xb, left, right):
     return CornerData(C0, dl, cip, d1, E0, dr, cik, f1, tw, info)
 
 
+def _singular_ends(cd):
+    """``(jets, X(0), own X'(0))`` of the fields ``D0``, ``F0`` at patch corner (0, 0)."""
+    out = []
+    for edge, X in ((cd.C0, cd.D0), (cd.E0, cd.F0)):
+        X = spline(X)
+        out.append((spline(edge).evaluate([0.0], 2)[0], X.points[0], end_data(X)[0, 1]))
+    return out
+
+
+def singular_twists(corners, flat, budget, labels=None):
+    """Twists at the flat (singular) hole corners, balanced where they must be; in place.
+
+    At a flat corner k (:func:`flat_corners`) patch k's corner (0, 0) is a
+    singular point and the twist alone sets the tangent planes next to it
+    (:func:`twist.limit_terms`): knot insertion does not shrink their
+    deviation.  Criterion (``SINGULAR_TWIST_SHARE`` of ``nurbs.tolerances``):
+    where the averaged twist's limit deviation on either edge is within that
+    share of the budget nothing changes (Yang §7.2 as everywhere); else the
+    twist's normal part is balanced (:func:`twist.balance_singular`), and where
+    even the balanced deviation ``theta*`` exceeds it the corner data are
+    incompatible (the neighbours' normal curvatures along the edge differ):
+    the twist is imposed on the first ``SINGULAR_TWIST_STRETCH`` of both halves
+    only (:func:`impose_all`) and the corner is reported in ``info["twist_unmet"]``.
+
+    Parameters
+    ----------
+    corners : list of CornerData
+        All patches, patch k at hole corner k.
+    flat : sequence of int
+    budget : float
+        Degrees per cross derivative.
+    labels : list of str, optional
+        Corner names for the report (default ``"corner k"``).
+
+    Returns
+    -------
+    list of CornerData
+    """
+    limit = SINGULAR_TWIST_SHARE * budget
+    for k in flat:
+        cd = corners[k]
+        ends = _singular_ends(cd)
+        T = cd.twists[0, 0]
+        if max(limit_angle(*e, T) for e in ends) <= limit:
+            continue
+        cd.twists[0, 0], theta = balance_singular(ends, T)
+        if theta > limit:
+            speed = np.linalg.norm(to3(ends[0][0][0], ends[0][0][1]))
+            cd.info["twist_unmet"] = {
+                "corner": labels[k] if labels else f"corner {k}", "limit_deg": theta,
+                "stretch": SINGULAR_TWIST_STRETCH,
+                "stretch_length": float(speed * SINGULAR_TWIST_STRETCH)}
+    return corners
+
+
+def corner_label(sides, k):
+    """``"Edge12/Edge8"``: the last piece of side k-1 and the first of side k
+    (``" / "`` between names that hold a slash themselves)."""
+    a, b = (n.split(" (")[0] for n in (sides[k - 1].pieces[-1].name, sides[k].pieces[0].name))
+    return f"{a}{' / ' if '/' in a + b else '/'}{b}"
+
+
 def impose_all(corners, budget):
     """§7.2 step 3 on every patch at once (:func:`compat.impose_batch`); in place.
 
@@ -150,17 +214,22 @@ def impose_all(corners, budget):
     -------
     list of CornerData
     """
-    jobs = []
-    for cd in corners:
+    jobs, confined = [], {}
+    for i, cd in enumerate(corners):
         tw = cd.twists
         jobs += [(cd.C0, cd.D0, tw[0, 0], tw[1, 0]), (cd.E0, cd.F0, tw[0, 0], tw[0, 1]),
                  (cd.C1, cd.D1, tw[0, 1], tw[1, 1]), (cd.E1, cd.F1, tw[1, 0], tw[1, 1])]
-    done = impose_batch(jobs, budget)
+        if "twist_unmet" in cd.info:
+            confined[4 * i] = confined[4 * i + 1] = cd.info["twist_unmet"]["stretch"]
+    done = impose_batch(jobs, budget, confined=confined)
     for i, cd in enumerate(corners):
         (cd.D0, a), (cd.F0, b), (cd.D1, c), (cd.F1, e) = done[4 * i:4 * i + 4]
         knots = a["knots"] + b["knots"] + c["knots"] + e["knots"]
         cd.info.update(knots_inserted=len(knots),
                        smallest_inserted_span=float(min(knots)) if knots else None)
+        if "twist_unmet" in cd.info:
+            u = cd.info["twist_unmet"]
+            u["deviation_deg"] = max(u["limit_deg"], a["angle"][0], b["angle"][0])
     return corners
 
 
@@ -169,7 +238,8 @@ def corner_data(k, out, inn, ci, xa, xb, budget, names=None, tolerance=None):
     return impose_all([corner_twists(k, out, inn, ci, xa, xb, names, tolerance)], budget)[0]
 
 
-def back_half(out, inn, ci, xa, xb, budget, names=None, tolerance=None):
+def back_half(out, inn, ci, xa, xb, budget, names=None, tolerance=None, flat=(),
+              labels=None):
     """§7 and §8 for every corner: the patches and their diagnostics.
 
     Parameters
@@ -181,6 +251,10 @@ def back_half(out, inn, ci, xa, xb, budget, names=None, tolerance=None):
     names : list of str, optional
     tolerance : float, optional
         Degrees for the lean boundary cross derivatives (:mod:`.bcross`).
+    flat : sequence of int
+        Flat hole corners (:func:`flat_corners`), for :func:`singular_twists`.
+    labels : list of str, optional
+        Corner names (:func:`corner_label`).
 
     Returns
     -------
@@ -188,7 +262,8 @@ def back_half(out, inn, ci, xa, xb, budget, names=None, tolerance=None):
     info : list of dict
         Per patch: :class:`CornerData` info and ``lin_points``.
     """
-    corners = impose_all(all_corner_twists(out, inn, ci, xa, xb, names, tolerance), budget)
+    corners = all_corner_twists(out, inn, ci, xa, xb, names, tolerance)
+    corners = impose_all(singular_twists(corners, flat, budget, labels), budget)
     surfs, info = [], []
     for cd, (S, lin) in zip(corners, coons_patches([(cd.curves(), cd.twists) for cd in corners])):
         surfs.append(S)
@@ -308,7 +383,8 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
     names = [s.name for s in sides]
     flat = flat_corners(sides)
     surfs, info = back_half(out, inn, ci, xa, xb, budget, names,
-                            APPROX_SHARE * angular_tolerance)
+                            APPROX_SHARE * angular_tolerance, flat,
+                            [corner_label(sides, k) for k in range(len(sides))])
     seconds = time.perf_counter() - t0
     report = {
         "method": method, "sides": len(sides), "side_names": [s.name for s in sides],
@@ -325,6 +401,7 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
         "lin_points": [i["lin_points"] for i in info],
         "twists_restricted": [i["twists_restricted"] for i in info],
         "singular_corners": flat, "aligned_flat_corners": aligned,
+        "twist_unmet": [i["twist_unmet"] for i in info if "twist_unmet" in i],
         "tangential_cancelled": [p.name for s in sides for p in s.pieces if p.straightened],
         "alphas": alphas.tolist(), "centre": cen.point.tolist(),
         "lambda_ratios": [float(x) for x in xinfo["ratios"]],
@@ -378,6 +455,11 @@ def fill(hole, angular_tolerance=0.1, centre="plane", measure=False, cancel_tang
         ``g1_inner_max_deg`` (the inner-edge angle), ``engine_g1_max_deg``, and
         ``engine_g1_inside_max_deg`` (G1 a parameter step ``INSIDE_STEP`` inside
         every edge: a micro-fold there is invisible on the edge itself).
+        ``twist_unmet``: one entry per flat hole corner whose data are
+        incompatible (:func:`singular_twists`): ``corner`` (the two edges),
+        ``deviation_deg`` (the tangent planes' deviation next to it, above
+        epsilon), ``limit_deg``, ``stretch`` and ``stretch_length`` (how far
+        from the corner the deviation reaches); empty for ordinary holes.
     """
     return _run(hole, float(angular_tolerance), True, "coons", centre, measure,
                 bool(cancel_tangential))

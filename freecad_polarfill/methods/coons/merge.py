@@ -12,10 +12,21 @@ side first (while at least three sides remain).  In 4D, after :mod:`prepare`
   ``a_0 F_2 + l(s) (b H_2' + e H_2)`` with ``l`` linear from 1 at the join to 0,
   ``F_1(1) = a_0 F_2(0) + b H_2'(0) + e H_2(0)`` (same tangent plane, so exact):
   continuous and in the neighbour's tangent plane everywhere.
+
+A *kink* is a nearly flat corner where the neighbours meet with a crease (a
+sphere bite across a cylinder / revolution junction that is only C0: the
+boundary turns 5 degrees there, the normals 9 degrees).  A patch corner's
+tangent plane contains both edge tangents, and at such a corner that plane is
+nearly perpendicular to both neighbours' (103 and 110 degrees there), far
+beyond the crease.  Such corners are joined too (:func:`kink_flags`,
+:func:`crease_join`): the side then has a C0 kink inside, where its field is
+the one direction in both tangent planes (along the crease), so the patch is
+G1 to both neighbours there and has a C0 line into its interior.
 """
 import numpy as np
 
 from ...nurbs import Curve
+from ...nurbs.tolerances import FLAT_CREASE_DEG, KINK_MIN_SINE, KINK_PLANE_DEG, KINK_TURN_DEG
 from .splines import angle_deg, at, combine, hodograph, to3
 
 #: Corners within this many degrees of 180, with normals within it too, are joined.
@@ -32,17 +43,53 @@ def flat_flags(sides):
     -------
     ndarray of bool, shape (n,)
     """
-    c0 = np.array([at(s.Cw, 0.0, 1) for s in sides])                   # (n, 2, 4)
-    c1 = np.array([at(s.Cw, 1.0, 1) for s in sides])
-    f0 = np.array([at(s.Fw, 0.0)[0] for s in sides])
-    f1 = np.array([at(s.Fw, 1.0)[0] for s in sides])
+    return _flat(*_frames(sides))
 
-    def frame(c, f):
-        tan = to3(c[:, 0], c[:, 1])
-        return tan, np.cross(tan, to3(c[:, 0], f))
 
-    (ta, na), (tb, nb) = frame(np.roll(c1, 1, axis=0), np.roll(f1, 1, axis=0)), frame(c0, f0)
+def _flat(ta, na, tb, nb):
     return (angle_deg(ta, tb) < JOIN_DEG) & (angle_deg(na, nb) < JOIN_DEG)
+
+
+def _frames(sides):
+    """End tangents and normals at every corner k: ``(ta, na)`` of side k-1, ``(tb, nb)`` of k."""
+    c0 = np.array([at(s.Cw, 0.0, 1) for s in sides])                   # (n, 2, 4)
+    c1 = np.roll(np.array([at(s.Cw, 1.0, 1) for s in sides]), 1, axis=0)
+    f0 = np.array([at(s.Fw, 0.0)[0] for s in sides])
+    f1 = np.roll(np.array([at(s.Fw, 1.0)[0] for s in sides]), 1, axis=0)
+    ta, tb = to3(c1[:, 0], c1[:, 1]), to3(c0[:, 0], c0[:, 1])
+    return ta, np.cross(ta, to3(c1[:, 0], f1)), tb, np.cross(tb, to3(c0[:, 0], f0))
+
+
+def _unit(v):
+    """Rows of v scaled to length 1 (zero rows stay zero)."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 0.0, n, 1.0)
+
+
+def kink_flags(sides):
+    """``flags[k]``: sides k-1 and k meet at a kink (see the module docstring), all corners.
+
+    Criterion: the corner is not flat (:func:`flat_flags`) but nearly (its
+    tangents turn by less than ``KINK_TURN_DEG``), the plane of its two edge
+    tangents makes more than ``KINK_PLANE_DEG`` with either neighbour's tangent
+    plane, and the crease direction ``na x nb`` (in both planes) is transversal
+    to both tangents (sine above ``KINK_MIN_SINE``), so the join of
+    :func:`crease_join` exists.  (A triangle cut off a cube's vertex has corner
+    planes 55 degrees off its faces but turns 120 degrees: an ordinary corner.)
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    ta, na, tb, nb = frames = _frames(sides)
+    nc = np.cross(ta, tb)
+    ok = np.linalg.norm(nc, axis=1) > 0.0
+    nc[~ok] = na[~ok]
+    tilt = np.maximum(*(np.minimum(a, 180.0 - a) for a in (angle_deg(nc, na), angle_deg(nc, nb))))
+    d = _unit(np.cross(na, nb))
+    sines = [np.linalg.norm(np.cross(d, _unit(t)), axis=1) for t in (ta, tb)]
+    return (~_flat(*frames) & (angle_deg(ta, tb) < KINK_TURN_DEG) & ok
+            & (tilt > KINK_PLANE_DEG) & (np.minimum(*sines) > KINK_MIN_SINE))
 
 
 def is_flat(prev, side):
@@ -82,14 +129,93 @@ def join(s1, s2):
                     s1.pieces + s2.pieces)
 
 
+def _joined(sides, k, how):
+    merged = how(sides[k - 1], sides[k])
+    return [merged] + sides[1:-1] if k == 0 else sides[:k - 1] + [merged] + sides[k + 1:]
+
+
+def _next_corner(sides):
+    """``(k, join function)`` of the next corner to join on a hole with kinks, or None.
+
+    Kinks first (a patch corner there cannot be near either neighbour), then
+    creased flat corners (:func:`_flat_and_creased`: at a singular patch corner
+    the §7.1 residual of the two planes spreads far along the edges), then
+    flat corners where the normal curvature jumps (a patch corner there is
+    singular and no twist keeps both planes: :func:`twist.balance_singular`),
+    then the other flat corners.
+    """
+    from .prepare import curvature_jumps
+    kinks = np.flatnonzero(kink_flags(sides))
+    if kinks.size:
+        return int(kinks[0]), crease_join
+    flat, creased = _flat_and_creased(sides)
+    if not flat.any():
+        return None
+    if creased.any():
+        return int(np.flatnonzero(creased)[0]), join
+    pts = np.concatenate([s.Cw.points[:, :3] / s.Cw.points[:, 3:] for s in sides])
+    jumps = curvature_jumps(sides, float(np.linalg.norm(np.ptp(pts, axis=0))), flat)
+    return (jumps or [int(np.flatnonzero(flat)[0])])[0], join
+
+
+def _flat_and_creased(sides):
+    """:func:`flat_flags` and, of those, the corners whose normals differ by more than
+    ``FLAT_CREASE_DEG`` (a crease below ``JOIN_DEG``; fitted jets of one surface at
+    a seam agree within 1e-3 degrees)."""
+    ta, na, tb, nb = _frames(sides)
+    flat = _flat(ta, na, tb, nb)
+    return flat, flat & (angle_deg(na, nb) > FLAT_CREASE_DEG)
+
+
 def join_flat(sides, min_sides=3):
-    """Sides with every flat corner joined away (while more than ``min_sides`` remain)."""
+    """Sides with every flat corner joined away (while more than ``min_sides`` remain).
+
+    On a hole with kinks (:func:`kink_flags`) or creased flat corners those are
+    joined first, in the order of :func:`_next_corner`; otherwise the first flat
+    corner goes first, as before.
+    """
     sides = list(sides)
+    kinked = bool(kink_flags(sides).any() or _flat_and_creased(sides)[1].any())
     while len(sides) > min_sides:
+        if kinked:
+            nxt = _next_corner(sides)
+            if nxt is None:
+                break
+            sides = _joined(sides, *nxt)
+            continue
         flat = np.flatnonzero(flat_flags(sides))
         if not flat.size:
             break
-        k = int(flat[0])                       # the first flat corner, as before
-        merged = join(sides[k - 1], sides[k])
-        sides = [merged] + sides[1:-1] if k == 0 else sides[:k - 1] + [merged] + sides[k + 1:]
+        sides = _joined(sides, int(flat[0]), join)    # the first flat corner, as before
     return sides
+
+
+def crease_join(s1, s2):
+    """One SideData from two that meet at a kink (:func:`kink_flags`).
+
+    The join vector ``d`` is the crease direction ``n_1 x n_2`` (3D, into the
+    hole), in both tangent planes: ``d = a_i F_i + b_i H_i' + e_i H`` exactly for
+    both pieces (4D least squares, end weights 1 so the pieces share ``H``).
+    Each field is then moved within its planes to ``d`` at the join,
+    ``F_1 -> (1 + s (a_1 - 1)) F_1 + s (b_1 H_1' + e_1 H_1)`` (s: 0 at the far end,
+    1 at the join) and mirrored on the second piece: continuous, in the
+    neighbour's tangent planes everywhere (``a_i > 0``, scaled to mean 1).
+    """
+    from .prepare import SideData
+    h1, h2 = at(s1.Cw, 1.0, 1), at(s2.Cw, 0.0, 1)
+    f1, f2 = at(s1.Fw, 1.0)[0], at(s2.Fw, 0.0)[0]
+    n1 = np.cross(to3(h1[0], h1[1]), to3(h1[0], f1))
+    n2 = np.cross(to3(h2[0], h2[1]), to3(h2[0], f2))
+    d3 = _unit(np.cross(n1, n2))
+    if np.cross(to3(h1[0], h1[1]), d3) @ n1 < 0.0:
+        d3 = -d3
+    d = np.r_[d3 * h1[0][3], 0.0]
+    c1, *_ = np.linalg.lstsq(np.stack([f1, h1[1], h1[0]], 1), d, rcond=None)
+    c2, *_ = np.linalg.lstsq(np.stack([f2, h2[1], h2[0]], 1), d, rcond=None)
+    g = 2.0 / (c1[0] + c2[0])
+    c1, c2 = c1 * g, c2 * g
+    fa = combine([((1.0, c1[0]), s1.Fw), ((0.0, c1[1]), hodograph(s1.Cw)), ((0.0, c1[2]), s1.Cw)])
+    fb = combine([((c2[0], 1.0), s2.Fw), ((c2[1], 0.0), hodograph(s2.Cw)), ((c2[2], 0.0), s2.Cw)])
+    a = _length(s1.Cw) / (_length(s1.Cw) + _length(s2.Cw))
+    return SideData(f"{s1.name} + {s2.name}", None, None, _concat(s1.Cw, s2.Cw, a),
+                    _concat(fa, fb, a), 0.5, False, s1.pieces + s2.pieces)

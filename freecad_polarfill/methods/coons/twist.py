@@ -25,6 +25,11 @@ knot insertion.  ``M`` is put into ``X``'s own space by collocation at its
 Greville points (:mod:`.space`; the product's degree would be p + 3): exact up
 to the approximation error, which the whole-field angle check of
 :func:`compat.impose_batch` bounds.
+
+At a flat corner (a singular patch corner) the twist sets the tangent planes
+next to the corner by itself; :func:`limit_terms`, :func:`limit_angle` and
+:func:`balance_singular` give those limit planes and the twist that splits
+their deviation between the two edges (:func:`fill.singular_twists`).
 """
 import numpy as np
 from scipy.interpolate import BSpline
@@ -182,3 +187,103 @@ def whole_field_points(p, U, per_span=4):
 def field(p, U, PR):
     """scipy evaluator of the ``(n, 8)`` new-and-exact pole pairs."""
     return BSpline.construct_fast(U, PR, p)
+
+
+# -- flat (singular) patch corners: the twist sets the planes next to the corner ---------
+def limit_terms(jets, x0):
+    """The limit normal of the planes ``span(H', X)`` at a flat corner, as ``K + g x tau``.
+
+    At a flat corner (``mu_0 = 0``, :mod:`.compat`) the field is tangent to the
+    edge at t = 0: with ``g(t) = to3(H, H')`` and ``f(t) = to3(H, X)``,
+    ``g(0) x f(0) = 0`` and the normal ``g x f = t (g' x f + g x f')(0) + O(t^2)``.
+    Its direction as t -> 0+ is set by the twist ``T = X'(0)``:
+    ``f'(0) = tau + c`` with ``tau = to3(H(0), T)`` (linear in T) and
+    ``c = -(X_w x' + f(0) H'_w) / w`` (quotient rule of ``to3``), so the limit
+    normal is ``K + g(0) x tau``, ``K = g'(0) x f(0) + g(0) x c``.  Unlike at a
+    regular corner no knot insertion shrinks its deviation (Yang §7.2 assumes
+    a transversal ``X(0)``).
+
+    Parameters
+    ----------
+    jets : ndarray (3, 4)
+        ``H(0), H'(0), H''(0)`` of the 4D edge.
+    x0 : ndarray (4,)
+        ``X(0)``.
+
+    Returns
+    -------
+    K, g : ndarray (3,)
+    """
+    H0, H1, H2 = jets
+    w, x = H0[3], H0[:3] / H0[3]
+    g = (H1[:3] - H1[3] * x) / w
+    g1 = (H2[:3] - H2[3] * x - H1[3] * g) / w - g * H1[3] / w
+    f0 = (x0[:3] - x0[3] * x) / w
+    c = -(x0[3] * g + f0 * H1[3]) / w
+    return np.cross(g1, f0) + np.cross(g, c), g
+
+
+def _tau(jets, T):
+    """``to3(H(0), T)``, shape (3,)."""
+    H0 = jets[0]
+    return (T[:3] - T[3] * H0[:3] / H0[3]) / H0[3]
+
+
+def limit_angle(jets, x0, own, T):
+    """Degrees between the limit planes (:func:`limit_terms`) with twist T and with ``own``.
+
+    ``own`` is the field's own ``X'(0)`` (its planes are the neighbour's).
+    """
+    K, g = limit_terms(jets, x0)
+    a, b = K + np.cross(g, _tau(jets, T)), K + np.cross(g, _tau(jets, own))
+    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)))
+
+
+def balance_singular(ends, T):
+    """Twist at a flat corner whose normal part splits the two fields' limit deviations.
+
+    For each field ``x`` of the two edges at the corner take the frame
+    ``e = g / |g|`` (:func:`limit_terms`), ``n`` the limit normal with its own
+    twist, ``m = n x e`` (in its plane, into the patch).  With
+    ``tau = to3(H(0), T)`` the limit normal is ``N = K + |g| (tau_m n - tau_n m)``:
+    the twist's normal part ``tau_n`` tilts the plane, its part ``tau_m`` opens
+    it.  ``N . m = -|g| (tau_n - r_x)`` vanishes at the field's own
+    ``r_x``, and ``N . n = D_x`` is set by ``tau_m`` (kept), so the deviation is
+    ``atan(k_x |tau_n - r_x|)``, ``k_x = |g_x| / D_x``.  The two are equal (the
+    smallest largest one) at ``tau_n = (k_a r_a + k_b r_b) / (k_a + k_b)``, where
+    ``tan theta* = k_a k_b |r_a - r_b| / (k_a + k_b)``: zero only where the two
+    neighbours' normal curvatures along the edge agree at the corner (Yang
+    §7.2's compatible data; :func:`prepare.curvature_jumps`).
+
+    Parameters
+    ----------
+    ends : sequence of two (ndarray (3, 4), ndarray (4,), ndarray (4,))
+        ``(jets, X(0), own X'(0))`` of the two fields at the corner (same ``H(0)``).
+    T : ndarray (4,)
+        The averaged (weight-restricted) twist; only its xyz part changes.
+
+    Returns
+    -------
+    ndarray (4,)
+        The balanced twist (``T`` itself where a plane is flipped, ``D_x <= 0``).
+    float
+        ``theta*`` in degrees (180 where flipped).
+    """
+    rows = []
+    for jets, x0, own in ends:
+        K, g = limit_terms(jets, x0)
+        n = K + np.cross(g, _tau(jets, own))
+        n /= np.linalg.norm(n)
+        m = np.cross(n, g / np.linalg.norm(g))
+        tau = _tau(jets, T)
+        N = K + np.cross(g, tau)
+        rows.append((np.linalg.norm(g) / (N @ n), tau @ n + (N @ m) / np.linalg.norm(g), n))
+    (ka, ra, na), (kb, rb, nb) = rows
+    if min(ka, kb) <= 0.0:
+        return np.asarray(T, float), 180.0
+    rb *= np.sign(na @ nb)                           # in the first field's tau_n
+    H0 = ends[0][0][0]
+    shift = (ka * ra + kb * rb) / (ka + kb) - _tau(ends[0][0], T) @ na
+    out = np.array(T, dtype=float)
+    out[:3] += shift * H0[3] * na
+    return out, float(np.degrees(np.arctan(ka * kb * abs(ra - rb) / (ka + kb))))
