@@ -13,7 +13,9 @@ from polar_cases import mapped_hole, sphere_ngon
 RINGS = (1e-3, 1e-4, 1e-5)
 
 
-SNAP = pole_ring.planar_first_ring
+def SNAP(S, normal):
+    """What fill does to the rows of S: pole_ring.g2_first_ring."""
+    return pole_ring.g2_first_ring(S.cpw, normal, S.knots_u, S.degree_u)
 
 
 def _cap(n, shift, axis_normal, monkeypatch=None):
@@ -31,7 +33,7 @@ def _cap(n, shift, axis_normal, monkeypatch=None):
         (S,), rep = get("polar")(hole)
         return S, rep
     with monkeypatch.context() as mp:
-        mp.setattr(pole_ring, "planar_first_ring", lambda rows, normal=None: (rows, 0.0, 0.0))
+        mp.setattr(pole_ring, "g2_first_ring", lambda rows, *a, **k: (rows, 0.0, 0.0))
         (S,), rep = get("polar")(hole)
     return S, rep
 
@@ -41,10 +43,10 @@ def test_snapped_ring_is_planar_and_moves_by_ulps(axis_normal, monkeypatch):
     shift = np.array([7.3, -11.1, 9.7])
     S, rep = _cap(5, shift, axis_normal, monkeypatch)
     rows = S.cpw
-    out, before, after = SNAP(rows, rep["normal"])
+    out, before, after = SNAP(S, rep["normal"])
     assert np.array_equal(_cap(5, shift, axis_normal)[0].cpw, out)   # what fill builds
     changed = np.ones(rows.shape[1], bool)
-    changed[1] = False
+    changed[1:3] = False
     assert np.array_equal(out[:, changed], rows[:, changed])
     move = np.abs(out[:, 1, :3] - rows[:, 1, :3]).max()
     size = np.ptp(rows[..., :3].reshape(-1, 3), axis=0).max()
@@ -62,7 +64,7 @@ def test_snapped_ring_pole_spread_shrinks(monkeypatch):
     float noise of the first ring's normal rounding (~1/v); snapped, the spread falls
     with v down to the rounding floor of the measurement (~eps / v^2, 1e-8 at 1e-4)."""
     S, rep = _cap(5, np.array([7.3, -11.1, 9.7]), True, monkeypatch)
-    out, _, _ = SNAP(S.cpw, rep["normal"])
+    out, _, _ = SNAP(S, rep["normal"])
     sp0 = pole_spread(S, "v0", RINGS)["spread_rel"]
     sp1 = pole_spread(S.with_cpw(out), "v0", RINGS)["spread_rel"]
     print("as built", sp0, "snapped", sp1)

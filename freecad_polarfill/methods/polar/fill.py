@@ -640,7 +640,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
             and curvatures is None and rows.shape[1] == 7:
         rows, *follow = quadric.follow(rows, quad[4], knots)
         radial_degree = rows.shape[1] - 1
-    rows = pole_ring.planar_first_ring(rows, N)[0]   # first ring on the tangent plane, to the ulp
+    rows = pole_ring.g2_first_ring(rows, N, knots, 6)[0]   # rings 1, 2: on the plane, eq. 8 kept
     surf = Surface.from_homogeneous(6, radial_degree, knots, hermite.bezier_knots(radial_degree),
                                     rows, rational=False, periodic_u=True)
     k1, k2 = np.linalg.eigvalsh([[L, M], [M, R]])[::-1]

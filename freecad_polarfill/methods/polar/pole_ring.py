@@ -1,31 +1,69 @@
-"""The first ring of a polar cap made coplanar with its pole in floating point.
+"""The first two rings of a polar cap made G2 at the pole in floating point.
 
-A cap's pole row ``R_0 = O`` and first ring ``R_1 = O + D_v / q`` are stored
-in model coordinates, so ``R_1`` is rounded to the float grid of ``|O|``:
-``(R_1 - O) . N`` is ``~eps |O|`` instead of 0 (box corner, ``|O| = 15``:
-3.4e-15).  On a ring of radius v this normal wobble of the first ring,
+Why.  A cap's pole row ``R_0 = O`` and first ring ``R_1 = O + D_v / q`` are
+stored in model coordinates, so ``R_1`` is rounded to the float grid of
+``|O|``: ``(R_1 - O) . N`` is ``~eps |O|`` instead of 0 (box corner, ``|O| =
+15``: 3.4e-15).  On a ring of radius v this normal wobble of the first ring,
 varying from pole to pole, enters the normal curvature as
 ``~ delta / (v |S_u / v|^2)`` times the squared u-frequency of the poles: the
-pole spread grows like 1/v below v ~ 3e-4 (box corner 2.7e-6 at 3e-4, 8.3e-6 at
-1e-4, 8.3e-5 at 1e-5) although Conditions 1 and 2 hold to rounding.  The data
-(D_v in the tangent plane to rounding) cannot cure it; the stored poles can:
-every ``R_1`` is projected onto the plane and then moved by at most
-``REACH`` units in the last place per coordinate to the float point nearest
-the plane (the differences ``R_1 - O`` are exact, so the residual is then a
-small fraction of an ulp).  A normal component under ``TILT_MAX`` (a pole
-normal within 1e-9 rad of an axis, the sphere holes: 3e-11 on the triangle)
-cannot be honoured by a float ring to better than half an ulp of the axis
-coordinate (the other coordinates' ulps times that component are far below
-it): it is set to 0 first (:func:`representable_normal`), so that the ring can
-be snapped exactly.  The moves are at most ``TILT_MAX`` x the ring radius,
-far below every fit tolerance (Condition 2 residual ~1e-13).
+pole spread grows like 1/v (box corner 8.3e-6 at 1e-4, 8.3e-5 at 1e-5)
+although Conditions 1 and 2 hold to rounding.  Checked on the stored caps
+with an exact evaluation of the poles as stored (mpmath, 60 digits, and
+``analysis_pole._exact_ring_spread``): the growth is the surface's, not the
+evaluation's (ellipsoid hole at 1e-4 / 1e-5 / 1e-6: 1.2e-5 / 1.2e-4 / 1.2e-3
+both ways).  Likewise a Condition 2 residual ``rho(u)`` that varies from pole
+to pole reaches the ring curvature times that squared frequency (~1e5 for
+400 poles), so it must be far below the 1e-9 that counts as G2.
+
+How (:func:`g2_first_ring`; :func:`planar_first_ring` is steps 1 and 3 alone).
+The normal is cleaned (:func:`representable_normal`); every ``R_1`` is
+projected onto the plane ``(x - O) . N = 0`` and moved on the float grid
+until its *exact* height ``h`` (:func:`exact_heights`, twice double
+precision) is a small fraction of an ulp:
+
+1. along the axis ``a`` the plane faces (largest ``|N_a|``) by whole ulps,
+   ``k = rint(-h / (ulp_a N_a))``: leaves ``|h| <= ulp_a |N_a| / 2``;
+2. by a slide in the plane ``x_a = const`` along ``t = N - N_a e_a``,
+   ``-h t / |t|^2``, at most ``SLIDE_RTOL`` times the ring radius: the height
+   then comes from the other two coordinates, whose ulp times ``N_b`` is far
+   finer (ellipsoid hole, ``|O| = 12``, ``|t| = 3.7e-4``: 2e-15 -> 7e-21, slide
+   1.9e-12);
+3. the nearest of the ``(2 REACH + 1)^3`` whole-ulp grid neighbours.
+
+Then the second ring: ``D_vv = q (q - 1) (R_2 - 2 R_1 + R_0)``, so ``R_2``
+moves by twice ``R_1``'s move (``D_vv`` kept), and along N by
+:func:`second_ring_moves`, which restores Shi's eq. (8) for the moved ``D_v``
+(the slide changes alpha, beta by ~1e-11 pole by pole; uncorrected, the
+ellipsoid's spread stays at 1.8e-6 on every ring below 1e-4).
+
+Cleaning the normal.  A component under ``TILT_MAX`` (a pole normal within
+1e-9 rad of an axis, the sphere holes: 3e-11 on the triangle) cannot be
+honoured (the slide would be ``ulp / TILT_MAX``): it is set to 0 and the ring
+rotated onto the axis plane, which moves ``R_1`` by up to ``TILT_MAX`` x the
+ring radius along the normal and, without the second ring's move, changes
+``D_vv . N`` by ``-2 q (q - 1) delta . N`` (sphere triangle: Condition 2
+residual 1e-13 -> 1.7e-9, a flat spread 5.7e-8 from 1e-3 down).  Magnitudes
+equal within ``EQUAL_RTOL`` are made equal, so that for a normal like
+(1, 1, 1)/sqrt 3 the grid holds points exactly on the plane.
 """
 import numpy as np
+
+from . import space
+from .conditions import fit_lmr
 
 #: Largest move of a coordinate of the first ring off its projection, in units in the last place.
 REACH = 2
 #: Normal components (of a unit normal) under this are dropped (:func:`representable_normal`).
 TILT_MAX = 1e-9
+#: Normal components whose magnitudes differ by less than this (relative) are made equal
+#: (:func:`representable_normal`): a rotation of the plane by at most this angle.
+EQUAL_RTOL = 1e-13
+#: Largest tangential slide of a first-ring pole (step 2), relative to the ring radius: a
+#: geometric move far under every fit tolerance, whose change of eq. 8's alpha, beta the second
+#: ring absorbs (:func:`second_ring_moves`; round hole, slide 6e-10: residual 2.6e-12).  It
+#: reaches the plane for normals ``>= ulp(|O|) / (2 SLIDE_RTOL radius)`` off an axis (~2e-6).
+SLIDE_RTOL = 1e-9
+_SPLIT = 134217729.0            # 2^27 + 1, Dekker's splitter for doubles
 
 
 def _offsets(reach):
@@ -35,6 +73,44 @@ def _offsets(reach):
     return g[np.argsort(np.abs(g).sum(axis=1), kind="stable")]
 
 
+def _two_sum(a, b):
+    """Knuth's TwoSum: ``s + e == a + b`` exactly, ``s = fl(a + b)`` (arrays)."""
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+def _two_prod(a, b):
+    """Dekker's TwoProduct (no FMA needed): ``p + e == a * b`` exactly (arrays)."""
+    p = a * b
+    ca, cb = _SPLIT * a, _SPLIT * b
+    ah, bh = ca - (ca - a), cb - (cb - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def exact_heights(points, origin, normal):
+    """Heights ``(points - origin) . normal``, shape (m,), as if computed in twice double precision.
+
+    Error-free transformations (Ogita, Rump & Oishi 2005, Dot2): the
+    differences by TwoSum, the products by TwoProduct, the nine terms summed
+    with their errors carried.  Error ~ eps^2 |points - origin| (the plain
+    float dot product errs by ~eps |origin|, the quantity to remove).
+
+    Parameters
+    ----------
+    points : ndarray (m, 3)
+    origin, normal : ndarray (3,)
+    """
+    d, dl = _two_sum(np.asarray(points, float), -np.asarray(origin, float))
+    p, pl = _two_prod(d, np.broadcast_to(normal, d.shape))
+    s, err = p[:, 0], pl[:, 0] + dl[:, 0] * normal[0]
+    for c in (1, 2):
+        s, e = _two_sum(s, p[:, c])
+        err = err + e + pl[:, c] + dl[:, c] * normal[c]
+    return s + err
+
+
 def ring_normal(rows):
     """Unit normal (3,) of the least-squares plane through the pole and the first ring."""
     d = rows[:, 1, :3] - rows[0, 0, :3]
@@ -42,16 +118,97 @@ def ring_normal(rows):
 
 
 def representable_normal(N):
-    """Unit normal N (3,) with its components under ``TILT_MAX`` (not the largest) set to 0."""
+    """Unit normal N (3,) whose plane holds many float points: tiny components 0, near-equal equal.
+
+    Components under ``TILT_MAX`` (not the largest) are set to 0; magnitudes
+    within ``EQUAL_RTOL`` of each other are set to their mean (signs kept).
+    With ``|N_b| = |N_c|`` the height over the plane of a whole-ulp move of
+    ``x_b`` and ``x_c`` (same binade) is a multiple of ``ulp |N_b|``, as is the
+    height of the projected ring point itself, so the grid search reaches 0
+    exactly (a box corner's normal (1, 1, 1)/sqrt 3, 4e-14 off in the data:
+    residual 5e-16 -> 0, pole spread at 1e-4 3.3e-7 -> 9e-8 on the setback
+    vertex).
+    """
     N = np.array(N, float) / np.linalg.norm(N)
     small = np.abs(N) < TILT_MAX
     small[np.argmax(np.abs(N))] = False                # the axis the plane faces stays
     N[small] = 0.0
+    a = np.abs(N)
+    order = np.argsort(a)
+    groups = np.cumsum(np.r_[0, np.diff(a[order]) > EQUAL_RTOL * a.max()])   # runs of near-equal
+    for g in np.unique(groups):
+        idx = order[groups == g]
+        if a[idx[0]] > 0 and idx.size > 1:
+            N[idx] = np.sign(N[idx]) * a[idx].mean()
     return N / np.linalg.norm(N)
+
+
+def _axis_step(R1, h, O, N):
+    """Step 1: whole-ulp moves along the axis the plane faces; R1 (m, 3), exact heights h (m,)."""
+    a = int(np.argmax(np.abs(N)))
+    ulp = np.spacing(np.abs(R1[:, a]))
+    out = R1.copy()
+    out[:, a] += np.rint(-h / (ulp * N[a])) * ulp
+    return out
+
+
+def _slide(R1, h, O, N, radius):
+    """Step 2: the rest of the height by a slide of the other two coordinates, (m, 3).
+
+    ``-h t / |t|^2`` with ``t = N - N_a e_a`` changes the height by ``-h``
+    exactly (before rounding); clipped to ``SLIDE_RTOL * radius``.
+    """
+    t = N.copy()
+    t[int(np.argmax(np.abs(N)))] = 0.0
+    tt = float(t @ t)
+    if tt == 0.0:
+        return R1
+    lim = SLIDE_RTOL * radius / np.sqrt(tt)
+    return R1 + np.outer(np.clip(-h / tt, -lim, lim), t)
+
+
+def _grid_search(R1, h, O, N, reach):
+    """Step 3: the nearest of the whole-ulp neighbours to the plane, (m, 3)."""
+    ulp = np.spacing(np.abs(R1))                                  # (m, 3)
+    steps = _offsets(reach)                                       # (K, 3), in ulps
+    # candidate k of point i: R1[i] + steps[k] * ulp[i] (on the grid); its height over the
+    # plane, linear in the steps (exact base height; the choice is re-measured by the caller)
+    est = h[:, None] + (ulp * N) @ steps.T                        # (m, K)
+    best = np.argmin(np.abs(est), axis=1)                          # ties keep the smallest move
+    return R1 + steps[best] * ulp
+
+
+def _snap(rows, normal, reach, slide):
+    """Rows with the first ring snapped (module docstring, steps 1-3; 2 only with ``slide``),
+    the largest exact height before and after."""
+    out = np.array(rows, float)
+    O = out[0, 0, :3]
+    N = ring_normal(out) if normal is None else np.asarray(normal, float) / np.linalg.norm(normal)
+    N = representable_normal(N)
+    d = out[:, 1, :3] - O
+    before = float(np.abs(exact_heights(out[:, 1, :3], O, N)).max())
+    R1 = O + (d - np.outer(d @ N, N))                             # projected, then rounded
+    radius = float(np.linalg.norm(d, axis=1).max())
+    steps = [_axis_step] + ([lambda *a: _slide(*a, radius)] if slide else []) \
+        + [lambda *a: _grid_search(*a, reach)]
+    h = exact_heights(R1, O, N)
+    for step in steps:
+        moved = step(R1, h, O, N)
+        hm = exact_heights(moved, O, N)
+        better = np.abs(hm) < np.abs(h)
+        R1, h = np.where(better[:, None], moved, R1), np.where(better, hm, h)
+    out[:, 1, :3] = R1
+    return out, before, float(np.abs(h).max())
 
 
 def planar_first_ring(rows, normal=None, reach=REACH):
     """Radial rows whose first ring lies on the pole's tangent plane to a fraction of an ulp.
+
+    Projection, then steps 1 and 3 of the module docstring (axis ulps, grid
+    neighbours; a step kept per pole only where it lowers the exact height).
+    No slide (step 2): without the second ring's correction
+    (:func:`g2_first_ring`) a slide costs more than it gains (round hole,
+    normal 1.5e-6 off an axis: pole spread at 1e-4 3.9e-8 -> 5.7e-7).
 
     Parameters
     ----------
@@ -62,25 +219,109 @@ def planar_first_ring(rows, normal=None, reach=REACH):
         The pole's unit normal (default :func:`ring_normal`), cleaned by
         :func:`representable_normal`.
     reach : int
-        Largest move per coordinate, in ulps.
+        Largest move per coordinate in step 3, in ulps.
 
     Returns
     -------
     rows (m, q + 1, 4), a new array (only ``rows[:, 1, :3]`` changed), and the
-    largest ``|(R_1 - O) . N|`` before and after (model units, N the cleaned normal).
+    largest exact ``|(R_1 - O) . N|`` before and after (model units, N the cleaned normal).
     """
-    out = np.array(rows, float)
-    O = out[0, 0, :3]
-    N = ring_normal(out) if normal is None else np.asarray(normal, float) / np.linalg.norm(normal)
-    d = out[:, 1, :3] - O
-    N = representable_normal(N)
-    before = float(np.abs(d @ N).max())
-    R1 = O + (d - np.outer(d @ N, N))                             # projected, then rounded
-    ulp = np.spacing(np.abs(R1))                                  # (m, 3)
-    steps = _offsets(reach)                                       # (K, 3), in ulps
-    # candidate k of point i: R1[i] + steps[k] * ulp[i] (on the grid); its height over
-    # the plane, linear in the steps (a first estimate, exact heights for the choice)
-    est = ((R1 - O) @ N)[:, None] + (ulp * N) @ steps.T           # (m, K)
-    best = np.argmin(np.abs(est), axis=1)                          # ties keep the smallest move
-    out[:, 1, :3] = R1 + steps[best] * ulp
-    return out, before, float(np.abs((out[:, 1, :3] - O) @ N).max())
+    return _snap(rows, normal, reach, slide=False)
+
+
+def _frame(N):
+    """Orthonormal X, Y (3,) spanning the plane of the unit normal N."""
+    X = np.eye(3)[int(np.argmin(np.abs(N)))]
+    X = X - (X @ N) * N
+    X /= np.linalg.norm(X)
+    return X, np.cross(N, X)
+
+
+def second_ring_moves(old, new, normal, knots, degree):
+    """Normal moves of the second ring restoring Condition 2 after the first ring moved.
+
+    Shi 2013 eq. (8): ``D_vv . N = L alpha^2 + 2 M alpha beta + R beta^2`` with
+    ``D_v = alpha X + beta Y``, ``D_v = q (R_1 - R_0)`` and
+    ``D_vv = q (q - 1) (R_2 - 2 R_1 + R_0)`` (Bezier rows).  L, M, R are
+    fitted to the old rows (:func:`conditions.fit_lmr`, their own Condition
+    2); the residual of eq. (8) for the new rows, ``II(D_v') - D_vv' . N``
+    (``II(D_v')`` lies in the product space of degree 2 p_u, and, for moves
+    that differ from pole to pole, not in the rows' space), is projected by
+    least squares (``p_u + 2`` Gauss points per span, the banded normal
+    equations of :func:`space.cyclic_lsq`) onto the u-space of ``D_vv . N``
+    and removed: eq. (9) on the control points, to the projection error.
+    Without it a tangential slide ``s`` of ``R_1`` leaves a residual
+    ``~2 s / |R_1 - R_0|`` varying from pole to pole, which the ring
+    curvature sees times the squared u-frequency of the poles (ellipsoid
+    hole, 405 poles, slide 1.9e-12: residual 1.3e-11, pole spread 1.8e-6 on
+    every ring below 1e-4; projected: residual 7e-14, spread 8e-8 at 1e-4
+    and 1e-8 at 1e-5).
+
+    Parameters
+    ----------
+    old, new : ndarray (m, q + 1, >= 3)
+        Radial rows before and after the first ring moved (the same pole row);
+        ``new``'s second ring already moved by twice the first's (``D_vv`` kept).
+    normal : ndarray (3,)
+        Unit normal of the new first ring's plane.
+    knots : ndarray
+        Unwrapped periodic u-knots of the rows; ``degree`` their degree.
+
+    Returns
+    -------
+    ndarray (m,)
+        Moves of the second ring along ``normal``.
+    """
+    q = old.shape[1] - 1
+    t = space.sample_params(knots, degree, degree + 2)
+    B, cols = space.design_rows(knots, degree, t)                 # (k, p + 1) each
+    O, X, Y = old[0, 0, :3], *_frame(normal)
+
+    def at(poles):                                                # spline values at t, (k, 3)
+        return np.einsum("kj,kjd->kd", B, poles[cols])
+
+    def first(rows):                                              # alpha, beta at t, (k,) each
+        dv = q * at(rows[:, 1, :3] - O)
+        return dv @ X, dv @ Y
+
+    def second(rows):                                             # D_vv . N at t, (k,)
+        return q * (q - 1) * at(rows[:, 2, :3] - 2 * rows[:, 1, :3] + O) @ normal
+    (L, M, R), _ = fit_lmr(*first(old), second(old))
+    a, b = first(new)
+    res = L * a * a + 2 * M * a * b + R * b * b - second(new)
+    return space.cyclic_lsq(B, cols, res, old.shape[0]).reshape(-1) / (q * (q - 1))
+
+
+def g2_first_ring(rows, normal, knots, degree, reach=REACH):
+    """The first ring snapped (steps 1-3, slide included), the second moved to keep Condition 2.
+
+    The second ring moves by twice the first ring's move, which keeps
+    ``D_vv = q (q - 1) (R_2 - 2 R_1 + R_0)`` (NURBS Book eq. 3.8 twice) and with
+    it the normal part of ``D_vv`` (a move of ``R_1`` alone along the normal,
+    as dropping the tilt of a nearly-axis normal makes, changes ``D_vv . N`` by
+    ``-2 q (q - 1) delta . N``: sphere triangle, Condition 2 residual 1e-13 ->
+    1.7e-9 and a flat pole spread 5.7e-8); then along the normal by
+    :func:`second_ring_moves`, which puts back eq. (8) for the moved ``D_v``.
+    Rows whose first ring needs no move are returned unchanged.
+
+    Parameters
+    ----------
+    rows, normal, reach : as :func:`planar_first_ring` (``normal`` required)
+    knots : ndarray
+        Unwrapped periodic u-knots of the rows (the cap's ``knots_u``).
+    degree : int
+        Their u-degree.
+
+    Returns
+    -------
+    rows (m, q + 1, 4) (only ``[:, 1:3, :3]`` changed; needs q >= 2), and the
+    largest exact height of the first ring over the plane before and after.
+    """
+    old = np.asarray(rows, float)
+    out, before, after = _snap(old, normal, reach, slide=True)
+    if np.array_equal(out, old):
+        return out, before, after
+    N = representable_normal(np.asarray(normal, float) / np.linalg.norm(normal))
+    out[:, 2, :3] += 2.0 * (out[:, 1, :3] - old[:, 1, :3])
+    out[:, 2, :3] += np.outer(second_ring_moves(old, out, N, knots, degree), N)
+    return out, before, after
