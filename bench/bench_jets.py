@@ -2,21 +2,30 @@
 
 Usage::
 
-    /usr/bin/python3 bench/bench_jets.py [--repeat 7]
+    /usr/bin/python3 bench/bench_jets.py [--repeat 7] [--wall] [--against CHECKOUT]
 
 Cases (built in code, tests/freecad/_hole_shapes.py): a hexagonal prism's top
 face replaced (6 planar neighbours, exact jets), the filleted box corner
 (3 cylinders, exact rational jets), a hexagonal hole in a sphere and in a
 B-spline surface (plane-section / boolean edges, fitted jets), and the 4-sided
 hole in the rational ellipsoid of bench/cases.py (fitted jets crossing its C^1
-equator, geodesic E).  Prints the
-median CPU time (``time.process_time``; ``--wall``: wall time) of ``--repeat`` runs of ``engine_hole`` (ordering, orienting
-and jets; G2, default fit tolerance), split into ordering and jets.
+equator, geodesic E).  Prints the median CPU time (``time.process_time``;
+``--wall``: wall time) of ``--repeat`` runs of ``engine_hole`` (ordering,
+orienting and jets; G2, default fit tolerance), split into ordering and jets.
+
+``--against CHECKOUT`` (e.g. ``git worktree add /tmp/head HEAD``) times that
+checkout's ``engine_hole`` and this one's on the same shapes instead, run by
+run alternately (both packages imported from copies, so neither is favoured),
+so that both see the same machine load (the shared machine's speed changes by
+2x within minutes), and prints both medians and their ratio.
 """
 import argparse
+import importlib
 import os
+import shutil
 import statistics
 import sys
+import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -36,20 +45,23 @@ from freecad_polarfill.freecad import holes, jets  # noqa: E402
 from freecad_polarfill.blas import single_threaded  # noqa: E402
 
 
-def hex_prism_top():
+def hex_prism_top(h=holes):
     prism = hs.polygon_prism(6, 3.0, 0.0, 2.0)
     top = [f"Face{k + 1}" for k, f in enumerate(prism.Faces)
            if abs(f.CenterOfMass.z - 2.0) < 1e-9][0]
-    return holes.hole_from_face(prism, top)
+    return h.hole_from_face(prism, top)
 
 
+#: name -> function (holes module) -> the case's hole, found by that module.
 CASES = {
     "hex_prism_top (6 planes, exact)": hex_prism_top,
-    "fillet_corner (3 cylinders, exact)": lambda: holes.find_holes(hs.fillet_corner_shell())[0],
-    "sphere_hexagon (fitted)": lambda: holes.find_holes(hs.sphere_ngon_shell(6))[0],
-    "bspline_hexagon (fitted)": lambda: [h for h in holes.find_holes(hs.bspline_ngon_shell(6))
-                                         if len(h) >= 6][0],
-    "ellipsoid_hole (fitted, C1 equator)": lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0],
+    "fillet_corner (3 cylinders, exact)":
+        lambda h=holes: h.find_holes(hs.fillet_corner_shell())[0],
+    "sphere_hexagon (fitted)": lambda h=holes: h.find_holes(hs.sphere_ngon_shell(6))[0],
+    "bspline_hexagon (fitted)": lambda h=holes: [p for p in h.find_holes(hs.bspline_ngon_shell(6))
+                                                 if len(p) >= 6][0],
+    "ellipsoid_hole (fitted, C1 equator)":
+        lambda h=holes: h.find_holes(cases.ellipsoid_hole().shape)[0],
 }
 
 
@@ -67,13 +79,61 @@ def _median_ms(fn, repeat):
     return 1e3 * statistics.median(times), out
 
 
+def _package_copy(checkout, alias, tmp):
+    """The ``freecad_polarfill`` package of a checkout, imported as ``alias`` from a copy in
+    ``tmp`` (its imports are relative): its (holes, jets) modules."""
+    src = os.path.join(os.path.abspath(checkout), "freecad_polarfill")
+    if not os.path.isfile(os.path.join(src, "freecad", "jets.py")):
+        sys.exit(f"--against: {checkout} has no freecad_polarfill/freecad/jets.py")
+    shutil.copytree(src, os.path.join(tmp, alias), ignore=shutil.ignore_patterns("__pycache__"))
+    return (importlib.import_module(f"{alias}.freecad.holes"),
+            importlib.import_module(f"{alias}.freecad.jets"))
+
+
+def _interleaved(name, packages, repeat):
+    """Median ms of engine_hole of the two packages ((holes, jets) each) on the case,
+    alternating run by run (each package finds its own hole: same shapes, same caches)."""
+    runs = [[], []]
+    pairs = [CASES[name](h) for h, _ in packages]
+    with single_threaded():
+        for (_, j), p in zip(packages, pairs):
+            j.engine_hole(p)                              # warm-up
+        for r in range(repeat):
+            for w in ((0, 1) if r % 2 else (1, 0)):
+                t0 = CLOCK()
+                packages[w][1].engine_hole(pairs[w])
+                runs[w].append(CLOCK() - t0)
+    return [1e3 * statistics.median(t) for t in runs]
+
+
+def _against(checkout, repeat):
+    """The --against table: this checkout and the other one, both imported from copies
+    (so that neither has an advantage from being the package imported first)."""
+    tmp = tempfile.mkdtemp(prefix="bench_jets_")
+    sys.path.insert(0, tmp)
+    try:
+        packages = [_package_copy(os.path.dirname(HERE), "polarfill_this", tmp),
+                    _package_copy(checkout, "polarfill_against", tmp)]
+        print(f"{'case':38s} {'sides':>5s} {'this ms':>8s} {'other ms':>9s} {'ratio':>6s}")
+        for name, make in CASES.items():
+            this, that = _interleaved(name, packages, repeat)
+            print(f"{name:38s} {len(make()):5d} {this:8.2f} {that:9.2f} {this / that:6.2f}")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--wall", action="store_true", help="wall time instead of process CPU time")
+    ap.add_argument("--against", metavar="CHECKOUT",
+                    help="also time this other checkout's jets, interleaved with these")
     args = ap.parse_args()
     global CLOCK
     CLOCK = time.perf_counter if args.wall else time.process_time
+    if args.against:
+        _against(args.against, args.repeat)
+        return
     print(f"{'case':38s} {'sides':>5s} {'order ms':>9s} {'jets ms':>8s} {'total ms':>9s}"
           f" {'exact':>6s} {'max fit err':>12s}")
     for name, make in CASES.items():

@@ -218,8 +218,9 @@ def surface_to_part(surface):
     nu, nv = surface.cpw.shape[:2]
     ku, mu, ru = _occ_knots(surface.knots_u, surface.degree_u, per_u, nu, "surface (u)")
     kv, mv, rv = _occ_knots(surface.knots_v, surface.degree_v, per_v, nv, "surface (v)")
-    points = np.roll(points, (-ru, -rv), axis=(0, 1))
-    w = np.roll(w, (-ru, -rv), axis=(0, 1))
+    if ru or rv:
+        points = np.roll(points, (-ru, -rv), axis=(0, 1))
+        w = np.roll(w, (-ru, -rv), axis=(0, 1))
     bs = Part.BSplineSurface()
     bs.buildFromPolesMultsKnots(_vectors(points), mu, mv, ku, kv, per_u, per_v,
                                 surface.degree_u, surface.degree_v,

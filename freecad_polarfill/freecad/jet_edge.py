@@ -46,9 +46,12 @@ class EdgeCurve:
         self.range = None
 
     @classmethod
-    def of(cls, edge):
+    def of(cls, edge, check=True):
         """The edge's curve, or None when its type has no vectorised form here or
-        the evaluation disagrees with ``edge.valueAt`` (a location not applied)."""
+        (``check``) the evaluation disagrees with ``edge.valueAt`` (a location not
+        applied).  With ``check`` False the caller asks :meth:`agrees` before it
+        relies on the curve (three ``valueAt`` calls and the edge's length saved on
+        the sides that turn out not to need it)."""
         try:
             crv = edge.Curve
         except Exception:  # noqa: BLE001 - e.g. degenerate edges have no curve
@@ -64,10 +67,18 @@ class EdgeCurve:
             out = cls._bspline(crv)
         else:
             return None
-        if not out._agrees(edge):
+        out.edge, out._agreed = edge, None
+        if check and not out.agrees():
             return None
         out.range = edge.ParameterRange
         return out
+
+    def agrees(self):
+        """True if the evaluation matches ``edge.valueAt`` at the ends and the middle
+        (within SAME_CURVE_RTOL of the edge's length); computed once."""
+        if self._agreed is None:
+            self._agreed = self._agrees(self.edge)
+        return self._agreed
 
     @classmethod
     def _bspline(cls, crv):
@@ -75,12 +86,12 @@ class EdgeCurve:
         if bc.isPeriodic():
             bc.setNotPeriodic()
         flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
-        pts = np.array([tuple(q) for q in bc.getPoles()], dtype=float)
+        pts = np.array([[*q] for q in bc.getPoles()], dtype=float)
         w = np.array(bc.getWeights(), dtype=float)
         rational = bool(np.ptp(w) > 0)
         coef = np.column_stack([pts * w[:, None], w]) if rational else pts
         fast = FastSpline(flat, coef, bc.Degree)
-        out = cls("bspline", (fast.spline, rational, crv), (flat[0], flat[-1]))
+        out = cls("bspline", (fast, rational, crv), (flat[0], flat[-1]))
         out.fast = fast
         out.knots = np.asarray(crv.getKnots(), dtype=float)
         out.mults = list(crv.getMultiplicities())
@@ -112,10 +123,22 @@ class EdgeCurve:
         pt = h0[:, :3] / h0[:, 3:]
         return pt, (h1[:, :3] - h1[:, 3:] * pt) / h0[:, 3:]
 
+    def points(self, t):
+        """Points at parameters t, (m, 3) (:meth:`evaluate` without the derivatives)."""
+        t = np.asarray(t, dtype=float)
+        if self.kind == "line":
+            p0, d = self.data
+            return p0 + t[:, None] * d
+        if self.kind == "circle":
+            c, r, xa, ya = self.data
+            return c + r * (np.cos(t)[:, None] * xa + np.sin(t)[:, None] * ya)
+        h0 = self.fast(np.minimum(np.maximum(t, self.domain[0]), self.domain[1]))
+        return h0[:, :3] / h0[:, 3:] if self.data[1] else h0
+
     @property
     def spline(self):
         """The scipy BSpline of a non-rational B-spline curve, else None."""
-        return self.data[0] if self.kind == "bspline" and not self.data[1] else None
+        return self.data[0].spline if self.kind == "bspline" and not self.data[1] else None
 
     def inner_knots(self, t0, t1):
         """The B-spline's distinct knots strictly between t0 and t1, sorted from t0."""

@@ -51,7 +51,7 @@ def _net(bs):
     """Degrees, flat knots and homogeneous net (nu, nv, 4) of an open Part spline."""
     ku = np.repeat(bs.getUKnots(), bs.getUMultiplicities())
     kv = np.repeat(bs.getVKnots(), bs.getVMultiplicities())
-    pts = np.array([[tuple(p) for p in row] for row in bs.getPoles()])
+    pts = np.array([[[*p] for p in row] for row in bs.getPoles()], dtype=float)
     w = np.array(bs.getWeights(), dtype=float)
     pw = np.concatenate([pts * w[..., None], w[..., None]], axis=-1)
     return bs.UDegree, bs.VDegree, ku, kv, pw
@@ -74,13 +74,15 @@ def _quotient2(hom):
     """Derivatives of x = a / w from those of (a, w) in two variables (NURBS Book eq. 4.20).
 
     hom : (m, 6, 4), the homogeneous S, S_u, S_v, S_uu, S_uv, S_vv, or (m, 3, 4)
-    (S, S_u, S_v only).
-    Returns (m, 6, 3) or (m, 3, 3): the same for the rational surface.
+    (S, S_u, S_v only), or (m, 1, 4) (S only).
+    Returns (m, 6, 3), (m, 3, 3) or (m, 1, 3): the same for the rational surface.
     """
     a, w = hom[:, :, :3], hom[:, :, 3:]
     iw = 1.0 / w[:, 0]
     out = np.empty(a.shape)
     s = out[:, 0] = a[:, 0] * iw
+    if hom.shape[1] == 1:                                   # S only
+        return out
     su = out[:, 1] = (a[:, 1] - w[:, 1] * s) * iw
     sv = out[:, 2] = (a[:, 2] - w[:, 2] * s) * iw
     if hom.shape[1] > 3:
@@ -97,7 +99,7 @@ class _NetEvaluator:
     net is a spline in u whose coefficients are its rows (nv * 4 numbers), so
     scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i] (m, nv, 4)
     for k <= 2 in one call each; these are contracted with the v-basis rows
-    (:func:`_basis_rows`, NURBS Book eq. 3.17 / A3.6 by matmul), then the
+    (:func:`_basis_rows`, NURBS Book eq. 3.17 / A3.6, one einsum per partial), then the
     quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
     copy's domain.  The scipy splines are built once.
     """
@@ -113,21 +115,19 @@ class _NetEvaluator:
 
     def __call__(self, uv, order=2):
         """S and its partial derivatives at uv (m, 2): (m, 6, 3) in the order of
-        JET_ORDERS, or (m, 3, 3) (S, S_u, S_v) for ``order`` 1."""
+        JET_ORDERS, or (m, 3, 3) (S, S_u, S_v) for ``order`` 1, (m, 1, 3) for 0."""
         uv = np.array(uv, dtype=float)
         for axis in (0, 1):
             if self.periodic[axis]:
                 lo, hi = self.bounds[2 * axis], self.bounds[2 * axis + 1]
                 uv[:, axis] = lo + np.mod(uv[:, axis] - lo, hi - lo)
         m, n = uv.shape[0], order + 1
-        rv = np.empty((m, n, self.nv))                                    # v-basis rows
-        au = np.empty((m, self.nv, n, 4))                                 # A_k(u), k <= order
-        for k in range(n):                       # FastSpline: zeros above the degree
-            rv[:, k] = self.basis_v(uv[:, 1], k)
-            au[:, :, k] = self.rows_u(uv[:, 0], k).reshape(m, self.nv, 4)
-        both = np.matmul(rv, au.reshape(m, self.nv, 4 * n)).reshape(m, n, n, 4)  # [m, l, k]
-        jets = 6 if order >= 2 else 3
-        hom = both[:, JET_L[:jets], JET_K[:jets]]                       # (m, jets, 4)
+        jets = (1, 3, 6)[min(order, 2)]
+        rv = [self.basis_v(uv[:, 1], k) for k in range(n)]              # (m, nv) each
+        au = [self.rows_u(uv[:, 0], k).reshape(m, self.nv, 4) for k in range(n)]  # A_k(u)
+        hom = np.empty((m, jets, 4))                                    # FastSpline: zeros
+        for i in range(jets):                                           # above the degree
+            np.einsum("mj,mjc->mc", rv[JET_L[i]], au[JET_K[i]], out=hom[:, i])
         if not self.rational:                                  # weights 1: no quotient
             return hom[:, :, :3]
         return _quotient2(hom)
@@ -135,7 +135,7 @@ class _NetEvaluator:
 
 def _surface_evaluator(face):
     """Function (uv (m, 2), order=2) -> S, S_u, S_v, S_uu, S_uv, S_vv, shape (m, 6, 3)
-    (order 1: S, S_u, S_v, (m, 3, 3)).
+    (order 1: S, S_u, S_v, (m, 3, 3); order 0: S first, (m, k, 3) with k >= 1).
 
     B-spline faces: :class:`_NetEvaluator`; planes, cylinders, cones, spheres
     and tori: :class:`Analytic` (both exact and vectorised); offset surfaces:

@@ -137,13 +137,26 @@ def _xy(p):
     return (p.x, p.y)
 
 
-def _iso_direction(pc, a, b):
+def poles_2d(pc, cache=None):
+    """The poles of a Geom2d B-spline, (n, 2), read once per curve object with ``cache``
+    (a dict living while ``pc`` does: the iso-line test and the fitted side's pcurve
+    share them)."""
+    key = ("poles2d", id(pc))
+    if cache is not None and key in cache and cache[key][0] is pc:
+        return cache[key][1]
+    pts = np.array([(q.x, q.y) for q in pc.getPoles()], dtype=float)
+    if cache is not None:
+        cache[key] = (pc, pts)
+    return pts
+
+
+def _iso_direction(pc, a, b, cache=None):
     """"u" if the pcurve on [a, b] is u = const, "v" if v = const, else None."""
     kind = type(pc).__name__
     if kind.startswith("Line2d"):
         pts = np.array([_xy(pc.value(a)), _xy(pc.value(b))])
     elif kind == "BSplineCurve2d":
-        pts = np.array([(q.x, q.y) for q in pc.getPoles()])
+        pts = poles_2d(pc, cache)
     else:
         return None
     spread = np.ptp(pts, axis=0)
@@ -267,7 +280,7 @@ def _try_exact(pair, continuity, cache, pcd=None):
 
     pcd: the edge's ``pcurve`` triple, if already known."""
     pc, a, b = pcurve(pair.edge, pair.face, pair.name) if pcd is None else pcd
-    direction = _iso_direction(pc, a, b)
+    direction = _iso_direction(pc, a, b, cache)
     if direction is None:                     # iso on S <=> iso on its NURBS form
         return None
     surface = pair.face.Surface

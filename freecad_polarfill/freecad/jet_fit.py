@@ -8,7 +8,6 @@ columns C, D, E on one knot vector, so one banded Cholesky factorisation
 import numpy as np
 from scipy.interpolate import BSpline
 from scipy.linalg import solveh_banded
-from scipy.sparse import csr_matrix
 
 try:  # scipy's compiled design-matrix routine (private; see _design_rows)
     from scipy.interpolate import _bspl
@@ -40,6 +39,19 @@ REFINE_PASSED = False
 REFINE_MAX_FACTOR = 8.0
 
 
+def _distinct_mask(a):
+    """True at the first of each run of equal values of a sorted array (m,)."""
+    keep = np.empty(a.size, dtype=bool)
+    keep[:1] = True
+    np.not_equal(a[1:], a[:-1], out=keep[1:])
+    return keep
+
+
+def _distinct(knots):
+    """The distinct values of a sorted knot vector (``np.unique`` without its sort)."""
+    return knots[_distinct_mask(knots)]
+
+
 def _with_breaks(simple, breaks):
     """Clamped degree-FIT_DEGREE knots on [0, 1]: the simple knots ``simple``
     (sorted, in (0, 1)) plus the breaks.
@@ -49,12 +61,16 @@ def _with_breaks(simple, breaks):
     k = FIT_DEGREE
     if breaks:
         bx = np.array([b for b, _ in breaks])
-        spacing = np.diff(np.concatenate([[0.0], simple, [1.0]]))
+        ext = np.empty(simple.size + 2)
+        ext[0], ext[1:-1], ext[-1] = 0.0, simple, 1.0
+        spacing = ext[1:] - ext[:-1]
         gap = 0.25 * np.minimum(spacing[:-1], spacing[1:])
-        simple = simple[np.min(np.abs(simple[:, None] - bx[None, :]), axis=1) > gap]
-        simple = np.sort(np.concatenate([simple, np.repeat(bx, [k - max(c, 0)
-                                                                for _, c in breaks])]))
-    return np.concatenate([np.zeros(k + 1), simple, np.ones(k + 1)])
+        keep = np.abs(simple[:, None] - bx[None, :]).min(axis=1, initial=np.inf) > gap
+        simple = np.concatenate((simple[keep], bx.repeat([k - max(c, 0) for _, c in breaks])))
+        simple.sort()
+    out = np.empty(simple.size + 2 * (k + 1))
+    out[:k + 1], out[k + 1:-(k + 1)], out[-(k + 1):] = 0.0, simple, 1.0
+    return out
 
 
 def _fit_knots(spans, breaks):
@@ -78,16 +94,19 @@ def _refine_knots(knots, xc, ratio, breaks=()):
     refinement is not restricted to whole subdivisions (8 uniform spans that
     need 12 get 12, not 16); the breaks are added back (:func:`_with_breaks`).
     """
-    br = np.unique(knots)
-    cell = np.minimum(np.maximum(np.searchsorted(br, xc, side="right") - 1, 0), br.size - 2)
+    br = _distinct(knots)
+    cell = np.searchsorted(br, xc, side="right") - 1
+    np.clip(cell, 0, br.size - 2, out=cell)
     worst = np.zeros(br.size - 1)
-    used, start = np.unique(cell, return_index=True)          # cell is sorted (xc is)
-    worst[used] = np.maximum.reduceat(ratio, start)
-    rate = np.where(worst > 1.0, REFINE_RATE, FIT_DEGREE + 1.0)
+    start = np.flatnonzero(_distinct_mask(cell))              # cell is sorted (xc is)
+    worst[cell[start]] = np.maximum.reduceat(ratio, start)
+    fail = worst > 1.0
+    rate = np.where(fail, REFINE_RATE, FIT_DEGREE + 1.0)
     density = np.clip(REFINE_SAFETY * worst ** (1.0 / rate), 1.0, REFINE_MAX_FACTOR)
     if not REFINE_PASSED:
-        density = np.where(worst > 1.0, density, 1.0)
-    cum = np.concatenate([[0.0], np.cumsum(density)])
+        density[~fail] = 1.0
+    cum = np.zeros(density.size + 1)
+    np.cumsum(density, out=cum[1:])
     total = max(int(np.ceil(cum[-1] - 1e-9)), br.size)          # at least one more span
     simple = np.interp(np.arange(1, total) * (cum[-1] / total), cum, br)
     return _with_breaks(simple, breaks)
@@ -97,10 +116,15 @@ def _grid(knots):
     """Sample parameters, 2 (FIT_DEGREE + 1) sub-steps per knot interval and 1.0:
     the even ones are fitted, the odd ones check the fit (enough fitting
     samples even where the knot has multiplicity FIT_DEGREE)."""
-    br = np.unique(knots)
-    m = 2 * (FIT_DEGREE + 1)
-    x = (br[:-1, None] + (np.arange(m) / m)[None, :] * np.diff(br)[:, None]).ravel()
-    return np.append(x, 1.0)
+    br = _distinct(knots)
+    x = np.empty(_SUBSTEPS.size * (br.size - 1) + 1)
+    x[:-1] = (br[:-1, None] + _SUBSTEPS[None, :] * (br[1:] - br[:-1])[:, None]).ravel()
+    x[-1] = 1.0
+    return x
+
+
+#: The sub-steps of one knot interval in :func:`_grid`.
+_SUBSTEPS = np.arange(2 * (FIT_DEGREE + 1)) / (2 * (FIT_DEGREE + 1))
 
 
 def _design_rows(z, knots):
@@ -146,14 +170,14 @@ class _Batch:
                 np.concatenate([r[1] + o for r, o in zip(rows, self.off)]))
 
     def _normal_band(self, data, base):
-        """Upper band (k + 1, N) of A^T A from the rows' basis values (bincount per diagonal)."""
+        """Upper band (k + 1, N) of A^T A from the rows' basis values, in LAPACK's
+        storage (entry (i, i + d) at [k - d, i + d]): one ``bincount`` over the
+        products of each row's pairs of basis values (every row adds at most one
+        term to an entry, in the order of the rows)."""
         k, size = FIT_DEGREE, int(self.off[-1])
-        ab = np.empty((k + 1, size))
-        for d in range(k + 1):
-            cols = base[:, None] + np.arange(d, k + 1)
-            ab[k - d] = np.bincount(cols.ravel(), (data[:, :k + 1 - d] * data[:, d:]).ravel(),
-                                    size)
-        return ab
+        idx = (_BAND_ROW * size)[None, :] + base[:, None] + _PAIR_J2[None, :]
+        return np.bincount(idx.ravel(), (data[:, _PAIR_J1] * data[:, _PAIR_J2]).ravel(),
+                           (k + 1) * size).reshape(k + 1, size)
 
     def fit(self, xs, ys):
         """Least squares on the even samples, both ends interpolated; errors on the odd ones.
@@ -161,46 +185,73 @@ class _Batch:
         Parameters
         ----------
         xs, ys : lists of (m_i,) and (m_i, 9)
-            Per side: parameters from :func:`_grid` (0 and 1 at the ends) and samples.
+            Per side: parameters from :func:`_grid` (0 and 1 at the ends, m_i odd)
+            and samples.
 
         Returns
         -------
         coefs : list of (n_i, 9)
         errors : list of (m_i // 2, 3), the check errors of C, D, E.
+
+        One design-row call per side for all its samples; the normal equations'
+        band (:meth:`_normal_band`) and right-hand side A^T y (one ``bincount``
+        over the rows' products, the order of summation of a sparse A^T y) from
+        the fitting rows.
         """
         k, size = FIT_DEGREE, int(self.off[-1])
-        yf = np.concatenate([y[2:-1:2] for y in ys])
+        sizes = np.array([x.size for x in xs])
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        y = np.concatenate(ys)
+        data, base = self._rows(xs)
+        pos = np.arange(y.shape[0]) - np.repeat(starts, sizes)
+        odd = (pos & 1).astype(bool)
+        fitting = ~odd
+        fitting[starts] = False
+        fitting[starts + sizes - 1] = False
+        df, bf, yf = data[fitting], base[fitting], y[fitting]
         first, last = self.off[:-1], self.off[1:] - 1
-        c_first, c_last = np.array([y[0] for y in ys]), np.array([y[-1] for y in ys])
-        data, base = self._rows([x[2:-1:2] for x in xs])
-        ab = self._normal_band(data, base)
-        a = csr_matrix((data.ravel(), (base[:, None] + np.arange(k + 1)).ravel(),
-                        np.arange(0, data.size + 1, k + 1)), shape=(yf.shape[0], size))
-        rhs = a.T @ yf
+        c_first, c_last = y[starts], y[starts + sizes - 1]
+        ab = self._normal_band(df, bf)
+        cols = ((bf[:, None] + np.arange(k + 1))[:, :, None] * 9 + np.arange(9)).ravel()
+        rhs = np.bincount(cols, (df[:, :, None] * yf[:, None, :]).ravel(),
+                          9 * size).reshape(size, 9)
         # the end coefficients are known: move their columns to the right-hand side
-        fixed = np.zeros(size, dtype=bool)
-        fixed[first] = fixed[last] = True
-        for d in range(1, k + 1):
-            rhs[first + d] -= ab[k - d, first + d][:, None] * c_first
-            rhs[last - d] -= ab[k - d, last][:, None] * c_last
-            ab[k - d, :d] = 0.0
-            ab[k - d, d:][fixed[d:] | fixed[:-d]] = 0.0
-        ab[k, fixed] = 1.0
+        d = np.arange(1, k + 1)
+        after, before = first[:, None] + d, last[:, None] - d                   # (sides, k)
+        rhs[after] -= ab[k - d, after][:, :, None] * c_first[:, None, :]      # rows distinct
+        rhs[before] -= ab[k - d, last[:, None]][:, :, None] * c_last[:, None, :]
+        ends = np.concatenate([first, last])[:, None]
+        ab[k - d, ends] = 0.0                                   # couplings (end - d, end)
+        inside = ends + d < size
+        ab[np.broadcast_to(k - d, inside.shape)[inside], (ends + d)[inside]] = 0.0
+        ab[k, ends[:, 0]] = 1.0
         rhs[first], rhs[last] = c_first, c_last
         coef = solveh_banded(ab, rhs, check_finite=False)
-        return self._split(coef, xs, ys)
+        return self._split(coef, data[odd], base[odd], y[odd], sizes)
 
-    def _split(self, coef, xs, ys):
-        """Per-side coefficients and check errors (:meth:`fit`)."""
+    def _split(self, coef, data, base, yc, sizes):
+        """Per-side coefficients and check errors (:meth:`fit`) from the check rows'
+        basis values (m, k + 1), first indices (m,) and samples (m, 9)."""
         k = FIT_DEGREE
-        res = -np.concatenate([y[1::2] for y in ys])
-        data, base = self._rows([x[1::2] for x in xs])
+        res = -yc
         for j in range(k + 1):
             res += data[:, j:j + 1] * coef[base + j]
         r = res.reshape(-1, 3, 3)
         err = np.sqrt(np.einsum("mij,mij->mi", r, r))
-        cuts = np.cumsum([x.size // 2 for x in xs])[:-1]
-        return np.split(coef, self.off[1:-1]), np.split(err, cuts)
+        return (_pieces(coef, self.off.tolist()),
+                _pieces(err, [0] + np.cumsum(sizes // 2).tolist()))
+
+
+#: The pairs (j1, j2), j1 <= j2 <= FIT_DEGREE, of one row's basis values, and the band
+#: row k - (j2 - j1) of their product (:meth:`_Batch._normal_band`).
+_PAIR_J1, _PAIR_J2 = (np.array(v) for v in zip(*[(a, b) for a in range(FIT_DEGREE + 1)
+                                                  for b in range(a, FIT_DEGREE + 1)]))
+_BAND_ROW = FIT_DEGREE - (_PAIR_J2 - _PAIR_J1)
+
+
+def _pieces(a, offsets):
+    """Views a[offsets[i]:offsets[i + 1]] (``np.split`` without its per-piece overhead)."""
+    return [a[i:j] for i, j in zip(offsets[:-1], offsets[1:])]
 
 
 def _batch_tolerances(ys, fit_rtol):

@@ -3,11 +3,13 @@
 :class:`_PCurve` evaluates the edge's pcurve with its first derivative
 (vectorised), :class:`_Sampler` turns the side's face parameters and surface
 jets into C, D, E samples of one side (docstring of :mod:`.jets`), and
-:func:`_sample_sides` evaluates all sides on one face in one surface call
-(two with the foot points).  Where the edge's 3D curve Gamma can be evaluated
-(:mod:`.jet_edge`) the face parameters are the foot points of Gamma on the
-surface (:mod:`.jet_project`, from the pcurve's uv), so that C lies on the
-surface and on the edge; the side's breaks are then Gamma's knots.
+:func:`sample_stacked` evaluates all sides on one face in one surface call
+(two with the foot points) and one chain rule, stacked in one array (the
+fit's rows; :func:`_sample_sides` splits it per side).  Where the edge's 3D
+curve Gamma can be evaluated (:mod:`.jet_edge`) the face parameters are the
+foot points of Gamma on the surface (:mod:`.jet_project`, from the pcurve's
+uv), so that C lies on the surface and on the edge; the side's breaks are
+then Gamma's knots.
 """
 import numpy as np
 
@@ -16,8 +18,8 @@ from .holes import pcurve
 from .jet_arclength import ArcLengthMap
 from .jet_edge import EdgeCurve
 from .jet_eval import _normal_part, _surface_breaks, _surface_evaluator
-from .jet_exact import _xy
-from .jet_fit import FIRST_SPANS, FIT_DEGREE
+from .jet_exact import _xy, poles_2d
+from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
 from .jet_project import foot_points, foot_velocity
 from .jet_spline import FastSpline
 
@@ -63,21 +65,21 @@ class _PCurve:
     anything else by 4th-order central differences of ``value``.
     """
 
-    def __init__(self, pc, a, b):
+    def __init__(self, pc, a, b, cache=None):
         self.pc, self.a, self.b = pc, a, b
         self.kind = type(pc).__name__
-        self.spline = None
+        self.fast = None
         if self.kind == "BSplineCurve2d":
-            bc = pc.copy()
-            if bc.isPeriodic():
+            bc = pc
+            if pc.isPeriodic():
+                bc = pc.copy()
                 bc.setNotPeriodic()
             flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
-            pts = np.array([_xy(q) for q in bc.getPoles()])
+            pts = poles_2d(bc, cache if bc is pc else None)
             w = np.array(bc.getWeights(), dtype=float)
             self.rational = bool(np.ptp(w) > 0)
             coef = np.column_stack([pts * w[:, None], w]) if self.rational else pts
             self.fast = FastSpline(flat, coef, bc.Degree)
-            self.spline = self.fast.spline
             self.lo, self.hi = flat[0], flat[-1]
             #: the pcurve's own (possibly periodic) distinct knots and multiplicities
             self.knots = np.asarray(pc.getKnots(), dtype=float)
@@ -86,10 +88,15 @@ class _PCurve:
             self.p0 = np.array(_xy(pc.value(a)))
             self.dp = (np.array(_xy(pc.value(b))) - self.p0) / (b - a)
 
+    @property
+    def spline(self):
+        """The scipy BSpline of a B-spline pcurve (homogeneous if rational), else None."""
+        return None if self.fast is None else self.fast.spline
+
     def evaluate(self, t):
         """Points and first derivatives at edge parameters t, each (m, 2)."""
         t = np.asarray(t, dtype=float)
-        if self.spline is not None:
+        if self.fast is not None:
             t = np.minimum(np.maximum(t, self.lo), self.hi)
             h0, h1 = self.fast(t), self.fast(t, 1)
             if not self.rational:
@@ -105,11 +112,18 @@ class _PCurve:
         dp = (val(t - 2 * h) - 8 * val(t - h) + 8 * val(t + h) - val(t + 2 * h)) / (12 * h)
         return val(t), dp
 
+    def points(self, t):
+        """Points at edge parameters t, (m, 2) (:meth:`evaluate` without the derivative)."""
+        if self.fast is None:
+            return self.evaluate(t)[0]
+        h0 = self.fast(np.minimum(np.maximum(np.asarray(t, dtype=float), self.lo), self.hi))
+        return h0[:, :2] / h0[:, 2:] if self.rational else h0
+
     def arclength_map(self, t0, t1):
         """:class:`.jet_arclength.ArcLengthMap` from t0 to t1 if the pcurve is a
         non-rational, non-periodic B-spline with interior knots there, [t0, t1]
         inside its domain (and the map is monotone), else None."""
-        if self.spline is None or self.rational or self.pc.isPeriodic():
+        if self.fast is None or self.rational or self.pc.isPeriodic():
             return None
         span = 1e-12 * abs(t1 - t0)
         if min(t0, t1) < self.lo - span or max(t0, t1) > self.hi + span:
@@ -129,7 +143,7 @@ class _PCurve:
 
     def breaks(self):
         """Interior knots of a B-spline pcurve and their continuity C^k: [(t, k)]."""
-        if self.spline is None:
+        if self.fast is None:
             return []
         ks, ms = self.knots.tolist(), self.mults
         p = self.pc.Degree
@@ -146,24 +160,34 @@ class _Sampler:
 
     def __init__(self, pair, continuity, cache=None, pcd=None, setup=True):
         pc, a, b = pcurve(pair.edge, pair.face, pair.name) if pcd is None else pcd
-        self.pcurve = _PCurve(pc, a, b)
-        self.t0, self.t1 = (a, b) if pair.sense == 1 else (b, a)
         cache = {} if cache is None else cache
+        self.pcurve = _PCurve(pc, a, b, cache)
+        self.t0, self.t1 = (a, b) if pair.sense == 1 else (b, a)
         key = ("evaluator", pair.face.hashCode())
         if key not in cache:
             cache[key] = (_surface_evaluator(pair.face), _surface_breaks(pair.face))
         self.surface, self.lines = cache[key]
         self.face, self.continuity = pair.face, continuity
-        self.scale = max(pair.edge.Length, 1e-300)
+        self.edge, self._scale = pair.edge, None
         self.size = pair.hole_size if getattr(pair, "hole_size", None) else \
             pair.edge.BoundBox.DiagonalLength
         self.closed = pair.edge.isClosed()
         self.follow_tol = FOOT_TOL_FACTOR * max(pair.edge.Tolerance, 1e-300)
         self.amap = None
+        #: knot-line crossings found on the pcurve during the follow check, and the foot
+        #: points there (:func:`_crossing_starts`, :func:`_crossings`)
+        self._found_early, self._pcurve_found, self._crossing_feet = False, None, None
         #: the 3D curve while a candidate (:func:`setup_samplers` decides), None if not followed
-        self.edge3d = EdgeCurve.of(pair.edge) if USE_EDGE_CURVE else None
+        self.edge3d = EdgeCurve.of(pair.edge, check=False) if USE_EDGE_CURVE else None
         if setup:
             setup_samplers([self])
+
+    @property
+    def scale(self):
+        """The edge's length (the length scale of its foot points), asked for once."""
+        if self._scale is None:
+            self._scale = max(self.edge.Length, 1e-300)
+        return self._scale
 
     def _finish(self, crossings):
         """Geodesic E and breaks, once :attr:`edge3d` and the arc-length map are
@@ -182,22 +206,30 @@ class _Sampler:
         """The curve whose parameter the side follows: the 3D curve, or the pcurve."""
         return self.pcurve if self.edge3d is None else self.edge3d
 
-    def start(self, x):
+    def start(self, x, pcurve_derivative=True):
         """Pcurve uv and its x-derivative (m, 2), and the 3D curve's points and
-        x-derivatives (m, 3) (None without :attr:`edge3d`) at x."""
+        x-derivatives (m, 3) (None without :attr:`edge3d`) at x.
+
+        ``pcurve_derivative`` False: the pcurve's derivative is None where the side
+        follows its 3D curve (its transversal then comes from the 3D curve's)."""
         t, dt = self.edge_param(x)
-        uv, duv = self.pcurve.evaluate(t)
         if self.edge3d is None:
+            uv, duv = self.pcurve.evaluate(t)
             return uv, duv * dt[:, None], None, None
+        if pcurve_derivative:
+            uv, duv = self.pcurve.evaluate(t)
+            duv = duv * dt[:, None]
+        else:
+            uv, duv = self.pcurve.points(t), None
         pts, tangent = self.edge3d.evaluate(t)
-        return uv, duv * dt[:, None], pts, tangent * dt[:, None]
+        return uv, duv, pts, tangent * dt[:, None]
 
     def _arclength_map(self):
         """The arc-length-like map of :mod:`.jet_arclength` (None where it does not apply):
         of the pcurve (ARCLENGTH_OF "pcurve", also for a side that follows its 3D
         curve when both curves have the same interior knots) or of :attr:`base`."""
         if ARCLENGTH_OF == "pcurve":
-            if self.pcurve.spline is None:
+            if self.pcurve.fast is None:
                 return None
             inner = self.pcurve.inner_knots(self.t0, self.t1)
             if self.edge3d is not None and not np.array_equal(
@@ -225,7 +257,7 @@ class _Sampler:
         if key not in cache:
             x = np.array([0.5, 0.3, 0.7])          # the others if the middle is singular
             uv = self.pcurve.evaluate(self.edge_param(x)[0])[0]
-            d = self.surface(uv)
+            d = self.surface(uv, 1)
             nrm = np.cross(d[:, 1], d[:, 2])
             size = np.linalg.norm(d[:, 1], axis=1) * np.linalg.norm(d[:, 2], axis=1)
             i = int(np.argmax(np.linalg.norm(nrm, axis=1) > 1e-9 * size))
@@ -247,15 +279,7 @@ class _Sampler:
     def combine(self, d, duv):
         """C, D, E (m, 9) from the surface jets d (m, 6, 3) by the chain rule
         along the transversal (d_u, d_v) = (-v', u') (module docstring)."""
-        du, dv = -duv[:, 1], duv[:, 0]
-        out = np.zeros((d.shape[0], 9))
-        out[:, 0:3] = d[:, 0]
-        out[:, 3:6] = d[:, 1] * du[:, None] + d[:, 2] * dv[:, None]
-        if self.continuity >= 2:
-            e = (d[:, 3] * (du ** 2)[:, None] + 2 * d[:, 4] * (du * dv)[:, None]
-                 + d[:, 5] * (dv ** 2)[:, None])
-            out[:, 6:9] = _normal_part(e, d[:, 1], d[:, 2]) if self.geodesic else e
-        return out
+        return _combine(d, duv, self.continuity, self.geodesic)
 
     def breaks(self):
         """Parameters x in (0, 1) where the jets lose smoothness, with C^k of E: [(x, k)].
@@ -326,7 +350,7 @@ class _Sampler:
         the pcurve; :func:`_crossings` refines them on the foot points)."""
         axes, values, ks = (np.array(c) for c in zip(*self.lines))
         x = np.linspace(0.0, 1.0, 257)
-        f = self._pcurve_uv(x)[0][:, axes] - values                       # (257, lines)
+        f = self.pcurve.points(self.edge_param(x)[0])[:, axes] - values   # (257, lines)
         i, j = np.nonzero(f[:-1] * f[1:] < 0)
         if not i.size:
             return None
@@ -352,6 +376,28 @@ class _Sampler:
             if np.abs(step).max() < 1e-13:
                 break
         return x
+
+
+def _combine(d, duv, continuity, geodesic):
+    """C, D, E (m, 9) from surface jets d (m, 6, 3) and parameter velocities duv (m, 2)
+    by the chain rule along the transversal (d_u, d_v) = (-v', u') (module docstring
+    of :mod:`.jets`); ``geodesic`` (bool, or (m,) bool per sample): E's normal part
+    only (:func:`.jet_eval._normal_part`).  Row by row, so the samples of several
+    sides can be combined in one call."""
+    du, dv = -duv[:, 1], duv[:, 0]
+    out = np.zeros((d.shape[0], 9))
+    out[:, 0:3] = d[:, 0]
+    out[:, 3:6] = d[:, 1] * du[:, None] + d[:, 2] * dv[:, None]
+    if continuity >= 2:
+        e = (d[:, 3] * (du ** 2)[:, None] + 2 * d[:, 4] * (du * dv)[:, None]
+             + d[:, 5] * (dv ** 2)[:, None])
+        if np.all(geodesic):
+            e = _normal_part(e, d[:, 1], d[:, 2])
+        elif np.any(geodesic):
+            g = d[geodesic]
+            e[geodesic] = _normal_part(e[geodesic], g[:, 1], g[:, 2])
+        out[:, 6:9] = e
+    return out
 
 
 def _newton_step(x, uv, duv, rows, axes, values):
@@ -389,19 +435,29 @@ def _decide_follow(samplers):
         if sm.edge3d is not None:
             groups.setdefault(id(sm.surface), []).append(sm)
     for group in groups.values():
-        starts = [sm.start(x) for sm in group]
-        uv0 = np.concatenate([st[0] for st in starts])
-        pts = np.concatenate([st[2] for st in starts])
+        ts = [sm.edge_param(x)[0] for sm in group]
+        uv0 = np.concatenate([sm.pcurve.points(t) for sm, t in zip(group, ts)])
+        pts = np.concatenate([sm.edge3d.points(t) for sm, t in zip(group, ts)])
         surface = group[0].surface
-        gap0 = np.linalg.norm(surface(uv0, 1)[:, 0] - pts, axis=1).reshape(len(group), -1)
+        gap0 = np.linalg.norm(surface(uv0, 0)[:, 0] - pts, axis=1).reshape(len(group), -1)
         need = [k for k, sm in enumerate(group)
-                if gap0[k].max() > EDGE_FOLLOW_RTOL * sm.size
-                or any(c <= 0 for _, c in sm.pcurve.breaks())]
+                if (gap0[k].max() > EDGE_FOLLOW_RTOL * sm.size
+                    or any(c <= 0 for _, c in sm.pcurve.breaks())) and sm.edge3d.agrees()]
         keep = np.zeros(len(group), dtype=bool)
         if need:
             rows = (np.array(need)[:, None] * x.size + np.arange(x.size)).ravel()
             scale = np.repeat([group[k].scale for k in need], x.size)
-            _, jets, moved, _ = foot_points(surface, uv0[rows], pts[rows], scale)
+            extra = _crossing_starts([group[k] for k in need])
+            uv_all, jets, moved, _ = foot_points(
+                surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]),
+                np.concatenate([pts[rows]] + [e[2] for e in extra]),
+                np.concatenate([scale] + [np.full(e[1].shape[0], e[0].scale) for e in extra]))
+            at = rows.size
+            for sm, uv_c, _ in extra:                      # foot points at the crossings
+                sm._crossing_feet = (uv_all[at:at + uv_c.shape[0]],
+                                     jets[at:at + uv_c.shape[0]])
+                at += uv_c.shape[0]
+            jets, moved = jets[:rows.size], moved[:rows.size]
             gap = np.linalg.norm(jets[:, 0] - pts[rows], axis=1).reshape(len(need), -1)
             moved = moved.reshape(len(need), -1)
             for r, k in enumerate(need):
@@ -414,6 +470,30 @@ def _decide_follow(samplers):
                 sm.edge3d = None
 
 
+def _early_crossings(sm):
+    """True if the side's knot-line crossings can be located before :func:`_decide_follow`:
+    it has knot lines and its parameter stays affine (no arc-length map)."""
+    return bool(sm.lines) and not (USE_ARCLENGTH and (sm.closed or not ARCLENGTH_CLOSED_ONLY))
+
+
+def _crossing_starts(samplers):
+    """For the samplers whose crossings are located early (:func:`_early_crossings`):
+    [(sampler, pcurve uv (k, 2), 3D curve points (k, 3))] at the crossings found on
+    the pcurve (stored as ``_pcurve_found``), for their foot points to be computed with
+    the follow check's (the same start and target as :func:`_surface_samples`)."""
+    out = []
+    for sm in samplers:
+        if not _early_crossings(sm):
+            continue
+        found = sm._pcurve_found = sm._pcurve_crossings()
+        sm._found_early = True
+        if found is None:
+            continue
+        t = sm.edge_param(found[0])[0]
+        out.append((sm, sm.pcurve.points(t), sm.edge3d.points(t)))
+    return out
+
+
 def _crossings(samplers):
     """Crossings of the face's knot lines per sampler, [(x, k)] with E in C^k there.
 
@@ -421,9 +501,19 @@ def _crossings(samplers):
     side follows its 3D curve, one Newton step on the foot points (they are a
     few 1e-6 away, so the root moves by ~1e-6 and one step leaves ~1e-12), for
     all such sides in one :func:`_surface_samples` call."""
-    found = [sm._pcurve_crossings() if sm.lines else None for sm in samplers]
+    found = [sm._pcurve_found if sm._found_early else sm._pcurve_crossings() if sm.lines
+             else None for sm in samplers]
     feet = [i for i, (sm, f) in enumerate(zip(samplers, found))
             if f is not None and sm.edge3d is not None]
+    known = [i for i in feet if samplers[i]._crossing_feet is not None]
+    for i in known:                         # foot points from the follow check
+        sm = samplers[i]
+        x, axes, values, ks = found[i]
+        uv, jets = sm._crossing_feet
+        t, dt = sm.edge_param(x)
+        duv = foot_velocity(jets, sm.edge3d.evaluate(t)[1] * dt[:, None])
+        found[i] = (_newton_step(x, uv, duv, np.arange(x.size), axes, values)[0], axes, values, ks)
+    feet = [i for i in feet if i not in known]
     if feet:
         got = _surface_samples([samplers[i] for i in feet], [found[i][0] for i in feet])
         for i, (uv, duv, _) in zip(feet, got):
@@ -452,41 +542,88 @@ def sample_jets(pair, x, continuity=2):
     return _Sampler(pair, continuity)(np.asarray(x, dtype=float))
 
 
-def _surface_samples(samplers, xs):
-    """Face parameters, their x-derivatives and the surface jets of the samplers
-    at their parameters xs: list of (uv (m_i, 2), duv (m_i, 2), jets (m_i, 6, 3)).
+def _face_groups(samplers, xs, pcurve_derivative=True):
+    """The samplers' face parameters, their x-derivatives and the surface jets at
+    their parameters xs, stacked per face: list of (indices of the samplers, uv (k, 2),
+    duv (k, 2), jets (k, 6, 3); (k, 3, 3) where all are continuity 1), the rows in the
+    order of those samplers.
 
-    The sides on one face are evaluated together: one vectorised surface call
-    per face, two where sides follow their 3D curve (:func:`.jet_project.foot_points`:
-    a first step on S, S_u, S_v, then the jets, more steps only where needed)."""
-    starts = [sm.start(x) for sm, x in zip(samplers, xs)]
-    out = [None] * len(samplers)
+    One vectorised surface call per face, two where sides follow their 3D curve
+    (:func:`.jet_project.foot_points`: a first step on S, S_u, S_v, then the jets,
+    more steps only where needed); the foot points' velocities from the 3D curve's
+    tangents in one call per face (TRANSVERSAL_FROM_EDGE), where the pcurve's
+    derivative is then not evaluated (``pcurve_derivative`` False)."""
+    skip = not pcurve_derivative and TRANSVERSAL_FROM_EDGE
+    starts = [sm.start(x, not skip) for sm, x in zip(samplers, xs)]
     groups = {}
     for i, sm in enumerate(samplers):
         groups.setdefault(id(sm.surface), []).append(i)
+    out = []
     for idx in groups.values():
         surface = samplers[idx[0]].surface
         uv = np.concatenate([starts[i][0] for i in idx])
-        sizes = [starts[i][0].shape[0] for i in idx]
         feet = [i for i in idx if starts[i][2] is not None]
-        foot = np.concatenate([np.full(n, starts[i][2] is not None) for i, n in zip(idx, sizes)])
-        jets = np.empty((uv.shape[0], 6, 3))
+        if len(feet) < len(idx) or not skip:
+            duv = np.concatenate([starts[i][1] if starts[i][1] is not None
+                                  else np.empty((starts[i][0].shape[0], 2)) for i in idx])
+        else:
+            duv = np.empty(uv.shape)
+        order = 2 if any(samplers[i].continuity >= 2 for i in idx) else 1   # G1: no E
+        jets = np.empty((uv.shape[0], 6 if order >= 2 else 3, 3))
         if feet:
+            foot = np.concatenate([np.full(starts[i][0].shape[0], starts[i][2] is not None)
+                                   for i in idx])
             pts = np.concatenate([starts[i][2] for i in feet])
             scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
                                     for i in feet])
-            uv[foot], jets[foot], _, _ = foot_points(surface, uv[foot], pts, scale)
-        if len(feet) < len(idx):
-            jets[~foot] = surface(uv[~foot])
-        cuts = np.cumsum(sizes)[:-1]
-        for i, uv_i, d_i in zip(idx, np.split(uv, cuts), np.split(jets, cuts)):
-            _, duv, _, tangent = starts[i]
-            if tangent is not None and TRANSVERSAL_FROM_EDGE:
-                duv = foot_velocity(d_i, tangent)
-            out[i] = (uv_i, duv, d_i)
+            uv[foot], got, _, _ = foot_points(surface, uv[foot], pts, scale)
+            jets[foot] = got[:, :jets.shape[1]]
+            if len(feet) < len(idx):
+                jets[~foot] = surface(uv[~foot], order)
+            if TRANSVERSAL_FROM_EDGE:
+                duv[foot] = foot_velocity(jets[foot], np.concatenate([starts[i][3]
+                                                                       for i in feet]))
+        else:
+            jets = surface(uv, order)
+        out.append((idx, uv, duv, jets))
+    return out
+
+
+def _surface_samples(samplers, xs):
+    """Face parameters, their x-derivatives and the surface jets of the samplers
+    at their parameters xs: list of (uv (m_i, 2), duv (m_i, 2), jets (m_i, 6, 3))
+    (:func:`_face_groups`, split per sampler)."""
+    out = [None] * len(samplers)
+    for idx, uv, duv, jets in _face_groups(samplers, xs):
+        offs = [0] + np.cumsum([xs[i].size for i in idx]).tolist()
+        for i, a, b, c in zip(idx, _pieces(uv, offs), _pieces(duv, offs), _pieces(jets, offs)):
+            out[i] = (a, b, c)
+    return out
+
+
+def sample_stacked(samplers, xs):
+    """The samplers' jets C, D (unsigned), E at their parameters xs, stacked in the
+    samplers' order: (sum m_i, 9) (:func:`_face_groups`, then :func:`_combine` once
+    per face)."""
+    sizes = np.array([x.size for x in xs])
+    offs = np.concatenate([[0], np.cumsum(sizes)])
+    out = np.empty((int(offs[-1]), 9))
+    for idx, uv, duv, jets in _face_groups(samplers, xs, pcurve_derivative=False):
+        continuity = {samplers[i].continuity for i in idx}
+        geo = np.concatenate([np.full(sizes[i], samplers[i].geodesic) for i in idx])
+        rows = np.concatenate([np.arange(offs[i], offs[i + 1]) for i in idx])
+        if len(continuity) > 1:                  # not from one hole: side by side
+            done = 0
+            for i in idx:
+                sl = slice(done, done + sizes[i])
+                out[offs[i]:offs[i + 1]] = _combine(jets[sl], duv[sl], samplers[i].continuity,
+                                                    samplers[i].geodesic)
+                done += sizes[i]
+            continue
+        out[rows] = _combine(jets, duv, continuity.pop(), geo)
     return out
 
 
 def _sample_sides(samplers, xs):
-    """The samplers' jets at their parameters xs: list of (m_i, 9) (:func:`_surface_samples`)."""
-    return [sm.combine(d, duv) for sm, (_, duv, d) in zip(samplers, _surface_samples(samplers, xs))]
+    """The samplers' jets at their parameters xs: list of (m_i, 9) (:func:`sample_stacked`)."""
+    return _pieces(sample_stacked(samplers, xs), [0] + np.cumsum([x.size for x in xs]).tolist())

@@ -32,12 +32,26 @@ class FastSpline:
     """
 
     def __init__(self, knots, coef, degree):
-        self.spline = BSpline(np.asarray(knots, dtype=float), np.asarray(coef, dtype=float),
-                              int(degree))
-        self.t = np.ascontiguousarray(self.spline.t)
-        self.k = self.spline.k
-        self.tail = self.spline.c.shape[1:]
-        self.c2d = np.ascontiguousarray(self.spline.c.reshape(self.spline.c.shape[0], -1))
+        coef = np.asarray(coef, dtype=float)
+        self.t = np.ascontiguousarray(knots, dtype=float)
+        self.k = int(degree)
+        n = self.t.size - self.k - 1
+        if self.t.ndim != 1 or n < self.k + 1 or coef.shape[0] < n \
+                or not np.all(np.isfinite(self.t)) or np.any(self.t[1:] < self.t[:-1]) \
+                or not self.t[self.k] < self.t[n]:
+            BSpline(self.t, coef, self.k)        # raises scipy's ValueError, naming the fault
+        self.c = coef
+        self.tail = coef.shape[1:]
+        self.c2d = np.ascontiguousarray(coef.reshape(coef.shape[0], -1))
+        self._spline = None
+
+    @property
+    def spline(self):
+        """The equivalent ``scipy.interpolate.BSpline`` (built on first use: its
+        constructor costs more than a jet round's evaluations of a pcurve)."""
+        if self._spline is None:
+            self._spline = BSpline(self.t, self.c, self.k)
+        return self._spline
 
     def __call__(self, x, nu=0):
         """Values of the nu-th derivative at the points x (m,): shape (m,) + coef tail."""

@@ -61,11 +61,12 @@ import numpy as np
 from ..errors import HoleError, PolarFillError
 from ..hole import Hole, Side
 from ..nurbs.tolerances import FIT_RTOL
+from .analytic import trusted_curve
 from .holes import order_hole, pcurve
 from .jet_eval import _NetEvaluator, _surface_evaluator, nurbs_surface  # noqa: F401
 from .jet_exact import _try_exact, banded_solve, exact_jets  # noqa: F401
 from .jet_fit import (FIRST_SPANS, FIT_DEGREE, MAX_SPANS, _Batch, _batch_tolerances,  # noqa: F401
-                      _design_rows, _fit_curve, _fit_knots, _grid, _refine_knots)
+                      _design_rows, _distinct, _fit_curve, _fit_knots, _grid, _refine_knots)
 from .jet_sample import _PCurve, _Sampler, _sample_sides, sample_jets, setup_samplers  # noqa: F401
 
 
@@ -101,7 +102,7 @@ def _fit_sides(samplers, names, fit_rtol):
                 continue
             knots[i] = _refine_knots(knots[i], x[1::2], (errs_i / tols[i]).max(axis=1),
                                      samplers[i].breaks())
-            if np.unique(knots[i]).size - 1 > MAX_SPANS:
+            if _distinct(knots[i]).size - 1 > MAX_SPANS:
                 raise HoleError(f"the jets of {names[i]} could not be fitted to the tolerance"
                                 f" (errors {err.tolist()} > {tols[i].tolist()}); raise fit_rtol"
                                 " or use continuity=1 if the neighbour's curvature jumps")
@@ -114,10 +115,14 @@ def _fitted_curves(pair, sampler, fitted, continuity, cache):
     """C, D (into the hole), E Curves from one :func:`_fit_sides` result."""
     knots, coef, _ = fitted
     sigma = sampler.sigma(pair, cache)
-    c = _fit_curve(knots, coef[:, 0:3])
-    d = _fit_curve(knots, sigma * coef[:, 3:6])
-    e = _fit_curve(knots, coef[:, 6:9]) if continuity >= 2 else None
-    return c, d, e
+    n = coef.shape[0]
+    cpw = np.empty((3, n, 4))                    # C, D, E homogeneous (weights 1), contiguous
+    cpw[:, :, :3] = coef.reshape(n, 3, 3).transpose(1, 0, 2)
+    cpw[:, :, 3] = 1.0
+    if sigma != 1.0:
+        cpw[1, :, :3] = sigma * coef[:, 3:6]
+    c, d, e = (trusted_curve(FIT_DEGREE, knots, cpw[i], False) for i in range(3))
+    return c, d, (e if continuity >= 2 else None)
 
 
 def fit_jets(pair, continuity=2, fit_rtol=FIT_RTOL, cache=None, pcd=None):
