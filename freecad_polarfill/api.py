@@ -16,7 +16,7 @@ import time
 
 import Part
 
-from . import methods
+from . import methods, promises
 from .blas import single_threaded
 from .errors import FillError, PolarFillError
 from .freecad import holes as _holes
@@ -56,7 +56,10 @@ class FillResult:
     surfaces : list of Part.BSplineSurface
     faces : list of Part.Face (untrimmed, one per surface)
     report : dict
-        Continuity metrics, the method's own figures, corner angles, ``seconds``.
+        Continuity metrics, the method's own figures, corner angles, ``seconds``,
+        and ``unmet``: one entry per promise the fill did not meet, each with a
+        ``text`` a designer can act on (:func:`freecad_polarfill.promises.unmet`;
+        ``[]`` when every promise holds).
         The metrics and corner angles are measured on first access (they sample every edge with
         OCC, which costs more than the fill itself), so ``seconds`` is the
         time of the fill alone and ``seconds_metrics`` that of the metrics.
@@ -64,9 +67,11 @@ class FillResult:
         The engine hole (jets) the method filled.
     """
 
-    def __init__(self, surfaces, faces, report, hole=None, pairs=None, samples=101):
+    def __init__(self, surfaces, faces, report, hole=None, pairs=None, samples=101,
+                 targets=None):
         self.surfaces, self.faces, self.hole = surfaces, faces, hole
         self._base, self._pairs, self._samples = report, pairs, samples
+        self._targets = targets
         self._report = None if pairs is not None else report
 
     @property
@@ -77,9 +82,23 @@ class FillResult:
             if self.hole is not None:   # corner angles: measured on demand too
                 report.update(_jets.corner_report(self.hole))
             report.update(self._base)
+            if self._targets is not None:
+                report["promised"] = self._targets
+                report["unmet"] = promises.unmet(report, self._targets, self._edge_names(),
+                                                 self._corner_names())
             report["seconds_metrics"] = time.perf_counter() - t1
             self._report = report
         return self._report
+
+    def _edge_names(self):
+        """Names of the report's ``edges`` (the pairs as given): "Edge3" where known."""
+        return [getattr(p, "edge_name", None) or f"edge {k + 1}"
+                for k, p in enumerate(self._pairs or [])]
+
+    def _corner_names(self):
+        """``names[k]``: corner k of the engine hole, "Edge3 (Face1)/Edge4 (Face2)"."""
+        sides = self.hole.sides if self.hole is not None and self.hole.n > 1 else []
+        return [f"{sides[k - 1].name}/{sides[k].name}" for k in range(len(sides))]
 
     @property
     def shape(self):
@@ -158,7 +177,9 @@ def fill_hole(hole, method="polar", continuity=None, fit_rtol=FIT_RTOL, samples=
     report = dict(method_report or {})
     report["seconds"] = seconds
     report["method"] = method
-    return FillResult(part_surfaces, faces, report, engine, pairs=hole, samples=samples)
+    targets = promises.targets(method, continuity, options.get("angular_tolerance"))
+    return FillResult(part_surfaces, faces, report, engine, pairs=hole, samples=samples,
+                      targets=targets)
 
 
 def continuity_metrics(faces, hole, samples=101):

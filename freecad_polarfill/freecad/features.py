@@ -81,6 +81,8 @@ def store_report(obj, report):
     for prop, key in REPORT_FLOATS:
         val = report.get(key)
         setattr(obj, prop, float(val) if isinstance(val, (int, float)) else -1.0)
+    if hasattr(obj, "Unmet"):
+        obj.Unmet = [e["text"] for e in report.get("unmet") or []]
 
 
 def report_of(obj):
@@ -95,6 +97,8 @@ def _output_properties(obj):
     _add(obj, "App::PropertyString", "Report", "Result", "Continuity report (JSON)", mode=1)
     for prop, key in REPORT_FLOATS:
         _add(obj, "App::PropertyFloat", prop, "Result", f"Measured {key}", mode=1)
+    _add(obj, "App::PropertyStringList", "Unmet", "Result",
+         "Promises the fill did not meet, one line each (empty: all met)", mode=1)
 
 
 class _Proxy(Stateless):
@@ -116,6 +120,7 @@ class _Proxy(Stateless):
 
     def onDocumentRestored(self, obj):
         obj.Proxy = self
+        _output_properties(obj)        # documents saved before an output was added
 
     last_error = ""
 
@@ -147,6 +152,11 @@ class _FillProxy(_Proxy):
             obj.Shape = self.shape_of(obj, r)
             store_report(obj, r.report)
             step()
+        unmet = r.report.get("unmet") or []
+        if unmet:
+            FreeCAD.Console.PrintWarning(
+                f"{obj.Label}: {len(unmet)} promise(s) not met:\n  "
+                + "\n  ".join(e["text"] for e in unmet) + "\n")
 
 
 def store_surface(obj, surf):

@@ -31,3 +31,7 @@ KINK_MIN_SINE = 0.1  #: smallest sine between a kink's crease direction (in both
 KINK_TURN_DEG = 20.0  #: largest turn (degrees) of the boundary's tangent at a hole corner for it to count as a kink (nearly flat; methods/coons/merge.kink_flags)
 PLANE_DEGENERATE_SINE = 1e-8  #: sine between an edge tangent and a Coons cross derivative under which their plane is undefined (the flat corner itself) and the twist compatibility's angle check skips the sample (methods/coons/compat.angles)
 FLAT_CREASE_DEG = 1e-2  #: at a flat hole corner, angle (degrees) between the two neighbours' normals above which it is creased and joined before the other flat corners (methods/coons/merge.join_flat; fitted jets of one surface at a seam agree within 1e-3)
+PROMISE_G0_RTOL = 1e-7  #: G0 (relative to the hole size) every fill promises on every edge (issue 4; promises.unmet reports an edge above it)
+PROMISE_G1_POLAR_DEG = 2e-3  #: G1 (degrees) a polar cap promises on every edge (issue 4); the Coons methods promise their angular_tolerance
+PROMISE_G2_REL = 1e-3  #: relative cross-boundary normal curvature difference a G2 polar cap promises on every edge, and the corner curvature mismatch above which its blend is reported (issue 4)
+PROMISE_POLE_SPREAD = 1e-3  #: relative spread of K and H on the ring 1e-4 around a polar pole that a cap promises (issue 4)

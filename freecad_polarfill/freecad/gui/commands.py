@@ -186,6 +186,7 @@ class Continuity(_Command):
 
     def Activated(self):
         from ..features import report_of
+        from ..report_text import format_report
         for obj, _ in selection():
             if not hasattr(obj, "Report"):
                 continue
@@ -194,20 +195,6 @@ class Continuity(_Command):
             if not getattr(FreeCADGui, "polarfill_quiet", False):
                 QtGui.QMessageBox.information(FreeCADGui.getMainWindow(),
                                               "PolarFill continuity", text)
-
-
-def format_report(label, rep):
-    """Per-edge table of a report dict, as plain text."""
-    lines = [f"{label}: G0 {rep.get('g0_max', float('nan')):.3g}, "
-             f"G1 {rep.get('g1_max_deg', float('nan')):.3g} deg, "
-             f"G2 {rep.get('g2_max_rel', float('nan')):.3g}",
-             f"{'edge':<14}{'G0':>11}{'G1 deg':>11}{'G2 rel':>11}"]
-    for e in rep.get("edges", []):
-        lines.append(f"{str(e.get('name', '?')):<14}{e.get('g0_max', 0):>11.3g}"
-                     f"{e.get('g1_max_deg', 0):>11.3g}{e.get('g2_max_rel', 0):>11.3g}")
-    if rep.get("pole_spread"):
-        lines.append(f"pole spread: {rep['pole_spread']}")
-    return "\n".join(lines)
 
 
 class CurvatureMap(_FaceCommand):
