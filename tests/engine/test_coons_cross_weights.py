@@ -44,7 +44,7 @@ def _reweighted(out, k, alpha):
 
 def _sv_weights(ci, x):
     """Weights of the poles of CI - X / 3 (the Coons pole row next to the inner curve)."""
-    Q = cross._elevate_to(spline(ci).points, x.degree)
+    Q = cross._ELEV[(3, x.degree)] @ spline(ci).points             # degree elevation
     return Q[:, 3] - spline(x).points[:, 3] / 3.0
 
 

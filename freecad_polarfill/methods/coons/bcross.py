@@ -55,26 +55,14 @@ def end_data(s):
     ndarray (2, 2, d)
         ``[[C(0), C'(0)], [C(1), C'(1)]]``, kept on the Spline (do not modify).
     """
-    e = s._ends
-    if e is None:
-        p, U, P = s.degree, s.knots, s.points
-        e = s._ends = np.empty((2, 2, P.shape[1]))
-        e[0, 0], e[1, 0] = P[0], P[-1]
-        if P.shape[0] < 2:
-            e[:, 1] = 0.0
-        else:
-            e[0, 1] = p / (U[p + 1] - U[0]) * (P[1] - P[0])
-            e[1, 1] = p / (U[-1] - U[-p - 2]) * (P[-1] - P[-2])
-    return e
+    return s.ends()
 
 
 def _fit_ends(halves, starts, ends):
     """Batched end fits: coefficients (m, 2, 3) of ``[F, H', H]`` and residuals (m, 2, 4)."""
-    m = len(halves)
-    M = np.empty((m, 2, 4, 3))
-    for i, h in enumerate(halves):
-        eh, ef = end_data(spline(h.edge)), end_data(spline(h.field))
-        M[i, :, :, 0], M[i, :, :, 1], M[i, :, :, 2] = ef[:, 0], eh[:, 1], eh[:, 0]
+    eh = np.array([end_data(spline(h.edge)) for h in halves])           # (m, 2, 2, 4)
+    ef = np.array([end_data(spline(h.field)) for h in halves])
+    M = np.stack([ef[:, :, 0], eh[:, :, 1], eh[:, :, 0]], axis=3)       # (m, 2, 4, 3)
     T = np.stack([np.asarray(starts, float), np.asarray(ends, float)], axis=1)   # (m, 2, 4)
     c = np.einsum("mekj,mej->mek", np.linalg.pinv(M), T)
     return c, T - np.einsum("mejk,mek->mej", M, c), M
@@ -103,55 +91,139 @@ def _check_points(U):
     return (br[:-1, None] + np.diff(br)[:, None] * CHECK_FRACTIONS[None, :]).ravel()
 
 
-def _lean_group(items, tolerance):
+def _lean_spaces(firsts):
+    """Lean space of each group and whether ``lambda H'`` lies in it too (see the module
+    docstring), all groups' knots in one pass (:func:`space.merged_knots_many`).
+
+    ``firsts``: one ``(H, F)`` per group.  Returns list of (Space, bool).
+    """
+    G = len(firsts)
+    dHs = [SimpleNamespace(degree=H.degree - 1, knots=H.knots[1:-1])   # the space of H'
+           for H, _ in firsts]
+    knots = space.merged_knots_many([[F, H] for H, F in firsts]
+                                    + [[F, dH, H] for (H, F), dH in zip(firsts, dHs)], None,
+                                    [[1, 1]] * G + [[1, 1, 1]] * G)
+    return [(space.space_of(P, U), U.size == full.size)
+            for (P, U), (_, full) in zip(knots[:G], knots[G:])]
+
+
+def _lean_group(items, tolerance, lean=None):
     """``D~`` in the lean space where its planes stay within ``tolerance`` degrees (else
     None), for halves whose ``H`` and ``F`` have the same degrees and knots.
 
     One lean space, one scipy evaluation per curve kind (the halves' poles side
     by side), one collocation solve and one angle check for all of them: the
-    same fields as one half at a time.
+    same fields as one half at a time.  (:func:`_lean_groups` does several
+    groups with one angle check.)
 
     Parameters
     ----------
     items : list of (Spline, Spline, ndarray (3,), ndarray (3,), ndarray (4,), ndarray (4,))
         ``(H, F, c0, c1, r0, r1)`` per half.
     tolerance : float
+    lean : (Space, bool), optional
+        The group's :func:`_lean_spaces` entry (computed if not given).
 
     Returns
     -------
     list of (Spline or None)
     """
-    from .compat import angles
+    return _lean_groups([items], tolerance, None if lean is None else [lean])[0]
+
+
+def _lean_samples(items, lean, same):
+    """Parameters t (m,) of one group (the lean Greville points, then the check points
+    unless ``same``) and ``H, H', F`` there, each (m, k, 4) for its k halves."""
     H, F = items[0][0], items[0][1]
     k = len(items)
-    lean = space.merged_space([F, H], extra=1)
     p, U = H.degree, H.knots
-    dH = SimpleNamespace(degree=p - 1, knots=U[1:-1])                 # the space of H'
-    same = space._merged_knots([F, dH, H], None, [1, 1, 1])[1].size == lean.knots.size
     g = lean.greville
-    tc = np.zeros(0) if same else _check_points(lean.knots)
-    t = np.concatenate([g, tc])
+    t = g if same else np.concatenate([g, _check_points(lean.knots)])
     if k == 1:
-        bs, fs = H.spline(), F.spline()
+        bs = H.spline()
     else:
         bs = BSpline.construct_fast(U, np.concatenate([it[0].points for it in items], 1), p)
-        fs = BSpline.construct_fast(F.knots, np.concatenate([it[1].points for it in items], 1),
-                                    F.degree)
-    h, dh, f = (v.reshape(t.size, k, 4) for v in (bs(t), bs(t, nu=1), fs(t)))
-    c0, c1, r0, r1 = (np.stack([it[i] for it in items]) for i in range(2, 6))
-    sv = t[:, None, None]
-    lin = lambda j: (1.0 - sv) * c0[None, :, j, None] + sv * c1[None, :, j, None]  # noqa: E731
-    d = lin(0) * f + lin(1) * dh + lin(2) * h + (1.0 - sv) * r0[None] + sv * r1[None]
-    P = lean.solve(d[:g.size].reshape(g.size, 4 * k))
-    ok = np.ones(k, bool)
-    if not same:
-        n = g.size
-        dl = BSpline.construct_fast(lean.knots, P, lean.degree)(tc).reshape(tc.size, k, 4)
-        flat = lambda a: a.transpose(1, 0, 2).reshape(-1, a.shape[2])      # noqa: E731
-        ang = angles(flat(h[n:]), flat(dh[n:]), flat(np.concatenate([dl, d[n:]], axis=2)))
-        ok = ang.reshape(k, tc.size).max(axis=1) <= tolerance
-    return [Spline(lean.degree, lean.knots, P[:, 4 * i:4 * i + 4]) if ok[i] else None
-            for i in range(k)]
+    dh = bs(t, nu=1).reshape(t.size, k, 4)
+    if F.degree == p and np.array_equal(F.knots, U):     # one evaluation of H and F
+        both = np.concatenate([it[j].points for j in (0, 1) for it in items], 1)
+        v = BSpline.construct_fast(U, both, p)(t)
+        h, f = v[:, :4 * k].reshape(t.size, k, 4), v[:, 4 * k:].reshape(t.size, k, 4)
+    else:
+        fs = F.spline() if k == 1 else BSpline.construct_fast(
+            F.knots, np.concatenate([it[1].points for it in items], 1), F.degree)
+        h, f = bs(t).reshape(t.size, k, 4), fs(t).reshape(t.size, k, 4)
+    return t, h, dh, f
+
+
+def _combined(groups, samples):
+    """``D~ = mu F + lambda H' + nu H + R_0 (1 - t) + R_1 t`` at every group's samples,
+    all rows at once (the same products and sums per row as group by group).
+
+    Returns list of (m, k, 4), per group.
+    """
+    items = [it for g in groups for it in g]
+    c0, c1, r0, r1 = (np.array([it[i] for it in items]) for i in range(2, 6))
+    starts = np.cumsum([0] + [len(g) for g in groups])
+    half = np.concatenate([np.tile(np.arange(a, b), t.size)            # t-major rows
+                           for (a, b), (t, *_) in zip(zip(starts[:-1], starts[1:]), samples)])
+    sv = np.concatenate([np.repeat(t, len(g)) for g, (t, *_) in zip(groups, samples)])[:, None]
+    h, dh, f = (np.concatenate([smp[j].reshape(-1, 4) for smp in samples]) for j in (1, 2, 3))
+    a = 1.0 - sv
+    lin = a * c0[half] + sv * c1[half]                       # (rows, 3): mu, lambda, nu
+    d = lin[:, 0:1] * f + lin[:, 1:2] * dh + lin[:, 2:3] * h + a * r0[half] + sv * r1[half]
+    ends = np.cumsum([0] + [smp[1].size // 4 for smp in samples])
+    return [d[e0:e1].reshape(smp[1].shape) for e0, e1, smp in zip(ends[:-1], ends[1:], samples)]
+
+
+def _lean_fit(lean, same, sample, d):
+    """The lean ``D~`` poles (n, 4k) of one group from its :func:`_combined` values ``d``
+    (m, k, 4), and unless ``same`` its angle-check rows ``(C, C', [D~_lean, D~_exact])``
+    at the check points, half by half (shapes (k c, 4), (k c, 4), (k c, 8))."""
+    t, h, dh, _ = sample
+    n, k = lean.greville.size, d.shape[1]
+    P = lean.solve(d[:n].reshape(n, 4 * k))
+    if same:
+        return P, None
+    tc = t[n:]
+    dl = BSpline.construct_fast(lean.knots, P, lean.degree)(tc).reshape(tc.size, k, 4)
+    flat = lambda a: a.transpose(1, 0, 2).reshape(-1, a.shape[2])      # noqa: E731
+    return P, (flat(h[n:]), flat(dh[n:]), flat(np.concatenate([dl, d[n:]], axis=2)))
+
+
+def _lean_groups(groups, tolerance, spaces=None):
+    """:func:`_lean_group` of several groups, their angle checks in one call.
+
+    Parameters
+    ----------
+    groups : list of list of items (as :func:`_lean_group`)
+    tolerance : float
+    spaces : list of (Space, bool), optional
+        :func:`_lean_spaces` of the groups (computed if not given).
+
+    Returns
+    -------
+    list of list of (Spline or None)
+    """
+    from .compat import angles
+    spaces = _lean_spaces([g[0][:2] for g in groups]) if spaces is None else spaces
+    samples = [_lean_samples(items, sp, same) for items, (sp, same) in zip(groups, spaces)]
+    fits = [_lean_fit(sp, same, smp, d) for (sp, same), smp, d
+            in zip(spaces, samples, _combined(groups, samples))]
+    checked = [i for i, (_, smp) in enumerate(fits) if smp is not None]
+    ok = [np.ones(len(items), bool) for items in groups]
+    if checked:
+        rows = [fits[i][1] for i in checked]
+        ang = angles(*(np.concatenate([r[j] for r in rows]) for j in range(3)))
+        per = [len(groups[i]) for i in checked]                    # halves per checked group
+        counts = np.repeat([r[0].shape[0] // q for r, q in zip(rows, per)], per)  # per half
+        worst = np.maximum.reduceat(ang, np.cumsum(counts) - counts)
+        for i, flags in zip(checked, np.split(worst <= tolerance, np.cumsum(per)[:-1])):
+            ok[i] = flags
+    out = []
+    for (sp, _), (P, _), good in zip(spaces, fits, ok):
+        out.append([Spline(sp.degree, sp.knots, P[:, 4 * i:4 * i + 4]) if good[i] else None
+                    for i in range(good.size)])
+    return out
 
 
 def cross_fields(halves, starts, ends, names, tolerance=None):
@@ -174,31 +246,34 @@ def cross_fields(halves, starts, ends, names, tolerance=None):
         ``D~`` and the relative residual at the corner, per half.
     """
     c, res, M = _fit_ends(halves, starts, ends)
+    norm = lambda x: np.sqrt(np.einsum("ij,ij->i", x, x))               # noqa: E731
+    n_start = norm(np.asarray(starts, float))
+    flats = FLAT_RTOL * n_start / norm(M[:, 0, :, 0])
+    rel = norm(res[:, 0]) / n_start
+    c0s = c[:, 0].copy()
+    mu0 = c0s[:, 0]
+    mu0[(-flats < mu0) & (mu0 <= flats)] = 0.0   # flat corner (a split 1- or 2-sided hole)
+    bad = np.flatnonzero((mu0 < 0.0) | (c[:, 1, 0] <= 0.0))
+    if bad.size:
+        raise FillError(f"{names[bad[0]]}: the sides meet at a reflex (> 180 degree) or"
+                        " inverted angle, which a Coons patch cannot fill; split the"
+                        " side there or fill with method='polar'")
     prep, groups = [], {}
     for i, h in enumerate(halves):
-        c0, c1 = c[i, 0].copy(), c[i, 1]
-        r0, r1 = res[i, 0], res[i, 1]
-        start = np.asarray(starts[i], float)
-        flat = FLAT_RTOL * np.linalg.norm(start) / np.linalg.norm(M[i, 0, :, 0])
-        if -flat < c0[0] <= flat:
-            c0[0] = 0.0              # flat corner (a split 1- or 2-sided hole): singular
-        if c0[0] < 0.0 or c1[0] <= 0.0:
-            raise FillError(f"{names[i]}: the sides meet at a reflex (> 180 degree) or"
-                            " inverted angle, which a Coons patch cannot fill; split the"
-                            " side there or fill with method='polar'")
         H, F = spline(h.edge), spline(h.field)
-        prep.append((H, F, c0, c1, r0, r1))
-        if tolerance is not None and c0[0] != 0.0 and not c0_knots(H).size:
+        prep.append((H, F, c0s[i], c[i, 1], res[i, 0], res[i, 1]))
+        if tolerance is not None and mu0[i] != 0.0 and not c0_knots(H).size:
             key = (H.degree, H.knots.tobytes(), F.degree, F.knots.tobytes())
             groups.setdefault(key, []).append(i)
     lean = {}
-    for idx in groups.values():
-        lean.update(zip(idx, _lean_group([prep[i] for i in idx], tolerance)))
+    if groups:
+        done = _lean_groups([[prep[i] for i in idx] for idx in groups.values()], tolerance)
+        for idx, fields in zip(groups.values(), done):
+            lean.update(zip(idx, fields))
     out = []
     for i, (H, F, c0, c1, r0, r1) in enumerate(prep):
         D = lean.get(i)
         if D is None:
             D = spline(combine(_exact_terms(H, F, c0, c1, r0, r1)))
-        start = np.asarray(starts[i], float)
-        out.append((D, float(np.linalg.norm(r0) / np.linalg.norm(start))))
+        out.append((D, float(rel[i])))
     return out

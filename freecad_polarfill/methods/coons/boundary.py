@@ -54,15 +54,26 @@ def _halves(c):
     return left, reversed_unit(right)
 
 
-def _side_halves(cw, fw):
-    """:func:`_halves` of a side's edge and field; one split when they share their knots."""
-    if cw.degree != fw.degree or not np.array_equal(cw.knots, fw.knots):
-        return _halves(cw), _halves(fw)
-    a, b = spline(cw), spline(fw)
-    both = _halves(Spline(a.degree, a.knots, np.concatenate([a.points, b.points], axis=1)))
-    d = a.dim
-    return tuple(tuple(Spline(h.degree, h.knots, h.points[:, sl]) for h in both)
-                 for sl in (slice(0, d), slice(d, None)))
+def _all_halves(curves):
+    """:func:`_halves` of several curves; those with the same degree and knots (a side's
+    edge and field, the sides of a symmetric hole) in one split of their poles side by side
+    (Boehm's insertion combines every column alike: the same halves as one at a time)."""
+    curves = [spline(c) for c in curves]
+    groups = {}
+    for i, c in enumerate(curves):
+        groups.setdefault((c.degree, c.knots.tobytes()), []).append(i)
+    out = [None] * len(curves)
+    for idx in groups.values():
+        c0 = curves[idx[0]]
+        if len(idx) == 1:
+            out[idx[0]] = _halves(c0)
+            continue
+        both = _halves(Spline(c0.degree, c0.knots,
+                              np.concatenate([curves[i].points for i in idx], axis=1)))
+        cols = np.cumsum([0] + [curves[i].dim for i in idx])
+        for i, a, b in zip(idx, cols[:-1], cols[1:]):
+            out[i] = tuple(Spline(h.degree, h.knots, h.points[:, a:b]) for h in both)
+    return out
 
 
 def split_halves(sides):
@@ -79,8 +90,9 @@ def split_halves(sides):
         k - 1, reversed (both start at corner k).
     """
     first, second = [], []
-    for k, s in enumerate(sides):
-        (cl, cr), (fl, fr) = _side_halves(s.Cw, s.Fw)
+    halves = _all_halves([c for s in sides for c in (s.Cw, s.Fw)])
+    for k in range(len(sides)):
+        (cl, cr), (fl, fr) = halves[2 * k], halves[2 * k + 1]
         first.append(Half(cl, fl, k))
         second.append(Half(cr, fr, k))
     n = len(sides)
@@ -127,6 +139,17 @@ def _with_tangent(edge, c0, t3):
     return Spline(p, U, P), float(np.linalg.norm(step) / P[1, 3])
 
 
+def _flat_candidates(out, inn, slack=2.0):
+    """Corners whose two unit tangents nearly cancel (``|u_a + u_b| <= slack *
+    FLAT_ALIGN_RAD``), all corners at once; :func:`align_flat_corners` decides on these."""
+    d = np.array([at(h.edge, 0.0, 1) for h in out + inn])                 # (2n, 2, 4)
+    t = to3(d[:, 0], d[:, 1])
+    u = t / np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+    n = len(out)
+    s = u[:n] + u[n:]
+    return np.flatnonzero(np.sqrt(np.einsum("ij,ij->i", s, s)) <= slack * FLAT_ALIGN_RAD)
+
+
 def align_flat_corners(out, inn, size):
     """Make the two halves' tangents at every flat corner exactly collinear.
 
@@ -155,7 +178,8 @@ def align_flat_corners(out, inn, size):
         Corners aligned.
     """
     done = []
-    for k, (a, b) in enumerate(zip(out, inn)):
+    for k in map(int, _flat_candidates(out, inn)):
+        a, b = out[k], inn[k]
         if min(spline(a.edge).n_ctrl, spline(b.edge).n_ctrl) < 4:
             continue
         (pa, _, ta), (pb, _, tb) = _tangent(a.edge), _tangent(b.edge)

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import FillError
-from .splines import at, to3
+from .spline4 import Spline, evaluate_many
+from .splines import at, cross3, to3
 
 #: Samples per side for the arc lengths of §4.
 ARC_SAMPLES = 257
@@ -37,6 +38,8 @@ class Centre:
     mid_weights : ndarray (n,)
     tangents : ndarray (n, 3)
         Unit 3D cross-derivative directions at the midpoints (``T_s^u`` of §5).
+    fields : ndarray (n, 4), optional
+        The sides' fields ``F(1/2)`` (4D), reused by :func:`inner.inner_curves`.
     """
     point: np.ndarray
     normal: np.ndarray
@@ -44,6 +47,7 @@ class Centre:
     mids: np.ndarray
     mid_weights: np.ndarray
     tangents: np.ndarray
+    fields: np.ndarray = None
 
 
 def arc_length(curve4, m=ARC_SAMPLES):
@@ -96,6 +100,29 @@ def _orient(normal, side_normals, loop):
     return fallback, True
 
 
+def _side_data(sides):
+    """``C^w`` and ``C^w'`` (n, 2, 4) and ``F`` (n, 4) at t = 1/2, and the 3D samples of
+    every ``C^w`` (array (n, ARC_SAMPLES, 3), or a list of (ARC_SAMPLES, 3)).
+
+    The same values as :func:`splines.at` and :func:`_samples` side by side, from
+    shared scipy evaluations (:func:`spline4.evaluate_many`) where the curves are
+    :class:`Spline` (the parameter 1/2 is sample ARC_SAMPLES // 2, exactly).
+    """
+    m = ARC_SAMPLES
+    curves = [c for s in sides for c in (s.Cw, s.Fw)]
+    if m % 2 == 0 or not all(isinstance(c, Spline) and c.domain == (0.0, 1.0) for c in curves):
+        cw = np.array([at(s.Cw, 0.5, 1) for s in sides])
+        fw = np.array([at(s.Fw, 0.5)[0] for s in sides])
+        return cw, fw, [_samples(s.Cw) for s in sides]
+    t = np.linspace(0.0, 1.0, m)
+    vals = evaluate_many(curves, t)
+    d1 = evaluate_many(curves[0::2], np.array([0.5]), nu=1)
+    h = np.stack(vals[0::2])                                            # (n, m, 4)
+    cw = np.stack([h[:, m // 2], np.concatenate(d1)], axis=1)
+    fw = np.stack(vals[1::2])[:, m // 2]
+    return cw, fw, h[..., :3] / h[..., 3:]
+
+
 def centre(sides, project=True):
     """Central point, normal and weight of a hole (list of SideData).
 
@@ -112,22 +139,25 @@ def centre(sides, project=True):
     -------
     Centre
     """
-    cw = np.array([at(s.Cw, 0.5, 1) for s in sides])          # (n, 2, 4)
-    fw = np.array([at(s.Fw, 0.5)[0] for s in sides])          # (n, 4)
+    cw, fw, pts = _side_data(sides)
     w = cw[:, 0, 3]
     mids = cw[:, 0, :3] / w[:, None]
     v = to3(cw[:, 0], fw)
     tang = v / np.linalg.norm(v, axis=1, keepdims=True)
-    pts = [_samples(s.Cw) for s in sides]
-    arcs = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pts])
-    length = (np.roll(arcs, 1) + np.roll(arcs, -1)) / 8.0
+    arcs = np.linalg.norm(np.diff(pts, axis=1), axis=2).sum(axis=1) if isinstance(
+        pts, np.ndarray) else np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum()
+                                        for p in pts])
+    n = arcs.size
+    length = (arcs[np.arange(-1, n - 1)] + arcs[np.arange(1, n + 1) % n]) / 8.0
     q = mids + tang * length[:, None]
     mean = mids.mean(axis=0)
-    side_normals = np.cross(to3(cw[:, 0], cw[:, 1]), v)
+    side_normals = cross3(to3(cw[:, 0], cw[:, 1]), v)
     normal = np.linalg.svd(mids - mean)[2][-1]
-    normal, walls = _orient(normal, side_normals, np.concatenate([p[:-1] for p in pts]))
+    loop = pts[:, :-1].reshape(-1, 3) if isinstance(pts, np.ndarray) else \
+        np.concatenate([p[:-1] for p in pts])
+    normal, walls = _orient(normal, side_normals, loop)
     qm = q.mean(axis=0)
     # neighbours standing on the hole's plane (a tube end): the cross derivatives leave
     # the plane, so C~ is kept where they lead (projected, the inner curves would turn back)
     point = qm - np.dot(qm - mean, normal) * normal if project and not walls else qm
-    return Centre(point, normal, float(w.mean()), mids, w, tang)
+    return Centre(point, normal, float(w.mean()), mids, w, tang, fw)

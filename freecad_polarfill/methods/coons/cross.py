@@ -68,7 +68,7 @@ import numpy as np
 from ...errors import FillError
 from ...nurbs.tolerances import INNER_END_RTOL
 from .spline4 import Spline, spline
-from .splines import at, to3
+from .splines import at, cross3, to3
 
 #: Coefficients below this (relative) are dropped (keeps degree 3 when r = 0).
 ZERO_COEF_RTOL = 1e-13
@@ -91,17 +91,6 @@ _ELEV = {(n, n): np.eye(n + 1) for n in range(5)}
 for _n in range(3, -1, -1):
     for _d in range(_n + 1, 5):
         _ELEV[(_n, _d)] = _ELEV[(_n + 1, _d)] @ (_LIN[_n][0] + _LIN[_n][1])
-
-
-def _times_linear(P, a0, a1):
-    """Bézier poles (n + 2, k) of ``((1-t) a0 + t a1) B(t)``, B with poles P (n + 1, k)."""
-    L0, L1 = _LIN[P.shape[0] - 1]
-    return (a0 * L0 + a1 * L1) @ P
-
-
-def _elevate_to(P, d):
-    """Bézier poles of degree d of the Bézier with poles P (degree elevation, exact)."""
-    return _ELEV[(P.shape[0] - 1, d)] @ P
 
 
 def _fits(M, B, names):
@@ -137,22 +126,55 @@ def _fits(M, B, names):
     return c, res
 
 
-def _parts(Q, c0, c1, res0, res1, ts, te, d):
-    """Poles (d + 1, 4) of X = fixed + lambda Y + Z / lambda (see the module docstring).
+def _parts_many(Q, c0, c1, res0, res1, ts, te, d):
+    """Bézier poles of m fields ``X = fixed + lambda Y + Z / lambda`` (module docstring).
 
-    Q : (4, 4) homogeneous cubic Bézier poles of CI; c0, c1 : (p, q, r) at t = 0, 1.
+    ``fixed`` = ``((1-t) p_0 + t p_1) CI'`` + ``q``'s ends ``q_0 T_s``, ``q_1 T_e`` (the
+    quadratic's middle pole is ``Y`` and ``Z``) + the residual line ``R``, + ``((1-t) r_0
+    + t r_1) CI`` when d = 4; products with linear factors and degree elevations by
+    the exact Bernstein matrices ``_LIN``, ``_ELEV``.
+
+    Parameters
+    ----------
+    Q : ndarray (m, 4, 4)
+        Homogeneous cubic Bézier poles of the inner curves.
+    c0, c1 : ndarray (m, 3)
+        ``(p, q, r)`` at t = 0 and 1.
+    res0, res1, ts, te : ndarray (m, 4)
+    d : int
+        3, or 4 with the r term.
+
+    Returns
+    -------
+    fixed, Y, Z : ndarray (m, d + 1, 4)
     """
-    dQ = 3.0 * np.diff(Q, axis=0)                                       # CI', (3, 4)
-    fixed = _times_linear(dQ, c0[0], c1[0])
-    fixed = fixed + _elevate_to(np.array([c0[1] * ts, np.zeros(4), c1[1] * te]), 3)
-    fixed = fixed + _elevate_to(np.array([res0, res1]), 3)
-    fixed = _elevate_to(fixed, d)
+    m = Q.shape[0]
+    dQ = 3.0 * np.diff(Q, axis=1)                                       # CI', (m, 3, 4)
+    L0, L1 = _LIN[2]
+    fixed = (c0[:, 0, None, None] * L0 + c1[:, 0, None, None] * L1) @ dQ
+    zero = np.zeros((m, 4))
+    fixed = fixed + _ELEV[(2, 3)] @ np.stack([c0[:, 1, None] * ts, zero, c1[:, 1, None] * te], 1)
+    fixed = fixed + _ELEV[(1, 3)] @ np.stack([res0, res1], 1)
+    fixed = _ELEV[(3, d)] @ fixed
     if d == 4:
-        fixed = fixed + _times_linear(Q, c0[2], c1[2])
-    zero = np.zeros(4)
-    Y = _elevate_to(np.array([zero, 0.5 * c0[1] * te, zero]), d)
-    Z = _elevate_to(np.array([zero, 0.5 * c1[1] * ts, zero]), d)
+        L0, L1 = _LIN[3]
+        fixed = fixed + (c0[:, 2, None, None] * L0 + c1[:, 2, None, None] * L1) @ Q
+    Y = _ELEV[(2, d)] @ np.stack([zero, 0.5 * c0[:, 1, None] * te, zero], 1)
+    Z = _ELEV[(2, d)] @ np.stack([zero, 0.5 * c1[:, 1, None] * ts, zero], 1)
     return fixed, Y, Z
+
+
+def _unscaled_ok(Qd, fixed, Y, Z):
+    """Whether ``lambda = 1`` passes :func:`_ratio`'s weight test, per inner curve (m,).
+
+    ``Qd`` (m, d + 1, 4): the curves' poles in degree d; ``fixed, Y, Z`` (2m, d + 1, 4):
+    the fields a (first m) and b.  The same sums as ``_ratio``'s test at 1.
+    """
+    m = Qd.shape[0]
+    thr = WEIGHT_MARGIN * np.minimum(Qd[:, 0, 3], Qd[:, -1, 3])
+    a = Qd[None, :, 1:-1, 3] - fixed[:, 1:-1, 3].reshape(2, m, -1) / 3.0
+    b, c = (-v[:, 1:-1, 3].reshape(2, m, -1) / 3.0 for v in (Y, Z))
+    return np.all(a + b * 1.0 + c / 1.0 >= (thr * (1.0 - 1e-9))[None, :, None], axis=(0, 2))
 
 
 def _ratio(Qd, parts):
@@ -180,11 +202,6 @@ def _ratio(Qd, parts):
     return min(good, key=lambda lam: abs(np.log(lam))) if good else 1.0
 
 
-def _sv_min(Q, x):
-    """Smallest weight of the poles of ``CI - X / 3`` (Q: CI's cubic poles, x: the field)."""
-    return float((_elevate_to(Q, x.degree)[:, 3] - x.points[:, 3] / 3.0).min())
-
-
 def _end_data(Qs, out, inn, centre):
     """Bases (2n, 4, 3) and targets (2n, 4, 2) of the end fits; rows 2j: midpoint, 2j+1: centre."""
     n = len(Qs)
@@ -192,8 +209,9 @@ def _end_data(Qs, out, inn, centre):
     d0, d1 = 3.0 * (Q[:, 1] - Q[:, 0]), 3.0 * (Q[:, 3] - Q[:, 2])
     ts = np.array([at(h.edge, 1.0, 1)[1] for h in out])
     bs = np.array([at(h.edge, 1.0, 1)[1] for h in inn])
-    bs = np.roll(bs, -1, axis=0)                                         # inn[j + 1]
-    te3 = np.cross(centre.normal, to3(Q[:, 3], d1))
+    nxt, prv = np.arange(1, n + 1) % n, np.arange(-1, n - 1)
+    bs = bs[nxt]                                                         # inn[j + 1]
+    te3 = cross3(centre.normal, to3(Q[:, 3], d1))
     te3 *= (np.linalg.norm(to3(Q[:, 0], ts), axis=1)
             / np.linalg.norm(te3, axis=1))[:, None]
     te = np.concatenate([centre.weight * te3, np.zeros((n, 1))], axis=1)
@@ -202,7 +220,7 @@ def _end_data(Qs, out, inn, centre):
     M[1::2] = np.stack([d1, te, Q[:, 3]], axis=2)
     B = np.empty((2 * n, 4, 2))
     B[0::2] = np.stack([ts, bs], axis=2)
-    B[1::2] = np.stack([np.roll(d1, 1, axis=0), np.roll(d1, -1, axis=0)], axis=2)
+    B[1::2] = np.stack([d1[prv], d1[nxt]], axis=2)
     return M, B, ts, te
 
 
@@ -239,23 +257,40 @@ def inner_cross(curves, out, inn, centre, info=None, ratio=None):
     te[flip] *= -1.0
     c[1::2, 1][flip] *= -1.0
     rel = np.linalg.norm(res, axis=1) / np.maximum(np.linalg.norm(B, axis=1), 1e-300)
-    xa, xb, ratios = [], [], []
-    for j, Q in enumerate(Qs):
-        c0, c1, r0, r1 = c[2 * j], c[2 * j + 1], res[2 * j], res[2 * j + 1]
-        if not (c1[1, 0] > 0.0 and c1[1, 1] < 0.0 and c0[1, 1] < 0.0):
-            raise FillError(f"inner curve {j}: the neighbouring inner curves do not lie on"
-                            " opposite sides of it at the centre; the hole is too"
-                            " distorted for a Coons fill (try method='polar')")
-        rmax = max(np.abs(c0[2]).max(), np.abs(c1[2]).max())
-        scale = max(np.abs(c0[1]).max(), np.abs(c1[1]).max(), 1e-300)
-        d = 4 if rmax > ZERO_COEF_RTOL * scale else 3
-        pa = _parts(Q, c0[:, 0], c1[:, 0], r0[:, 0], r1[:, 0], ts[j], te[j], d)
-        pb = _parts(Q, c0[:, 1], c1[:, 1], r0[:, 1], r1[:, 1], ts[j], te[j], d)
-        lam = _ratio(_elevate_to(Q, d), [pa, pb]) if ratio is None else float(ratio)
-        xa.append(Spline(d, _BEZ[d], pa[0] + lam * pa[1] + pa[2] / lam))
-        xb.append(Spline(d, _BEZ[d], pb[0] + lam * pb[1] + pb[2] / lam))
-        ratios.append(lam)
+    c0, c1, r0, r1 = c[0::2], c[1::2], res[0::2], res[1::2]              # (n, 3|4, 2)
+    bad = ~((c1[:, 1, 0] > 0.0) & (c1[:, 1, 1] < 0.0) & (c0[:, 1, 1] < 0.0))
+    if bad.any():
+        raise FillError(f"inner curve {int(np.argmax(bad))}: the neighbouring inner curves do"
+                        " not lie on opposite sides of it at the centre; the hole is too"
+                        " distorted for a Coons fill (try method='polar')")
+    rmax = np.maximum(np.abs(c0[:, 2]).max(axis=1), np.abs(c1[:, 2]).max(axis=1))
+    scale = np.maximum(np.maximum(np.abs(c0[:, 1]).max(axis=1), np.abs(c1[:, 1]).max(axis=1)),
+                       1e-300)
+    degs = np.where(rmax > ZERO_COEF_RTOL * scale, 4, 3)
+    Q = np.array(Qs)
+    xa, xb, ratios, sv = [None] * n, [None] * n, [None] * n, []
+    for d in (3, 4):
+        js = np.flatnonzero(degs == d)
+        if not js.size:
+            continue
+        jj = np.concatenate([js, js])                   # field a of each curve, then field b
+        side = np.repeat([0, 1], js.size)
+        fixed, Y, Z = _parts_many(Q[jj], c0[jj, :, side], c1[jj, :, side], r0[jj, :, side],
+                                  r1[jj, :, side], ts[jj], te[jj], d)
+        m = js.size
+        Qd = _ELEV[(3, d)] @ Q[js]                                        # (m, d + 1, 4)
+        unscaled = _unscaled_ok(Qd, fixed, Y, Z)
+        for i, j in enumerate(js):
+            parts = [(fixed[i], Y[i], Z[i]), (fixed[m + i], Y[m + i], Z[m + i])]
+            lam = float(ratio) if ratio is not None else \
+                1.0 if unscaled[i] else _ratio(Qd[i], parts)
+            pa = fixed[i] + lam * Y[i] + Z[i] / lam
+            pb = fixed[m + i] + lam * Y[m + i] + Z[m + i] / lam
+            xa[j], xb[j] = Spline(d, _BEZ[d], pa), Spline(d, _BEZ[d], pb)
+            ratios[j] = lam
+            sv.append(min((Qd[i, :, 3] - pa[:, 3] / 3.0).min(),   # weights of CI - X / 3
+                          (Qd[i, :, 3] - pb[:, 3] / 3.0).min()))
     if info is not None:
         info.update(ratios=ratios, end_residual_max=float(rel.max()),
-                    sv_weight_min=float(min(_sv_min(Q, x) for Q, x in zip(Qs * 2, xa + xb))))
+                    sv_weight_min=float(min(sv)))
     return xa, xb

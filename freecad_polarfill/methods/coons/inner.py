@@ -62,9 +62,12 @@ def _speed_coefficients(p0, p3, ts, te, w0, w3, wt):
     derivative ``d = B^w'(1/2)`` (de Casteljau at 1/2 in closed form).
     """
     w2 = (w0 + 2.0 * w3) / 3.0
-    a0 = np.array([np.r_[p0 * w0, w0], np.r_[p0 * w0, w0], np.r_[p3 * w2, w2],
-                   np.r_[p3 * w3, w3]])
-    a1 = np.array([np.r_[p0 * wt + w0 * ts / 3.0, wt], np.r_[-w3 * te / 3.0, 0.0]])
+    a0 = np.empty((4, 4))
+    a0[0, :3], a0[1, :3], a0[2, :3], a0[3, :3] = p0 * w0, p0 * w0, p3 * w2, p3 * w3
+    a0[:, 3] = w0, w0, w2, w3
+    a1 = np.empty((2, 4))
+    a1[0, :3], a1[1, :3] = p0 * wt + w0 * ts / 3.0, -w3 * te / 3.0
+    a1[:, 3] = wt, 0.0
     h0 = (a0[0] + 3.0 * (a0[1] + a0[2]) + a0[3]) / 8.0
     d0 = 0.75 * (a0[3] + a0[2] - a0[1] - a0[0])
     return [x.tolist() for x in (h0, 3.0 * (a1[0] + a1[1]) / 8.0, d0, 0.75 * (a1[1] - a1[0]))]
@@ -139,7 +142,7 @@ def inner_curves(centre, sides):
             te = c - p0
         te = te / np.linalg.norm(te)
         # eq. 11: w_1 = w_0 + t w~ with the 3D speed 3 |D - w~ P_0| t / w_0 = alpha
-        f = spline(s.Fw)(0.5)[0]
+        f = spline(s.Fw)(0.5)[0] if centre.fields is None else centre.fields[k]
         w0 = centre.mid_weights[k]
         speed = np.linalg.norm(f[:3] - f[3] * p0)
         wt = f[3] * w0 / (3.0 * speed)

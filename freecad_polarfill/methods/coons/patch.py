@@ -27,7 +27,7 @@ from scipy.interpolate import BSpline
 
 from . import space
 from .bcross import end_data
-from .spline4 import spline
+from .spline4 import evaluate_many, spline
 
 
 #: Bézier poles of a cubic from ``[f(0), f'(0), f(1), f'(1)]`` (Hermite to Bézier).
@@ -90,14 +90,13 @@ def _directions(groups):
     for i, curves in enumerate(groups):
         by_key.setdefault(_key(curves), []).append(i)
     out = [None] * len(groups)
-    for idx in by_key.values():
-        curves = [[spline(c) for c in groups[i]] for i in idx]
-        sp = space.merged_space(curves[0], degree=3)
+    quads = [[[spline(c) for c in groups[i]] for i in idx] for idx in by_key.values()]
+    spaces = space.merged_spaces([curves[0] for curves in quads], degree=3)
+    for idx, curves, sp in zip(by_key.values(), quads, spaces):
         g = sp.greville
-        s = (g - g[0]) / (g[-1] - g[0])
-        bern = np.stack([(1 - s) ** 3, 3 * s * (1 - s) ** 2, 3 * s * s * (1 - s), s ** 3], 1)
-        if len(idx) == 1:
-            vals = [c.spline()(g) for c in curves[0]]
+        bern = _bernstein(sp)
+        if len(idx) == 1:           # curves sharing a space (two Béziers) in one evaluation
+            vals = evaluate_many(curves[0], g)
         else:                       # slot j of every quadruple in one evaluation
             vals = []
             for j in range(4):
@@ -112,6 +111,18 @@ def _directions(groups):
             Xi = X[:, 16 * q:16 * q + 16]
             out[i] = (sp, Xi.reshape(-1, 4, 4).transpose(1, 0, 2), R)
     return out
+
+
+def _bernstein(sp):
+    """The cubic Bernstein basis (n, 4) at a space's Greville abscissae (mapped onto
+    [0, 1]), kept on the :class:`space.Space` (one per space of a fill)."""
+    bern = getattr(sp, "_bernstein", None)
+    if bern is None:
+        g = sp.greville
+        s = (g - g[0]) / (g[-1] - g[0])
+        bern = sp._bernstein = np.stack([(1 - s) ** 3, 3 * s * (1 - s) ** 2,
+                                         3 * s * s * (1 - s), s ** 3], 1)
+    return bern
 
 
 def _surface(pu, pv, ku, kv, cpw):

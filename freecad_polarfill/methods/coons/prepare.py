@@ -19,15 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import BSpline
-from scipy.linalg import lstsq
+from scipy.linalg import lapack, lstsq
 
-from ...errors import FillError, HoleError
+from ...errors import FillError, HoleError, KernelError
 from ...nurbs import Curve
 from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
+from ...nurbs.tolerances import MIN_WEIGHT
 from . import tangential
 from .merge import flat_flags, join, join_flat
-from .spline4 import Spline, split_unit
+from .spline4 import Spline, evaluate_many, split_unit
 from .splines import field4, h4
 
 #: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
@@ -156,22 +157,32 @@ def _check(triples):
             raise HoleError(f"side {name}: boundary and cross derivative must be 3D curves")
 
 
-def _samples(raw, m=33):
-    """3D points (n, m, 3) of every side's ``C^w`` (:class:`Spline`) at m uniform parameters."""
+def _samples(raw, m=33, fields=False):
+    """3D points (n, m, 3) of every side's ``C^w`` (:class:`Spline`) at m uniform parameters.
+
+    With ``fields``, also the fields ``(A, 0)`` there (n, m, 4) (a side's edge and
+    field share one evaluation when they share their knots, :func:`evaluate_many`).
+    """
     t = np.linspace(0.0, 1.0, m)
-    h = np.stack([cw(t) for cw, _ in raw])
-    return h[..., :3] / h[..., 3:]
+    if fields and all(isinstance(c, Spline) for pair in raw for c in pair):
+        v = evaluate_many([c for pair in raw for c in pair], t)
+        h, f = np.stack(v[0::2]), np.stack(v[1::2])
+    else:
+        h = np.stack([cw(t) for cw, _ in raw])
+        f = np.stack([fw(t) for _, fw in raw]) if fields else None
+    pts = h[..., :3] / h[..., 3:]
+    return (pts, f) if fields else pts
 
 
 def _check_gaps(triples, pts, size):
     """HoleError where side k-1 does not end where side k starts (relative CORNER_GAP_RTOL)."""
-    gap = np.linalg.norm(np.roll(pts[:, -1], 1, axis=0) - pts[:, 0], axis=1)
+    gap = np.linalg.norm(pts[np.arange(-1, len(pts) - 1), -1] - pts[:, 0], axis=1)
     for k in np.flatnonzero(gap > CORNER_GAP_RTOL * size):
         raise HoleError(f"side {triples[k - 1][2]} ends {gap[k]:.3g} away from where side"
                         f" {triples[k][2]} starts; order the edges into a closed loop")
 
 
-def _inward(raw, pts):
+def _inward(raw, pts, fields=None):
     """Flip flags: D(1/2) must point towards the centroid of the side midpoints.
 
     ``raw`` holds each side's ``(C^w, (A, 0))`` and ``pts`` its samples
@@ -183,7 +194,8 @@ def _inward(raw, pts):
     and the jets' own orientation (into the hole) is kept.
     """
     mids = pts[:, pts.shape[1] // 2]
-    d = np.array([fw(0.5)[0, :3] for _, fw in raw])
+    d = np.array([fw(0.5)[0, :3] for _, fw in raw]) if fields is None else \
+        fields[:, fields.shape[1] // 2, :3]          # ``fields``: of :func:`_samples`
     to_c = mids.mean(axis=0) - mids
     cos = np.sum(d * to_c, axis=1) / np.maximum(
         np.linalg.norm(d, axis=1) * np.linalg.norm(to_c, axis=1), 1e-300)
@@ -224,18 +236,51 @@ def _local_derivatives(p, K, Q, v):
     ndarray, shape (m, p, d)
     """
     out = np.empty((v.size, p, Q.shape[2]))
+    lo, hi, den_a, den_b = _TRIANGLES.get(p) or _triangle_indices(p)
+    alpha = ((v[:, None] - K[:, lo]) / (K[:, hi] - K[:, lo]))[:, :, None]     # every (k, r)
+    den = (K[:, den_a] - K[:, den_b])[:, :, None]                           # every k >= 1
+    at = dt = 0
+    for k in range(p):
+        q = p - k
+        if k:
+            Q = (q + 1) * np.diff(Q, axis=1) / den[:, dt:dt + q + 1]
+            dt += q + 1
+        d = Q.copy()
+        for r in range(1, q + 1):
+            prev = d[:, r - 1:q]
+            step = d[:, r:] - prev
+            step *= alpha[:, at:at + q + 1 - r]
+            step += prev
+            d[:, r:] = step
+            at += q + 1 - r
+        out[:, k] = d[:, q]
+    return out
+
+
+_TRIANGLES = {}
+
+
+def _triangle_indices(p):
+    """Knot columns of :func:`_local_derivatives` for degree p, all steps concatenated.
+
+    ``lo``, ``hi``: of the de Boor factors ``(v - u_lo) / (u_hi - u_lo)`` of every
+    derivative order k and step r (``jr = r .. q``, ``q = p - k``: columns
+    ``jr + k - 1`` and ``jr - r + p``); ``den_a``, ``den_b``: of the derivative
+    poles' denominators ``u_{j+p} - u_{j+k-1}`` (``j = 0 .. q``) of every k >= 1.
+    """
+    lo, hi, da, db = [], [], [], []
     for k in range(p):
         q = p - k
         if k:
             j = np.arange(q + 1)
-            Q = (q + 1) * np.diff(Q, axis=1) / (K[:, j + p] - K[:, j + k - 1])[:, :, None]
-        d = Q.copy()
+            da.append(j + p)
+            db.append(j + k - 1)
         for r in range(1, q + 1):
             jr = np.arange(r, q + 1)
-            lo, hi = K[:, jr + k - 1], K[:, jr - r + p]
-            a = ((v[:, None] - lo) / (hi - lo))[:, :, None]
-            d[:, r:] = d[:, r - 1:q] + a * (d[:, r:] - d[:, r - 1:q])     # RHS built first
-        out[:, k] = d[:, q]
+            lo.append(jr + k - 1)
+            hi.append(jr - r + p)
+    cat = lambda x: np.concatenate(x) if x else np.zeros(0, int)   # noqa: E731
+    _TRIANGLES[p] = out = (cat(lo), cat(hi), cat(da), cat(db))
     return out
 
 
@@ -271,9 +316,20 @@ def _smooth_orders(left, right, rtol):
 
     ``rtol`` is a float or one value per knot (m,).
     """
+    return _orders_within(_jumps(left, right), rtol)
+
+
+def _jumps(left, right):
+    """Jumps ``|left - right|`` (m, p) of the derivatives at each knot and their scales (m, p)."""
     nl, nr = np.linalg.norm(left, axis=2), np.linalg.norm(right, axis=2)
     scale = np.maximum(np.maximum(nl, nr), 1e-12 * nl[:, 1:2])
-    ok = np.linalg.norm(left - right, axis=2) <= np.reshape(rtol, (-1, 1)) * scale   # (m, p)
+    return np.linalg.norm(left - right, axis=2), scale
+
+
+def _orders_within(jumps, rtol):
+    """:func:`_smooth_orders` from :func:`_jumps`."""
+    jump, scale = jumps
+    ok = jump <= np.reshape(rtol, (-1, 1)) * scale                                # (m, p)
     return np.argmin(np.concatenate([ok[:, 1:], np.zeros((len(ok), 1), bool)], axis=1), axis=1)
 
 
@@ -289,54 +345,106 @@ def _true_multiplicities(H, vals, mult, rtol, pieces=None):
     return np.minimum(mult, np.maximum(H.degree - _smooth_orders(left, right, rtol), 1))
 
 
-def _refit(H, vals, mult):
+def _refit_samples(H, vals):
+    """Parameters of :func:`_refit` (p + 2 per span of H's breaks ``vals``, and the end)
+    and H's values there."""
+    p, U = H.degree, H.knots
+    brk = np.concatenate([U[p:p + 1], vals, U[-p - 1:-p]])
+    f = np.arange(p + 2) / (p + 2.0)
+    t = np.append((brk[:-1, None] + np.diff(brk)[:, None] * f).ravel(), brk[-1])
+    return t, H(t)
+
+
+def _refit(H, vals, mult, samples=None):
     """Least-squares poles of H (columns may stack several curves) with the new multiplicities.
 
     Samples: p + 2 per span of H's breaks and the end, so the space's
-    collocation is well posed (Schoenberg-Whitney).  Returns the knots, the
+    collocation is well posed (Schoenberg-Whitney); ``samples`` =
+    :func:`_refit_samples` of H if already known.  Returns the knots, the
     poles (n, d) and the largest deviation per column (d,).
     """
     p, U = H.degree, H.knots
     U2 = np.concatenate([U[:p + 1], np.repeat(vals, mult), U[-p - 1:]])
-    brk = np.concatenate([U[p:p + 1], vals, U[-p - 1:-p]])
-    f = np.arange(p + 2) / (p + 2.0)
-    t = np.append((brk[:-1, None] + np.diff(brk)[:, None] * f).ravel(), brk[-1])
-    X = H(t)
+    t, X = samples if samples is not None else _refit_samples(H, vals)
     B = _collocation(U2, p, U2.size - p - 1, t)
-    P = lstsq(B, X, lapack_driver="gelsy", check_finite=False)[0]     # QR: fast, banded B
+    P = _gelsy(B, X)
     return U2, P, np.abs(B @ P - X).max(axis=0)
+
+
+_LWORK = {}
+
+
+def _gelsy(B, X):
+    """``scipy.linalg.lstsq(B, X, lapack_driver="gelsy")[0]`` (complete orthogonal
+    factorization with column pivoting, LAPACK dgelsy) without its per-call overhead.
+
+    The same LAPACK call with the same ``cond`` (machine epsilon) and workspace
+    (queried once per shape), so the same poles.  B (m, n), m >= n; X (m, d).
+    """
+    (m, n), d = B.shape, X.shape[1]
+    if m < n:
+        return lstsq(B, X, lapack_driver="gelsy", check_finite=False)[0]
+    eps = np.finfo(float).eps
+    lwork = _LWORK.get((m, n, d))
+    if lwork is None:
+        lwork = _LWORK[(m, n, d)] = int(lapack.dgelsy_lwork(m, n, d, eps)[0])
+    x, info = lapack.dgelsy(B, X, np.zeros((n, 1), np.int32), eps, lwork, False, False)[1::3]
+    if info < 0:
+        raise ValueError(f"illegal value in argument {-info} of LAPACK gelsy")
+    return x[:n]
 
 
 class _Job:
     """One curve whose knot multiplicities may be lowered (:func:`smooth_all`)."""
 
-    def __init__(self, curve, atol):
+    def __init__(self, curve, atol, breaks=None):
         p, U = curve.degree, curve.knots
         self.curve, self.atol = curve, atol
-        self.vals, self.cnt = breaks_and_mults(U[p + 1:-p - 1], KNOT_GROUP_TOL)
-        self.H = Spline(p, U, curve.cpw)
-        self.strict = SMOOTH_FIT_RTOL * float(np.abs(curve.cpw).max())
+        if breaks is None:
+            vals, cnt = breaks_and_mults(U[p + 1:-p - 1], KNOT_GROUP_TOL)
+            breaks = vals, cnt, np.flatnonzero(cnt > 1)
+        # ``multi``: the only knots whose multiplicity may be lowered
+        self.vals, self.cnt, self.multi = breaks
+        cpw = curve.cpw
+        self.H = Spline(p, U, cpw)
+        self.strict = SMOOTH_FIT_RTOL * float(np.abs(cpw).max())
         self.tries = []
 
     def candidates(self, left, right):
-        """Multiplicities to try, with the deviation each may cause (loose first)."""
+        """Multiplicities to try, with the deviation each may cause (loose first).
+
+        ``left``, ``right``: the pieces at the knots ``vals[multi]`` (simple knots
+        keep multiplicity 1 whatever their continuity).
+        """
         levels = [(0, LOOSE_JUMP_RTOL, self.atol)] if self.atol > 0 else []
+        cnt = self.cnt[self.multi]
+        jumps = _jumps(left, right)
         for level, rtol, tol in levels + [(1, SMOOTH_JUMP_RTOL, self.strict)]:
-            r = _smooth_orders(left, right, rtol)
-            new = np.minimum(self.cnt, np.maximum(self.curve.degree - r, 1))
-            if not np.array_equal(new, self.cnt):
+            r = _orders_within(jumps, rtol)
+            low = np.minimum(cnt, np.maximum(self.curve.degree - r, 1))
+            if not np.array_equal(low, cnt):
+                new = self.cnt.copy()
+                new[self.multi] = low
                 self.tries.append((level, new, max(tol, self.strict)))
 
 
 def _derivatives_at_knots(jobs):
-    """:func:`_pieces_at_knots` of every job, one :func:`_local_derivatives` per degree."""
+    """:func:`_pieces_at_knots` of every job at its multiple knots (``vals[multi]``), one
+    :func:`_local_derivatives` per degree."""
     by_shape = {}
     for i, j in enumerate(jobs):
         by_shape.setdefault((j.curve.degree, j.H.cpw.shape[1]), []).append(i)
     out = [None] * len(jobs)
     for (p, _), idx in by_shape.items():
-        rows = [(_windows(jobs[i].H, s), v) for i in idx for s, v in [_knot_spans(jobs[i].H,
-                                                                               jobs[i].vals)]]
+        spans, rows = {}, []                 # a side's C and D: the same spans and knots
+        for i in idx:
+            j = jobs[i]
+            key = j.curve.knots.tobytes()
+            if key not in spans:
+                s, v = _knot_spans(j.H, j.vals[j.multi])
+                spans[key] = s, v, j.H.knots[s[:, None] + np.arange(1 - p, p + 1)]
+            s, v, K = spans[key]
+            rows.append(((K, j.H.cpw[s[:, None] - p + np.arange(p + 1)]), v))
         d = _local_derivatives(p, np.concatenate([r[0][0] for r in rows]),
                                np.concatenate([r[0][1] for r in rows]),
                                np.concatenate([r[1] for r in rows]))
@@ -374,19 +482,53 @@ def _groups(jobs, results):
 def _refit_round(jobs, results):
     """Each job's next try refitted (:func:`_groups` share one lstsq); False when none is left."""
     groups = _groups(jobs, results)
+    samples = _shared_samples(jobs, groups)
     for idx, new in groups:
         j0 = jobs[idx[0]]
         cols = np.cumsum([0] + [jobs[i].H.points.shape[1] for i in idx])
         H = Spline(j0.curve.degree, j0.curve.knots,
                    np.concatenate([jobs[i].H.points for i in idx], axis=1))
-        U2, P, err = _refit(H, j0.vals, new)
+        t, X = samples[j0.curve.degree, j0.curve.knots.tobytes()]
+        U2, P, err = _refit(H, j0.vals, new, (t, np.concatenate([X[i] for i in idx], axis=1)))
         for i, a, b in zip(idx, cols[:-1], cols[1:]):
             _, _, tol = jobs[i].tries.pop(0)
             if err[a:b].max() <= tol:
                 c = jobs[i].curve
-                results[i] = Curve.from_homogeneous(c.degree, U2, P[:, a:b],
-                                                    rational=c.rational)
+                results[i] = _refitted(c, U2, P[:, a:b])
     return bool(groups)
+
+
+def _shared_samples(jobs, groups):
+    """:func:`_refit_samples` of every job of a round, one evaluation per (degree, knots)
+    (a side's C and D refitted with different multiplicities share their samples).
+
+    Returns dict (degree, knot bytes) -> (t, {job index: values (m, d)}).
+    """
+    spaces = {}
+    for idx, _ in groups:
+        c = jobs[idx[0]].curve
+        spaces.setdefault((c.degree, c.knots.tobytes()), []).extend(idx)
+    out = {}
+    for key, idx in spaces.items():
+        j0 = jobs[idx[0]]
+        H = Spline(j0.curve.degree, j0.curve.knots,
+                   np.concatenate([jobs[i].H.points for i in idx], axis=1))
+        t, X = _refit_samples(H, j0.vals)
+        cols = np.cumsum([0] + [jobs[i].H.points.shape[1] for i in idx])
+        out[key] = t, {i: X[:, a:b] for i, a, b in zip(idx, cols[:-1], cols[1:])}
+    return out
+
+
+def _refitted(c, knots, cpw):
+    """``Curve.from_homogeneous(c.degree, knots, cpw, rational=c.rational)`` without the
+    knot checks: ``knots`` are c's own with lower interior multiplicities (clamped,
+    non-decreasing, sized for ``cpw``).  The weights are checked as there."""
+    if np.any(cpw[:, -1] < MIN_WEIGHT) or not np.all(np.isfinite(cpw)):
+        raise KernelError("homogeneous weights must be finite and positive")
+    out = Curve.__new__(Curve)
+    out.degree, out.periodic, out.rational = c.degree, False, bool(c.rational)
+    out.knots, out.cpw = knots, np.ascontiguousarray(cpw, dtype=float)
+    return out
 
 
 def smooth_all(curves, atols):
@@ -410,12 +552,14 @@ def smooth_all(curves, atols):
     list of Curve
         A curve that is not changed is returned itself.
     """
-    jobs, where = [], []
+    jobs, where, known = [], [], {}
     for i, (c, atol) in enumerate(zip(curves, atols)):
         p = c.degree
         if c.periodic or c.knots.size <= 2 * p + 2:
             continue
-        job = _Job(c, atol)
+        key = (p, c.knots.tobytes())                  # a side's C and D share their knots
+        job = _Job(c, atol, known.get(key))
+        known[key] = job.vals, job.cnt, job.multi
         if job.cnt.max() > 1:                 # simple knots: no multiplicity can be lowered
             jobs.append(job)
             where.append(i)
@@ -502,17 +646,21 @@ def prepare(hole, rational=True, cancel_tangential=True):
         triples = [(_strip(C), _strip(D), name) for C, D, name in triples]
     _check(triples)
     raw = [(h4(C), field4(D)) for C, D, _ in triples]
-    pts = _samples(raw)
+    pts, fvals = _samples(raw, fields=True)
     size = float(np.linalg.norm(np.ptp(pts.reshape(-1, 3), axis=0)))   # Hole.size()'s
     _check_gaps(triples, pts, size)
-    out = []
-    for (C, D, name), (cw, fw), flip in zip(triples, raw, _inward(raw, pts)):
+    data = []
+    for (C, D, name), (cw, fw), flip in zip(triples, raw, _inward(raw, pts, fvals)):
         if flip:
             D, fw = _flip(D), Spline(fw.degree, fw.knots, -fw.points)     # (A, 0) -> (-A, 0)
-        Cw, Fw, alpha = _unit_end_weights(C, D, cw, fw)
+        data.append((name, C, D, flip) + _unit_end_weights(C, D, cw, fw))
+    rates = tangential.tangential_rates([(Cw, Fw) for *_, Cw, Fw, _ in data]) \
+        if cancel_tangential else None
+    out = []
+    for i, (name, C, D, flip, Cw, Fw, alpha) in enumerate(data):
         changed = False
         if cancel_tangential:
-            Fw, changed = tangential.cancel_tangential(Cw, Fw)
+            Fw, changed = tangential.cancel_tangential(Cw, Fw, measured=rates[i])
         sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
         sd.pieces = [sd]
         out.append(sd)

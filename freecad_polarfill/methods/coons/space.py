@@ -16,7 +16,7 @@ one knot (round-off of Möbius maps and splits).
 """
 import numpy as np
 from scipy.interpolate import BSpline
-from scipy.linalg import lu_factor, lu_solve
+from scipy.linalg import lapack, lu_factor
 from scipy.sparse.linalg import splu
 
 from ...nurbs.tolerances import KNOT_TOL
@@ -33,6 +33,13 @@ def _collocation(t, U, p):
     """Dense collocation matrix ``N_j,p(t_i)``, shape (len(t), n): the identity's spline at t."""
     n = U.size - p - 1
     return BSpline.construct_fast(U, np.eye(n), p)(t)
+
+
+def _lu(A):
+    """``scipy.linalg.lu_factor(A)``: the same LAPACK getrf, without its per-call checks
+    (a singular matrix goes through lu_factor for its warning)."""
+    lu, piv, info = lapack.dgetrf(A)
+    return (lu, piv) if info == 0 else lu_factor(A, check_finite=False)
 
 
 def greville(p, U):
@@ -86,14 +93,16 @@ class Space:
             B = BSpline.design_matrix(self.greville, U, p)
             self._lu, self._dense = splu(B.tocsc()), False
         else:
-            self._lu, self._dense = lu_factor(_collocation(self.greville, U, p),
-                                              check_finite=False), True
+            self._lu, self._dense = _lu(_collocation(self.greville, U, p)), True
         self._from = {}
 
     def solve(self, values):
         """Poles, shape (n, d), of the spline of this space with ``values`` at the Greville points."""
-        if self._dense:
-            return lu_solve(self._lu, values, check_finite=False)
+        if self._dense:             # scipy.linalg.lu_solve's LAPACK call (getrs), no checks
+            x, info = lapack.dgetrs(self._lu[0], self._lu[1], values)
+            if info < 0:
+                raise ValueError(f"illegal value in argument {-info} of LAPACK getrs")
+            return x
         return self._lu.solve(values)
 
     def curve(self, values):
@@ -130,47 +139,117 @@ def merged_space(curves, degree=None, extra=0):
         multiplicity is the largest ``m_i + P - p_i`` (degree elevation keeps
         the continuity, NURBS Book §5.5), capped at ``P``.
     """
-    extra = [extra] * len(curves) if np.ndim(extra) == 0 else [int(e) for e in extra]
-    key = (tuple((c.degree, c.knots.tobytes()) for c in curves), tuple(extra), degree)
-    sp = _MERGED.get(key)
-    if sp is None:
-        if len(_MERGED) >= CACHE_MAX:
+    return merged_spaces([curves], degree, [extra])[0]
+
+
+def merged_spaces(groups, degree=None, extras=None):
+    """:func:`merged_space` of several lists of curves, the knots of all in one pass.
+
+    Parameters
+    ----------
+    groups : list of sequence of Curve
+    degree : int, optional
+    extras : list of (int or sequence of int), optional
+        ``extra`` per group (0 by default).
+
+    Returns
+    -------
+    list of Space
+    """
+    extras = [0] * len(groups) if extras is None else extras
+    extras = [[e] * len(c) if np.ndim(e) == 0 else [int(x) for x in e]
+              for c, e in zip(groups, extras)]
+    keys = [(tuple((c.degree, c.knots.tobytes()) for c in curves), tuple(e), degree)
+            for curves, e in zip(groups, extras)]
+    miss = [i for i, k in enumerate(keys) if k not in _MERGED]
+    if miss:
+        if len(_MERGED) + len(miss) > CACHE_MAX:
             _MERGED.clear()
-        sp = _MERGED[key] = space_of(*_merged_knots(curves, degree, extra))
-    return sp
+        knots = merged_knots_many([groups[i] for i in miss], degree, [extras[i] for i in miss])
+        for i, (P, U) in zip(miss, knots):
+            _MERGED[keys[i]] = space_of(P, U)
+    return [_MERGED[k] for k in keys]
 
 
-def _breaks(inner, tol):
-    """Start indices of the groups of knots closer than ``tol`` in sorted ``inner``."""
-    start = np.empty(inner.size, bool)
-    start[0] = True
-    np.greater(inner[1:] - inner[:-1], tol, out=start[1:])
-    return np.flatnonzero(start)
+def merged_knots_many(groups, degree, extras):
+    """Degree and knots of :func:`merged_space` for several lists of curves at once.
 
+    Per list: one curve's interior knots closer than ``KNOT_TOL`` (relative to
+    the first curve's domain) are one break, its value the group's first knot,
+    its multiplicity the group's size ``+ P - p``; the breaks of all curves,
+    in a stable sort, are merged within the same tolerance (value: the first),
+    taking the largest multiplicity, capped at ``P``.  Segmented over all
+    curves of all lists: one concatenation, one lexsort and one ``reduceat``
+    instead of a dozen numpy calls per list.
 
-def _merged_knots(curves, degree, extra):
-    """Degree and knots of :func:`merged_space`."""
-    P = max([c.degree + e for c, e in zip(curves, extra)] + [degree or 0])
-    U0 = curves[0].knots
-    a, b = float(U0[curves[0].degree]), float(U0[-curves[0].degree - 1])
-    tol = KNOT_TOL * max(1.0, abs(a), abs(b), b - a)
-    vals, mults = [], []
-    for c in curves:
-        p, U = c.degree, c.knots
-        inner = U[p + 1:U.size - p - 1]
-        if inner.size:
-            i = _breaks(inner, tol)
-            vals.append(inner[i])
-            mults.append(np.diff(np.append(i, inner.size)) + (P - p))   # continuity kept
-    if not vals:
-        return P, np.concatenate([np.full(P + 1, a), np.full(P + 1, b)])
-    v, m = np.concatenate(vals), np.concatenate(mults)
-    if len(vals) > 1:
-        order = np.argsort(v, kind="stable")
-        v, m = v[order], m[order]
-    i = _breaks(v, tol)
-    mult = np.minimum(np.maximum.reduceat(m, i), P)
-    return P, np.concatenate([np.full(P + 1, a), np.repeat(v[i], mult), np.full(P + 1, b)])
+    Parameters
+    ----------
+    groups : list of sequence of Curve
+    degree : int or None
+        Lower bound on every degree.
+    extras : list of sequence of int
+        Per list, per curve.
+
+    Returns
+    -------
+    list of (int, ndarray)
+    """
+    G = len(groups)
+    P = np.array([max([c.degree + e for c, e in zip(cs, ex)] + [degree or 0])
+                  for cs, ex in zip(groups, extras)])
+    ends = np.array([(c[0].knots[c[0].degree], c[0].knots[-c[0].degree - 1]) for c in groups],
+                    dtype=float).reshape(G, 2)
+    tol = KNOT_TOL * np.maximum(np.maximum(1.0, np.abs(ends).max(axis=1)),
+                                ends[:, 1] - ends[:, 0])
+    inner, lens, gids, offs = [], [], [], []
+    for g, curves in enumerate(groups):
+        for c in curves:
+            q, U = c.degree, c.knots
+            if U.size > 2 * q + 2:
+                inner.append(U[q + 1:U.size - q - 1])
+                lens.append(U.size - 2 * q - 2)
+                gids.append(g)
+                offs.append(P[g] - q)
+    counts = np.zeros(G, int)
+    if inner:
+        v = np.concatenate(inner)
+        lens = np.array(lens)
+        cid = np.repeat(np.arange(lens.size), lens)
+        gid = np.array(gids)[cid]
+        t = tol[gid]
+        start = np.empty(v.size, bool)
+        start[0] = True
+        np.greater(v[1:] - v[:-1], t[1:], out=start[1:])
+        start[1:] |= cid[1:] != cid[:-1]
+        i = np.flatnonzero(start)                                  # breaks of each curve
+        vals = v[i]
+        mult = np.diff(np.append(i, v.size)) + np.array(offs)[cid[i]]   # continuity kept
+        g = gid[i]
+        order = np.lexsort((vals, g))                               # stable: curve order
+        vals, mult, g = vals[order], mult[order], g[order]
+        start = np.empty(vals.size, bool)
+        start[0] = True
+        np.greater(vals[1:] - vals[:-1], tol[g[1:]], out=start[1:])
+        start[1:] |= g[1:] != g[:-1]
+        j = np.flatnonzero(start)
+        vals, g = vals[j], g[j]
+        mult = np.minimum(np.maximum.reduceat(mult, j), P[g])
+        counts = np.bincount(g, minlength=G)
+    else:
+        vals, mult, g = np.zeros(0), np.zeros(0, int), np.zeros(0, int)
+    # every list's knots in one repeat: [a, breaks..., b] with counts [P + 1, mult..., P + 1]
+    first = np.cumsum(counts) - counts                  # of each list's breaks
+    at_a = first + 2 * np.arange(G)                     # where each list's a goes
+    V, M = np.empty(vals.size + 2 * G), np.empty(vals.size + 2 * G, int)
+    V[at_a], V[at_a + counts + 1] = ends[:, 0], ends[:, 1]
+    M[at_a] = M[at_a + counts + 1] = P + 1
+    inner_at = np.arange(vals.size) + 2 * g + 1
+    V[inner_at], M[inner_at] = vals, mult
+    U = np.repeat(V, M)
+    if not G:
+        return []
+    stops = np.cumsum(np.add.reduceat(M, at_a))
+    return [(int(p), U[a:b]) for p, a, b in zip(P, np.r_[0, stops[:-1]], stops)]
 
 
 def compatible(curves, degree=None):

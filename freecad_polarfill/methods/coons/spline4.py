@@ -36,7 +36,8 @@ class Spline(Curve):
         self.rational = False
         self._bs = None
         self._at = {}
-        self._ends = None            # bcross.end_data, computed once
+        self._ends = None            # ends(), computed once
+        self._c0 = None              # splines.c0_knots, computed once
 
     @classmethod
     def from_homogeneous(cls, degree, knots, cpw, rational=None, periodic=False):
@@ -84,12 +85,43 @@ class Spline(Curve):
         key = (t, n)
         out = self._at.get(key)
         if out is None:
+            out = self._at[key] = self._end(t, n) if n <= 1 else None
+        if out is None:
             s = self.spline()
             out = np.zeros((n + 1, self.dim))
             for k in range(min(n, self.degree) + 1):
                 out[k] = s(t, nu=k)
             self._at[key] = out
         return out
+
+    def _end(self, t, n):
+        """Value (and first derivative, n = 1) at a clamped end from the poles, or None.
+
+        ``C(u_0) = P_0``, ``C'(u_0) = p / (u_{p+1} - u_0) (P_1 - P_0)`` and mirrored
+        (NURBS Book eq. 3.7, :meth:`ends`), exact where scipy's de Boor rounds;
+        shape (n + 1, d).
+        """
+        p, U = self.degree, self.knots
+        if t == U[p] and U[0] == U[p]:
+            return self.ends()[0, :n + 1]
+        if t == U[-p - 1] and U[-1] == U[-p - 1]:
+            return self.ends()[1, :n + 1]
+        return None
+
+    def ends(self):
+        """``[[C(0), C'(0)], [C(1), C'(1)]]`` (2, 2, d) of the clamped spline from its poles
+        (NURBS Book eq. 3.7), computed once (do not modify)."""
+        e = self._ends
+        if e is None:
+            p, U, P = self.degree, self.knots, self._pts
+            e = self._ends = np.empty((2, 2, P.shape[1]))
+            e[0, 0], e[1, 0] = P[0], P[-1]
+            if P.shape[0] < 2:
+                e[:, 1] = 0.0
+            else:
+                e[0, 1] = p / (U[p + 1] - U[0]) * (P[1] - P[0])
+                e[1, 1] = p / (U[-1] - U[-p - 2]) * (P[-1] - P[-2])
+        return e
 
     def __call__(self, t):
         """Points, shape (m, d)."""
@@ -101,6 +133,35 @@ class Spline(Curve):
         w = np.zeros(e.shape[:2] + (1,))
         w[:, 0] = 1.0
         return np.concatenate([e, w], axis=2)
+
+
+def evaluate_many(curves, t, nu=0):
+    """The nu-th derivative of several Splines at the same parameters, list of (m, d_i).
+
+    Curves with the same degree and knots share one scipy evaluation (de Boor,
+    NURBS Book A3.1; their poles side by side): scipy combines every column
+    with the same basis values, so each curve gets exactly its own result.
+    Orders above a degree are 0 (scipy is never asked for them).
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    groups = {}
+    for i, c in enumerate(curves):
+        groups.setdefault((c.degree, c.knots.tobytes()), []).append(i)
+    out = [None] * len(curves)
+    for idx in groups.values():
+        c0 = curves[idx[0]]
+        if nu > c0.degree:
+            for i in idx:
+                out[i] = np.zeros((t.size, curves[i].dim))
+        elif len(idx) == 1:
+            out[idx[0]] = c0.spline()(t, nu=nu)
+        else:
+            v = BSpline.construct_fast(c0.knots, np.concatenate([curves[i].points for i in idx],
+                                                                axis=1), c0.degree)(t, nu=nu)
+            cols = np.cumsum([0] + [curves[i].dim for i in idx])
+            for i, a, b in zip(idx, cols[:-1], cols[1:]):
+                out[i] = v[:, a:b]
+    return out
 
 
 def spline(curve):
@@ -130,8 +191,53 @@ def insert(p, U, P, u):
     k = min(k, U.size - p - 2)
     lo, hi = U[k - p + 1:k + 1], U[k + 1:k + p + 1]
     a = ((u - lo) / (hi - lo))[:, None]
-    Q = np.concatenate([P[:k - p + 1], a * P[k - p + 1:k + 1] + (1.0 - a) * P[k - p:k], P[k:]])
-    return np.concatenate([U[:k + 1], [u], U[k + 1:]]), Q
+    Q = np.empty((P.shape[0] + 1,) + P.shape[1:])
+    Q[:k - p + 1], Q[k + 1:] = P[:k - p + 1], P[k:]
+    Q[k - p + 1:k + 1] = a * P[k - p + 1:k + 1] + (1.0 - a) * P[k - p:k]
+    U2 = np.empty(U.size + 1)
+    U2[:k + 1], U2[k + 1], U2[k + 2:] = U[:k + 1], u, U[k + 1:]
+    return U2, Q
+
+
+def insert_times(p, U, P, u, r):
+    """Knot ``u`` inserted r times (NURBS Book A5.1): :func:`insert` repeated, in one pass.
+
+    The same arithmetic as r calls of :func:`insert` (factor
+    ``(u - u_lo) / (u_hi - u_lo)`` from the knots the repeated insertion sees,
+    new pole ``a P_i + (1 - a) P_(i-1)``) on a window of ``p + r + 1`` poles,
+    so the same poles, without rebuilding both arrays at every insertion.
+
+    Parameters
+    ----------
+    p : int
+    U : ndarray (n + p + 1,)
+    P : ndarray (n, d)
+    u : float
+        Inside the domain, not a knot of full multiplicity.
+    r : int
+        >= 0.
+
+    Returns
+    -------
+    U2 : ndarray (n + p + 1 + r,)
+    P2 : ndarray (n + r, d)
+    """
+    k = int(np.searchsorted(U, u, side="right")) - 1
+    if r <= 0 or k > U.size - p - 2 or k < p:
+        for _ in range(max(r, 0)):
+            U, P = insert(p, U, P, u)
+        return U, P
+    U2 = np.concatenate([U[:k + 1], np.full(r, float(u)), U[k + 1:]])
+    hi = U2[k + r + 1:k + r + p + 1]              # the same knots at every insertion
+    lo = U2[k - p + 1 + np.arange(r)[:, None] + np.arange(p)]            # (r, p): step j
+    a = ((u - lo) / (hi - lo))[:, :, None]
+    b = 1.0 - a
+    W = np.empty((p + r + 1, P.shape[1]))
+    W[:p + 1] = P[k - p:k + 1]
+    for j in range(1, r + 1):
+        W[p + j] = W[p + j - 1]
+        W[j:p + j] = a[j - 1] * W[j:p + j] + b[j - 1] * W[j - 1:p + j - 1]
+    return U2, np.concatenate([P[:k - p], W, P[k + 1:]])
 
 
 def split_unit(curve, t):
@@ -153,12 +259,13 @@ def split_unit(curve, t):
     """
     p, U = curve.degree, curve.knots
     P = curve.points if isinstance(curve, Spline) else curve.cpw[:, :-1]
-    for _ in range(p - int(np.count_nonzero(U == t))):
-        U, P = insert(p, U, P, t)
+    U, P = insert_times(p, U, P, t, p - int(np.count_nonzero(U == t)))
     k = int(np.searchsorted(U, t, side="right")) - 1          # last index of t
     a, b = U[0], U[-1]
-    ul = np.r_[U[:k + 1], t]
-    ur = np.r_[t, U[k - p + 1:]]
+    ul = np.empty(k + 2)
+    ul[:k + 1], ul[k + 1] = U[:k + 1], t
+    ur = np.empty(U.size - k + p)
+    ur[0], ur[1:] = t, U[k - p + 1:]
     ul = (ul - a) / (t - a)
     ur = (ur - t) / (b - t)
     for v in (ul, ur):

@@ -49,8 +49,12 @@ def hodograph(curve):
         curve = curve.elevate_degree(1)
     p, U, P = curve.degree, curve.knots, spline(curve).points
     den = U[p + 1:p + P.shape[0]] - U[1:P.shape[0]]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        Q = np.where(den[:, None] > 0, p * np.diff(P, axis=0) / den[:, None], 0.0)
+    pos = den > 0
+    if pos.all():
+        Q = p * (P[1:] - P[:-1]) / den[:, None]
+    else:                       # zero spans (a knot of multiplicity p + 1): pole 0
+        Q = np.zeros((P.shape[0] - 1, P.shape[1]))
+        Q[pos] = p * (P[1:] - P[:-1])[pos] / den[pos, None]
     return Spline(p - 1, U[1:-1], Q)
 
 
@@ -64,11 +68,24 @@ def c0_knots(curve, tol=C0_TOL):
     Knots closer than ``tol`` are one knot; its value is the group's first knot
     itself (a rounded value would add a sliver span next to the real knot).
     """
+    cached = getattr(curve, "_c0", None) if tol == C0_TOL else None
+    if cached is not None:
+        return cached
+    out = _c0_knots(curve, tol)
+    if tol == C0_TOL and isinstance(curve, Spline):
+        curve._c0 = out                  # a Spline's knots are not changed: kept
+    return out
+
+
+def _c0_knots(curve, tol):
+    """:func:`c0_knots` computed from the knots."""
     p, U = curve.degree, curve.knots
     inner = U[p + 1:-p - 1]
     if not inner.size:
         return np.array([])
-    start = np.r_[True, np.diff(inner) > tol]
+    start = np.empty(inner.size, bool)
+    start[0] = True
+    np.greater(inner[1:] - inner[:-1], tol, out=start[1:])
     grp = np.cumsum(start) - 1
     cnt = np.bincount(grp)
     return inner[start][cnt >= p]
@@ -298,11 +315,22 @@ def plane_normals(edge, cross, t):
     """
     e = edge.evaluate(t, 1)
     x = cross(t)
-    n = np.cross(to3(e[:, 0], e[:, 1]), to3(e[:, 0], x))
+    n = cross3(to3(e[:, 0], e[:, 1]), to3(e[:, 0], x))
     return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def cross3(a, b):
+    """``np.cross`` of 3-vectors along the last axis (the same products and differences,
+    ``a1 b2 - a2 b1``, ...), without its generic axis handling."""
+    a, b = np.asarray(a), np.asarray(b)
+    out = np.empty(np.broadcast(a, b).shape)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 def angle_deg(a, b):
     """Angles in degrees between rows of two vector arrays, shape (m,) (atan2: accurate near 0)."""
-    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1),
+    return np.degrees(np.arctan2(np.linalg.norm(cross3(a, b), axis=-1),
                                  np.sum(a * b, axis=-1)))

@@ -26,6 +26,7 @@ changes fast: ``max |d tau / dt| > TANGENTIAL_RATE * max |D|`` with
 ``tau = beta |T|`` its 3D length.
 """
 import numpy as np
+from scipy.interpolate import BSpline
 
 from ...nurbs import Curve
 from ...nurbs.product import product
@@ -67,7 +68,52 @@ def tangential_rate(H, F, m=RATE_SAMPLES):
     return float(np.abs(np.diff(tau)).max() * (m - 1) / max(size.max(), 1e-300))
 
 
-def cancel_tangential(H, F, rate=TANGENTIAL_RATE):
+def tangential_rates(pairs):
+    """:func:`tangential_rate` of several ``(H, F)`` at the default samples, shape (k,).
+
+    One evaluation per curve and one :func:`_beta_of` on all samples stacked (the
+    same arithmetic per sample, so the same rates).
+    """
+    t, m = _RATE_T, RATE_SAMPLES
+    if not all(isinstance(c, Spline) and c.dim == 4 for pair in pairs for c in pair):
+        return np.array([tangential_rate(H, F) for H, F in pairs])
+    k = len(pairs)
+    e, e1, f = (np.empty((k, m, 4)) for _ in range(3))
+    for edges, fields in _by_space(pairs):
+        c0 = (edges or fields)[0][0]
+        P = np.concatenate([c.points for c, _ in edges + fields], axis=1)
+        v = BSpline.construct_fast(c0.knots, P, c0.degree)(t).reshape(m, -1, 4)
+        for j, (_, i) in enumerate(edges):
+            e[i] = v[:, j]
+        for j, (_, i) in enumerate(fields):
+            f[i] = v[:, len(edges) + j]
+        if edges:
+            d = BSpline.construct_fast(c0.knots, P[:, :4 * len(edges)], c0.degree)
+            v1 = d(t, nu=1).reshape(m, -1, 4)
+            for j, (_, i) in enumerate(edges):
+                e1[i] = v1[:, j]
+    _, tau, size = _beta_of(e.reshape(-1, 4), e1.reshape(-1, 4), f.reshape(-1, 4))
+    tau, size = tau.reshape(len(pairs), m), size.reshape(len(pairs), m)
+    return np.abs(np.diff(tau, axis=1)).max(axis=1) * (m - 1) / np.maximum(size.max(axis=1),
+                                                                            1e-300)
+
+
+def _by_space(pairs):
+    """The edges and fields of :func:`tangential_rates` grouped by (degree, knots).
+
+    Returns ``(edges, fields)`` per space, each a list of ``(curve, pair index)``.
+    Scipy evaluates every column with the same basis values, so one evaluation
+    of a space's poles side by side gives each curve its own values.
+    """
+    spaces = {}
+    for i, (H, F) in enumerate(pairs):
+        for c, role in ((H, 0), (F, 1)):
+            key = (c.degree, c.knots.tobytes())
+            spaces.setdefault(key, ([], []))[role].append((c, i))
+    return list(spaces.values())
+
+
+def cancel_tangential(H, F, rate=TANGENTIAL_RATE, measured=None):
     """``F + b H'`` with the tangential part of F cancelled where it changes fast.
 
     Parameters
@@ -78,6 +124,8 @@ def cancel_tangential(H, F, rate=TANGENTIAL_RATE):
         4D field ``(A, 0)`` (or any field in the tangent planes).
     rate : float
         Threshold of :func:`tangential_rate`; ``0`` always cancels.
+    measured : float, optional
+        :func:`tangential_rate` of ``(H, F)`` if already known (:func:`tangential_rates`).
 
     Returns
     -------
@@ -86,7 +134,7 @@ def cancel_tangential(H, F, rate=TANGENTIAL_RATE):
     bool
         Whether it was changed.
     """
-    if tangential_rate(H, F) <= rate:
+    if (tangential_rate(H, F) if measured is None else measured) <= rate:
         return F, False
     dH = hodograph(H)
     q = max(1, F.degree - dH.degree)
