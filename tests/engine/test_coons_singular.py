@@ -170,11 +170,14 @@ def test_ordinary_holes_keep_yangs_twists(make, monkeypatch):
 
 
 # -- kinks ---------------------------------------------------------------------------
-def folded_square(slope=0.15):
+def folded_square(slope=0.15, split_top=True):
     """Square hole across the crease y = 0 of two planes (z = 0 for y < 0, z = slope y
     for y > 0): kinks at (+-1, 0, 0) (turn = crease = atan(slope)), the top side split at
-    its middle (a flat corner with the same plane on both sides), four 90 degree corners."""
+    its middle (a flat corner with the same plane on both sides) unless ``split_top`` is
+    False, four 90 degree corners."""
     P = [(1, -1), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1)]
+    if not split_top:
+        P.remove((0, 1))
     sides = []
     for k in range(len(P)):
         a, b = np.array(P[k], float), np.array(P[(k + 1) % len(P)], float)
@@ -195,6 +198,19 @@ def test_kinks_are_found_and_joined():
     assert np.flatnonzero(merge.flat_flags(raw)).tolist() == [3]
     assert [s.name for s in prep.prepare(hole)] == ["Edge1 + Edge2", "Edge3 + Edge4",
                                                     "Edge5 + Edge6", "Edge7"]
+
+
+def test_kinks_are_joined_also_without_a_flat_corner():
+    """No flat corner at all: prepare still joins across the two kinks (it used to return
+    the sides unjoined when no corner was flat, leaving patch corners on the kinks)."""
+    hole = folded_square(split_top=False)
+    raw = _raw(hole)
+    assert not merge.flat_flags(raw).any() and np.flatnonzero(merge.kink_flags(raw)).tolist() == [1, 4]
+    assert merge.needs_join(raw)
+    assert [s.name for s in prep.prepare(hole)] == ["Edge1 + Edge2", "Edge3", "Edge4 + Edge5",
+                                                    "Edge6"]
+    _, rep = get("coons")(hole, angular_tolerance=EPS, measure=True)
+    assert rep["engine_g1_boundary_max_deg"] < 1e-3 and rep["min_weight"] > 0
 
 
 def _hf(side):

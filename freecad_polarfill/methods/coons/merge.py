@@ -81,7 +81,17 @@ def kink_flags(sides):
     -------
     ndarray of bool, shape (n,)
     """
-    ta, na, tb, nb = frames = _frames(sides)
+    return _kinks(*_frames(sides))
+
+
+def needs_join(sides):
+    """True if any corner is flat or a kink (:func:`join_flat` has work), one frame pass."""
+    frames = _frames(sides)
+    return bool(_flat(*frames).any() or _kinks(*frames).any())
+
+
+def _kinks(ta, na, tb, nb):
+    frames = ta, na, tb, nb
     nc = np.cross(ta, tb)
     ok = np.linalg.norm(nc, axis=1) > 0.0
     nc[~ok] = na[~ok]

@@ -27,7 +27,7 @@ from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import MIN_WEIGHT
 from . import tangential
-from .merge import flat_flags, join, join_flat
+from .merge import flat_flags, join, join_flat, needs_join
 from .spline4 import Spline, evaluate_many, split_unit
 from .splines import field4, h4
 
@@ -664,8 +664,8 @@ def prepare(hole, rational=True, cancel_tangential=True):
         sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
         sd.pieces = [sd]
         out.append(sd)
-    if not any(flat_flags(out)):
-        return out                               # nothing to join or to move
+    if not needs_join(out):
+        return out                               # no flat corner, no kink: nothing to join
     return move_flat_corners(join_flat(out), size)
 
 
