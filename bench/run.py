@@ -31,7 +31,7 @@ from freecad_polarfill import api  # noqa: E402
 
 METHODS = ("polar", "coons", "piegl", "filling_g1", "filling_g2")
 COLUMNS = ("case", "method", "ms", "ratio", "G0", "G1deg", "G2rel", "G2mid80", "pole",
-           "truth", "minW", "ctrl", "valid")
+           "truth", "minW", "ctrl", "valid", "fold")
 
 
 def median_time(fn, repeat):
@@ -89,7 +89,8 @@ def row_for(case, method, seconds, base, faces, report):
                             default=None),
                 pole=pole_figure(report), truth=report.get("truth_max"),
                 minW=report.get("min_weight"), ctrl=ctrl,
-                valid=all(f.isValid() for f in faces))
+                valid=all(f.isValid() for f in faces),
+                fold=(report.get("fold") or {}).get("deg"))
 
 
 def fmt(v):
@@ -172,7 +173,9 @@ def main(argv=None):
                      f"{time.strftime('%Y-%m-%d')}; do not edit by hand.\n\n")
             fh.write(f"Median of {args.repeat} runs; ratio = time / Surface::Filling G1 "
                      "(BoundaryOrder 1) on the same hole in the same run. Metrics from "
-                     "`api.continuity` (DESIGN.md).\n\n")
+                     "`api.continuity` (DESIGN.md); fold = largest turn (degrees) of a fill's "
+                     "normal between neighbouring interior samples (near 180 where a face "
+                     "folds).\n\n")
             fh.write(text + "\n")
             if failures:
                 fh.write("\nFailures:\n\n" + "\n".join("- " + f for f in failures) + "\n")

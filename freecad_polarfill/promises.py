@@ -12,8 +12,8 @@ Pure dict logic: no FreeCAD, no numpy (the GUI and batch runs print it too).
 """
 import re
 
-from .nurbs.tolerances import (PROMISE_G0_RTOL, PROMISE_G1_POLAR_DEG, PROMISE_G2_REL,
-                               PROMISE_POLE_SPREAD)
+from .nurbs.tolerances import (PROMISE_FOLD_DEG, PROMISE_G0_RTOL, PROMISE_G1_POLAR_DEG,
+                               PROMISE_G2_REL, PROMISE_POLE_SPREAD)
 
 #: Ring (relative radial parameter) whose pole spread is promised.
 POLE_RING = 1e-4
@@ -116,7 +116,7 @@ def unmet(report, t, edge_names=(), corner_names=()):
     ----------
     report : dict
         A fill report: ``api.continuity`` figures (``size``, ``edges``,
-        ``pole_spread_rel``, ``min_weight``, ``valid``), ``corner_angles_deg``
+        ``pole_spread_rel``, ``fold``, ``min_weight``, ``valid``), ``corner_angles_deg``
         and the method's figures (``twist_unmet``, ``corners``).
     t : dict
         :func:`targets`.
@@ -129,7 +129,7 @@ def unmet(report, t, edge_names=(), corner_names=()):
     -------
     list of dict
         Each ``what`` ("corner", "G0", "G1", "G2", "G2 corner", "twist",
-        "pole", "weight", "valid"), ``where``, ``value``, ``limit``, ``text``.
+        "pole", "fold", "weight", "valid"), ``where``, ``value``, ``limit``, ``text``.
     """
     size = float(report.get("size") or 1.0)
     corners = _corner_entries(report.get("corner_angles_deg") or [], list(corner_names),
@@ -142,6 +142,13 @@ def unmet(report, t, edge_names=(), corner_names=()):
         out.append(_entry("pole", "pole", spread[POLE_RING], t["pole_spread"],
                           f"curvature spread {spread[POLE_RING]:.3g} on the ring {POLE_RING:g}"
                           f" around the pole (promised {t['pole_spread']:.3g})"))
+    fold = report.get("fold")
+    if fold and fold["deg"] > PROMISE_FOLD_DEG:
+        u, v = fold["uv"]
+        out.append(_entry("fold", f"face {fold['face'] + 1}", fold["deg"], PROMISE_FOLD_DEG,
+                          f"fill face {fold['face'] + 1} folds: its normal turns by"
+                          f" {fold['deg']:.3g} deg between neighbouring samples near"
+                          f" (u, v) = ({u:.4g}, {v:.4g})"))
     w = report.get("min_weight")
     if w is not None and not w > 0:
         out.append(_entry("weight", "fill", w, 0.0, f"a weight is {w:.3g} (must be > 0)"))

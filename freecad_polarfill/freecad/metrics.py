@@ -40,7 +40,8 @@ from ..errors import PolarFillError
 from .metrics_edges import (INNER_EDGE_RTOL, _edge_metrics, _measure_edge,  # noqa: F401
                             _measure_edges, _orientation_signs, _touches, inner_edges,
                             shared_edges)
-from .metrics_faces import POLE_RINGS, _bspline, face_pole_spread, min_weight  # noqa: F401
+from .metrics_faces import (POLE_RINGS, _bspline, face_pole_spread, fold_angle,  # noqa: F401
+                            min_weight)
 from .metrics_kernel import (SIGN_PROBES, START_GRID_MAX, START_GRID_MIN,  # noqa: F401
                              KernelFace, _kernel_faces, _period_box, nearest_fill)
 from .metrics_part import (_as_faces, _check_hole, _clamp_uv, _name,  # noqa: F401
@@ -76,6 +77,17 @@ def _pole_reports(faces, kfill):
     return poles, pole_rel
 
 
+def _fold_report(faces, kfill):
+    """The largest normal turn between neighbouring samples over the faces (:func:`fold_angle`):
+    ``{"deg", "face", "uv"}``, or None if no face has a kernel form."""
+    best = None
+    for i, (f, kf) in enumerate(zip(faces, kfill)):
+        got = fold_angle(f, kface=kf)
+        if got is not None and (best is None or got["fold_max_deg"] > best["deg"]):
+            best = {"deg": got["fold_max_deg"], "face": i, "uv": got["fold_uv"]}
+    return best
+
+
 def continuity(faces, hole, samples=101, truth=None, shape=None):
     """Continuity figures of ``faces`` filling ``hole`` (DESIGN.md "Quality metrics").
 
@@ -101,6 +113,8 @@ def continuity(faces, hole, samples=101, truth=None, shape=None):
         (per fill face index with a pole), ``pole_spread_rel`` (max over faces,
         per ring), ``inner_edges``, ``g0_inner_max``, ``g1_inner_max_deg``,
         ``valid``, ``reversed`` (fill faces whose normals were flipped),
+        ``fold`` (the largest turn of the normal between neighbouring interior
+        samples, ``{"deg", "face", "uv"}``: near 180 where a face folds),
         ``truth_max`` (None without truth), ``occ_fallbacks`` (edge samples
         measured by OCC because the kernel projection failed; a diagnostic).
     """
@@ -126,7 +140,7 @@ def continuity(faces, hole, samples=101, truth=None, shape=None):
         pole_spread=poles, pole_spread_rel=pole_rel, inner_edges=inner,
         g0_inner_max=max((d["g0_max"] for d in inner), default=None),
         g1_inner_max_deg=max((d["g1_max_deg"] for d in inner), default=None),
-        valid=all(f.isValid() for f in faces),
+        valid=all(f.isValid() for f in faces), fold=_fold_report(faces, kfill),
         reversed=[i for i, s in enumerate(signs) if s < 0],
         truth_max=truth_distance(faces, truth, kfaces=kfill, size=size)
         if truth is not None else None,

@@ -83,3 +83,12 @@ def test_method_admissions_are_reported():
                 "blended": False}]
     (e,) = promises.unmet(_report(corners=corners), tp)
     assert e["what"] == "G2 corner" and e["where"] == "A/B" and e["value"] == 0.3
+
+
+def test_a_fold_is_reported_with_its_place():
+    t = promises.targets("polar", 2)
+    rep = _report(fold={"deg": 179.9, "face": 0, "uv": (0.7509, 0.9219)})
+    (e,) = promises.unmet(rep, t, NAMES, CORNERS)
+    assert e["what"] == "fold" and e["where"] == "face 1" and e["value"] == 179.9
+    assert "0.7509" in e["text"] and "0.9219" in e["text"]
+    assert promises.unmet(_report(fold={"deg": 3.0, "face": 0, "uv": (0.5, 0.5)}), t) == []
