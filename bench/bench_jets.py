@@ -11,7 +11,8 @@ B-spline surface (plane-section / boolean edges, fitted jets), and the 4-sided
 hole in the rational ellipsoid of bench/cases.py (fitted jets crossing its C^1
 equator, geodesic E).  Prints the median CPU time (``time.process_time``;
 ``--wall``: wall time) of ``--repeat`` runs of ``engine_hole`` (ordering,
-orienting and jets; G2, default fit tolerance), split into ordering and jets.
+orienting and jets; G2, default fit tolerance), split into ordering and jets,
+with the fit's refinement rounds and the samples it evaluated.
 
 ``--against CHECKOUT`` (e.g. ``git worktree add /tmp/head HEAD``) times that
 checkout's ``engine_hole`` and this one's on the same shapes instead, run by
@@ -122,6 +123,18 @@ def _against(checkout, repeat):
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _rounds_and_samples(pairs):
+    """Fit rounds and evaluated samples of one (untimed) engine_hole run: the sampling
+    calls of jets._fit_sides and the parameters they were given."""
+    calls, real = [], jets._sample_sides
+    jets._sample_sides = lambda sms, xs: calls.append(sum(x.size for x in xs)) or real(sms, xs)
+    try:
+        jets.engine_hole(pairs)
+    finally:
+        jets._sample_sides = real
+    return len(calls), sum(calls)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
@@ -135,7 +148,7 @@ def main():
         _against(args.against, args.repeat)
         return
     print(f"{'case':38s} {'sides':>5s} {'order ms':>9s} {'jets ms':>8s} {'total ms':>9s}"
-          f" {'exact':>6s} {'max fit err':>12s}")
+          f" {'exact':>6s} {'max fit err':>12s} {'rounds':>6s} {'samples':>7s}")
     for name, make in CASES.items():
         pairs = make()
         t_order, ordered = _median_ms(lambda: holes.order_hole(pairs), args.repeat)
@@ -143,8 +156,9 @@ def main():
             t_total, hole = _median_ms(lambda: jets.engine_hole(pairs), args.repeat)
         exact = sum(s.exact for s in hole.sides)
         err = max(float(np.max(s.fit_error)) for s in hole.sides)
+        rounds, samples = _rounds_and_samples(pairs)
         print(f"{name:38s} {hole.n:5d} {t_order:9.2f} {t_total - t_order:8.2f} {t_total:9.2f}"
-              f" {exact:3d}/{hole.n:<2d} {err:12.2e}")
+              f" {exact:3d}/{hole.n:<2d} {err:12.2e} {rounds:6d} {samples:7d}")
 
 
 if __name__ == "__main__":

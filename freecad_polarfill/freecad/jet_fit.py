@@ -3,7 +3,10 @@
 All sides of a hole are fitted in one problem per refinement round
 (:class:`_Batch`): degree FIT_DEGREE, both ends interpolated, the nine
 columns C, D, E on one knot vector, so one banded Cholesky factorisation
-(normal equations, LAPACK ``pbsv``) serves all of them.
+(normal equations, LAPACK ``pbsv``) serves all of them.  A side that misses
+the tolerance has its failing knot intervals cut into equal parts, the new
+grid nested in the old one (:func:`_refine_nested`: the old samples are
+reused, the module jets evaluates only the new ones).
 """
 import numpy as np
 from scipy.interpolate import BSpline
@@ -30,10 +33,19 @@ REFINE_SAFETY = 1.5
 #: 1.8) fits the B-spline hexagon and the ellipsoid in two rounds instead of three;
 #: but the polar cap's figures move with the knots (bumpy hole truth 0.031 -> 0.041,
 #: over its test's bar 0.0345; ellipsoid pole spread at 1e-3 7.9e-6 -> 1.5e-5, over
-#: 1e-5), so the default stays the h^(p+1) law.
+#: 1e-5), so this law stays the h^(p+1) one.  (Used only without NESTED_REFINE.)
 REFINE_RATE = FIT_DEGREE + 1.0
 #: Refine the intervals that passed but are within REFINE_SAFETY^(p+1) of the tolerance.
 REFINE_PASSED = False
+#: Refine by cutting the failing knot intervals of the last round into equal parts, the
+#: new grid nested in the old one (:func:`_refine_nested`: only the new samples are
+#: evaluated) instead of re-placing all knots (:func:`_refine_knots`).
+NESTED_REFINE = True
+#: Convergence order assumed in a failing interval by :func:`_refine_nested` (measured
+#: h^2.5 .. h^4 on OCC's intersection curves' short end spans and the ellipsoid).
+NESTED_RATE = 3.0
+#: Knot density factor on top of that law in a failing interval.
+NESTED_SAFETY = 1.5
 #: At most this many times as many knots in an interval per refinement round (a fit
 #: far off the tolerance first learns where its error is, before reaching MAX_SPANS).
 REFINE_MAX_FACTOR = 8.0
@@ -110,6 +122,54 @@ def _refine_knots(knots, xc, ratio, breaks=()):
     total = max(int(np.ceil(cum[-1] - 1e-9)), br.size)          # at least one more span
     simple = np.interp(np.arange(1, total) * (cum[-1] / total), cum, br)
     return _with_breaks(simple, breaks)
+
+
+def _refine_nested(knots, x, ratio):
+    """Next round's knots and grid by subdividing the knot intervals that miss the
+    tolerance, the grid nested in the last one (every old sample is reused).
+
+    Parameters
+    ----------
+    knots : (n + k + 1,) clamped knots on [0, 1] whose grid (:func:`_grid`, or an
+        earlier call of this function) is ``x``
+    x : (S s + 1,) the last grid, S = 2 (FIT_DEGREE + 1) samples per knot interval
+        (s intervals)
+    ratio : (S s / 2,) error / tolerance at the check samples x[1::2]
+
+    Returns
+    -------
+    knots : new clamped knots (the old ones with their multiplicities, plus simple ones)
+    x : (S s' + 1,) the new grid
+    fresh : (S s' + 1,) bool, True at the samples not in the old grid
+
+    An interval whose worst ratio is r > 1 is cut into f = ceil(NESTED_SAFETY
+    r^(1/NESTED_RATE)) equal parts (2 <= f <= REFINE_MAX_FACTOR; de Boor's
+    equidistribution restricted to the interval, the error falling like h^NESTED_RATE
+    there; NaN counts as infinite), the others are kept as they are.  Each gap between two old samples
+    gets f - 1 samples at the fractions q / f (q = 0 is the old sample, bit for
+    bit), so every new interval again has S samples, alternately fitted and checked.
+    """
+    k, sub = FIT_DEGREE, _SUBSTEPS.size
+    br = _distinct(knots)
+    worst = ratio.reshape(br.size - 1, sub // 2).max(axis=1)
+    worst[np.isnan(worst)] = np.inf             # no number: cut as much as allowed
+    parts = np.ones(worst.size, dtype=np.int64)
+    fail = worst > 1.0
+    parts[fail] = np.clip(np.ceil(NESTED_SAFETY * worst[fail] ** (1.0 / NESTED_RATE)),
+                          2, REFINE_MAX_FACTOR)
+    per = np.repeat(parts, sub)                                 # parts of each old gap
+    first = np.repeat(np.cumsum(per) - per, per)
+    q = np.arange(first.size) - first
+    new = np.empty(first.size + 1)
+    new[:-1] = np.repeat(x[:-1], per) + (q / np.repeat(per, per)) * np.repeat(np.diff(x), per)
+    new[-1] = x[-1]
+    fresh = np.append(q != 0, False)
+    mult = np.ones(int(parts.sum()) - 1, dtype=np.int64)        # interior distinct knots
+    inner = br[1:-1]
+    mult[np.cumsum(parts)[:-1] - 1] = (np.searchsorted(knots, inner, side="right")
+                                       - np.searchsorted(knots, inner, side="left"))
+    out = np.concatenate((np.zeros(k + 1), np.repeat(new[sub:-1:sub], mult), np.ones(k + 1)))
+    return out, new, fresh
 
 
 def _grid(knots):

@@ -42,9 +42,10 @@ Fitted (any other edge)
     Part's ``getDN`` otherwise; one vectorised call
     per face and round for all its sides) are fitted by least squares
     (degree 5, uniform knots plus knots where the pcurve or the face's knot
-    lines make the data less smooth; both ends interpolated), refining the
-    knots where the fit misses (equidistributed knot density from the h^6
-    error law) until the max error on the midpoints between the fitting
+    lines make the data less smooth; both ends interpolated), cutting the
+    knot intervals where the fit misses into equal parts (from an h^3 error
+    law), the new sample grid nested in the old one so that only the new
+    samples are evaluated, until the max error on the midpoints between the fitting
     samples is below ``fit_rtol`` times the data's scale (C: its bounding-box
     diagonal, D: max |D|, E: max |E| + max |D|^2 / size); the measured error
     is stored in ``Side.fit_error``.  Where the pcurve's image misses the
@@ -66,7 +67,9 @@ from .holes import order_hole, pcurve
 from .jet_eval import _NetEvaluator, _surface_evaluator, nurbs_surface  # noqa: F401
 from .jet_exact import _try_exact, banded_solve, exact_jets  # noqa: F401
 from .jet_fit import (FIRST_SPANS, FIT_DEGREE, MAX_SPANS, _Batch, _batch_tolerances,  # noqa: F401
-                      _design_rows, _distinct, _fit_curve, _fit_knots, _grid, _refine_knots)
+                      _design_rows, _distinct, _fit_curve, _fit_knots, _grid, _refine_knots,
+                      _refine_nested)
+from . import jet_fit
 from .jet_sample import _PCurve, _Sampler, _sample_sides, sample_jets, setup_samplers  # noqa: F401
 
 
@@ -74,41 +77,72 @@ def _fit_sides(samplers, names, fit_rtol):
     """Least-squares jets of several sides in lockstep rounds, one :class:`_Batch` per round.
 
     Each side starts from FIRST_SPANS uniform spans plus its breaks and is
-    refined (:func:`_refine_knots`) until the max check errors of C, D, E are
-    below the tolerances (:func:`_batch_tolerances` of its first samples).
+    refined until the max check errors of C, D, E are below the tolerances
+    (:func:`_batch_tolerances` of its first samples): by cutting its failing
+    knot intervals (:func:`_refine_nested`, NESTED_REFINE: the grid is nested,
+    only the new samples are evaluated), else by re-placing its knots
+    (:func:`_refine_knots`, new samples everywhere).
 
     Returns
     -------
     list of (knots, coefficients (n, 9), errors (3,))
     """
+    if not samplers:
+        return []
     knots = [_fit_knots(FIRST_SPANS, sm.breaks()) for sm in samplers]
-    tols, out = None, [None] * len(samplers)
+    xs = [_grid(kn) for kn in knots]
+    ys = _sample_sides(samplers, xs)
+    tols, out = _batch_tolerances(ys, fit_rtol), [None] * len(samplers)
     todo = list(range(len(samplers)))
     while todo:
-        xs = [_grid(knots[i]) for i in todo]
-        ys = _sample_sides([samplers[i] for i in todo], xs)
-        tols = _batch_tolerances(ys, fit_rtol) if tols is None else tols
         try:
-            coefs, errs = _Batch([knots[i] for i in todo]).fit(xs, ys)
+            coefs, errs = _Batch([knots[i] for i in todo]).fit([xs[i] for i in todo],
+                                                               [ys[i] for i in todo])
         except np.linalg.LinAlgError:
             raise HoleError(f"the jets of {', '.join(names[i] for i in todo)} could not be"
                             " fitted (singular least-squares system after refining the"
                             " knots); raise fit_rtol or use continuity=1") from None
         later = []
-        for i, x, coef, errs_i in zip(todo, xs, coefs, errs):
+        for i, coef, errs_i in zip(todo, coefs, errs):
             err = errs_i.max(axis=0)
             if np.all(err <= tols[i]):
                 out[i] = (knots[i], coef, err)
                 continue
-            knots[i] = _refine_knots(knots[i], x[1::2], (errs_i / tols[i]).max(axis=1),
-                                     samplers[i].breaks())
+            _refine_side(i, knots, xs, ys, (errs_i / tols[i]).max(axis=1), samplers[i])
             if _distinct(knots[i]).size - 1 > MAX_SPANS:
                 raise HoleError(f"the jets of {names[i]} could not be fitted to the tolerance"
                                 f" (errors {err.tolist()} > {tols[i].tolist()}); raise fit_rtol"
                                 " or use continuity=1 if the neighbour's curvature jumps")
             later.append(i)
+        _sample_fresh(later, samplers, xs, ys)
         todo = later
     return out
+
+
+def _refine_side(i, knots, xs, ys, ratio, sampler):
+    """Side i's next knots and grid (in place in the lists ``knots``, ``xs``); ``ys[i]``
+    becomes (samples kept, fresh mask): the old samples where the grid is nested
+    (:func:`_refine_nested`), else nothing (:func:`_refine_knots`, all fresh)."""
+    if jet_fit.NESTED_REFINE:
+        knots[i], xs[i], fresh = _refine_nested(knots[i], xs[i], ratio)
+        ys[i] = (ys[i], fresh)
+        return
+    knots[i] = _refine_knots(knots[i], xs[i][1::2], ratio, sampler.breaks())
+    xs[i] = _grid(knots[i])
+    ys[i] = (np.empty((0, 9)), np.ones(xs[i].size, dtype=bool))
+
+
+def _sample_fresh(todo, samplers, xs, ys):
+    """Evaluate the fresh samples of the sides ``todo`` (one :func:`_sample_sides` call)
+    and merge them with the kept ones (:func:`_refine_side`), in place in ``ys``."""
+    if not todo:
+        return
+    got = _sample_sides([samplers[i] for i in todo], [xs[i][ys[i][1]] for i in todo])
+    for i, y_new in zip(todo, got):
+        kept, fresh = ys[i]
+        y = np.empty((fresh.size, 9))
+        y[fresh], y[~fresh] = y_new, kept
+        ys[i] = y
 
 
 def _fitted_curves(pair, sampler, fitted, continuity, cache):

@@ -191,28 +191,28 @@ def _rounds(monkeypatch, pairs):
     return count
 
 
-def test_fast_refinement_takes_two_rounds(monkeypatch):
-    """With order 3 assumed where a fit misses (measured h^2.5 .. h^3 on OCC's intersection
-    curves' short end spans), the safety kept on spans that passed and a safety of 1.8, the
-    B-spline hexagon and the ellipsoid fit in two rounds; the default (h^6 law, off: see
-    jet_fit.REFINE_RATE) takes three on the hexagon."""
+def test_refinement_takes_two_rounds(monkeypatch):
+    """The nested refinement (jet_fit.NESTED_REFINE: failing intervals cut in parts from
+    the h^3 law measured on OCC's intersection curves) fits the B-spline hexagon and the
+    ellipsoid in two rounds, the second evaluating only the new samples (under a third
+    of the first round's); re-placing all knots (the h^6 law) took three on the hexagon,
+    every round sampled anew."""
     hexagon = [h for h in holes.find_holes(hs.bspline_ngon_shell(6)) if len(h) >= 6][0]
     ellipsoid = holes.find_holes(cases.ellipsoid_hole().shape)[0]
-    assert len(_rounds(monkeypatch, hexagon)) == 3
-    monkeypatch.undo()
-    for name, value in (("REFINE_RATE", 3.0), ("REFINE_PASSED", True), ("REFINE_SAFETY", 1.8)):
-        monkeypatch.setattr(jet_fit, name, value)
+    with monkeypatch.context() as m:
+        m.setattr(jet_fit, "NESTED_REFINE", False)
+        assert len(_rounds(m, hexagon)) == 3
+    real_sample = jets._sample_sides
     for pairs in (hexagon, ellipsoid):
-        hole_jets = []
-        real = jets._Batch.fit
-
-        def fit(self, xs, ys, real=real):
-            hole_jets.append(len(xs))
-            return real(self, xs, ys)
+        sampled, fitted, real_fit = [], [], jets._Batch.fit
         with monkeypatch.context() as m:
-            m.setattr(jets._Batch, "fit", fit)
+            m.setattr(jets, "_sample_sides", lambda sms, xs: sampled.append(
+                sum(x.size for x in xs)) or real_sample(sms, xs))
+            m.setattr(jets._Batch, "fit",
+                      lambda self, xs, ys: fitted.append(len(xs)) or real_fit(self, xs, ys))
             hole = jets.engine_hole(pairs)
-        assert len(hole_jets) == 2, hole_jets
+        assert len(fitted) == 2, fitted
+        assert len(sampled) == 2 and sampled[1] < sampled[0] / 3, sampled
         for side in hole.sides:
             scale = [np.ptp(side.C(X), axis=0).max(), np.abs(side.D(X)).max()]
             assert side.fit_error[0] <= 1e-7 * scale[0] and side.fit_error[1] <= 1e-7 * scale[1]

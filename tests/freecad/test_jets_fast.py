@@ -15,7 +15,7 @@ from FreeCAD import Vector as V  # noqa: E402
 from scipy.interpolate import BSpline  # noqa: E402
 
 from bench import cases  # noqa: E402
-from freecad_polarfill.freecad import holes, jet_eval, jet_fit, jet_sample  # noqa: E402
+from freecad_polarfill.freecad import holes, jet_eval, jet_fit, jet_sample, jets  # noqa: E402
 from freecad_polarfill.freecad.jet_edge import EdgeCurve  # noqa: E402
 from freecad_polarfill.freecad.jet_spline import FastSpline  # noqa: E402
 
@@ -164,6 +164,72 @@ def test_knot_helpers_match_numpy_unique():
     assert np.all(np.diff(knots) >= 0) and knots[0] == 0.0 and knots[-1] == 1.0
 
 
+def _nested_reference(knots, x, ratio):
+    """_refine_nested written out interval by interval."""
+    sub = 2 * (K + 1)
+    br = np.unique(knots)
+    parts = []
+    for i in range(br.size - 1):
+        r = ratio[i * sub // 2:(i + 1) * sub // 2].max()
+        parts.append(1 if r <= 1 else int(min(max(np.ceil(jet_fit.NESTED_SAFETY
+                                                          * r ** (1 / jet_fit.NESTED_RATE)), 2),
+                                              jet_fit.REFINE_MAX_FACTOR)))
+    new = []
+    for j in range(x.size - 1):
+        f = parts[j // sub]
+        new += [x[j] + (q / f) * (x[j + 1] - x[j]) for q in range(f)]
+    new.append(x[-1])
+    return parts, np.array(new)
+
+
+def test_nested_refinement_cuts_failing_intervals_and_keeps_every_sample():
+    rng = np.random.default_rng(13)
+    knots = jet_fit._fit_knots(12, [(0.31, 0), (0.62, 2)])
+    x = jet_fit._grid(knots)
+    sub = 2 * (K + 1)
+    for _ in range(3):                                   # nested in a nested grid too
+        ratio = np.where(rng.uniform(size=x.size // 2) < 0.1, rng.uniform(1, 600, x.size // 2),
+                         rng.uniform(0, 1, x.size // 2))
+        new_knots, new, fresh = jet_fit._refine_nested(knots, x, ratio)
+        parts, ref = _nested_reference(knots, x, ratio)
+        assert np.array_equal(new, ref) and np.array_equal(new[~fresh], x)
+        assert np.count_nonzero(fresh) == sub * (sum(parts) - len(parts))
+        br, nbr = np.unique(knots), np.unique(new_knots)
+        assert np.array_equal(nbr, new[::sub]) and (new.size - 1) % sub == 0
+        assert np.array_equal(nbr[np.cumsum([0] + parts)], br)   # old knots kept, cut in
+        for i, f in enumerate(parts):                             # f equal parts
+            inside = nbr[sum(parts[:i]):sum(parts[:i + 1]) + 1]
+            assert np.abs(np.diff(inside) - (br[i + 1] - br[i]) / f).max() < 1e-15
+        count = {v: np.count_nonzero(new_knots == v) for v in nbr[1:-1]}
+        assert all(count[v] == np.count_nonzero(knots == v) for v in br[1:-1])
+        assert sum(count.values()) == sum(np.count_nonzero(knots == v) for v in br[1:-1]) \
+            + sum(parts) - len(parts)
+        assert new_knots[:K + 1].max() == 0.0 and new_knots[-(K + 1):].min() == 1.0
+        knots, x = new_knots, new
+    ratio = np.zeros(x.size // 2)
+    ratio[3] = np.nan                                    # a fit without numbers: cut most
+    _, new, fresh = jet_fit._refine_nested(knots, x, ratio)
+    assert np.count_nonzero(fresh) == sub * (jet_fit.REFINE_MAX_FACTOR - 1)
+
+
+def test_nested_samples_are_fresh_samples(monkeypatch):
+    """The samples kept from earlier rounds are those of a fresh evaluation at the final
+    grid, bit for bit (the fit of the last round is a fit of fresh samples)."""
+    pairs = [h for h in holes.find_holes(hs.bspline_ngon_shell(6)) if len(h) >= 6][0]
+    seen, fits = [], []
+    real_sample, real_fit = jets._sample_sides, jet_fit._Batch.fit
+    monkeypatch.setattr(jets, "_sample_sides",
+                        lambda sms, xs: seen.append(sms) or real_sample(sms, xs))
+    monkeypatch.setattr(jet_fit._Batch, "fit",
+                        lambda self, xs, ys: fits.append((xs, ys)) or real_fit(self, xs, ys))
+    jets.engine_hole(pairs)
+    assert len(fits) == 2 and len(fits[1][0]) < len(fits[0][0])
+    xs, ys = fits[1]
+    assert all(any(sm is s0 for s0 in seen[0]) for sm in seen[1])
+    again = real_sample(seen[1], xs)                     # the sides of round 2, in order
+    assert all(np.array_equal(a, b) for a, b in zip(again, ys))
+
+
 def test_net_evaluator_order_zero_is_the_point():
     face = hs.bspline_face(11, True)
     s = face.Surface
@@ -173,3 +239,14 @@ def test_net_evaluator_order_zero_is_the_point():
     assert got.shape == (9, 1, 3)
     ref = np.array([tuple(s.value(u, v)) for u, v in uv])
     assert np.abs(got[:, 0] - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_refinement_past_max_spans_names_the_side(monkeypatch):
+    """A side that would need more than MAX_SPANS intervals: HoleError naming its edge
+    and saying what to do (the hexagon's worst side needs 30 intervals)."""
+    from freecad_polarfill.errors import HoleError
+    pairs = [h for h in holes.find_holes(hs.bspline_ngon_shell(6)) if len(h) >= 6][0]
+    monkeypatch.setattr(jets, "MAX_SPANS", 20)
+    with pytest.raises(HoleError, match=r"the jets of Edge\d+ \(Face\d+\) could not be fitted"
+                                        r".*raise fit_rtol"):
+        jets.engine_hole(pairs)
