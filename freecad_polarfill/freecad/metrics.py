@@ -40,8 +40,8 @@ from ..errors import PolarFillError
 from .metrics_edges import (INNER_EDGE_RTOL, _edge_metrics, _measure_edge,  # noqa: F401
                             _measure_edges, _orientation_signs, _touches, inner_edges,
                             shared_edges)
-from .metrics_faces import (POLE_RINGS, _bspline, face_pole_spread, fold_angle,  # noqa: F401
-                            min_weight)
+from .metrics_faces import (POLE_RINGS, _bspline, _fold_params, face_pole_spread,  # noqa: F401
+                            fold_angle, min_weight)
 from .metrics_kernel import (SIGN_PROBES, START_GRID_MAX, START_GRID_MIN,  # noqa: F401
                              KernelFace, _kernel_faces, _period_box, nearest_fill)
 from .metrics_part import (_as_faces, _check_hole, _clamp_uv, _name,  # noqa: F401
