@@ -167,7 +167,7 @@ def all_jet_breaks(bnd):
     kn = [np.asarray(c.knots, float) for c, _ in vals]
     cid = np.repeat(np.arange(len(kn)), [x.size for x in kn])
     K = np.concatenate(kn)
-    start = np.flatnonzero(np.r_[True, (np.diff(K) > KNOT_TOL) | (np.diff(cid) != 0)])
+    start = np.flatnonzero(np.concatenate(([True], (np.diff(K) > KNOT_TOL) | (np.diff(cid) != 0))))
     mlt = np.diff(np.append(start, K.size))
     c = cid[start]
     dom = np.array([x[2] for x in keys], float)                     # (curves, 2)
@@ -180,7 +180,7 @@ def all_jet_breaks(bnd):
     side = np.array([x[0] for x in keys])[c]
     order = np.lexsort((cont, t, side))                   # smallest continuity first
     side, t, cont = side[order], t[order], cont[order]
-    first = np.r_[True, (side[1:] != side[:-1]) | (t[1:] != t[:-1])][:side.size]
+    first = np.concatenate(([True], (side[1:] != side[:-1]) | (t[1:] != t[:-1])))[:side.size]
     side, t, cont = side[first], t[first], cont[first]
     # many knots: keep only the kinks (data at most C0 there), where uniform spans
     # converge slowest; the many knots of a long fitted side join almost smoothly
@@ -248,7 +248,7 @@ def merge(u, mult):
     u[u > 1 - MERGE_TOL] = 0.0
     order = np.argsort(u, kind="stable")
     u, mult = u[order], np.asarray(mult, int)[order]
-    new = np.r_[True, np.diff(u) > MERGE_TOL]
+    new = np.concatenate(([True], np.diff(u) > MERGE_TOL))
     # sorted: every group is a run, its largest multiplicity one reduceat
     return u[new], np.maximum.reduceat(mult, np.flatnonzero(new))
 

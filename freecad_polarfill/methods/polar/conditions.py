@@ -87,7 +87,7 @@ def fit_lmr(alpha, beta, dvvn):
     -------
     (L, M, R), residual ndarray (k,)
     """
-    A = np.c_[alpha ** 2, 2 * alpha * beta, beta ** 2]
+    A = np.column_stack([alpha ** 2, 2 * alpha * beta, beta ** 2])
     lmr = np.linalg.pinv(A) @ dvvn
     return tuple(float(x) for x in lmr), dvvn - A @ lmr
 

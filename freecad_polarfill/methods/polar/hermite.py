@@ -44,7 +44,7 @@ def pole_third(start, end, normal):
     the ring K(pole) + O(v^2): the pole spread converges quadratically.
     """
     h3 = start_third(bezier_rows(start, end, 5))
-    n = np.r_[np.asarray(normal, float), 0.0]
+    n = np.append(np.asarray(normal, float), 0.0)
     return h3 - np.outer(h3 @ n, n)
 
 
@@ -112,4 +112,4 @@ def elevate_v(rows, q):
 
 def bezier_knots(q):
     """Clamped Bezier knot vector on [0, 1], shape (2 q + 2,)."""
-    return np.r_[np.zeros(q + 1), np.ones(q + 1)]
+    return np.repeat([0.0, 1.0], q + 1)

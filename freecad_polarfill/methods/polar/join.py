@@ -86,10 +86,11 @@ class HoleJets:
         k = np.asarray(k, int)
         t = np.asarray(t, float)
         m, sets = k.size, 3 if self.has_e else 2
-        h = self.set.columns(np.concatenate([k + i * self.n for i in range(sets)]),
-                             np.tile(t, sets), 2)
-        E = h[0, :, 2 * m:] if self.has_e else np.zeros((3, m))
-        return (h[0, :, :m], h[1, :, :m], h[2, :, :m]), (h[0, :, m:2 * m], h[1, :, m:2 * m]), E
+        # C to the second derivative, D to the first, E none (Horner rows on prefixes only)
+        h0, h1, h2 = self.set.columns_prefix(np.concatenate([k + i * self.n for i in range(sets)]),
+                                             np.tile(t, sets), (sets * m, 2 * m, m))
+        E = h0[:, 2 * m:] if self.has_e else np.zeros((3, m))
+        return (h0[:, :m], h1[:, :m], h2), (h0[:, m:2 * m], h1[:, m:]), E
 
     def size(self, m=33):
         """``Hole.size()``: bounding-box diagonal of m points a side."""

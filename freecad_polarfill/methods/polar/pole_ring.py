@@ -46,6 +46,9 @@ residual 1e-13 -> 1.7e-9, a flat spread 5.7e-8 from 1e-3 down).  Magnitudes
 equal within ``EQUAL_RTOL`` are made equal, so that for a normal like
 (1, 1, 1)/sqrt 3 the grid holds points exactly on the plane.
 """
+import functools
+import math
+
 import numpy as np
 
 from . import space
@@ -66,11 +69,16 @@ SLIDE_RTOL = 1e-9
 _SPLIT = 134217729.0            # 2^27 + 1, Dekker's splitter for doubles
 
 
+@functools.lru_cache(maxsize=None)
 def _offsets(reach):
-    """All integer triples in [-reach, reach]^3, shape ((2 reach + 1)^3, 3), the zero first."""
+    """All integer triples in [-reach, reach]^3, shape ((2 reach + 1)^3, 3), the zero first,
+    and their transpose as floats (3, K); cached per reach, read-only."""
     r = np.arange(-reach, reach + 1)
     g = np.stack(np.meshgrid(r, r, r, indexing="ij"), axis=-1).reshape(-1, 3)
-    return g[np.argsort(np.abs(g).sum(axis=1), kind="stable")]
+    g = g[np.argsort(np.abs(g).sum(axis=1), kind="stable")]
+    gt = np.ascontiguousarray(g.T, dtype=float)
+    g.flags.writeable = gt.flags.writeable = False
+    return g, gt
 
 
 def _two_sum(a, b):
@@ -103,7 +111,7 @@ def exact_heights(points, origin, normal):
     origin, normal : ndarray (3,)
     """
     d, dl = _two_sum(np.asarray(points, float), -np.asarray(origin, float))
-    p, pl = _two_prod(d, np.broadcast_to(normal, d.shape))
+    p, pl = _two_prod(d, np.asarray(normal, float))              # the normal split once, (3,)
     s, err = p[:, 0], pl[:, 0] + dl[:, 0] * normal[0]
     for c in (1, 2):
         s, e = _two_sum(s, p[:, c])
@@ -130,26 +138,27 @@ def representable_normal(N):
     vertex).
     """
     N = np.array(N, float) / np.linalg.norm(N)
-    small = np.abs(N) < TILT_MAX
-    small[np.argmax(np.abs(N))] = False                # the axis the plane faces stays
-    N[small] = 0.0
-    a = np.abs(N)
-    order = np.argsort(a)
-    groups = np.cumsum(np.r_[0, np.diff(a[order]) > EQUAL_RTOL * a.max()])   # runs of near-equal
-    for g in np.unique(groups):
-        idx = order[groups == g]
-        if a[idx[0]] > 0 and idx.size > 1:
-            N[idx] = np.sign(N[idx]) * a[idx].mean()
+    v = N.tolist()                                     # three floats: no array overhead
+    a = [abs(x) for x in v]
+    top = a.index(max(a))                              # the axis the plane faces stays
+    for i in range(3):
+        if i != top and a[i] < TILT_MAX:
+            v[i] = a[i] = 0.0
+    order = sorted(range(3), key=a.__getitem__)        # stable, as np.argsort on 3 values
+    gap = EQUAL_RTOL * max(a)
+    runs, run = [], [order[0]]                         # runs of near-equal magnitudes
+    for i, j in zip(order, order[1:]):
+        if a[j] - a[i] > gap:
+            runs.append(run)
+            run = []
+        run.append(j)
+    for idx in runs + [run]:
+        if a[idx[0]] > 0 and len(idx) > 1:
+            mean = sum(a[i] for i in idx) / len(idx)
+            for i in idx:
+                v[i] = math.copysign(mean, v[i])
+    N = np.array(v)
     return N / np.linalg.norm(N)
-
-
-def _axis_step(R1, h, O, N):
-    """Step 1: whole-ulp moves along the axis the plane faces; R1 (m, 3), exact heights h (m,)."""
-    a = int(np.argmax(np.abs(N)))
-    ulp = np.spacing(np.abs(R1[:, a]))
-    out = R1.copy()
-    out[:, a] += np.rint(-h / (ulp * N[a])) * ulp
-    return out
 
 
 def _slide(R1, h, O, N, radius):
@@ -170,35 +179,62 @@ def _slide(R1, h, O, N, radius):
 def _grid_search(R1, h, O, N, reach):
     """Step 3: the nearest of the whole-ulp neighbours to the plane, (m, 3)."""
     ulp = np.spacing(np.abs(R1))                                  # (m, 3)
-    steps = _offsets(reach)                                       # (K, 3), in ulps
+    steps, steps_t = _offsets(reach)                              # (K, 3), (3, K), in ulps
     # candidate k of point i: R1[i] + steps[k] * ulp[i] (on the grid); its height over the
     # plane, linear in the steps (exact base height; the choice is re-measured by the caller)
-    est = h[:, None] + (ulp * N) @ steps.T                        # (m, K)
+    est = (ulp * N) @ steps_t                                     # (m, K)
+    est += h[:, None]
     best = np.argmin(np.abs(est), axis=1)                          # ties keep the smallest move
     return R1 + steps[best] * ulp
 
 
 def _snap(rows, normal, reach, slide):
     """Rows with the first ring snapped (module docstring, steps 1-3; 2 only with ``slide``),
-    the largest exact height before and after."""
+    the largest exact height before and after.
+
+    ``normal`` is the cleaned normal (:func:`representable_normal`) or None
+    (:func:`ring_normal`, then cleaned).  A step is tried only on the poles it
+    can move: step 1 where its ulp count is not 0, steps 2 and 3 where the
+    exact height is not 0 yet (a pole on the plane cannot get lower); each
+    move is kept per pole where it lowers the exact height.
+    """
     out = np.array(rows, float)
     O = out[0, 0, :3]
-    N = ring_normal(out) if normal is None else np.asarray(normal, float) / np.linalg.norm(normal)
-    N = representable_normal(N)
+    N = representable_normal(ring_normal(out)) if normal is None else normal
     d = out[:, 1, :3] - O
     before = float(np.abs(exact_heights(out[:, 1, :3], O, N)).max())
     R1 = O + (d - np.outer(d @ N, N))                             # projected, then rounded
-    radius = float(np.linalg.norm(d, axis=1).max())
-    steps = [_axis_step] + ([lambda *a: _slide(*a, radius)] if slide else []) \
-        + [lambda *a: _grid_search(*a, reach)]
     h = exact_heights(R1, O, N)
-    for step in steps:
-        moved = step(R1, h, O, N)
-        hm = exact_heights(moved, O, N)
-        better = np.abs(hm) < np.abs(h)
-        R1, h = np.where(better[:, None], moved, R1), np.where(better, hm, h)
+    a = int(np.argmax(np.abs(N)))
+    ulp = np.spacing(np.abs(R1[:, a]))
+    k = np.rint(-h / (ulp * N[a]))                                # step 1, in ulps of x_a
+    _keep_lower(R1, h, np.flatnonzero(k), O, N, lambda R, i: _axis_move(R, a, k[i] * ulp[i]))
+    if slide:
+        radius = float(np.linalg.norm(d, axis=1).max())
+        _keep_lower(R1, h, np.flatnonzero(h), O, N,
+                    lambda R, i: _slide(R, h[i], O, N, radius))
+    _keep_lower(R1, h, np.flatnonzero(h), O, N,
+                lambda R, i: _grid_search(R, h[i], O, N, reach))
     out[:, 1, :3] = R1
     return out, before, float(np.abs(h).max())
+
+
+def _axis_move(R1, a, delta):
+    """R1 (m, 3) with ``delta`` (m,) added to coordinate a (step 1's whole-ulp move)."""
+    out = R1.copy()
+    out[:, a] += delta
+    return out
+
+
+def _keep_lower(R1, h, idx, O, N, step):
+    """In place: ``R1[idx]`` moved by ``step(R1[idx], idx)`` where that lowers the exact
+    height, ``h[idx]`` updated; R1 (m, 3), h (m,), idx (j,) int."""
+    if idx.size == 0:
+        return
+    moved = step(R1[idx], idx)
+    hm = exact_heights(moved, O, N)
+    better = np.abs(hm) < np.abs(h[idx])
+    R1[idx[better]], h[idx[better]] = moved[better], hm[better]
 
 
 def planar_first_ring(rows, normal=None, reach=REACH):
@@ -226,15 +262,19 @@ def planar_first_ring(rows, normal=None, reach=REACH):
     rows (m, q + 1, 4), a new array (only ``rows[:, 1, :3]`` changed), and the
     largest exact ``|(R_1 - O) . N|`` before and after (model units, N the cleaned normal).
     """
-    return _snap(rows, normal, reach, slide=False)
+    N = None if normal is None else \
+        representable_normal(np.asarray(normal, float) / np.linalg.norm(normal))
+    return _snap(rows, N, reach, slide=False)
 
 
 def _frame(N):
     """Orthonormal X, Y (3,) spanning the plane of the unit normal N."""
-    X = np.eye(3)[int(np.argmin(np.abs(N)))]
-    X = X - (X @ N) * N
+    i = int(np.argmin(np.abs(N)))
+    X = -N[i] * N                                      # e_i - (e_i . N) N, e_i . N = N_i
+    X[i] += 1.0
     X /= np.linalg.norm(X)
-    return X, np.cross(N, X)
+    (n0, n1, n2), (x0, x1, x2) = N.tolist(), X.tolist()
+    return X, np.array([n1 * x2 - n2 * x1, n2 * x0 - n0 * x2, n0 * x1 - n1 * x0])   # N x X
 
 
 def second_ring_moves(old, new, normal, knots, degree):
@@ -276,20 +316,20 @@ def second_ring_moves(old, new, normal, knots, degree):
     t = space.sample_params(knots, degree, degree + 2)
     B, cols = space.design_rows(knots, degree, t)                 # (k, p + 1) each
     O, X, Y = old[0, 0, :3], *_frame(normal)
-
-    def at(poles):                                                # spline values at t, (k, 3)
-        return np.einsum("kj,kjd->kd", B, poles[cols])
-
-    def first(rows):                                              # alpha, beta at t, (k,) each
-        dv = q * at(rows[:, 1, :3] - O)
-        return dv @ X, dv @ Y
-
-    def second(rows):                                             # D_vv . N at t, (k,)
-        return q * (q - 1) * at(rows[:, 2, :3] - 2 * rows[:, 1, :3] + O) @ normal
-    (L, M, R), _ = fit_lmr(*first(old), second(old))
-    a, b = first(new)
-    res = L * a * a + 2 * M * a * b + R * b * b - second(new)
+    # the four spline columns (D_v / q and D_vv / (q (q - 1)), old and new) at t, (k, 3) each
+    dv0, dvv0, dv1, dvv1 = np.split(space.spline_values(B, cols, np.concatenate(
+        [_radial_differences(r, O) for r in (old, new)], axis=1)), 4, axis=1)
+    a0, b0 = q * dv0 @ X, q * dv0 @ Y                             # alpha, beta at t, (k,)
+    (L, M, R), _ = fit_lmr(a0, b0, q * (q - 1) * dvv0 @ normal)
+    a, b = q * dv1 @ X, q * dv1 @ Y
+    res = L * a * a + 2 * M * a * b + R * b * b - q * (q - 1) * dvv1 @ normal
     return space.cyclic_lsq(B, cols, res, old.shape[0]).reshape(-1) / (q * (q - 1))
+
+
+def _radial_differences(rows, O):
+    """``R_1 - O`` and ``R_2 - 2 R_1 + O`` of radial rows (m, q + 1, >= 3), side by side (m, 6)."""
+    R1, R2 = rows[:, 1, :3], rows[:, 2, :3]
+    return np.concatenate([R1 - O, R2 - 2 * R1 + O], axis=1)
 
 
 def g2_first_ring(rows, normal, knots, degree, reach=REACH):
@@ -318,10 +358,10 @@ def g2_first_ring(rows, normal, knots, degree, reach=REACH):
     largest exact height of the first ring over the plane before and after.
     """
     old = np.asarray(rows, float)
-    out, before, after = _snap(old, normal, reach, slide=True)
+    N = representable_normal(np.asarray(normal, float) / np.linalg.norm(normal))
+    out, before, after = _snap(old, N, reach, slide=True)
     if np.array_equal(out, old):
         return out, before, after
-    N = representable_normal(np.asarray(normal, float) / np.linalg.norm(normal))
     out[:, 2, :3] += 2.0 * (out[:, 1, :3] - old[:, 1, :3])
     out[:, 2, :3] += np.outer(second_ring_moves(old, out, N, knots, degree), N)
     return out, before, after

@@ -178,7 +178,13 @@ def follow(rows, quad, knots):
     ellipsoid: the cap follows the ellipsoid instead of the radial
     Hermite's own bulge.  With a height field (:mod:`pole_height`) rows 3
     and 4 first take the field's cubic and quartic terms at the pole
-    (:func:`pole_height.match_pole`, normal parts only).
+    (:func:`pole_height.match_pole`, normal parts only).  On a quadric the
+    first step reuses the distances and normals of the check against
+    ``FOLLOW_RTOL`` (degree elevation does not move the surface): one
+    evaluation less; the step's data then differ by rounding only, which the
+    weakly determined row 5 (Tikhonov ``1e-12``) turns into pole moves up to
+    5e-7 on the ellipsoid hole (the surface moves 1.7e-8, every metric of
+    ``bench/run.py`` is unchanged).
 
     Parameters
     ----------
@@ -208,17 +214,22 @@ def follow(rows, quad, knots):
 
     dist, size = _distance_function(quad)
 
-    before = float(np.abs(dist(surface(rows, bernstein(rows.shape[1] - 1)), False)[0]).max())
+    field = isinstance(quad, pole_height.HeightField)
+    # a quadric's first step sees the same surface (degree elevation keeps it): its
+    # distances and normals at the samples are those of the rows as given, to rounding
+    first = dist(surface(rows, bernstein(rows.shape[1] - 1)), not field)
+    before = float(np.abs(first[0]).max())
     if before <= FOLLOW_RTOL * size:
         return rows, before, before
     rows = elevate_v(rows, q).copy()
-    if isinstance(quad, pole_height.HeightField):
+    if field:
         rows = pole_height.match_pole(rows, quad, quad.pole()[1])
     Bv = bernstein(q)
     bk = Bv[:, k]
     w = np.sqrt(bk @ bk)
-    for _ in range(FOLLOW_STEPS):
-        d, n = dist(surface(rows, Bv))                           # (s, r), (s, r, 3)
+    for step in range(FOLLOW_STEPS):
+        # distances (s, r) and normals (s, r, 3) at the samples
+        d, n = first if step == 0 and not field else dist(surface(rows, Bv))
         x = np.matmul((d * bk)[:, None, :], n)[:, 0]            # (s, 3): W x-hat n
         # (W N^T N + eps) y = N^T x: the cyclic-banded least squares of sqrt(W) N y = x / sqrt(W)
         rows[:, k, :3] -= space.cyclic_lsq(Bu * w, cols, x / w, m, 1e-12)

@@ -39,6 +39,18 @@ def _derivatives(rows):
     return d1, d2, d3, d4
 
 
+def _pair_products(B, cols, a, g):
+    """``a[k] . g[cols[k, j]]``, shape (k, p + 1), for design rows ``B, cols`` (k, p + 1),
+    a (k, 2) and pole vectors g (m, 2): one batched product per span when the
+    points come in runs sharing their columns (:func:`space.sample_params`)."""
+    grp = space._grouped_rows(B, cols)
+    if grp is None:
+        return np.einsum("kd,kjd->kj", a, g[cols])
+    Bs, cs = grp
+    return np.matmul(a.reshape(Bs.shape[0], Bs.shape[1], -1),
+                     g[cs].transpose(0, 2, 1)).reshape(B.shape)
+
+
 def smooth_pole_quartic(rows, knots, X, Y, N, H):
     """Correct the tangential part of the pole's S_vvv so that F4 is a quartic form.
 
@@ -71,7 +83,7 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H):
     per_pole = np.column_stack([d1 @ T, d2 @ T, d3 @ T, d4 @ N])        # (m, 7)
     t = space.sample_params(knots, 6, POINTS)
     B, cols = space.design_rows(knots, 6, t)                # (k, 7) each
-    vals = np.einsum("kj,kjd->kd", B, per_pole[cols])
+    vals = space.spline_values(B, cols, per_pole)
     q1, q2, q3, z4 = vals[:, 0:2], vals[:, 2:4], vals[:, 4:6], vals[:, 6]
     q1H = q1 @ H
     f4 = z4 / 24 - np.einsum("ij,ij->i", q1H, q3) / 6 - np.einsum("ij,jk,ik->i", q2, H, q2) / 8
@@ -81,7 +93,7 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H):
     scale = max(np.abs(f4).max(), 1e-300)
     res = f4 - form @ np.linalg.lstsq(form, f4, rcond=None)[0]
     # rows of the correction's collocation: M[k, cols[k, j]] = Mv[k, j] / 6
-    Mv = B * np.einsum("kd,kjd->kj", q1H, g[cols]) / 6
+    Mv = B * _pair_products(B, cols, q1H, g) / 6
     # Tikhonov, relative to the diagonal (poles the fit points do not see stay put)
     lam = space.cyclic_lsq(Mv, cols, res, m, REGULAR)
     dT = (lam[:, None] * g) @ T.T

@@ -277,7 +277,7 @@ def _cyclic_free_order(m, fixed):
     isfree[fixed] = False
     after = np.flatnonzero(~isfree[:-1] & isfree[1:])             # fixed, next one free
     start = after[0] + 1 if after.size else 0          # else the last pole is fixed: 0
-    order = np.r_[start:m, 0:start]
+    order = np.concatenate((np.arange(start, m), np.arange(start)))
     return order[isfree[order]]
 
 
@@ -310,11 +310,27 @@ def _grouped_rows(B, cols):
     the normal equations can be assembled per span (S x (p + 1)^2 products
     instead of k x (p + 1)^2 scattered ones).
     """
-    first = np.flatnonzero(np.r_[True, np.any(cols[1:] != cols[:-1], axis=1)])
+    first = np.flatnonzero(np.concatenate(([True], np.any(cols[1:] != cols[:-1], axis=1))))
     q = cols.shape[0] // max(first.size, 1)
     if q * first.size != cols.shape[0] or np.any(first != q * np.arange(first.size)):
         return None
     return B.reshape(first.size, q, -1), cols[::q]
+
+
+def spline_values(B, cols, poles):
+    """Values at the design rows' points of splines with these poles, (k, d).
+
+    ``B, cols`` (k, p + 1) from :func:`design_rows`, poles (m, d):
+    ``sum_j B[k, j] poles[cols[k, j]]`` (NURBS Book A3.1 on the non-zero basis
+    values), one batched (r, p + 1) x (p + 1, d) product per span when the
+    points come in runs sharing their columns (:func:`sample_params`), an
+    einsum over the gathered poles otherwise.
+    """
+    grp = _grouped_rows(B, cols)
+    if grp is None:
+        return np.einsum("kj,kjd->kd", B, poles[cols])
+    Bs, cs = grp                                                  # (S, r, p + 1), (S, p + 1)
+    return np.matmul(Bs, poles[cs]).reshape(B.shape[0], -1)
 
 
 def _padded_rows(B, cols):
@@ -326,7 +342,8 @@ def _padded_rows(B, cols):
     local Gram matrices, so spans with fewer points need no other code.
     """
     c0 = cols[:, 0]
-    first = np.flatnonzero(np.r_[True, c0[1:] != c0[:-1]])       # a span = its first pole
+    # a span = its first pole
+    first = np.flatnonzero(np.concatenate(([True], c0[1:] != c0[:-1])))
     counts = np.diff(np.append(first, cols.shape[0]))
     q = int(counts.max())
     if np.all(counts == q):
@@ -385,6 +402,7 @@ class BandedFit:
                          minlength=(p + 1) * nf).reshape(p + 1, nf)
         self.chol = cholesky_banded(ab)
         self.B, self.cols, self.P, self.m = B, cols, P, m
+        self.touch = np.flatnonzero((P < 0).any(axis=1))           # spans seeing a fixed pole
         self.fixed, self.free, self.ok = fixed, free, True
 
     def solve(self, values, fixed_values):
@@ -399,7 +417,10 @@ class BandedFit:
         else:                                                       # zero rows: no weight
             vals = np.zeros((S, q, d))
             vals[self.valid] = values
-        r = vals - np.matmul(B, x[cols])
+        # the fixed poles' part of the data (x is 0 elsewhere: other spans keep their values)
+        r = vals.copy()
+        t = self.touch
+        r[t] -= np.matmul(B[t], x[cols[t]])
         g_loc = np.matmul(B.transpose(0, 2, 1), r)                  # (S, p+1, d)
         ok = P >= 0
         g = np.bincount((P[ok][:, None] * d + np.arange(d)).ravel(), weights=g_loc[ok].ravel(),
@@ -484,9 +505,9 @@ def _breaks_mults(c, tol=1e-12):
     k = np.mod(c.knots[p:p + m] - c.domain[0], c.period)
     k[k > c.period - tol] = 0.0
     k = np.sort(k)
-    new = np.r_[True, np.diff(k) > tol]
+    new = np.concatenate(([True], np.diff(k) > tol))
     starts = np.flatnonzero(new)
-    return k[starts], np.diff(np.r_[starts, k.size])
+    return k[starts], np.diff(np.append(starts, k.size))
 
 
 def common_space(curves):

@@ -233,6 +233,35 @@ class TaylorSet:
             res[2] = (out[2, :-1] - 2 * w[1] * res[1] - w[2] * res[0]) / w[0]
         return res
 
+    def columns_prefix(self, k, t, sizes):
+        """Cartesian derivatives of curve k[i] at t[i], derivative r only at the first sizes[r]
+        points: list of (d, sizes[r]) arrays, r = 0 .. len(sizes) - 1 (<= 2).
+
+        The values of :meth:`columns` (the same operations point by point), for
+        points ordered by how many derivatives they need (a hole's C to the
+        second, D to the first, E none): the Horner rows of derivative r run on
+        that prefix only (:func:`_synthetic_division_prefix`).
+        """
+        k = np.asarray(k, int)
+        i, x = self._locate(k, t)
+        d = self.coef.shape[2]
+        nd = d if self.rational else d - 1
+        out = _synthetic_division_prefix(self.coef_cm[:, :, i][:, :nd], x, sizes)
+        if len(sizes) > 2:
+            out[2] *= 2.0
+        if not self.rational:
+            return out
+        w = [o[-1] for o in out]
+        res = [out[0][:-1] / w[0]]
+        if len(sizes) > 1:
+            s1 = sizes[1]
+            res.append((out[1][:-1] - w[1] * res[0][:, :s1]) / w[0][:s1])
+        if len(sizes) > 2:
+            s2 = sizes[2]
+            res.append((out[2][:-1] - 2 * w[1][:s2] * res[1][:, :s2] - w[2] * res[0][:, :s2])
+                       / w[0][:s2])
+        return res
+
     def _locate(self, k, t):
         """Piece index i (m,) and offset x (m,) of curve k[i] at local t[i] in [0, 1]."""
         loc = np.asarray(t, float)
@@ -266,6 +295,23 @@ def _synthetic_division(c, x, n):
         for r in range(min(n, P - j), 0, -1):
             out[r] *= x
             out[r] += out[r - 1]
+        out[0] *= x
+        out[0] += c[j]
+    return out
+
+
+def _synthetic_division_prefix(c, x, sizes):
+    """:func:`_synthetic_division` with Taylor coefficient r at the first ``sizes[r]`` offsets
+    only (sizes non-increasing, sizes[0] = m): list of (d, sizes[r]) arrays."""
+    P = c.shape[0] - 1
+    n = len(sizes) - 1
+    out = [np.zeros(c.shape[1:2] + (s,)) for s in sizes]
+    xs = [x[:s] for s in sizes]
+    out[0][...] = c[-1]
+    for j in range(P - 1, -1, -1):
+        for r in range(min(n, P - j), 0, -1):
+            out[r] *= xs[r]
+            out[r] += out[r - 1][:, :sizes[r]]
         out[0] *= x
         out[0] += c[j]
     return out
