@@ -195,7 +195,7 @@ def test_flat_corner_at_a_curvature_jump_is_moved(monkeypatch):
     assert rep["min_weight"] > 0
     # without the move the jump is a patch corner: no twist keeps the planes next
     # to it, so the twist is confined to a short stretch there and reported
-    monkeypatch.setattr(prep, "move_flat_corners", lambda sides, size: sides)
+    monkeypatch.setattr(prep, "move_flat_corners", lambda sides, size, flat=None: sides)
     assert curvature_jumps(prepare(hole), hole.size()) == [0]
     _, bad = get("coons")(hole, angular_tolerance=0.1, measure=True)
     (unmet,) = bad["twist_unmet"]

@@ -124,7 +124,7 @@ def test_curvature_jump_corner_is_filled_and_reported(monkeypatch):
     and the report states the corner, the deviation there (the balanced twist's
     limit, far above the budget) and the stretch it is confined to."""
     hole = _wall_hole(_circle_and_ellipse())
-    monkeypatch.setattr(prep, "move_flat_corners", lambda sides, size: sides)
+    monkeypatch.setattr(prep, "move_flat_corners", lambda sides, size, flat=None: sides)
     surfs, rep = get("coons")(hole, angular_tolerance=EPS, measure=True)
     (unmet,) = rep["twist_unmet"]
     assert unmet["corner"] == "Rim part 3/3 / Rim part 1/3"
@@ -250,7 +250,7 @@ def test_kinked_hole_is_g1_and_was_not_before(monkeypatch):
     assert rep["engine_g1_boundary_max_deg"] < 1e-3 and rep["g1_inner_max_deg"] < 1e-2
     assert rep["engine_g1_inside_max_deg"] < 1e-2
     # a patch corner at a kink: its tangent plane is perpendicular to the neighbours'
-    monkeypatch.setattr(merge, "kink_flags", lambda sides: np.zeros(len(sides), bool))
+    monkeypatch.setattr(merge, "_kinks", lambda ta, *frames: np.zeros(len(ta), bool))
     _, bad = get("coons")(hole, angular_tolerance=EPS, measure=True)
     assert bad["engine_g1_boundary_max_deg"] > 45
 

@@ -24,7 +24,9 @@ exceeds the budget a knot is inserted at ``u_0 + Delta`` with
 ``Delta = Delta_old * min(1/2, 0.9 budget / angle)`` (the linear model behind
 Yang's ``Delta u_s``, Box I, whose printed form is garbled), then ``V_1`` is
 set again.  The angles of all fields of a fill are evaluated together, one
-vectorized pass per round (:func:`impose_batch`).
+vectorized pass per round (:func:`impose_batch`), on samples taken with one
+compiled de Boor call per group of trials sharing their knots
+(:func:`_round_samples`; the numbers of one scipy call per trial, bit for bit).
 
 At a flat (singular) patch corner the twist alone sets the planes next to the
 corner, so the angle does not shrink with the span there
@@ -45,7 +47,7 @@ from scipy.interpolate import BSpline
 from ...errors import FillError
 from ...nurbs.tolerances import PLANE_DEGENERATE_SINE
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
-from .spline4 import Spline, insert, spline
+from .spline4 import Spline, evaluate_raw, insert, spline
 from .splines import hodograph
 from .twist import spread_end, whole_field_points
 
@@ -236,6 +238,9 @@ class _Planes:
         self.edge = spline(edge).spline()
         self.tangent = hodograph(edge).spline()          # construct_fast (no checks)
         self.basis = None if basis is None else spline(basis).spline()
+        self.raw = [(b.k, np.ascontiguousarray(b.t), np.ascontiguousarray(b.c))
+                    for b in (self.edge, self.tangent)]        # for :func:`_round_samples`
+        self.keys = [(k, t.tobytes()) for k, t, _ in self.raw]
 
     def samples(self, p, U, PR, t):
         """``(C, C', [new field, exact field])`` at t, shapes (m, 4), (m, 4), (m, 8)."""
@@ -347,10 +352,59 @@ def _rounds(ends, budget):
     """Run all ends to completion; each round's angles in one vectorized evaluation."""
     pending = list(ends)
     while pending:
-        e0, e1, f = zip(*(e.trial() for e in pending))
-        ang = angles(np.concatenate(e0), np.concatenate(e1), np.concatenate(f))
+        ang = angles(*_round_samples(pending))
         worst = ang.reshape(len(pending), -1).max(axis=1)
         pending = [e for e, a in zip(pending, worst) if not e.step(float(a), budget)]
+
+
+def _groups(keys):
+    """Indices grouped by equal key, in first-seen order (list of lists)."""
+    out = {}
+    for i, key in enumerate(keys):
+        out.setdefault(key, []).append(i)
+    return list(out.values())
+
+
+def _round_samples(pending):
+    """:meth:`_End.trial` of every pending end, stacked: ``(e0, e1, f)``, shapes
+    (N m, 4), (N m, 4), (N m, 8).
+
+    The same numbers as one :meth:`_End.trial` per end, in fewer and leaner
+    compiled calls (:func:`spline4.evaluate_raw`, writing into the result):
+    trial fields with the same knots (and end) side by side at their common
+    abscissae, edges and their hodographs with the same knots and abscissae
+    likewise (de Boor at a point uses only that point and the knots, and
+    combines each column with the same basis values: the numbers of separate
+    calls).
+    """
+    trials = [e.trial_poles() for e in pending]
+    n, m = len(pending), _GRID.size - 1
+    ts = [t for _, t in trials]
+    f = np.empty((n, m, 8))
+    _fill(f, _groups([(e.p, e.end, e.U.tobytes()) for e in pending]),
+          lambda i: (pending[i].p, pending[i].U, trials[i][0]), ts)
+    e01 = np.empty((2, n, m, 4))
+    for j in (0, 1):
+        keys = [e.planes.keys[j] + (t.tobytes(),) for e, t in zip(pending, ts)]
+        _fill(e01[j], _groups(keys), lambda i: pending[i].planes.raw[j], ts)
+    return e01[0].reshape(n * m, 4), e01[1].reshape(n * m, 4), f.reshape(n * m, 8)
+
+
+def _fill(out, groups, raw, ts):
+    """``out[i] = spline_i(ts[i])`` (m, d) per i, one call per group of equal knots and abscissae.
+
+    ``raw(i)``: ``(degree, knots, coefficients (n, d))`` of spline i, C-contiguous
+    coefficients; ``out`` (N, m, d).
+    """
+    for g in groups:
+        k, U, c = raw(g[0])
+        if len(g) == 1:
+            evaluate_raw(np.ascontiguousarray(U), c, k, ts[g[0]], out=out[g[0]])
+            continue
+        d = out.shape[2]
+        v = evaluate_raw(np.ascontiguousarray(U), np.concatenate([raw(i)[2] for i in g], axis=1),
+                         k, ts[g[0]])
+        out[g] = v.reshape(-1, len(g), d).transpose(1, 0, 2)
 
 
 def _spread(state, twists, end, budget):

@@ -355,12 +355,10 @@ def _size(sides):
 
 
 def _min_span(surfs):
-    spans = []
-    for S in surfs:
-        for kn in (S.knots_u, S.knots_v):
-            d = np.diff(np.unique(kn))
-            spans.append(d.min())
-    return float(min(spans))
+    """Smallest non-zero knot span of the patches (knots sorted: the positive steps are the
+    steps between distinct knots)."""
+    d = np.concatenate([np.diff(kn) for S in surfs for kn in (S.knots_u, S.knots_v)])
+    return float(d[d > 0.0].min())
 
 
 def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure=False,
@@ -372,7 +370,8 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
                         " angle in degrees (e.g. 0.1)")
     t0 = time.perf_counter()
     space.clear_caches()
-    sides = prepare(hole, rational=rational, cancel_tangential=cancel_tangential)
+    sides, flags = prepare(hole, rational=rational, cancel_tangential=cancel_tangential,
+                           flags=True)
     out, inn = split_halves(sides)
     aligned = align_flat_corners(out, inn, _size(sides))
     cen = centre(sides, project=centre_mode == "plane")
@@ -381,7 +380,7 @@ def _run(hole, angular_tolerance, rational, method, centre_mode="plane", measure
     xa, xb = inner_cross(ci, out, inn, cen, info=xinfo)
     budget = BUDGET_SHARE * angular_tolerance
     names = [s.name for s in sides]
-    flat = flat_corners(sides)
+    flat = [int(k) for k in np.flatnonzero(flags)]          # flat_corners(sides), from prepare
     surfs, info = back_half(out, inn, ci, xa, xb, budget, names,
                             APPROX_SHARE * angular_tolerance, flat,
                             [corner_label(sides, k) for k in range(len(sides))])

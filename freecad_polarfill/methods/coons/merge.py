@@ -152,15 +152,17 @@ def _next_corner(sides):
     the §7.1 residual of the two planes spreads far along the edges), then
     flat corners where the normal curvature jumps (a patch corner there is
     singular and no twist keeps both planes: :func:`twist.balance_singular`),
-    then the other flat corners.
+    then the other flat corners.  All flags from one frame pass (:func:`_frames`).
     """
     from .prepare import curvature_jumps
-    kinks = np.flatnonzero(kink_flags(sides))
+    frames = _frames(sides)
+    kinks = np.flatnonzero(_kinks(*frames))
     if kinks.size:
         return int(kinks[0]), crease_join
-    flat, creased = _flat_and_creased(sides)
+    flat = _flat(*frames)
     if not flat.any():
         return None
+    creased = flat & (angle_deg(frames[1], frames[3]) > FLAT_CREASE_DEG)
     if creased.any():
         return int(np.flatnonzero(creased)[0]), join
     pts = np.concatenate([s.Cw.points[:, :3] / s.Cw.points[:, 3:] for s in sides])
@@ -177,27 +179,46 @@ def _flat_and_creased(sides):
     return flat, flat & (angle_deg(na, nb) > FLAT_CREASE_DEG)
 
 
-def join_flat(sides, min_sides=3):
+def join_flat(sides, min_sides=3, frames=None, with_flags=False):
     """Sides with every flat corner joined away (while more than ``min_sides`` remain).
 
     On a hole with kinks (:func:`kink_flags`) or creased flat corners those are
     joined first, in the order of :func:`_next_corner`; otherwise the first flat
     corner goes first, as before.
+
+    Parameters
+    ----------
+    sides : list of SideData
+    min_sides : int
+    frames : tuple, optional
+        :func:`_frames` of ``sides`` if already computed.
+    with_flags : bool
+        Also return :func:`flat_flags` of the result where the last pass
+        computed it (else None).
+
+    Returns
+    -------
+    list of SideData[, ndarray of bool (n,) or None]
     """
     sides = list(sides)
-    kinked = bool(kink_flags(sides).any() or _flat_and_creased(sides)[1].any())
+    frames = _frames(sides) if frames is None else frames
+    flags = _flat(*frames)
+    kinked = bool(_kinks(*frames).any()
+                  or (flags & (angle_deg(frames[1], frames[3]) > FLAT_CREASE_DEG)).any())
     while len(sides) > min_sides:
         if kinked:
             nxt = _next_corner(sides)
-            if nxt is None:
+            if nxt is None:                           # no kink, no flat corner left
+                flags = np.zeros(len(sides), bool)
                 break
-            sides = _joined(sides, *nxt)
+            sides, flags = _joined(sides, *nxt), None
             continue
-        flat = np.flatnonzero(flat_flags(sides))
+        flags = flat_flags(sides) if flags is None else flags
+        flat = np.flatnonzero(flags)
         if not flat.size:
             break
-        sides = _joined(sides, int(flat[0]), join)    # the first flat corner, as before
-    return sides
+        sides, flags = _joined(sides, int(flat[0]), join), None   # the first flat corner
+    return (sides, flags) if with_flags else sides
 
 
 def crease_join(s1, s2):

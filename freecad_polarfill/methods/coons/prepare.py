@@ -27,9 +27,10 @@ from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import MIN_WEIGHT
 from . import tangential
-from .merge import flat_flags, join, join_flat, needs_join
+from .merge import JOIN_DEG, _flat, _frames, _kinks, flat_flags, join, join_flat
+from .merge import needs_join  # noqa: F401 (API)
 from .spline4 import Spline, evaluate_many, split_unit
-from .splines import field4, h4
+from .splines import _one_sided, angle_deg, c0_knots, field4, h4, hodograph, to3
 
 #: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
 MIN_SIDES, MAX_SIDES = 3, 12
@@ -624,7 +625,7 @@ def _unit_end_weights(C, D, Cw=None, Fw=None):
     return h4(Cm), Curve(Am.degree, Am.knots, pts), alpha
 
 
-def prepare(hole, rational=True, cancel_tangential=True):
+def prepare(hole, rational=True, cancel_tangential=True, flags=False):
     """Per-side homogeneous data satisfying Yang's conditions 1-3.
 
     Parameters
@@ -636,10 +637,13 @@ def prepare(hole, rational=True, cancel_tangential=True):
     cancel_tangential : bool
         Replace a field whose tangential part changes fast by ``F + b C^w'``
         (same tangent planes, :func:`tangential.cancel_tangential`).
+    flags : bool
+        Also return :func:`flat_flags` of the result (known from the joins,
+        not computed again).
 
     Returns
     -------
-    list of SideData
+    list of SideData[, ndarray of bool (n,)]
     """
     triples = split_sides(hole.sides, smooth=True)
     if not rational:
@@ -664,9 +668,14 @@ def prepare(hole, rational=True, cancel_tangential=True):
         sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
         sd.pieces = [sd]
         out.append(sd)
-    if not needs_join(out):
-        return out                               # no flat corner, no kink: nothing to join
-    return move_flat_corners(join_flat(out), size)
+    frames = _frames(out)                        # merge.needs_join's test, kept
+    flat = _flat(*frames)
+    if flat.any() or _kinks(*frames).any():
+        joined, flat = join_flat(out, frames=frames, with_flags=True)
+        out = move_flat_corners(joined, size, flat)
+        if flat is None or out is not joined:
+            flat = flat_flags(out)
+    return (out, flat) if flags else out         # no flat corner, no kink: nothing joined
 
 
 # -- flat corners where the boundary's normal curvature jumps ---------------------------
@@ -738,10 +747,70 @@ def arc_length_of(cw, m=129):
     return float(np.linalg.norm(np.diff(x, axis=0), axis=1).sum())
 
 
-def _resplit_loop(sides, bad):
-    """A smooth closed loop cut into three sides away from the corners in ``bad``."""
+def loop_kinks(cw):
+    """Parameters of the C0 knots of a 4D curve where its 3D tangent turns by ``JOIN_DEG`` or more.
+
+    The kinks left inside a side by :func:`merge.crease_join` (a joined flat
+    corner turns by less).  One-sided derivatives from the hodograph's poles
+    (``splines._one_sided``, NURBS Book eq. 3.4); a C0 knot whose copies are not
+    exactly equal counts as a kink.
+
+    Returns
+    -------
+    ndarray (k,)
+    """
+    ks = c0_knots(cw)
+    if not ks.size:
+        return ks
+    d, out = hodograph(cw), []
+    for k in ks:
+        ends = _one_sided(cw, d, k)
+        if ends is None or float(angle_deg(to3(ends[2], ends[0])[None],
+                                           to3(ends[2], ends[1])[None])[0]) >= JOIN_DEG:
+            out.append(float(k))
+    return np.array(out)
+
+
+def loop_jumps(loop, size):
+    """Parameters of the flat C0 knots of a joined side where the normal curvature jumps.
+
+    The test of :func:`curvature_jumps` at the joins inside a side (earlier
+    flat corners between different neighbours, e.g. a cylinder and a surface of
+    revolution meeting tangentially): a cut there is a singular patch corner
+    whose twist cannot keep both planes.  Kinks (:func:`loop_kinks`) are left out.
+
+    Parameters
+    ----------
+    loop : SideData
+    size : float
+        The hole's length scale.
+
+    Returns
+    -------
+    ndarray (k,)
+    """
+    kinks = set(loop_kinks(loop.Cw).tolist())
+    out = []
+    for k in c0_knots(loop.Cw):
+        if float(k) in kinks:
+            continue
+        a = _normal_curvature(_piece(loop, 0.0, float(k), ""), 1.0)
+        b = _normal_curvature(_piece(loop, float(k), 1.0, ""), 0.0)
+        if abs(a - b) > CURVATURE_JUMP_RTOL * (abs(a) + abs(b) + 1.0 / size):
+            out.append(float(k))
+    return np.array(out)
+
+
+def _resplit_loop(sides, bad, size=None):
+    """A smooth closed loop cut into three sides away from the corners in ``bad`` and
+    from the kinks inside the sides (:func:`loop_kinks`: a cut there would put a
+    patch corner, whose tangent plane holds both edge tangents, on a crease), and,
+    given the hole's ``size``, from the curvature jumps at the joins inside them
+    (:func:`loop_jumps`)."""
     loop, marks = _join_all(sides)
-    bad_t = marks[bad]
+    bad_t = np.r_[marks[bad], loop_kinks(loop.Cw)]
+    if size is not None:
+        bad_t = np.r_[bad_t, loop_jumps(loop, size)]
     offs = np.linspace(0.0, 1.0 / 3.0, LOOP_OFFSETS, endpoint=False)
     cuts = offs[:, None] + np.array([0.0, 1.0, 2.0]) / 3.0                  # (o, 3)
     dist = np.abs(cuts[:, :, None] - bad_t[None, None, :])
@@ -758,18 +827,20 @@ def _resplit_loop(sides, bad):
     return parts + [last]
 
 
-def move_flat_corners(sides, size):
+def move_flat_corners(sides, size, flat=None):
     """Sides with no patch corner where the boundary's normal curvature jumps.
 
     Only for a smooth closed loop (every corner flat: a 1-sided hole split
     into three, a cut across a tangent junction): it is joined into one curve
     and cut into three sides at points evenly spread along it and as far as
-    possible from the jumps.  A jump at a flat corner of a hole that also has
-    real corners is left (moving it there made the patches fold on the
-    cylinder / revolution / cone hole; see the report of this change).
+    possible from the jumps and from kinks inside the sides.  A jump at a flat
+    corner of a hole that also has real corners is left (moving it there made
+    the patches fold on the cylinder / revolution / cone hole; see the report
+    of this change).  ``flat``: :func:`flat_flags` of ``sides`` if known.
+    Returns ``sides`` itself where nothing moves.
     """
-    flat = flat_flags(sides)
+    flat = flat_flags(sides) if flat is None else flat
     if not flat.all():
         return sides
     bad = curvature_jumps(sides, size, flat)
-    return _resplit_loop(sides, bad) if bad else sides
+    return _resplit_loop(sides, bad, size) if bad else sides

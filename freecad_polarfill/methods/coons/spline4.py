@@ -15,6 +15,61 @@ from scipy.interpolate import BSpline
 
 from ...nurbs import Curve
 
+try:  # scipy's compiled de Boor (private; the fallback is the public BSpline call)
+    from scipy.interpolate import _bspl
+    _EVALUATE = _bspl.evaluate_spline
+except (ImportError, AttributeError):  # pragma: no cover - other scipy versions
+    _EVALUATE = None
+
+
+def _check_evaluate():
+    """Keep the private routine only if it takes BSpline's arguments and gives its numbers."""
+    global _EVALUATE
+    t, c, x = np.r_[0.0, 0, 0, 0.4, 1, 1, 1], np.arange(8.0).reshape(4, 2), np.r_[0.1, 0.7]
+    try:
+        out = np.empty((2, 2))
+        _EVALUATE(t, c, 2, x, 1, True, out)
+        ok = np.array_equal(out, BSpline.construct_fast(t, c, 2)(x, nu=1))
+    except Exception:  # noqa: BLE001  # pragma: no cover - another signature
+        ok = False
+    if not ok:  # pragma: no cover
+        _EVALUATE = None
+
+
+if _EVALUATE is not None:
+    _check_evaluate()
+
+
+def evaluate_raw(knots, coef, degree, x, nu=0, out=None):
+    """The nu-th derivative of a spline at the points x, shape (m, d) (NURBS Book A3.1).
+
+    Calls scipy's compiled de Boor (``_bspl.evaluate_spline``) with the
+    arguments ``BSpline.__call__`` passes it (extrapolating), so the numbers are
+    those of ``BSpline.construct_fast(knots, coef, degree)(x, nu)`` bit for bit,
+    without its Python-level argument handling; where the private routine does
+    not exist it is that call.  An order above the degree is 0 (never asked of
+    scipy: scipy 1.10 corrupts the heap there).
+
+    Parameters
+    ----------
+    knots : ndarray (n + degree + 1,), C-contiguous float
+    coef : ndarray (n, d), C-contiguous float
+    degree : int
+    x : ndarray (m,), C-contiguous float
+    nu : int
+    out : ndarray (m, d), C-contiguous float, optional
+        Written in place and returned.
+    """
+    if out is None:
+        out = np.empty((x.size, coef.shape[1]))
+    if nu > degree:
+        out[...] = 0.0
+    elif _EVALUATE is None:  # pragma: no cover - other scipy versions
+        out[...] = BSpline.construct_fast(knots, coef, degree)(x, nu=nu)
+    else:
+        _EVALUATE(knots, coef, degree, x, nu, True, out)
+    return out
+
 
 class Spline(Curve):
     """Non-rational clamped spline from trusted arrays.
@@ -156,8 +211,9 @@ def evaluate_many(curves, t, nu=0):
         elif len(idx) == 1:
             out[idx[0]] = c0.spline()(t, nu=nu)
         else:
-            v = BSpline.construct_fast(c0.knots, np.concatenate([curves[i].points for i in idx],
-                                                                axis=1), c0.degree)(t, nu=nu)
+            v = evaluate_raw(np.ascontiguousarray(c0.knots, dtype=float),
+                             np.concatenate([curves[i].points for i in idx], axis=1),
+                             c0.degree, np.ascontiguousarray(t.ravel()), nu)
             cols = np.cumsum([0] + [curves[i].dim for i in idx])
             for i, a, b in zip(idx, cols[:-1], cols[1:]):
                 out[i] = v[:, a:b]
