@@ -1,7 +1,7 @@
 """Layering: engine modules never import FreeCAD, even when it is importable.
 
 Every module under freecad_polarfill/nurbs/ and freecad_polarfill/methods/,
-plus hole.py, analysis.py and errors.py, is imported in a fresh interpreter
+plus hole.py, analysis.py, errors.py and promises.py, is imported in a fresh interpreter
 that *can* import FreeCAD; afterwards no FreeCAD module may be loaded.
 """
 import json
@@ -17,7 +17,8 @@ FORBIDDEN = ("FreeCAD", "FreeCADGui", "Part", "PySide", "PySide2")
 
 def engine_modules():
     """Dotted names of all engine modules (list of str, at least the kernel's)."""
-    names = ["freecad_polarfill", "freecad_polarfill.errors", "freecad_polarfill.hole"]
+    names = ["freecad_polarfill", "freecad_polarfill.errors", "freecad_polarfill.hole",
+             "freecad_polarfill.promises"]
     if os.path.exists(os.path.join(PKG, "analysis.py")):
         names.append("freecad_polarfill.analysis")
     for sub in ("nurbs", "methods"):
