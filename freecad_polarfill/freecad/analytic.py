@@ -74,7 +74,7 @@ class Analytic:
 
     def jets(self, uv, order=2):
         """(m, 6, 3): S, S_u, S_v, S_uu, S_uv, S_vv (the :func:`_surface_evaluator` form);
-        ``order`` 1: (m, 3, 3), S, S_u, S_v.
+        ``order`` 1: (m, 3, 3), S, S_u, S_v; ``order`` 0: (m, 1, 3), S.
 
         One plain matmul T = F_u(m * 3, a) C(a, b * 3), then the six (three)
         needed contractions with G_v(m, 3, b) in one einsum."""
@@ -82,6 +82,12 @@ class Analytic:
         na, nb = self.coef.shape[:2]
         fu, gv = _basis_stack(self.kinds[0], uv[:, 0]), _basis_stack(self.kinds[1], uv[:, 1])
         rows = (fu.reshape(m * 3, na) @ self.coef.reshape(na, nb * 3)).reshape(m, 3, nb, 3)
+        if order <= 0:                        # S only: the einsum's sum over b, in its order
+            g, r = gv[:, 0], rows[:, 0]
+            out = g[:, 0, None] * r[:, 0]
+            for b in range(1, nb):
+                out += g[:, b, None] * r[:, b]
+            return out[:, None]
         return np.einsum("mjb,mjbd->mjd", gv[:, JET_L[:n]], rows[:, JET_K[:n]])
 
     def _along(self, fix, c0, x, n_fix, along):

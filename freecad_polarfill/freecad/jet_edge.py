@@ -135,6 +135,26 @@ class EdgeCurve:
         h0 = self.fast(np.minimum(np.maximum(t, self.domain[0]), self.domain[1]))
         return h0[:, :3] / h0[:, 3:] if self.data[1] else h0
 
+    @staticmethod
+    def points_stacked(curves, ts):
+        """:meth:`points` of several curves at their parameters ts (list of (m_i,)),
+        stacked: (sum m_i, 3).  The circles in one vectorised closed form (the same
+        operations per point as :meth:`points`), the others one call each."""
+        sizes = [t.size for t in ts]
+        out = np.empty((sum(sizes), 3))
+        offs = np.cumsum([0] + sizes)
+        circles = [i for i, c in enumerate(curves) if c.kind == "circle"]
+        if len(circles) > 1:
+            rows = np.concatenate([np.arange(offs[i], offs[i + 1]) for i in circles])
+            t = np.concatenate([ts[i] for i in circles])
+            c, r, xa, ya = (np.repeat(np.array([curves[i].data[j] for i in circles]),
+                                      [sizes[i] for i in circles], axis=0) for j in range(4))
+            out[rows] = c + r[:, None] * (np.cos(t)[:, None] * xa + np.sin(t)[:, None] * ya)
+        for i, crv in enumerate(curves):
+            if crv.kind != "circle" or len(circles) < 2:
+                out[offs[i]:offs[i + 1]] = crv.points(ts[i])
+        return out
+
     @property
     def spline(self):
         """The scipy BSpline of a non-rational B-spline curve, else None."""

@@ -138,16 +138,22 @@ def _xy(p):
 
 
 def poles_2d(pc, cache=None):
-    """The poles of a Geom2d B-spline, (n, 2), read once per curve object with ``cache``
-    (a dict living while ``pc`` does: the iso-line test and the fitted side's pcurve
-    share them)."""
+    """The poles of a Geom2d B-spline, (n, 2) (:func:`poles_weights_2d`)."""
+    return poles_weights_2d(pc, cache)[:, :2]
+
+
+def poles_weights_2d(pc, cache=None):
+    """The poles and weights of a Geom2d B-spline, (n, 3) with (x, y, w) per row (one
+    ``getPolesAndWeights`` call: plain poles, not homogeneous), read once per curve
+    object with ``cache`` (a dict living while ``pc`` does: the iso-line test and the
+    fitted side's pcurve share them)."""
     key = ("poles2d", id(pc))
     if cache is not None and key in cache and cache[key][0] is pc:
         return cache[key][1]
-    pts = np.array([(q.x, q.y) for q in pc.getPoles()], dtype=float)
+    pw = np.array(pc.getPolesAndWeights(), dtype=float).reshape(-1, 3)
     if cache is not None:
-        cache[key] = (pc, pts)
-    return pts
+        cache[key] = (pc, pw)
+    return pw
 
 
 def _iso_direction(pc, a, b, cache=None):
@@ -159,8 +165,8 @@ def _iso_direction(pc, a, b, cache=None):
         pts = poles_2d(pc, cache)
     else:
         return None
-    spread = np.ptp(pts, axis=0)
-    scale = max(np.abs(pts).max(), np.max(spread), 1e-300)
+    spread = pts.max(axis=0) - pts.min(axis=0)             # np.ptp without its wrapper
+    scale = max(np.abs(pts).max(), spread.max(), 1e-300)
     if spread[0] <= ISO_RTOL * scale:
         return "u"
     if spread[1] <= ISO_RTOL * scale:

@@ -86,8 +86,17 @@ def _with_breaks(simple, breaks):
 
 
 def _fit_knots(spans, breaks):
-    """First knots: ``spans`` uniform spans plus the breaks (:func:`_with_breaks`)."""
-    return _with_breaks(np.linspace(0.0, 1.0, spans + 1)[1:-1], breaks)
+    """First knots: ``spans`` uniform spans plus the breaks (:func:`_with_breaks`); a
+    new array each call (the uniform ones computed once per ``spans``)."""
+    simple = _UNIFORM.get(spans)
+    if simple is None:
+        simple = _UNIFORM[spans] = np.linspace(0.0, 1.0, spans + 1)[1:-1]
+        simple.flags.writeable = False
+    return _with_breaks(simple, breaks)
+
+
+#: spans -> the interior knots of ``spans`` uniform spans on [0, 1] (:func:`_fit_knots`).
+_UNIFORM = {}
 
 
 def _refine_knots(knots, xc, ratio, breaks=()):
@@ -225,7 +234,12 @@ class _Batch:
     def _rows(self, zs):
         """Basis values (m, k + 1) and global index of the first (m,) at the
         parameters zs (one array per side), stacked (:func:`_design_rows`)."""
-        rows = [_design_rows(z, kn) for z, kn in zip(zs, self.knots)]
+        memo, rows = {}, []
+        for z, kn in zip(zs, self.knots):        # sides sharing knots and grid: one call
+            key = (id(z), id(kn))
+            if key not in memo:
+                memo[key] = _design_rows(z, kn)
+            rows.append(memo[key])
         return (np.concatenate([r[0] for r in rows]),
                 np.concatenate([r[1] + o for r, o in zip(rows, self.off)]))
 
@@ -235,7 +249,7 @@ class _Batch:
         products of each row's pairs of basis values (every row adds at most one
         term to an entry, in the order of the rows)."""
         k, size = FIT_DEGREE, int(self.off[-1])
-        idx = (_BAND_ROW * size)[None, :] + base[:, None] + _PAIR_J2[None, :]
+        idx = base[:, None] + (_BAND_ROW * size + _PAIR_J2)[None, :]     # same integers
         return np.bincount(idx.ravel(), (data[:, _PAIR_J1] * data[:, _PAIR_J2]).ravel(),
                            (k + 1) * size).reshape(k + 1, size)
 
@@ -272,7 +286,7 @@ class _Batch:
         first, last = self.off[:-1], self.off[1:] - 1
         c_first, c_last = y[starts], y[starts + sizes - 1]
         ab = self._normal_band(df, bf)
-        cols = ((bf[:, None] + np.arange(k + 1))[:, :, None] * 9 + np.arange(9)).ravel()
+        cols = ((9 * bf)[:, None] + _RHS_COLS[None, :]).ravel()   # (row, basis, column)
         rhs = np.bincount(cols, (df[:, :, None] * yf[:, None, :]).ravel(),
                           9 * size).reshape(size, 9)
         # the end coefficients are known: move their columns to the right-hand side
@@ -287,19 +301,26 @@ class _Batch:
         ab[k, ends[:, 0]] = 1.0
         rhs[first], rhs[last] = c_first, c_last
         coef = solveh_banded(ab, rhs, check_finite=False)
-        return self._split(coef, data[odd], base[odd], y[odd], sizes)
+        self._check = self._split(coef, data[odd], base[odd], y[odd], sizes)
+        return self._check[0], _pieces(self._check[1], self._check[2])
+
+    def stacked_errors(self):
+        """The check errors of the last :meth:`fit`, all sides stacked: (sum m_i // 2, 3),
+        and the offsets of the sides' rows (sides + 1,) (for ``np.maximum.reduceat``)."""
+        return self._check[1], self._check[2]
 
     def _split(self, coef, data, base, yc, sizes):
-        """Per-side coefficients and check errors (:meth:`fit`) from the check rows'
-        basis values (m, k + 1), first indices (m,) and samples (m, 9)."""
+        """Per-side coefficients (list), the check errors of all sides stacked and the
+        offsets of the sides' rows there (:meth:`fit`), from the check rows' basis values
+        (m, k + 1), first indices (m,) and samples (m, 9)."""
         k = FIT_DEGREE
         res = -yc
+        near = coef[base[:, None] + np.arange(k + 1)]            # (m, k + 1, 9), one gather
         for j in range(k + 1):
-            res += data[:, j:j + 1] * coef[base + j]
+            res += data[:, j:j + 1] * near[:, j]
         r = res.reshape(-1, 3, 3)
         err = np.sqrt(np.einsum("mij,mij->mi", r, r))
-        return (_pieces(coef, self.off.tolist()),
-                _pieces(err, [0] + np.cumsum(sizes // 2).tolist()))
+        return _pieces(coef, self.off.tolist()), err, [0] + np.cumsum(sizes // 2).tolist()
 
 
 #: The pairs (j1, j2), j1 <= j2 <= FIT_DEGREE, of one row's basis values, and the band
@@ -307,6 +328,9 @@ class _Batch:
 _PAIR_J1, _PAIR_J2 = (np.array(v) for v in zip(*[(a, b) for a in range(FIT_DEGREE + 1)
                                                   for b in range(a, FIT_DEGREE + 1)]))
 _BAND_ROW = FIT_DEGREE - (_PAIR_J2 - _PAIR_J1)
+#: 9 j + c for the basis offsets j <= FIT_DEGREE and the nine columns c of one fitting
+#: row: its entries' places in the right-hand side A^T y, relative to 9 x its first index.
+_RHS_COLS = (9 * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(9)[None, :]).ravel()
 
 
 def _pieces(a, offsets):

@@ -18,7 +18,7 @@ from .holes import pcurve
 from .jet_arclength import ArcLengthMap
 from .jet_edge import EdgeCurve
 from .jet_eval import _normal_part, _surface_breaks, _surface_evaluator
-from .jet_exact import _xy, poles_2d
+from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
 from .jet_project import foot_points, foot_velocity
 from .jet_spline import FastSpline
@@ -70,20 +70,24 @@ class _PCurve:
         self.kind = type(pc).__name__
         self.fast = None
         if self.kind == "BSplineCurve2d":
-            bc = pc
-            if pc.isPeriodic():
+            #: the pcurve's own (possibly periodic) distinct knots and multiplicities
+            knots, self.mults = pc.getKnots(), pc.getMultiplicities()
+            self.knots = np.array(knots, dtype=float)
+            bc, self.periodic = pc, pc.isPeriodic()
+            if self.periodic:
                 bc = pc.copy()
                 bc.setNotPeriodic()
-            flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
-            pts = poles_2d(bc, cache if bc is pc else None)
-            w = np.array(bc.getWeights(), dtype=float)
-            self.rational = bool(np.ptp(w) > 0)
+                knots, mults = bc.getKnots(), bc.getMultiplicities()
+            else:
+                mults = self.mults
+            flat = np.repeat(knots, mults)
+            pw = poles_weights_2d(bc, cache if bc is pc else None)
+            pts, w = pw[:, :2], pw[:, 2]
+            self.rational = bool(w.max() > w.min())
             coef = np.column_stack([pts * w[:, None], w]) if self.rational else pts
-            self.fast = FastSpline(flat, coef, bc.Degree)
+            self.degree = bc.Degree
+            self.fast = FastSpline(flat, coef, self.degree)
             self.lo, self.hi = flat[0], flat[-1]
-            #: the pcurve's own (possibly periodic) distinct knots and multiplicities
-            self.knots = np.asarray(pc.getKnots(), dtype=float)
-            self.mults = list(pc.getMultiplicities())
         elif self.kind.startswith("Line2d"):
             self.p0 = np.array(_xy(pc.value(a)))
             self.dp = (np.array(_xy(pc.value(b))) - self.p0) / (b - a)
@@ -123,7 +127,7 @@ class _PCurve:
         """:class:`.jet_arclength.ArcLengthMap` from t0 to t1 if the pcurve is a
         non-rational, non-periodic B-spline with interior knots there, [t0, t1]
         inside its domain (and the map is monotone), else None."""
-        if self.fast is None or self.rational or self.pc.isPeriodic():
+        if self.fast is None or self.rational or self.periodic:
             return None
         span = 1e-12 * abs(t1 - t0)
         if min(t0, t1) < self.lo - span or max(t0, t1) > self.hi + span:
@@ -146,7 +150,7 @@ class _PCurve:
         if self.fast is None:
             return []
         ks, ms = self.knots.tolist(), self.mults
-        p = self.pc.Degree
+        p = self.degree
         return [(k, p - m) for k, m in zip(ks, ms)
                 if self.a < k < self.b and p - m < FIT_DEGREE + 1]
 
@@ -212,17 +216,26 @@ class _Sampler:
 
         ``pcurve_derivative`` False: the pcurve's derivative is None where the side
         follows its 3D curve (its transversal then comes from the 3D curve's)."""
-        t, dt = self.edge_param(x)
+        t, dt = self._param_speed(x)
         if self.edge3d is None:
             uv, duv = self.pcurve.evaluate(t)
-            return uv, duv * dt[:, None], None, None
+            return uv, duv * dt, None, None
         if pcurve_derivative:
             uv, duv = self.pcurve.evaluate(t)
-            duv = duv * dt[:, None]
+            duv = duv * dt
         else:
             uv, duv = self.pcurve.points(t), None
         pts, tangent = self.edge3d.evaluate(t)
-        return uv, duv, pts, tangent * dt[:, None]
+        return uv, duv, pts, tangent * dt
+
+    def _param_speed(self, x):
+        """:meth:`edge_param` with dt/dx as a float where the map is affine, else (m, 1)
+        (a factor of (m, k) derivatives; the same products as with dt per row)."""
+        if self.amap is not None:
+            t, dt = self.amap(np.asarray(x, dtype=float))
+            return t, dt[:, None]
+        span = self.t1 - self.t0
+        return self.t0 + np.asarray(x, dtype=float) * span, span
 
     def _arclength_map(self):
         """The arc-length-like map of :mod:`.jet_arclength` (None where it does not apply):
@@ -256,13 +269,17 @@ class _Sampler:
         key = ("sigma", pair.face.hashCode(), pair.face.Orientation, pair.flipped)
         if key not in cache:
             x = np.array([0.5, 0.3, 0.7])          # the others if the middle is singular
-            uv = self.pcurve.evaluate(self.edge_param(x)[0])[0]
-            d = self.surface(uv, 1)
-            nrm = np.cross(d[:, 1], d[:, 2])
-            size = np.linalg.norm(d[:, 1], axis=1) * np.linalg.norm(d[:, 2], axis=1)
-            i = int(np.argmax(np.linalg.norm(nrm, axis=1) > 1e-9 * size))
+            uv = self.pcurve.points(self.edge_param(x)[0])
+            d = self.surface(uv, 1)[:, 1:3].tolist()     # three points: plain floats
+            for i, ((a1, a2, a3), (b1, b2, b3)) in enumerate(d):
+                nrm = (a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1)
+                size = (a1 * a1 + a2 * a2 + a3 * a3) * (b1 * b1 + b2 * b2 + b3 * b3)
+                if sum(c * c for c in nrm) > 1e-18 * size:   # |S_u x S_v| > 1e-9 |S_u||S_v|
+                    break
+            else:
+                i, nrm = 0, np.cross(d[0][0], d[0][1])
             n = pair.face.normalAt(float(uv[i, 0]), float(uv[i, 1]))
-            dot = float(np.dot(nrm[i], (n.x, n.y, n.z)))
+            dot = nrm[0] * n.x + nrm[1] * n.y + nrm[2] * n.z
             cache[key] = 1.0 if (dot > 0) != pair.flipped else -1.0
         return cache[key]
 
@@ -349,7 +366,7 @@ class _Sampler:
         changes of pcurve - line at 257 samples, all lines at once, then Newton on
         the pcurve; :func:`_crossings` refines them on the foot points)."""
         axes, values, ks = (np.array(c) for c in zip(*self.lines))
-        x = np.linspace(0.0, 1.0, 257)
+        x = _CROSSING_GRID
         f = self.pcurve.points(self.edge_param(x)[0])[:, axes] - values   # (257, lines)
         i, j = np.nonzero(f[:-1] * f[1:] < 0)
         if not i.size:
@@ -409,8 +426,21 @@ def _newton_step(x, uv, duv, rows, axes, values):
 
 
 def _probe_parameters():
-    """The FOOT_PROBES parameters (FOOT_PROBES,) of the follow check (irregular)."""
-    return (np.arange(FOOT_PROBES) + 0.5 + 0.1 * np.sin(np.arange(FOOT_PROBES))) / FOOT_PROBES
+    """The FOOT_PROBES parameters (FOOT_PROBES,) of the follow check (irregular; computed
+    once per value of FOOT_PROBES, read-only)."""
+    got = _PROBES.get(FOOT_PROBES)
+    if got is None:
+        i = np.arange(FOOT_PROBES)
+        got = _PROBES[FOOT_PROBES] = (i + 0.5 + 0.1 * np.sin(i)) / FOOT_PROBES
+        got.flags.writeable = False
+    return got
+
+
+#: FOOT_PROBES -> its probe parameters (:func:`_probe_parameters`).
+_PROBES = {}
+#: The samples of the search for knot-line crossings on the pcurve (read-only).
+_CROSSING_GRID = np.linspace(0.0, 1.0, 257)
+_CROSSING_GRID.flags.writeable = False
 
 
 def _decide_follow(samplers):
@@ -435,13 +465,14 @@ def _decide_follow(samplers):
         if sm.edge3d is not None:
             groups.setdefault(id(sm.surface), []).append(sm)
     for group in groups.values():
-        ts = [sm.edge_param(x)[0] for sm in group]
+        ts = [sm._param_speed(x)[0] for sm in group]
         uv0 = np.concatenate([sm.pcurve.points(t) for sm, t in zip(group, ts)])
-        pts = np.concatenate([sm.edge3d.points(t) for sm, t in zip(group, ts)])
+        pts = EdgeCurve.points_stacked([sm.edge3d for sm in group], ts)
         surface = group[0].surface
         gap0 = np.linalg.norm(surface(uv0, 0)[:, 0] - pts, axis=1).reshape(len(group), -1)
+        worst = gap0.max(axis=1).tolist()
         need = [k for k, sm in enumerate(group)
-                if (gap0[k].max() > EDGE_FOLLOW_RTOL * sm.size
+                if (worst[k] > EDGE_FOLLOW_RTOL * sm.size
                     or any(c <= 0 for _, c in sm.pcurve.breaks())) and sm.edge3d.agrees()]
         keep = np.zeros(len(group), dtype=bool)
         if need:
@@ -464,7 +495,7 @@ def _decide_follow(samplers):
                 sm = group[k]
                 keep[k] = bool(np.all(moved[r] <= FOOT_STEP_RTOL * sm.scale)
                                and gap[r].max() <= sm.follow_tol
-                               and gap0[k].max() <= sm.follow_tol)
+                               and worst[k] <= sm.follow_tol)
         for sm, kept in zip(group, keep):
             if not kept:
                 sm.edge3d = None
@@ -610,8 +641,13 @@ def sample_stacked(samplers, xs):
     out = np.empty((int(offs[-1]), 9))
     for idx, uv, duv, jets in _face_groups(samplers, xs, pcurve_derivative=False):
         continuity = {samplers[i].continuity for i in idx}
-        geo = np.concatenate([np.full(sizes[i], samplers[i].geodesic) for i in idx])
-        rows = np.concatenate([np.arange(offs[i], offs[i + 1]) for i in idx])
+        flags = {samplers[i].geodesic for i in idx}
+        geo = flags.pop() if len(flags) == 1 else np.concatenate(
+            [np.full(sizes[i], samplers[i].geodesic) for i in idx])
+        if idx == list(range(idx[0], idx[-1] + 1)):     # consecutive sides: one block
+            rows = slice(int(offs[idx[0]]), int(offs[idx[-1] + 1]))
+        else:
+            rows = np.concatenate([np.arange(offs[i], offs[i + 1]) for i in idx])
         if len(continuity) > 1:                  # not from one hole: side by side
             done = 0
             for i in idx:

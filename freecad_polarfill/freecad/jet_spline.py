@@ -33,16 +33,17 @@ class FastSpline:
 
     def __init__(self, knots, coef, degree):
         coef = np.asarray(coef, dtype=float)
-        self.t = np.ascontiguousarray(knots, dtype=float)
-        self.k = int(degree)
-        n = self.t.size - self.k - 1
-        if self.t.ndim != 1 or n < self.k + 1 or coef.shape[0] < n \
-                or not np.all(np.isfinite(self.t)) or np.any(self.t[1:] < self.t[:-1]) \
-                or not self.t[self.k] < self.t[n]:
-            BSpline(self.t, coef, self.k)        # raises scipy's ValueError, naming the fault
+        t = self.t = np.ascontiguousarray(knots, dtype=float)
+        self.k = k = int(degree)
+        n = t.size - k - 1
+        # sorted (a NaN fails the comparison) with finite ends: all knots finite
+        if t.ndim != 1 or n < k + 1 or coef.shape[0] < n or not t[k] < t[n] \
+                or not (t[1:] >= t[:-1]).all() or not np.isfinite(t[0] + t[-1]):
+            BSpline(t, coef, k)                  # raises scipy's ValueError, naming the fault
         self.c = coef
         self.tail = coef.shape[1:]
-        self.c2d = np.ascontiguousarray(coef.reshape(coef.shape[0], -1))
+        self.c2d = coef if coef.ndim == 2 and coef.flags.c_contiguous else \
+            np.ascontiguousarray(coef.reshape(coef.shape[0], -1))
         self._spline = None
 
     @property
@@ -62,4 +63,4 @@ class FastSpline:
             return self.spline(x, nu)
         out = np.empty((x.size, self.c2d.shape[1]))
         _EVALUATE(self.t, self.c2d, self.k, x, nu, True, out)
-        return out.reshape((x.size,) + self.tail)
+        return out if len(self.tail) == 1 else out.reshape((x.size,) + self.tail)

@@ -89,23 +89,24 @@ def _fit_sides(samplers, names, fit_rtol):
     """
     if not samplers:
         return []
-    knots = [_fit_knots(FIRST_SPANS, sm.breaks()) for sm in samplers]
-    xs = [_grid(kn) for kn in knots]
+    knots, xs = _first_grids(samplers)
     ys = _sample_sides(samplers, xs)
     tols, out = _batch_tolerances(ys, fit_rtol), [None] * len(samplers)
     todo = list(range(len(samplers)))
     while todo:
+        batch = _Batch([knots[i] for i in todo])
         try:
-            coefs, errs = _Batch([knots[i] for i in todo]).fit([xs[i] for i in todo],
-                                                               [ys[i] for i in todo])
+            coefs, errs = batch.fit([xs[i] for i in todo], [ys[i] for i in todo])
         except np.linalg.LinAlgError:
             raise HoleError(f"the jets of {', '.join(names[i] for i in todo)} could not be"
                             " fitted (singular least-squares system after refining the"
                             " knots); raise fit_rtol or use continuity=1") from None
+        stacked, offs = batch.stacked_errors()
+        worst = np.maximum.reduceat(stacked, offs[:-1])              # (sides, 3)
+        met = (worst <= tols[todo]).all(axis=1).tolist()
         later = []
-        for i, coef, errs_i in zip(todo, coefs, errs):
-            err = errs_i.max(axis=0)
-            if np.all(err <= tols[i]):
+        for i, coef, errs_i, err, ok in zip(todo, coefs, errs, worst, met):
+            if ok:
                 out[i] = (knots[i], coef, err)
                 continue
             _refine_side(i, knots, xs, ys, (errs_i / tols[i]).max(axis=1), samplers[i])
@@ -117,6 +118,22 @@ def _fit_sides(samplers, names, fit_rtol):
         _sample_fresh(later, samplers, xs, ys)
         todo = later
     return out
+
+
+def _first_grids(samplers):
+    """First knots (:func:`_fit_knots`) and grids (:func:`_grid`) of the samplers, two
+    lists; sides with the same breaks share the arrays (not modified in place: a
+    refined side gets new ones, :func:`_fitted_curves` copies the knots)."""
+    memo, knots, xs = {}, [], []
+    for sm in samplers:
+        breaks = sm.breaks()
+        key = tuple(breaks)
+        if key not in memo:
+            kn = _fit_knots(FIRST_SPANS, breaks)
+            memo[key] = (kn, _grid(kn))
+        knots.append(memo[key][0])
+        xs.append(memo[key][1])
+    return knots, xs
 
 
 def _refine_side(i, knots, xs, ys, ratio, sampler):
@@ -155,6 +172,7 @@ def _fitted_curves(pair, sampler, fitted, continuity, cache):
     cpw[:, :, 3] = 1.0
     if sigma != 1.0:
         cpw[1, :, :3] = sigma * coef[:, 3:6]
+    knots = knots.copy()                         # own knots (the first ones may be shared)
     c, d, e = (trusted_curve(FIT_DEGREE, knots, cpw[i], False) for i in range(3))
     return c, d, (e if continuity >= 2 else None)
 
