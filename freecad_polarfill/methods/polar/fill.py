@@ -4,13 +4,16 @@ Steps: estimate the pole O and normal N; join the sides' jets into periodic
 B_o, B_v, B_vv (:mod:`join`); D_v = least-squares cubic periodic fit of
 eq. (10) (projection of B_o - O into the pole's tangent plane, knots at the
 corners and thirds of the sides, so that it follows the boundary's slowing at
-the corners and the radial curves do not twist); alpha, beta its coordinates; L, M, R by the
+the corners and the radial curves do not twist; its control polygon made to turn
+one way, :mod:`star`, so the cap does not fold at the pole); alpha, beta its
+coordinates; L, M, R by the
 least-squares fit of §7 (or given); fit B_o, B_v, B_vv in a periodic
 degree-6 space whose breaks sit where the data need them (:mod:`breaks`),
 with the corner poles fixed and, in the same banded solve, the exact
 representation of alpha^2, alpha beta, beta^2 and D_v (so D_vv by eq. (5)
 is exact); radial Hermite of degree >= 5 (:mod:`hermite`), the pole's
-fourth-order term made a quartic form (:mod:`quartic`).  Where the boundary
+fourth-order term made a quartic form without folding the cap at its corners
+(:mod:`quartic`).  Where the boundary
 lies on one implicit quadric (sphere, ellipsoid, cylinder), the pole, normal and
 L, M, R come from it and a free radial row makes the cap follow it (:mod:`quadric`).
 """
@@ -21,7 +24,7 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs.surface import Surface
-from . import breaks, hermite, pole_height, pole_ring, predict, quadric, quartic, space
+from . import breaks, hermite, pole_height, pole_ring, predict, quadric, quartic, space, star
 from .conditions import fit_lmr
 from .construct import frame
 from .join import Boundary, HoleJets, arc_scale
@@ -601,6 +604,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     chord = bnd.points(tt) - O
     dv3 = space.lsq_dense(k3, 3, tt, arc_scale(chord, np.tile(N, (len(tt), 1))))
     ab3 = dv3 @ np.column_stack([X, Y])               # poles of alpha, beta (cubic)
+    ab3 = star.star_poles(ab3)[0]                     # D_v turns one way: no fold at the pole
     a_s, b_s = space.values(k3, 3, ab3, tt).T
     if curvatures is not None:
         L, M, R = (float(c) for c in curvatures)
@@ -631,7 +635,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if third is not None and pole_quartic:
         rows, quartic_res = quartic.smooth_pole_quartic(
             hermite.bezier_rows(start, end, 6, third), knots, X, Y, N,
-            np.array([[L, M], [M, R]]))
+            np.array([[L, M], [M, R]]), bnd.breaks[:-1] if hole.n > 1 else ())
         rows = hermite.elevate_v(rows, radial_degree)
     else:
         rows = hermite.bezier_rows(start, end, radial_degree, third)

@@ -46,6 +46,12 @@ FOLLOW_STEPS = 1
 #: A cap whose radial rows stay within this fraction of the hole size of its quadric
 #: keeps radial degree 6 (:func:`follow` leaves it alone).
 FOLLOW_RTOL = 1e-4
+#: Roughness weight of the free row's fit (:func:`space.faired_lsq`, dimensionless).
+#: Without it the row's poles in a tiny span between two close breaks (fitted jets:
+#: a C0 break 1e-4 from another) are free, jump, and the cap ripples across the span
+#: along a whole radial line (bumpy hole: 42 deg turn of the normal in 1e-4 of u).
+#: 1e-8 .. 1e-6 give the same bench figures (bumpy fold 4.1 deg either way).
+FOLLOW_FAIR = 1e-6
 
 
 def _rows(q, nrm):
@@ -174,7 +180,8 @@ def follow(rows, quad, knots):
     ``FOLLOW_V``: at every u-sample the best move along the quadric normal
     ``n`` is ``x = sum_r B_5(v_r) d_r / sum_r B_5(v_r)^2`` (Bernstein B_5 of
     degree 8), and ``Y`` takes the weighted least-squares fit of ``-x n``
-    (cyclic-banded normal equations of the periodic u-space, :func:`space.cyclic_lsq`).  A hole cut from an
+    (cyclic-banded normal equations of the periodic u-space, :func:`space.cyclic_lsq`,
+    with a small roughness term ``int |Y'|^2 du``, :func:`space.faired_lsq`).  A hole cut from an
     ellipsoid: the cap follows the ellipsoid instead of the radial
     Hermite's own bulge.  With a height field (:mod:`pole_height`) rows 3
     and 4 first take the field's cubic and quartic terms at the pole
@@ -232,6 +239,6 @@ def follow(rows, quad, knots):
         d, n = first if step == 0 and not field else dist(surface(rows, Bv))
         x = np.matmul((d * bk)[:, None, :], n)[:, 0]            # (s, 3): W x-hat n
         # (W N^T N + eps) y = N^T x: the cyclic-banded least squares of sqrt(W) N y = x / sqrt(W)
-        rows[:, k, :3] -= space.cyclic_lsq(Bu * w, cols, x / w, m, 1e-12)
+        rows[:, k, :3] -= space.faired_lsq(Bu * w, cols, x / w, m, knots, 6, FOLLOW_FAIR, 1e-12)
     after = float(np.abs(dist(surface(rows, Bv), False)[0]).max())
     return rows, before, after

@@ -14,8 +14,10 @@ The graph is C4 at the pole only if ``F4(q1(u))`` is a quartic form in
 ``v^2 F4''(theta)`` -- large where the radial directions bunch (near the
 hole's corners, where D_v follows the boundary closely).  The tangential part
 of ``S_vvv`` is free (it changes neither the G2 data at the pole nor z4), so
-it is corrected by a least-squares fit in the u-space until ``F4`` is the
-best quartic form (5 coefficients, fitted too).
+it is corrected by a least-squares fit in the u-space, jointly with the
+quartic form it should match (5 coefficients), and held at the hole's corners
+so that row 3 never runs backwards there (the cap would fold next to the
+corner, :func:`_corner_rows`).
 """
 import numpy as np
 
@@ -27,6 +29,20 @@ POINTS = 4
 LIMIT = 1.5
 #: Tikhonov weight of the correction (relative to the largest normal-matrix diagonal).
 REGULAR = 1e-10
+#: Slowest u-speed of row 3 at a hole corner, as a fraction of row 2's
+#: (:func:`_corner_rows`; the uncorrected quintic Hermite gives 0.6 at every corner).
+CORNER_SPEED = 0.25
+#: Weight of a corner's no-fold row against the largest collocation entry: enough to
+#: meet CORNER_SPEED on the bench and robustness holes (bumpy 0.46, crc 0.25); 1e3
+#: rippled the bumpy cap across a 1e-4 span (fold 10 deg instead of 4).
+CORNER_WEIGHT = 10.0
+#: Roughness weight of lambda (:func:`space.faired_lsq`, dimensionless): damps the
+#: poles of tiny spans between close breaks, which the few fit points there leave
+#: free.  1e-10 .. 1e-8 give the same bench figures (conic pole spread 1e-8 / 2.7e-8).
+FAIR = 1e-10
+#: Tikhonov weight of the quartic form's move from its own fit (:func:`_joint_fit`),
+#: relative to |F^T F|.
+FORM_REGULAR = 1e-6
 
 
 def _derivatives(rows):
@@ -51,7 +67,53 @@ def _pair_products(B, cols, a, g):
                      g[cs].transpose(0, 2, 1)).reshape(B.shape)
 
 
-def smooth_pole_quartic(rows, knots, X, Y, N, H):
+def _form_basis(q1):
+    """Quartic monomials ``a^4, a^3 b, a^2 b^2, a b^3, b^4`` of q1 = (a, b), shape (k, 5)."""
+    a, b = q1[:, 0], q1[:, 1]
+    a2, b2 = a * a, b * b
+    return np.stack([a2 * a2, a2 * a * b, a2 * b2, a * b2 * b, b2 * b2], axis=1)
+
+
+def _corner_rows(rows, knots, corners, gT):
+    """No-fold rows at the hole's corners: ``j3(u_c) = c . lambda`` and the target.
+
+    Next to a corner the boundary rows 4-6 stall (their u-derivatives vanish
+    to second order, DESIGN.md "Corners of a polar cap"), so near v = 1 the
+    Jacobian ``(S_u x S_v) . nu`` is ``20 (1 - v)^3 j3 + O((1 - v)^2 (u - u_c)^2)``
+    with ``j3 = (R_3'(u_c) x B_v(u_c)) . nu``: the cap folds in a wedge at the
+    corner wherever ``j3 < 0`` (the wedge |u - u_c| ~ sqrt((1 - v) |j3|)).
+    With ``nu`` the unit normal of ``R_2'(u_c) x B_v(u_c)`` (row 2 runs forward:
+    the pole's D_v and D_vv do not stall), a fair radial family has R_3'
+    oriented like R_2', between R_2' and R_4' = 0: ``j2 / 2`` for a linear
+    interpolation of the rows' u-derivatives across the stalled boundary
+    rows, ``0.6 j2`` for the uncorrected quintic Hermite (every bench corner),
+    ``j2 = |R_2' x B_v|``.  The target is ``j3 >= CORNER_SPEED j2``: the
+    correction may slow row 3 down, not turn it back.  The correction
+    ``dR_3 = lambda_i (T g_i) / 120`` makes ``j3`` linear in lambda:
+    ``j3 = j3_0 + sum_i B_i'(u_c) lambda_i ((T g_i) x B_v) . nu / 120``.
+
+    Returns
+    -------
+    c (r, 7), cols (r, 7), need (r,) = CORNER_SPEED j2 - j3_0 (the change of j3
+    that meets the target), all for the r corners with ``j2 > 0``.
+    """
+    cols, ders = space.basis_at(knots, 6, np.asarray(corners, float), 1)
+    d1 = ders[:, 1]                                                # (r, 7)
+    R = rows[:, :, :3]
+    r2 = np.einsum("rj,rjd->rd", d1, R[cols, 2])
+    r3 = np.einsum("rj,rjd->rd", d1, R[cols, 3])
+    bv = np.einsum("rj,rjd->rd", ders[:, 0], 6 * (R[cols, 6] - R[cols, 5]))
+    n2 = np.cross(r2, bv)
+    j2 = np.linalg.norm(n2, axis=1)
+    ok = j2 > 1e-12 * np.maximum(np.linalg.norm(r2, axis=1) * np.linalg.norm(bv, axis=1),
+                                 1e-300)
+    nu = n2[ok] / j2[ok, None]
+    j3 = np.einsum("rd,rd->r", np.cross(r3[ok], bv[ok]), nu)
+    dirs = np.einsum("rjd,rd->rj", np.cross(gT[cols[ok]], bv[ok, None, :]), nu)
+    return d1[ok] * dirs / 120, cols[ok], CORNER_SPEED * j2[ok] - j3
+
+
+def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     """Correct the tangential part of the pole's S_vvv so that F4 is a quartic form.
 
     Parameters
@@ -62,6 +124,10 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H):
     knots : ndarray, the unwrapped periodic u-knots (degree 6)
     X, Y, N : ndarray (3,), the pole frame
     H : ndarray (2, 2), ``[[L, M], [M, R]]``
+    corners : array_like (r,), optional
+        u of the hole's corners: where the correction would make row 3 run
+        backwards there (the cap then folds next to the corner), it is held
+        to the no-fold target of :func:`_corner_rows`.
 
     Returns
     -------
@@ -70,11 +136,22 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H):
 
     Notes
     -----
-    The best quartic form is fitted first (5 coefficients, dense least
-    squares); then ``dS_vvv = lambda(u) H q1`` (lambda a spline of the
-    u-space) by the cyclic-banded normal equations of
-    ``q1^T H dS_vvv / 6 = F4 - form``, assembled from the compiled
-    collocation rows (:func:`space.cyclic_lsq`).
+    The correction ``dS_vvv = lambda(u) H q1`` (lambda a spline of the
+    u-space) changes F4 by ``q1^T H H q1 lambda / 6`` only: nothing where
+    ``H q1 = 0`` (the axis direction of a cylinder).  So the quartic form
+    (5 coefficients c) and lambda are fitted jointly,
+    ``min |M lambda + F c - f4|^2 + eps |lambda|^2``: with
+    ``lambda(c) = (M^T M + eps)^{-1} M^T (f4 - F c)`` (cyclic-banded normal
+    equations, :func:`space.cyclic_lsq`, one solve for the 6 right-hand
+    sides f4 and F) the reduced problem in c is the 5 x 5 least squares
+    ``F^T (F - M Lambda_F) c = F^T (f4 - M lambda_f)``.  Fitting the form
+    first and lambda to the rest (as before) let lambda chase the residual
+    where it cannot move it: on the conic hole row 3 then ran backwards by
+    6x its own speed next to every corner (fold 180 deg) and the residual
+    fell by 2 % only.  Corners where the correction still breaks the no-fold
+    target get one weighted row each (:func:`_corner_rows`, ``CORNER_WEIGHT``)
+    and the solve is repeated.  A small roughness term on lambda (``FAIR``) keeps the
+    poles of tiny spans (between two close breaks) from jumping.
     """
     m = rows.shape[0]
     T = np.stack([X, Y], axis=1)                            # (3, 2)
@@ -87,22 +164,57 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H):
     q1, q2, q3, z4 = vals[:, 0:2], vals[:, 2:4], vals[:, 4:6], vals[:, 6]
     q1H = q1 @ H
     f4 = z4 / 24 - np.einsum("ij,ij->i", q1H, q3) / 6 - np.einsum("ij,jk,ik->i", q2, H, q2) / 8
-    a, b = q1[:, 0], q1[:, 1]
-    a2, b2 = a * a, b * b
-    form = np.stack([a2 * a2, a2 * a * b, a2 * b2, a * b2 * b, b2 * b2], axis=1)
+    form = _form_basis(q1)
     scale = max(np.abs(f4).max(), 1e-300)
     res = f4 - form @ np.linalg.lstsq(form, f4, rcond=None)[0]
     # rows of the correction's collocation: M[k, cols[k, j]] = Mv[k, j] / 6
     Mv = B * _pair_products(B, cols, q1H, g) / 6
-    # Tikhonov, relative to the diagonal (poles the fit points do not see stay put)
-    lam = space.cyclic_lsq(Mv, cols, res, m, REGULAR)
-    dT = (lam[:, None] * g) @ T.T
-    fitted = np.einsum("kj,kj->k", Mv, lam[cols])
+    rhs = np.column_stack([f4, form])
+    lam, fitted, c = _joint_fit(Mv, cols, rhs, form, m, knots)
+    gT = g @ T.T                                            # (m, 3): the correction's directions
+    if len(corners):
+        cr, cc, need = _corner_rows(rows, knots, corners, gT)
+        have = np.einsum("rj,rj->r", cr, lam[cc]) if need.size else need
+        # (a corner where the correction cannot move j3 -- H q1 = 0 there -- gets no row)
+        reach = np.abs(cr).max(axis=1) if need.size else need
+        bad = (have < need - 1e-9 * np.abs(need)) & (reach > 1e-9 * max(reach.max(), 1e-300))
+        if bad.any():
+            # weighted rows, CORNER_WEIGHT x the largest collocation entry (heavier
+            # rows condition the banded normal equations so badly that the poles of
+            # tiny spans far from the corner pick up rounding ripples)
+            w = CORNER_WEIGHT * np.abs(Mv).max() / np.abs(cr[bad]).max(axis=1)
+            ex = np.zeros((int(bad.sum()), rhs.shape[1]))
+            ex[:, 0] = need[bad] * w
+            lam, fitted, c = _joint_fit(Mv, cols, rhs, form, m, knots,
+                                        (cr[bad] * w[:, None], cc[bad], ex))
+    dT = lam[:, None] * gT
     # a correction far larger than S_vvv itself would bend the whole cap (the
     # boundary, not the pole, then rules the fourth-order term): cut it down
     big = np.abs(dT).max() / max(np.abs(d3).max(), 1e-300)
     f = min(1.0, LIMIT / big) if big > 0 else 1.0
     out = rows.copy()
     out[:, 3, :3] += f * dT / 120
-    after = res - f * fitted
+    after = f4 - form @ c - f * fitted
     return out, (float(np.abs(res).max() / scale), float(np.abs(after).max() / scale))
+
+
+def _joint_fit(Mv, cols, rhs, form, m, knots, extra=None):
+    """lambda (m,), its fit M lambda at the fit points (k,) and the form c (5,) of the
+    joint least squares of :func:`smooth_pole_quartic`, with a small roughness
+    term (``FAIR``, :func:`space.faired_lsq`, weighed against the fit rows);
+    ``extra`` constraint rows (rows, cols, right-hand side with column 0 only)
+    take part in the solve but not in the form's reduced problem."""
+    k = Mv.shape[0]
+    lam_all = space.faired_lsq(Mv, cols, rhs, m, knots, 6, FAIR, REGULAR,      # (m, 6)
+                               extra=extra)
+    fit_all = np.einsum("kj,kjd->kd", Mv, lam_all[cols])                # (k, 6)
+    R = rhs - fit_all
+    # the reduced problem A c = b, regularized towards the form fitted alone (c0):
+    # where lambda can absorb a form (a sphere: H q1 never 0) A is nearly singular
+    # and c would be rounding noise; c0 is then kept, as by the sequential fit
+    A, b = form.T @ R[:, 1:], form.T @ R[:, 0]
+    c0 = np.linalg.lstsq(form, rhs[:k, 0], rcond=None)[0]      # k: all fit points
+    reg = FORM_REGULAR * np.linalg.norm(form.T @ form, 2)
+    c = c0 + np.linalg.lstsq(np.vstack([A, reg * np.eye(5)]),
+                             np.concatenate([b - A @ c0, np.zeros(5)]), rcond=None)[0]
+    return lam_all[:, 0] - lam_all[:, 1:] @ c, fit_all[:, 0] - fit_all[:, 1:] @ c, c

@@ -533,7 +533,7 @@ def common_space(curves):
     return periodic_knots(brk, P - cont, P), P
 
 
-def cyclic_lsq(rows, cols, r, m, regular=0.0):
+def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None):
     """Least squares ``min |M x - r|^2 + eps |x|^2`` for a cyclic-banded collocation M.
 
     ``M[k, cols[k, j]] = rows[k, j]`` (every row touches q consecutive poles
@@ -547,6 +547,9 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0):
     rows : ndarray (k, q), cols : ndarray of int (k, q), r : ndarray (k,) or (k, d)
     m : int, number of unknowns
     regular : float, ``eps`` relative to the largest diagonal entry
+    extra : (rows (e, q), cols (e, q), r (e,) or (e, d)), optional
+        A few more rows of M, assembled one by one (the main rows keep their
+        per-span Gram matrices when they come in runs sharing their columns).
 
     Returns
     -------
@@ -567,9 +570,16 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0):
     else:                                # rows sharing their columns: local Gram matrices
         Bs, cs = grp
         rs = r2.reshape(Bs.shape[0], Bs.shape[1], d)
-    Bt = Bs.transpose(0, 2, 1)
-    G, gl = np.matmul(Bt, Bs), np.matmul(Bt, rs)                    # (S, q, q), (S, q, d)
-    P = pos[cs]
+    if extra is not None:
+        Be, ce, re = extra
+        Bt, Bte = Bs.transpose(0, 2, 1), Be[:, :, None]
+        G = np.concatenate([np.matmul(Bt, Bs), np.matmul(Bte, Be[:, None, :])])
+        gl = np.concatenate([np.matmul(Bt, rs), np.matmul(Bte, re.reshape(len(Be), 1, d))])
+        P = pos[np.concatenate([cs, ce])]
+    else:
+        Bt = Bs.transpose(0, 2, 1)
+        G, gl = np.matmul(Bt, Bs), np.matmul(Bt, rs)                # (S, q, q), (S, q, d)
+        P = pos[cs]
     a, b = np.meshgrid(np.arange(q), np.arange(q), indexing="ij")
     pi, pj = P[:, a.ravel()], P[:, b.ravel()]
     w = G.reshape(G.shape[0], -1)
@@ -580,4 +590,75 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0):
     g = np.bincount((P[:, :, None] * d + np.arange(d)).ravel(), weights=gl.ravel(),
                     minlength=m * d).reshape(m, d)
     x = solveh_banded(ab, g)[pos]
+    return x.reshape((m,) + r.shape[1:])
+
+
+#: The last :func:`fairing_rows` (key and rows; read-only arrays).
+_FAIR_CACHE = {}
+
+
+def fairing_rows(knots, degree, order=1):
+    """Least-squares rows of the roughness ``int |x^(order)(u)|^2 du`` of a periodic spline.
+
+    ``degree`` Gauss-Legendre points per non-empty span, each row the
+    ``order``-th derivatives of the non-zero basis functions (NURBS Book
+    A2.3) times ``sqrt(weight x span width)``, so that ``|F x|^2`` is the
+    Gauss quadrature of the integral (exact up to degree ``2 degree - 1`` of
+    the integrand).  A tiny span between two close breaks weighs its
+    poles' differences by ~ 1 / width: appended to a fit, these rows damp
+    the poles that the fit's few points there leave free (they would
+    otherwise jump and make the surface ripple across that span).
+
+    Returns
+    -------
+    rows (k, p + 1), cols (k, p + 1) int (wrapped pole indices), in span order;
+    the last space's rows are cached (do not modify them).
+    """
+    key = (np.asarray(knots, float).tobytes(), degree, order)
+    if _FAIR_CACHE.get("key") == key:
+        return _FAIR_CACHE["rows"]
+    p, m = degree, n_ctrl(knots, degree)
+    left, width, _ = span_table(knots, p)
+    g = _gauss(p)
+    t = (left[:, None] + width[:, None] * g[None]).ravel()
+    wts = np.polynomial.legendre.leggauss(p)[1] / 2
+    span = basis.find_span(knots, p, t, m + p)
+    d = basis.basis_derivatives(knots, p, span, t, order)[:, order]
+    w = np.sqrt((width[:, None] * wts[None]).ravel())
+    out = d * w[:, None], (span[:, None] - p + np.arange(p + 1)) % m
+    for a in out:
+        a.flags.writeable = False
+    _FAIR_CACHE.update(key=key, rows=out)     # a cap asks 2-3 times for its own space
+    return out
+
+
+def faired_lsq(rows, cols, r, m, knots, degree, fair, regular=0.0, order=1, scale=None,
+               extra=None):
+    """:func:`cyclic_lsq` with the roughness rows of :func:`fairing_rows` appended.
+
+    ``min |M x - r|^2 + mu |F x|^2 + eps |x|^2`` with ``mu = fair * scale / m``,
+    ``scale = sum(M^2)`` unless given: the fit's weight per pole against the
+    roughness of a function that varies once per period (``|F x|^2 ~ |x|^2``
+    there), so ``fair`` is dimensionless and a tiny span is damped as strongly
+    as its width demands (its own ``|F|^2 ~ 1 / width`` does not dilute mu).
+    ``extra``: more rows, as in :func:`cyclic_lsq` (not in ``scale``).
+    """
+    F, fc = fairing_rows(knots, degree, order)
+    scale = np.einsum("kj,kj->", rows, rows) if scale is None else scale
+    F = np.sqrt(fair * scale / m) * F
+    r2 = r.reshape(r.shape[0], -1)
+    d, p1 = r2.shape[1], rows.shape[1]
+    grp = _grouped_rows(rows, cols)
+    Fs, fcs = F.reshape(-1, degree, p1), fc[::degree]
+    if grp is not None and grp[0].shape[0] == Fs.shape[0] and np.array_equal(grp[1], fcs):
+        # the fit's points come per span (sample_params): interleave the span's
+        # roughness rows, so cyclic_lsq still assembles one local Gram matrix a span
+        Bs, q = grp[0], grp[0].shape[1]
+        A = np.concatenate([Bs, Fs], axis=1).reshape(-1, p1)
+        rr = np.concatenate([r2.reshape(Bs.shape[0], q, d),
+                             np.zeros((Bs.shape[0], degree, d))], axis=1).reshape(-1, d)
+        x = cyclic_lsq(A, np.repeat(fcs, q + degree, axis=0), rr, m, regular, extra)
+    else:
+        x = cyclic_lsq(np.concatenate([rows, F]), np.concatenate([cols, fc]),
+                       np.concatenate([r2, np.zeros((F.shape[0], d))]), m, regular, extra)
     return x.reshape((m,) + r.shape[1:])
