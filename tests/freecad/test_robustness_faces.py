@@ -213,11 +213,51 @@ def test_case_geometry_is_what_it_claims(name):
     assert {type(f.Surface).__name__ for _, f in hole} == kinds
 
 
+def fill_of(name, method):
+    """The fill of a table hole (cached: the promise and fold tests share it)."""
+    hole, _, _ = hole_of(name)
+    return hole, cached((name, method), lambda: rc.fill_or_fail(hole, method))
+
+
 @pytest.mark.parametrize("name, method", _params())
 def test_fill_meets_issue8_promises(name, method):
-    hole, _, _ = hole_of(name)
-    r = rc.fill_or_fail(hole, method)
+    hole, r = fill_of(name, method)
     print(name, method, rc.check_fill(hole, r, method))
+
+
+#: Fills that fold (report["fold"]["deg"] above PROMISE_FOLD_DEG: the normal turns by
+#: ~180 degrees between neighbouring interior samples, S_u or S_v reverses across a
+#: line), as measured when the fold metric was added; the report lists each as an
+#: unmet "fold".  Strict: a fix shows as XPASS and the entry goes.
+FOLDS = {
+    ("extrusion_sheet", "polar"): "fold 180 deg at (u, v) = (0.337, 0.39)",
+    ("cone", "polar"): "fold 179.5 deg at (u, v) = (0.0007, 0.33)",
+    ("revolution_sheet_seam", "coons"): "fold 175 deg",
+    ("torus", "coons"): "fold 177.6 deg along u = 0.98 (S_u reverses across it)",
+    ("cylinder_seam", "coons"): "fold 179 deg at (u, v) = (0.11, 0.99)",
+    ("capsule_junction", "coons"): "fold 179 deg",
+    ("cylinder_revolution_cone", "coons"): "fold 177 deg",
+}
+
+
+def _fold_params():
+    out = []
+    for name in CASES:
+        for method in ("polar", "coons"):
+            why = FOLDS.get((name, method))
+            marks = [pytest.mark.xfail(strict=True, reason=why)] if why else []
+            out.append(pytest.param(name, method, marks=marks, id=f"{name}-{method}"))
+    return out
+
+
+@pytest.mark.parametrize("name, method", _fold_params())
+def test_fill_does_not_fold(name, method):
+    from freecad_polarfill.nurbs.tolerances import PROMISE_FOLD_DEG
+    _, r = fill_of(name, method)
+    fold = r.report["fold"]
+    print(name, method, fold)
+    assert fold["deg"] <= PROMISE_FOLD_DEG, fold
+    assert "fold" not in [e["what"] for e in r.report["unmet"]]
 
 
 def test_degree9_iso_boundary_is_degree_9():
