@@ -232,11 +232,6 @@ def test_fill_meets_issue8_promises(name, method):
 FOLDS = {
     ("extrusion_sheet", "polar"): "fold 180 deg at (u, v) = (0.337, 0.39)",
     ("cone", "polar"): "fold 179.5 deg at (u, v) = (0.0007, 0.33)",
-    ("revolution_sheet_seam", "coons"): "fold 175 deg",
-    ("torus", "coons"): "fold 177.6 deg along u = 0.98 (S_u reverses across it)",
-    ("cylinder_seam", "coons"): "fold 179 deg at (u, v) = (0.11, 0.99)",
-    ("capsule_junction", "coons"): "fold 179 deg",
-    ("cylinder_revolution_cone", "coons"): "fold 177 deg",
 }
 
 

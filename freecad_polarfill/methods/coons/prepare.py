@@ -635,8 +635,10 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
         False sets every weight of C and D to 1 first (Piegl's method on the
         B-spline version of the hole, Yang §8 / Fig. 13).
     cancel_tangential : bool
-        Replace a field whose tangential part changes fast by ``F + b C^w'``
-        (same tangent planes, :func:`tangential.cancel_tangential`).
+        Replace a field whose tangential part changes fast or is large by ``F + b C^w'``
+        (same tangent planes, :func:`tangential.cancel_tangential`), and one whose
+        size varies many times along the side by ``s F``, ``s > 0``
+        (:func:`tangential.even_size`); either marks the side ``straightened``.
     flags : bool
         Also return :func:`flat_flags` of the result (known from the joins,
         not computed again).
@@ -658,13 +660,16 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
         if flip:
             D, fw = _flip(D), Spline(fw.degree, fw.knots, -fw.points)     # (A, 0) -> (-A, 0)
         data.append((name, C, D, flip) + _unit_end_weights(C, D, cw, fw))
-    rates = tangential.tangential_rates([(Cw, Fw) for *_, Cw, Fw, _ in data]) \
-        if cancel_tangential else None
+    rates, leans, spreads = tangential.tangential_measures(
+        [(Cw, Fw) for *_, Cw, Fw, _ in data]) if cancel_tangential else (None,) * 3
     out = []
     for i, (name, C, D, flip, Cw, Fw, alpha) in enumerate(data):
         changed = False
         if cancel_tangential:
-            Fw, changed = tangential.cancel_tangential(Cw, Fw, measured=rates[i])
+            Fw, changed = tangential.cancel_tangential(Cw, Fw, measured=rates[i],
+                                                       measured_lean=leans[i])
+            Fw, resized = tangential.even_size(Cw, Fw, measured=spreads[i])
+            changed = changed or resized
         sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
         sd.pieces = [sd]
         out.append(sd)

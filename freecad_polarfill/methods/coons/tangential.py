@@ -23,7 +23,20 @@ test holes), and ``F~`` is the exact product ``b C^w'`` (Mørken / Piegl &
 Tiller symbolic product) added to ``F``.  This raises the field's degree at
 most to ``deg F`` (plus knots), so it is done only where the tangential part
 changes fast: ``max |d tau / dt| > TANGENTIAL_RATE * max |D|`` with
-``tau = beta |T|`` its 3D length.
+``tau = beta |T|`` its 3D length, or where it is large:
+``max |tau| > TANGENTIAL_LEAN * min |n|``, ``n = D - beta T`` the field's part
+perpendicular to the boundary (:func:`tangential_lean`).  A field lying nearly
+along its side somewhere makes every Coons patch built from it shear along
+the side: the patch next to a flat (split) corner overshoots the inner curve
+and folds along it (issue #8: a torus, a cylinder across its seam, a revolved
+sheet, a capsule junction; a lean 2.2 .. 5.1 there, at most 1.24 on the bench
+holes).
+
+A positive factor keeps the tangent planes as well: :func:`even_size`
+multiplies a field whose normal part varies more than ``SIZE_RATIO`` times
+along its side by a cubic ``s > 0`` that makes it nearly constant (the
+creased revolved hole of issue #8, 7.6 times; the bench holes vary at most
+1.38 times and are untouched).
 """
 import numpy as np
 from scipy.interpolate import BSpline
@@ -39,6 +52,16 @@ from .splines import hodograph, to3
 TANGENTIAL_RATE = 6.0
 #: Samples for the rate test.
 RATE_SAMPLES = 257
+#: Largest tangential length of the field relative to its smallest normal part above
+#: which the tangential part is cancelled (:func:`tangential_lean`).
+TANGENTIAL_LEAN = 1.75
+#: Ratio of the largest to the smallest normal part of a field above which the field is
+#: rescaled by a positive spline (:func:`even_size`; 5.4 .. 11 on the folding holes of
+#: issue #8, at most 1.38 on the bench holes).
+SIZE_RATIO = 3.0
+#: Degree and interior knots of :func:`even_size`'s scale factor.
+SIZE_DEGREE = 3
+SIZE_KNOTS = (0.25, 0.5, 0.75)
 
 
 def _beta(H, dH, F, t):
@@ -51,6 +74,49 @@ def _beta_of(e, e1, f):
     tt = np.einsum("ij,ij->i", T, T)
     beta = np.einsum("ij,ij->i", D, T) / tt
     return beta, beta * np.sqrt(tt), np.sqrt(np.einsum("ij,ij->i", D, D))
+
+
+def _lean(tau, size):
+    """``max |tau| / min |n|`` along the last axis, ``|n| = sqrt(|D|^2 - tau^2)``.
+
+    Parameters
+    ----------
+    tau, size : ndarray (..., m)
+        Tangential lengths and field lengths (:func:`_beta_of`) at m samples.
+
+    Returns
+    -------
+    ndarray (...)
+    """
+    normal = np.sqrt(np.maximum(size * size - tau * tau, 0.0)).min(axis=-1)
+    return np.abs(tau).max(axis=-1) / np.maximum(normal, 1e-300)
+
+
+def _spread(tau, size):
+    """``max |n| / min |n|`` along the last axis (``inf`` where ``n`` vanishes)."""
+    normal = np.sqrt(np.maximum(size * size - tau * tau, 0.0))
+    lo = normal.min(axis=-1)
+    return np.where(lo > 0.0, normal.max(axis=-1) / np.where(lo > 0.0, lo, 1.0), np.inf)
+
+
+def size_spread(H, F, m=RATE_SAMPLES):
+    """``max |n| / min |n|`` of the field's part perpendicular to the boundary (float;
+    :func:`tangential_lean`'s samples).  Adding ``b C^w'`` does not change ``n``."""
+    t = np.linspace(0.0, 1.0, m)
+    _, tau, size = _beta(H, hodograph(H), F, t)
+    return float(_spread(tau, size))
+
+
+def tangential_lean(H, F, m=RATE_SAMPLES):
+    """``max |tau| / min |n|`` of the field ``F`` along the 4D edge ``H`` (float).
+
+    ``tau = (D . T) / |T|`` is the 3D length of the field's part along the
+    boundary tangent ``T``, ``n = D - tau T / |T|`` its part perpendicular to
+    the boundary (DESIGN.md "Corners"); samples as :func:`tangential_rate`.
+    """
+    t = np.linspace(0.0, 1.0, m)
+    _, tau, size = _beta(H, hodograph(H), F, t)
+    return float(_lean(tau, size))
 
 
 #: Parameters of the rate test.
@@ -74,9 +140,21 @@ def tangential_rates(pairs):
     One evaluation per curve and one :func:`_beta_of` on all samples stacked (the
     same arithmetic per sample, so the same rates).
     """
+    return tangential_measures(pairs)[0]
+
+
+def tangential_measures(pairs):
+    """:func:`tangential_rate`, :func:`tangential_lean` and :func:`size_spread` of several
+    ``(H, F)`` from one set of samples (see :func:`tangential_rates`).
+
+    Returns
+    -------
+    rates, leans, spreads : ndarray (k,) each
+    """
     t, m = _RATE_T, RATE_SAMPLES
     if not all(isinstance(c, Spline) and c.dim == 4 for pair in pairs for c in pair):
-        return np.array([tangential_rate(H, F) for H, F in pairs])
+        return tuple(np.array([f(H, F) for H, F in pairs])
+                     for f in (tangential_rate, tangential_lean, size_spread))
     k = len(pairs)
     e, e1, f = (np.empty((k, m, 4)) for _ in range(3))
     for edges, fields in _by_space(pairs):
@@ -94,8 +172,9 @@ def tangential_rates(pairs):
                 e1[i] = v1[:, j]
     _, tau, size = _beta_of(e.reshape(-1, 4), e1.reshape(-1, 4), f.reshape(-1, 4))
     tau, size = tau.reshape(len(pairs), m), size.reshape(len(pairs), m)
-    return np.abs(np.diff(tau, axis=1)).max(axis=1) * (m - 1) / np.maximum(size.max(axis=1),
-                                                                            1e-300)
+    rates = np.abs(np.diff(tau, axis=1)).max(axis=1) * (m - 1) / np.maximum(size.max(axis=1),
+                                                                             1e-300)
+    return rates, _lean(tau, size), _spread(tau, size)
 
 
 def _by_space(pairs):
@@ -113,8 +192,9 @@ def _by_space(pairs):
     return list(spaces.values())
 
 
-def cancel_tangential(H, F, rate=TANGENTIAL_RATE, measured=None):
-    """``F + b H'`` with the tangential part of F cancelled where it changes fast.
+def cancel_tangential(H, F, rate=TANGENTIAL_RATE, measured=None, lean=TANGENTIAL_LEAN,
+                      measured_lean=None):
+    """``F + b H'`` with the tangential part of F cancelled where it changes fast or is large.
 
     Parameters
     ----------
@@ -126,6 +206,10 @@ def cancel_tangential(H, F, rate=TANGENTIAL_RATE, measured=None):
         Threshold of :func:`tangential_rate`; ``0`` always cancels.
     measured : float, optional
         :func:`tangential_rate` of ``(H, F)`` if already known (:func:`tangential_rates`).
+    lean : float
+        Threshold of :func:`tangential_lean`; ``None`` tests the rate only.
+    measured_lean : float, optional
+        :func:`tangential_lean` of ``(H, F)`` if already known.
 
     Returns
     -------
@@ -134,7 +218,9 @@ def cancel_tangential(H, F, rate=TANGENTIAL_RATE, measured=None):
     bool
         Whether it was changed.
     """
-    if (tangential_rate(H, F) if measured is None else measured) <= rate:
+    fast = (tangential_rate(H, F) if measured is None else measured) > rate
+    if not fast and (lean is None or (tangential_lean(H, F) if measured_lean is None
+                                      else measured_lean) <= lean):
         return F, False
     dH = hodograph(H)
     q = max(1, F.degree - dH.degree)
@@ -145,3 +231,57 @@ def cancel_tangential(H, F, rate=TANGENTIAL_RATE, measured=None):
     beta, _, _ = _beta(H, dH, F, sp.greville)
     b = Curve(q, sp.knots, sp.solve(-beta[:, None]))
     return combine([(None, F), (None, product(b, dH))]), True
+
+
+def _normal_sizes(H, F, t):
+    """``|n|`` (m,) of the field's part perpendicular to the boundary at t (:func:`_beta_of`)."""
+    _, tau, size = _beta(H, hodograph(H), F, t)
+    return np.sqrt(np.maximum(size * size - tau * tau, 0.0))
+
+
+def even_size(H, F, ratio=SIZE_RATIO, measured=None):
+    """``s F`` with ``s > 0`` a cubic spline making the field's normal part nearly constant.
+
+    Only the tangent planes ``span(C^w, C^w', F)`` matter for G1, so any positive
+    scalar factor keeps them exactly.  A neighbour's field whose size varies
+    many times along a side (a jet of a surface whose transversal speed changes,
+    the revolved and toroidal faces of issue #8) gives inner curves that start
+    with a tiny or a huge cross derivative at the side's midpoint, and the two
+    patches there fold across the inner curve.  Where ``max |n| / min |n|``
+    exceeds ``ratio`` the field is multiplied by the cubic spline on
+    :data:`SIZE_KNOTS` interpolating ``sqrt(max |n| min |n|) / |n|`` at its
+    Greville abscissae (exact symbolic product, Piegl & Tiller / Mørken; the
+    degree rises by :data:`SIZE_DEGREE`).  The factor is used only when all its
+    poles are positive (then ``s > 0`` by the convex hull property).
+
+    Parameters
+    ----------
+    H : Curve
+        4D non-rational edge ``C^w`` on [0, 1].
+    F : Curve
+        4D field in the tangent planes (after :func:`cancel_tangential`).
+    ratio : float
+    measured : float, optional
+        :func:`size_spread` of ``(H, F)`` if already known (:func:`tangential_measures`;
+        the same before and after :func:`cancel_tangential`).
+
+    Returns
+    -------
+    Curve
+        The new field (``F`` itself when its size varies less).
+    bool
+        Whether it was changed.
+    """
+    if measured is not None and not measured > ratio:
+        return F, False
+    n = _normal_sizes(H, F, _RATE_T)
+    if not n.max() > ratio * n.min() or not n.min() > 0.0:
+        return F, False
+    q = SIZE_DEGREE
+    sp = Space(q, np.r_[np.zeros(q + 1), SIZE_KNOTS, np.ones(q + 1)])
+    target = np.sqrt(n.max() * n.min()) / _normal_sizes(H, F, sp.greville)
+    poles = sp.solve(target[:, None])
+    if not np.all(poles > 0.0):
+        return F, False
+    return combine([(None, product(Curve(q, sp.knots, poles), F))]), True
+
