@@ -183,11 +183,11 @@ def test_corner_speed_row_is_what_it_claims():
     T = np.stack([captured["X"], captured["Y"]], axis=1)
     d1 = 6 * (rows[:, 1, :3] - rows[:, 0, :3])
     gT = ((d1 @ T) @ captured["H"]) @ T.T
-    cr, cc, need = quartic._corner_rows(rows, knots, cu, gT)
+    cr, cc, need, _ = quartic._corner_rows(rows, knots, cu, gT)
     lam = rng.normal(size=rows.shape[0])
     moved = rows.copy()
     moved[:, 3, :3] += lam[:, None] * gT / 120
-    _, _, need2 = quartic._corner_rows(moved, knots, cu, gT)
+    _, _, need2, _ = quartic._corner_rows(moved, knots, cu, gT)
     # need = CORNER_SPEED j2 - j3; moving row 3 changes j3 by c . lambda, j2 not at all
     assert np.allclose(need - need2, np.einsum("rj,rj->r", cr, lam[cc]), rtol=1e-9, atol=1e-12)
     assert cr.shape[0] == 4
@@ -228,9 +228,9 @@ def _corner_ratios(hole, speed):
         T = np.stack([X, Y], axis=1)
         gT = (((6 * (rows[:, 1, :3] - rows[:, 0, :3])) @ T) @ H) @ T.T
         for key, r in (("before", rows), ("after", new)):
-            _, _, need = quartic._corner_rows(r, knots, corners, gT)
+            _, _, need, _ = quartic._corner_rows(r, knots, corners, gT)
             quartic.CORNER_SPEED += 1.0
-            _, _, need1 = quartic._corner_rows(r, knots, corners, gT)
+            _, _, need1, _ = quartic._corner_rows(r, knots, corners, gT)
             quartic.CORNER_SPEED -= 1.0
             out[key] = quartic.CORNER_SPEED - need / (need1 - need)
         return new, res

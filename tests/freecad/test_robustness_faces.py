@@ -231,7 +231,6 @@ def test_fill_meets_issue8_promises(name, method):
 #: unmet "fold".  Strict: a fix shows as XPASS and the entry goes.
 FOLDS = {
     ("extrusion_sheet", "polar"): "fold 180 deg at (u, v) = (0.337, 0.39)",
-    ("cone", "polar"): "fold 179.5 deg at (u, v) = (0.0007, 0.33)",
 }
 
 

@@ -43,6 +43,8 @@ FAIR = 1e-10
 #: Tikhonov weight of the quartic form's move from its own fit (:func:`_joint_fit`),
 #: relative to |F^T F|.
 FORM_REGULAR = 1e-6
+#: Most solves of the no-fold active set (:func:`_hold_corners`).
+HOLD_PASSES = 4
 
 
 def _derivatives(rows):
@@ -74,7 +76,64 @@ def _form_basis(q1):
     return np.stack([a2 * a2, a2 * a * b, a2 * b2, a * b2 * b, b2 * b2], axis=1)
 
 
-def _corner_rows(rows, knots, corners, gT):
+def _broken(cr, cc, need, lam, limit):
+    """Rows (r,) whose ``cr . lambda`` falls below ``limit`` and that lambda can move."""
+    have = np.einsum("rj,rj->r", cr, lam[cc])
+    reach = np.abs(cr).max(axis=1)      # H q1 = 0: the correction cannot move this row
+    return (have < limit - 1e-9 * np.abs(need)) & (reach > 1e-9 * max(reach.max(), 1e-300))
+
+
+def _hold_corners(rows, knots, corners, t, gT, sol, fit):
+    """Re-solve :func:`_joint_fit` with no-fold rows (:func:`_corner_rows`) where needed.
+
+    An active set: a corner gets a row where the correction breaks its target
+    ``j3 >= CORNER_SPEED j2``; so does any fit point where the correction
+    turns row 3 backwards (``j3 < 0``, same j3 with the boundary's B_v), held
+    to the same target.  Where ``H q1 ~ 0`` (a cone's ruling: the round hole
+    in a cone, one side and no corner, next to u = 0) lambda moves F4 only
+    by ``|H q1|^2 lambda / 6``, the fit drives it to 600 x its median and
+    ``dS_vvv = lambda H q1`` turned row 3 back (fold 180 deg); the rows hold
+    it there and lower the residual (0.048 -> 0.042).  Up to ``HOLD_PASSES``
+    solves, each adding the rows then broken.
+
+    Parameters
+    ----------
+    rows : ndarray (m, 7, 4), the uncorrected rows
+    knots : the u-knots; corners : (r,) u of the corners; t : (k,) fit points
+    gT : ndarray (m, 3), the correction's directions ``T H q1``
+    sol : (lambda (m,), fitted (k,), c (5,)) of the fit without rows
+    fit : (Mv, cols, rhs, form, m), the arguments of :func:`_joint_fit`
+
+    Returns
+    -------
+    (lambda, fitted, c), re-solved or ``sol`` itself
+    """
+    Mv, cols, rhs, form, m = fit
+    empty = (np.zeros((0, 7)), np.zeros((0, 7), int), np.zeros(0), np.zeros(0))
+    probe = [_corner_rows(rows, knots, np.asarray(corners, float), gT) if len(corners)
+             else empty, _corner_rows(rows, knots, t, gT, space.basis_rows(knots, 6, t, 1))]
+    held = [np.zeros(len(p[2]), bool) for p in probe]
+    for _ in range(HOLD_PASSES):
+        new = False
+        for k, (cr, cc, need, j2) in enumerate(probe):
+            if need.size:       # corners: their target; fit points: row 3 runs back
+                bad = _broken(cr, cc, need, sol[0], need if k == 0 else need - CORNER_SPEED * j2)
+                new |= bool((bad & ~held[k]).any())
+                held[k] |= bad
+        if not new:
+            break
+        cr, cc, need = (np.concatenate([p[i][h] for p, h in zip(probe, held)]) for i in range(3))
+        # weighted rows, CORNER_WEIGHT x the largest collocation entry (heavier
+        # rows condition the banded normal equations so badly that the poles of
+        # tiny spans far from the corner pick up rounding ripples)
+        w = CORNER_WEIGHT * np.abs(Mv).max() / np.abs(cr).max(axis=1)
+        ex = np.zeros((len(w), rhs.shape[1]))
+        ex[:, 0] = need * w
+        sol = _joint_fit(Mv, cols, rhs, form, m, knots, (cr * w[:, None], cc, ex))
+    return sol
+
+
+def _corner_rows(rows, knots, corners, gT, basis_rows=None):
     """No-fold rows at the hole's corners: ``j3(u_c) = c . lambda`` and the target.
 
     Next to a corner the boundary rows 4-6 stall (their u-derivatives vanish
@@ -95,9 +154,9 @@ def _corner_rows(rows, knots, corners, gT):
     Returns
     -------
     c (r, 7), cols (r, 7), need (r,) = CORNER_SPEED j2 - j3_0 (the change of j3
-    that meets the target), all for the r corners with ``j2 > 0``.
+    that meets the target) and j2 (r,), all for the r corners with ``j2 > 0``.
     """
-    cols, ders = space.basis_at(knots, 6, np.asarray(corners, float), 1)
+    cols, ders = basis_rows or space.basis_at(knots, 6, np.asarray(corners, float), 1)
     d1 = ders[:, 1]                                                # (r, 7)
     R = rows[:, :, :3]
     r2 = np.einsum("rj,rjd->rd", d1, R[cols, 2])
@@ -110,7 +169,7 @@ def _corner_rows(rows, knots, corners, gT):
     nu = n2[ok] / j2[ok, None]
     j3 = np.einsum("rd,rd->r", np.cross(r3[ok], bv[ok]), nu)
     dirs = np.einsum("rjd,rd->rj", np.cross(gT[cols[ok]], bv[ok, None, :]), nu)
-    return d1[ok] * dirs / 120, cols[ok], CORNER_SPEED * j2[ok] - j3
+    return d1[ok] * dirs / 120, cols[ok], CORNER_SPEED * j2[ok] - j3, j2[ok]
 
 
 def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
@@ -149,7 +208,8 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     where it cannot move it: on the conic hole row 3 then ran backwards by
     6x its own speed next to every corner (fold 180 deg) and the residual
     fell by 2 % only.  Corners where the correction still breaks the no-fold
-    target get one weighted row each (:func:`_corner_rows`, ``CORNER_WEIGHT``)
+    target, and fit points where it turns row 3 backwards, get one weighted
+    row each (:func:`_corner_rows`, ``CORNER_WEIGHT``, :func:`_hold_corners`)
     and the solve is repeated.  A small roughness term on lambda (``FAIR``) keeps the
     poles of tiny spans (between two close breaks) from jumping.
     """
@@ -172,21 +232,8 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     rhs = np.column_stack([f4, form])
     lam, fitted, c = _joint_fit(Mv, cols, rhs, form, m, knots)
     gT = g @ T.T                                            # (m, 3): the correction's directions
-    if len(corners):
-        cr, cc, need = _corner_rows(rows, knots, corners, gT)
-        have = np.einsum("rj,rj->r", cr, lam[cc]) if need.size else need
-        # (a corner where the correction cannot move j3 -- H q1 = 0 there -- gets no row)
-        reach = np.abs(cr).max(axis=1) if need.size else need
-        bad = (have < need - 1e-9 * np.abs(need)) & (reach > 1e-9 * max(reach.max(), 1e-300))
-        if bad.any():
-            # weighted rows, CORNER_WEIGHT x the largest collocation entry (heavier
-            # rows condition the banded normal equations so badly that the poles of
-            # tiny spans far from the corner pick up rounding ripples)
-            w = CORNER_WEIGHT * np.abs(Mv).max() / np.abs(cr[bad]).max(axis=1)
-            ex = np.zeros((int(bad.sum()), rhs.shape[1]))
-            ex[:, 0] = need[bad] * w
-            lam, fitted, c = _joint_fit(Mv, cols, rhs, form, m, knots,
-                                        (cr[bad] * w[:, None], cc[bad], ex))
+    lam, fitted, c = _hold_corners(rows, knots, corners, t, gT, (lam, fitted, c),
+                                   (Mv, cols, rhs, form, m))
     dT = lam[:, None] * gT
     # a correction far larger than S_vvv itself would bend the whole cap (the
     # boundary, not the pole, then rules the fourth-order term): cut it down

@@ -164,6 +164,27 @@ def basis_at(knots, degree, t, nder):
     return cols, ders.reshape(t.size, nder + 1, p + 1)
 
 
+def basis_rows(knots, degree, t, nder):
+    """:func:`basis_at` for many parameters: one vectorised NURBS Book A2.3
+    (:func:`basis.basis_derivatives`), same layout.
+
+    Parameters
+    ----------
+    knots : unwrapped periodic knots; degree : int; t : ndarray (r,), in [0, 1)
+    nder : int <= degree
+
+    Returns
+    -------
+    cols (r, p + 1) pole indices (wrapped), ders (r, nder + 1, p + 1)
+    """
+    p, m = degree, n_ctrl(knots, degree)
+    t = np.asarray(t, float)
+    span = np.searchsorted(knots, t, side="right") - 1
+    cols = (span[:, None] - p + np.arange(p + 1)) % m
+    ders = basis.basis_derivatives(knots, p, span, t, nder)
+    return cols, ders.reshape(t.size, nder + 1, p + 1)
+
+
 def span_table(knots, degree):
     """Non-empty spans of the period: left ends, widths and left-break multiplicities, (S,) each.
 
