@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...nurbs import Curve
-from .spline4 import Spline, reversed_unit, split_unit, spline
+from .spline4 import Spline, knot_groups, reversed_unit, side_by_side, split_unit, spline
 from .splines import at, to3
 
 
@@ -59,20 +59,16 @@ def _all_halves(curves):
     edge and field, the sides of a symmetric hole) in one split of their poles side by side
     (Boehm's insertion combines every column alike: the same halves as one at a time)."""
     curves = [spline(c) for c in curves]
-    groups = {}
-    for i, c in enumerate(curves):
-        groups.setdefault((c.degree, c.knots.tobytes()), []).append(i)
     out = [None] * len(curves)
-    for idx in groups.values():
+    for idx in knot_groups(curves):
         c0 = curves[idx[0]]
         if len(idx) == 1:
             out[idx[0]] = _halves(c0)
             continue
-        both = _halves(Spline(c0.degree, c0.knots,
-                              np.concatenate([curves[i].points for i in idx], axis=1)))
-        cols = np.cumsum([0] + [curves[i].dim for i in idx])
-        for i, a, b in zip(idx, cols[:-1], cols[1:]):
-            out[i] = tuple(Spline(h.degree, h.knots, h.points[:, a:b]) for h in both)
+        points, cols = side_by_side(curves, idx)
+        both = _halves(Spline(c0.degree, c0.knots, points))
+        for i, c in zip(idx, cols):
+            out[i] = tuple(Spline(h.degree, h.knots, h.points[:, c]) for h in both)
     return out
 
 

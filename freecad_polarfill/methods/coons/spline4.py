@@ -199,11 +199,8 @@ def evaluate_many(curves, t, nu=0):
     Orders above a degree are 0 (scipy is never asked for them).
     """
     t = np.atleast_1d(np.asarray(t, dtype=float))
-    groups = {}
-    for i, c in enumerate(curves):
-        groups.setdefault((c.degree, c.knots.tobytes()), []).append(i)
     out = [None] * len(curves)
-    for idx in groups.values():
+    for idx in knot_groups(curves):
         c0 = curves[idx[0]]
         if nu > c0.degree:
             for i in idx:
@@ -211,13 +208,33 @@ def evaluate_many(curves, t, nu=0):
         elif len(idx) == 1:
             out[idx[0]] = c0.spline()(t, nu=nu)
         else:
-            v = evaluate_raw(np.ascontiguousarray(c0.knots, dtype=float),
-                             np.concatenate([curves[i].points for i in idx], axis=1),
+            points, cols = side_by_side(curves, idx)
+            v = evaluate_raw(np.ascontiguousarray(c0.knots, dtype=float), points,
                              c0.degree, np.ascontiguousarray(t.ravel()), nu)
-            cols = np.cumsum([0] + [curves[i].dim for i in idx])
-            for i, a, b in zip(idx, cols[:-1], cols[1:]):
-                out[i] = v[:, a:b]
+            for i, c in zip(idx, cols):
+                out[i] = v[:, c]
     return out
+
+
+def knot_groups(curves):
+    """Indices of the curves grouped by (degree, knots), each group in input order.
+
+    Returns
+    -------
+    list of list of int
+    """
+    groups = {}
+    for i, c in enumerate(curves):
+        groups.setdefault((c.degree, c.knots.tobytes()), []).append(i)
+    return list(groups.values())
+
+
+def side_by_side(curves, idx):
+    """Poles of ``curves[i]`` (i in idx, same degree and knots) side by side, and each
+    curve's column slice: ``(ndarray (n, sum of dims), list of slice)``."""
+    cols = np.cumsum([0] + [curves[i].dim for i in idx])
+    return (np.concatenate([curves[i].points for i in idx], axis=1),
+            [slice(a, b) for a, b in zip(cols[:-1], cols[1:])])
 
 
 def spline(curve):
