@@ -6,7 +6,8 @@ Usage (Debian's interpreter; FreeCAD's lib folder is added to sys.path)::
 
 For every case of ``bench/cases.py`` and every method (polar, coons, piegl,
 Surface::Filling with BoundaryOrder 1 = G1 and 3 = G2) it prints one row:
-median time of ``--repeat`` runs, ratio to Surface::Filling G1, and the
+median time of ``--repeat`` runs (all methods timed round-robin in one loop,
+see ``interleaved_times``), ratio to Surface::Filling G1, and the
 metrics of ``api.continuity`` (the one yardstick).  With ``--out`` the printed
 table is also written, verbatim, into RESULTS.md.
 """
@@ -34,13 +35,42 @@ COLUMNS = ("case", "method", "ms", "ratio", "G0", "G1deg", "G2rel", "G2mid80", "
            "truth", "minW", "ctrl", "valid", "fold")
 
 
-def median_time(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+def interleaved_times(fns, repeat):
+    """Median seconds of every callable, timed round-robin in one loop.
+
+    Each callable runs once untimed (warm-up), then ``repeat`` rounds call
+    every callable once, in the same order, so that all methods see the same
+    machine load (a loaded 2-core machine drifts by up to 2x within a
+    minute; timing the methods one after the other would put that drift into
+    the ratios).  A callable that raises is dropped and its exception returned.
+
+    Parameters
+    ----------
+    fns : dict of str -> callable
+    repeat : int
+
+    Returns
+    -------
+    medians : dict of str -> float
+    outputs : dict of str -> object (last return value)
+    errors : dict of str -> Exception
+    """
+    times, outputs, errors = {k: [] for k in fns}, {}, {}
+    for rnd in range(repeat + 1):
+        for key, fn in fns.items():
+            if key in errors:
+                continue
+            try:
+                t0 = time.perf_counter()
+                outputs[key] = fn()
+                dt = time.perf_counter() - t0
+            except Exception as exc:  # reported as a failure row by the caller
+                errors[key] = exc
+                continue
+            if rnd:
+                times[key].append(dt)
+    medians = {k: statistics.median(v) for k, v in times.items() if k not in errors}
+    return medians, outputs, errors
 
 
 def element_name(shape, sub, kind):
@@ -51,8 +81,9 @@ def element_name(shape, sub, kind):
     raise LookupError(f"{kind} not found in the shape")
 
 
-def run_filling(doc, feat, hole, order, repeat):
-    """Surface::Filling on the same hole; returns (median seconds, faces)."""
+def filling_callable(doc, feat, hole, order):
+    """A callable that recomputes a Surface::Filling on the same hole and
+    returns its shape (the object is added once)."""
     import Surface  # noqa: F401  (registers Surface::Filling)
     fill = doc.addObject("Surface::Filling", f"Filling{order}")
     fill.BoundaryEdges = [(feat, element_name(feat.Shape, e, "Edge")) for e, _ in hole]
@@ -62,12 +93,21 @@ def run_filling(doc, feat, hole, order, repeat):
     def once():
         fill.touch()
         doc.recompute()
-        return fill.Shape
+        shape = fill.Shape
+        if shape.isNull() or not shape.Faces:
+            raise RuntimeError("Surface::Filling produced no face")
+        return shape
 
-    seconds, shape = median_time(once, repeat)
-    if shape.isNull() or not shape.Faces:
-        raise RuntimeError("Surface::Filling produced no face")
-    return seconds, list(shape.Faces)
+    return once
+
+
+def run_filling(doc, feat, hole, order, repeat):
+    """Surface::Filling on the same hole alone; returns (median seconds, faces)."""
+    medians, outputs, errors = interleaved_times(
+        {"filling": filling_callable(doc, feat, hole, order)}, repeat)
+    if errors:
+        raise errors["filling"]
+    return medians["filling"], list(outputs["filling"].Faces)
 
 
 def pole_figure(report):
@@ -124,26 +164,22 @@ def bench_case(name, shape, truth, repeat, rows, failures):
         failures.append(f"{name}: {len(holes)} holes found")
         return
     hole = holes[0]
-    results = {}
-    for order, key in ((1, "filling_g1"), (3, "filling_g2")):
-        try:
-            results[key] = run_filling(doc, feat, hole, order, repeat)
-        except Exception as exc:
-            failures.append(f"{name} {key}: {exc}")
-    base = results.get("filling_g1", (None,))[0]
+    fns = {"filling_g1": filling_callable(doc, feat, hole, 1),
+           "filling_g2": filling_callable(doc, feat, hole, 3)}
     for method in ("polar", "coons", "piegl"):
-        try:
-            seconds, r = median_time(lambda: api.fill_hole(hole, method=method), repeat)
-            results[method] = (seconds, r.faces)
-        except Exception as exc:
-            failures.append(f"{name} {method}: {type(exc).__name__}: {exc}")
-            if os.environ.get("BENCH_TRACE"):
-                traceback.print_exc()
+        fns[method] = (lambda m: lambda: api.fill_hole(hole, method=m))(method)
+    medians, outputs, errors = interleaved_times(fns, repeat)
+    for key, exc in errors.items():
+        failures.append(f"{name} {key}: {type(exc).__name__}: {exc}")
+        if os.environ.get("BENCH_TRACE"):
+            traceback.print_exception(exc)
+    base = medians.get("filling_g1")
     for method in METHODS:
-        if method in results:
-            seconds, faces = results[method]
+        if method in medians:
+            out = outputs[method]
+            faces = list(out.Faces) if method.startswith("filling") else out.faces
             report = api.continuity(faces, hole, truth=truth)
-            rows.append(row_for(name, method, seconds, base, faces, report))
+            rows.append(row_for(name, method, medians[method], base, faces, report))
     FreeCAD.closeDocument(doc.Name)
 
 
@@ -163,7 +199,7 @@ def main(argv=None):
         print(f"# {name} ...", file=sys.stderr, flush=True)
         bench_case(name, shape, truth, args.repeat, rows, failures)
     print(f"FreeCAD {'.'.join(FreeCAD.Version()[:3])}, median of {args.repeat} runs, "
-          f"ms = milliseconds per fill, ratio = time / Surface::Filling G1\n")
+          f"timed round-robin, ms = milliseconds per fill, ratio = time / Surface::Filling G1\n")
     text = print_table(rows)
     if failures:
         print("\nFailures:\n" + "\n".join("- " + f for f in failures))
@@ -172,7 +208,8 @@ def main(argv=None):
             fh.write("# Benchmark results\n\nPrinted by `make bench` (`bench/run.py`) in one run on "
                      f"{time.strftime('%Y-%m-%d')}; do not edit by hand.\n\n")
             fh.write(f"Median of {args.repeat} runs; ratio = time / Surface::Filling G1 "
-                     "(BoundaryOrder 1) on the same hole in the same run. Metrics from "
+                     "(BoundaryOrder 1) on the same hole in the same run, every method timed "
+                     "round-robin in one loop after one untimed warm-up call. Metrics from "
                      "`api.continuity` (DESIGN.md); fold = largest turn (degrees) of a fill's "
                      "normal between neighbouring interior samples (near 180 where a face "
                      "folds).\n\n")
