@@ -9,7 +9,10 @@ u except at known points:
 * the interior knots of the sides' jets ``C, D, E`` (continuity ``p - m``;
   ``B_vv`` contains ``C''``, ``D'``, ``E``), only for sides with few knots:
   every break costs poles and pole-evaluation accuracy, and the many knots
-  of a long fitted side join smooth data almost smoothly;
+  of a long fitted side join smooth data almost smoothly; on a fitted side
+  without kinks a knot where the jets' top derivative barely jumps
+  (:func:`knot_jumps`) is a simple break (the jets' knot density, one pole),
+  not a C2 one (the sphere holes' caps: 312 -> 180 poles for 4 sides);
 * the breaks of the cubic D_v space (corners and thirds of the sides), multiplicity 4 so
   that the cubic space and its products nest in the degree-6 one.
 
@@ -44,6 +47,11 @@ KINK_CONT = 0
 BLEND_MULT = 2
 #: Two breaks closer than this (in u) are merged.
 MERGE_TOL = 1e-9
+#: Relative effect of a jet knot (:func:`knot_jumps`) under which a knot of a fitted side
+#: without kinks is a simple break.  The bench's fitted sphere and conic sides: <= 1e-5;
+#: the sides near kinks of B-spline neighbours (saddle, bumpy, the 12-gon sheet): 1e-3 to
+#: 1e-1 (they keep their C2 breaks by the kink rule anyway).  0 turns the rule off.
+JUMP_RTOL = 1e-4
 
 
 def dv_fractions():
@@ -122,6 +130,7 @@ def side_breaks(bnd, k):
     a, b = bnd.breaks[j], bnd.breaks[j + 1]
     side = bnd.hole.sides[k]
     t, cont = _jet_knots(side, bnd.need_e)
+    smooth = not side.exact and not np.any(cont <= KINK_CONT)      # all_jet_breaks' rule
     if t.size > MAX_JET_BREAKS:
         # many knots: keep only the kinks (data at most C0 there), where uniform spans
         # converge slowest; the many knots of a long fitted side join almost smoothly
@@ -129,6 +138,8 @@ def side_breaks(bnd, k):
         t, cont = (t[kink], cont[kink]) if kink.sum() <= MAX_JET_BREAKS else \
             (np.zeros(0), np.zeros(0, int))
     mult = np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
+    if smooth and t.size and JUMP_RTOL > 0:
+        mult[knot_jumps(bnd, np.full(t.size, k), t) <= JUMP_RTOL] = 1
     if n == 1:                                # t = 1 - u, no corners
         s = 1 - t
         s0 = np.arange(8) / 8                  # coarse breaks of the cubic D_v
@@ -188,7 +199,77 @@ def all_jet_breaks(bnd):
     many = np.bincount(side, minlength=n) > MAX_JET_BREAKS
     kinks = np.bincount(side, weights=cont <= KINK_CONT, minlength=n)
     keep = ~many[side] | ((cont <= KINK_CONT) & (kinks[side] <= MAX_JET_BREAKS))
-    return t[keep], np.clip(DEGREE - np.maximum(cont[keep], 0), 1, DEGREE), side[keep]
+    mult = np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
+    # a fitted side without kinks whose jets join almost smoothly at a knot: a simple
+    # break there (3 poles fewer than the C2 break; near a kink the fit meets the
+    # jets' noise and keeps the multiple knots that localise it)
+    fitted = np.array([not s.exact for s in bnd.hole.sides])
+    soft = fitted[side] & (kinks[side] == 0)
+    if soft.any() and JUMP_RTOL > 0:
+        soft[soft] = knot_jumps(bnd, side[soft], t[soft]) <= JUMP_RTOL
+        mult[soft] = 1
+    return t[keep], mult[keep], side[keep]
+
+
+def knot_jumps(bnd, side, t):
+    """Relative effect of the jets' top-derivative jumps at knots of fitted sides, (r,).
+
+    At an interior simple knot of a degree-p jet, the p-th derivative jumps by
+    ``J``; the data that carry the jet's l-th derivative (C'' in B_vv: l = 2,
+    D' in B_v and B_vv: l = 1, E: l = 0) are ``C^(p - l - 1)`` there, and a
+    smooth fit across the knot errs by about ``J w^(p - l) / (p - l)!``, w the
+    jet's knot spacing (de Boor ch. XII's local error of a kink in the
+    ``(p - l)``-th derivative), relative to the largest of C'', D', E on all
+    the sides (the scale of B_vv, whose fit tolerance is relative to the whole
+    boundary's data; B_o and B_v lose fewer derivatives).  Read from the jets'
+    Taylor tables (:class:`taylor.TaylorSet`: the top coefficient of each span
+    is ``J / p!`` apart from the next; homogeneous coordinates, which a fitted,
+    non-rational jet's are), the largest over the side's C, D, E.
+
+    Parameters
+    ----------
+    bnd : join.Boundary
+    side : ndarray of int (r,), t : ndarray (r,)
+        Side indices and knot parameters in [0, 1] (:func:`all_jet_breaks`).
+
+    Returns
+    -------
+    ndarray (r,) : relative error estimates (inf where no table knot matches)
+    """
+    ts, n = bnd.jets.set, bnd.hole.n
+    ncur = ts.offset.size - 1
+    cur = np.repeat(np.arange(ncur), np.diff(ts.offset))           # curve of every span
+    sides = bnd.hole.sides
+    deg = np.array([s.C.degree for s in sides] + [s.D.degree for s in sides]
+                   + [s.E.degree for s in sides if s.E is not None], int)[:ncur]
+    loss = 2 - np.arange(ncur) // n                                # C: 2, D: 1, E: 0
+    p, l = deg[cur], loss[cur]
+    coef = ts.coef[..., :3]                                        # (S, P + 1, 3)
+    fact = np.cumprod(np.concatenate(([1.0], np.arange(1.0, ts.degree + 1))))
+    # C'', D', E at the span starts: together the scale of B_vv
+    ref = float((np.linalg.norm(coef[np.arange(cur.size), l], axis=1) * fact[l]).max())
+    ends = np.append(ts.starts[1:], 0.0)
+    ends[ts.offset[1:] - 1] = (ts.a + ts.span)
+    width = ends - ts.starts
+    inner = np.flatnonzero(cur[1:] == cur[:-1]) + 1                # spans with a left neighbour
+    top = coef[np.arange(cur.size), p]
+    J = np.linalg.norm(top[inner] - top[inner - 1], axis=1) * fact[p[inner]]
+    w = 0.5 * (width[inner] + width[inner - 1])
+    c = np.maximum(p[inner] - l[inner], 0)
+    r = J * w ** c / fact[c] / max(ref, np.finfo(float).tiny)
+    key = (cur[inner] % n) * 4.0 + (ts.starts[inner] - ts.a[cur[inner]]) / ts.span[cur[inner]]
+    order = np.argsort(key, kind="stable")
+    key, r = key[order], r[order]
+    out = np.full(np.size(t), np.inf)
+    if not key.size:
+        return out
+    first = np.flatnonzero(np.concatenate(([True], np.diff(key) > 1e-9)))
+    key, r = key[first], np.maximum.reduceat(r, first)            # the side's C, D, E together
+    q = side * 4.0 + t
+    i = np.minimum(np.searchsorted(key, q - 1e-9), key.size - 1)
+    hit = np.abs(key[i] - q) <= 1e-9
+    out[hit] = r[i[hit]]
+    return out
 
 
 def all_breaks(bnd):

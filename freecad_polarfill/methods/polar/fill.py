@@ -66,6 +66,10 @@ MAX_SPANS = 64
 #: 0.1 gives 5-20 % more u-spans, and the float noise of the curvature next to the pole
 #: of a 12-gon then exceeds 1e-9).
 PREDICT_CONST, PREDICT_TARGET = 0.03, 0.25
+#: Samples per piece of the a priori error (:func:`predict.spans_needed`).  4 gives the same
+#: passes and figures on the bench holes (~0.3 ms less) but other spans on the extrusion
+#: sheet of the robustness table, whose fold then comes and goes with them.
+PREDICT_SAMPLES = 8
 #: B_o's tolerance at a corner piece is at least this times the gap between the two
 #: sides' jets at the corner (relative to the hole size).
 GAP_FLOOR = 2.0
@@ -438,7 +442,7 @@ def _first_pieces(bnd, u, spans0):
     np.maximum.at(floor, end, gap)
     tolp[0] = np.maximum(tolp[0], floor)
     need = np.minimum(predict.spans_needed(bnd, u, bnd.size * tolp[0] * PREDICT_TARGET, pieces,
-                                           const=PREDICT_CONST), MAX_SPANS)
+                                           const=PREDICT_CONST, samples=PREDICT_SAMPLES), MAX_SPANS)
     return np.maximum(pieces, need), np.where(need > pieces, RETRY, 1.0), tolp
 
 
@@ -605,19 +609,19 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     dv3 = space.lsq_dense(k3, 3, tt, arc_scale(chord, np.tile(N, (len(tt), 1))))
     ab3 = dv3 @ np.column_stack([X, Y])               # poles of alpha, beta (cubic)
     ab3 = star.star_poles(ab3)[0]                     # D_v turns one way: no fold at the pole
-    a_s, b_s = space.values(k3, 3, ab3, tt).T
     if curvatures is not None:
         L, M, R = (float(c) for c in curvatures)
     elif quad is not None and pole is None and normal is None:
         L, M, R = quad[2]
     elif curvature_fit == "quadric" or continuity == 1:
         L, M, R = est()[2]
-    elif curvature_fit == "paper":       # §7: parabola through O, B_o[i] (eq. 3)
+    else:                                # §7 on (alpha, beta) of the samples
+        a_s, b_s = space.values(k3, 3, ab3, tt).T
+        # "paper": parabola through O, B_o[i] (eq. 3); else the circle through O
+        # tangent to the plane
+        den = chord - np.outer(chord @ N, N) if curvature_fit == "paper" else chord
         (L, M, R), _ = fit_lmr(a_s, b_s, 2 * (chord @ N) * (a_s ** 2 + b_s ** 2)
-                               / np.sum((chord - np.outer(chord @ N, N)) ** 2, axis=1))
-    else:                                # circle through O tangent to the plane
-        (L, M, R), _ = fit_lmr(a_s, b_s, 2 * (chord @ N) * (a_s ** 2 + b_s ** 2)
-                               / np.sum(chord ** 2, axis=1))
+                               / np.sum(den ** 2, axis=1))
     # alpha^2, alpha beta, beta^2 (degree 6, C2 at the cubic breaks) and D_v lie in
     # the boundary space: represented exactly in the boundary fit's own solve
     extra = _dv_products(k3, ab3, X, Y, bnd.breaks[:-1] if hole.n > 1 else np.zeros(0))

@@ -187,6 +187,13 @@ class _Jet:
         ra, rb = (vp * a).sum(1), (vp * b).sum(1)
         return np.stack([(bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det], axis=1)
 
+    def take(self, rows):
+        """The jets at the points ``rows`` (indices), a new :class:`_Jet`."""
+        jet = _Jet.__new__(_Jet)
+        for name in ("C", "C1", "C2", "D", "D1", "E", "n"):
+            setattr(jet, name, getattr(self, name)[rows])
+        return jet
+
     def second(self, ml):
         """II(B_v, B_v) for B_v = -mu D + lambda C', shape (k,)."""
         mu, lam = ml[:, 0], ml[:, 1]
@@ -271,6 +278,7 @@ class Boundary:
         sides, size, n = self.hole.sides, self.size, self.hole.n
         k = np.arange(n)
         jet = self.jets_at(np.concatenate([(k - 1) % n, k]), np.repeat([1.0, 0.0], n))
+        self._corner_jet = jet                      # the sides' ends (:meth:`_end_tables`)
         T = _unit(jet.C1)
         nc = _unit(jet.n[:n] + jet.n[n:])
         t1, t2 = T[:n], T[n:]
@@ -340,9 +348,9 @@ class Boundary:
         """Per-side corner data, arrays (n, 2) / (n, 3), built once (n > 1)."""
         if getattr(self, "_ends", None) is None:
             n = self.hole.n
-            kk = np.repeat(np.arange(n), 2)
-            tt = np.tile([0.0, 1.0], n)
-            jet = self.jets_at(kk, tt)
+            # side k at t = 0 and t = 1: rows n + k and (k + 1) % n of the corners' jet
+            k = np.arange(n)
+            jet = self._corner_jet.take(np.stack([n + k, (k + 1) % n], axis=1).ravel())
             free = jet.coeffs(arc_scale(jet.C - self.O, jet.n)).reshape(n, 2, 2)
             tab = {"d_ml0": np.array([e["start"]["ml"] for e in self.ends]) - free[:, 0],
                    "d_ml1": np.array([e["end"]["ml"] for e in self.ends]) - free[:, 1]}

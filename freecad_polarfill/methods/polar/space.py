@@ -13,12 +13,43 @@ import functools
 import numpy as np
 from scipy import sparse
 from scipy.interpolate import BSpline
-from scipy.linalg import cho_solve_banded, cholesky_banded, solveh_banded
+from scipy.linalg import cho_solve_banded, get_lapack_funcs
 from scipy.sparse import linalg as splinalg
 
 from ...errors import FillError
 from ...nurbs import basis
 from ...nurbs.curve import Curve
+
+
+def solve_spd_banded(ab, b):
+    """Solve an SPD banded system, upper band storage (as ``scipy.linalg.solveh_banded``).
+
+    LAPACK ``dpbsv`` (banded Cholesky factorisation and solve in one call)
+    without the wrapper's argument checks and copies, which cost more than
+    the solve at a few hundred unknowns.
+
+    Parameters
+    ----------
+    ab : ndarray (u + 1, m), the upper band (``ab[u + i - j, j] = A[i, j]``, i <= j);
+        overwritten
+    b : ndarray (m,) or (m, d); overwritten
+
+    Returns
+    -------
+    x (like b), factor (u + 1, m) : the solution and the upper Cholesky factor
+    (for ``scipy.linalg.cho_solve_banded((factor, False), ...)``)
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError where the matrix is not positive definite.
+    """
+    pbsv, = get_lapack_funcs(("pbsv",), (ab, b))
+    c, x, info = pbsv(ab, b, lower=0, overwrite_ab=1, overwrite_b=1)
+    if info > 0:
+        raise np.linalg.LinAlgError(f"{info}-th leading minor not positive definite")
+    if info < 0:
+        raise ValueError(f"illegal value in argument {-info} of dpbsv")
+    return x, c
 
 
 def periodic_knots(breaks, mults, degree):
@@ -89,11 +120,27 @@ def _gauss(k):
 def values(knots, degree, poles, t, nu=0):
     """Derivative ``nu`` at t of the periodic spline with poles (m, d): compiled de Boor.
 
+    scipy's private ``evaluate_spline`` where it exists (what ``BSpline.__call__``
+    runs, without building and checking a BSpline object each call), the public
+    ``BSpline`` otherwise: the same numbers.  NaN outside the domain; zero for
+    ``nu`` above the degree (never asked of scipy 1.10, which corrupts memory there).
+
     Returns ndarray (len(t), d).
     """
     m = n_ctrl(knots, degree)
     c = np.asarray(poles, float)[np.arange(m + degree) % m]
-    return BSpline(knots, c, degree, extrapolate=False)(np.asarray(t, float), nu)
+    t = np.ascontiguousarray(t, dtype=float).reshape(-1)
+    if nu > degree:
+        return np.zeros((t.size,) + c.shape[1:])
+    try:
+        from scipy.interpolate import _bspl
+        c2 = np.ascontiguousarray(c.reshape(c.shape[0], -1))
+        out = np.empty((t.size, c2.shape[1]))
+        _bspl.evaluate_spline(np.ascontiguousarray(knots, dtype=float), c2, degree, t, nu,
+                              False, out)
+        return out.reshape((t.size,) + c.shape[1:])
+    except (ImportError, AttributeError, TypeError, ValueError):
+        return BSpline(knots, c, degree, extrapolate=False)(t, nu)
 
 
 def lsq_dense(knots, degree, t, vals):
@@ -389,7 +436,8 @@ class BandedFit:
     cyclic order from a corner give a banded SPD normal matrix (bandwidth
     ``degree``): assembled per span (points of one span share their columns:
     local Gram matrices ``B_s^T B_s`` by batched products), factored once by
-    ``scipy.linalg.cholesky_banded``; :meth:`solve` then serves any number of
+    LAPACK's banded Cholesky (:func:`solve_spd_banded`, by the first :meth:`solve`,
+    which keeps the factor); :meth:`solve` then serves any number of
     right-hand sides -- O(m) work, no sparse matrices.
 
     ``ok`` is False when the structure is not banded (then use
@@ -421,7 +469,7 @@ class BandedFit:
         G = np.matmul(B.transpose(0, 2, 1), B)                      # (S, p+1, p+1)
         ab = np.bincount((p - band) * nf + pj[pair], weights=G[:, iu, ju][pair],
                          minlength=(p + 1) * nf).reshape(p + 1, nf)
-        self.chol = cholesky_banded(ab)
+        self.ab, self.chol = ab, None                # factored by the first solve
         self.B, self.cols, self.P, self.m = B, cols, P, m
         self.touch = np.flatnonzero((P < 0).any(axis=1))           # spans seeing a fixed pole
         self.fixed, self.free, self.ok = fixed, free, True
@@ -446,7 +494,10 @@ class BandedFit:
         ok = P >= 0
         g = np.bincount((P[ok][:, None] * d + np.arange(d)).ravel(), weights=g_loc[ok].ravel(),
                         minlength=self.free.size * d).reshape(-1, d)
-        x[self.free] = cho_solve_banded((self.chol, False), g)
+        if self.chol is None:
+            x[self.free], self.chol = solve_spd_banded(self.ab, g)
+        else:
+            x[self.free] = cho_solve_banded((self.chol, False), g)
         got = np.matmul(B, x[cols])
         return x, got.reshape(-1, d) if self.valid is None else got[self.valid]
 
@@ -561,7 +612,7 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None):
     modulo m, as a periodic B-spline row does).  Interleaving the unknowns
     ``0, m-1, 1, m-2, ...`` turns the cyclic band of half-width q - 1 into an
     ordinary band of half-width 2 q - 1, so the SPD normal equations go to
-    ``scipy.linalg.solveh_banded``: O(m q^2), no sparse matrices.
+    LAPACK's banded Cholesky (:func:`solve_spd_banded`): O(m q^2), no sparse matrices.
 
     Parameters
     ----------
@@ -601,16 +652,19 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None):
         Bt = Bs.transpose(0, 2, 1)
         G, gl = np.matmul(Bt, Bs), np.matmul(Bt, rs)                # (S, q, q), (S, q, d)
         P = pos[cs]
-    a, b = np.meshgrid(np.arange(q), np.arange(q), indexing="ij")
-    pi, pj = P[:, a.ravel()], P[:, b.ravel()]
-    w = G.reshape(G.shape[0], -1)
-    up = pi <= pj
-    ab = np.bincount((half + pi - pj)[up] * m + pj[up], weights=w[up],
+    # the local pairs i <= j (G is symmetric); a pole met twice in a row (m < q) gets both
+    iu, ju = _triu(q)
+    pi, pj = P[:, iu], P[:, ju]
+    lo, hi = np.minimum(pi, pj), np.maximum(pi, pj)
+    w = G[:, iu, ju]
+    if m < q:
+        w = np.where((lo == hi) & (iu != ju), 2 * w, w)
+    ab = np.bincount(((half + lo - hi) * m + hi).ravel(), weights=w.ravel(),
                      minlength=(half + 1) * m).reshape(half + 1, m)
     ab[half] += regular * max(ab[half].max(), 1e-300)
     g = np.bincount((P[:, :, None] * d + np.arange(d)).ravel(), weights=gl.ravel(),
                     minlength=m * d).reshape(m, d)
-    x = solveh_banded(ab, g)[pos]
+    x = solve_spd_banded(ab, g)[0][pos]
     return x.reshape((m,) + r.shape[1:])
 
 
