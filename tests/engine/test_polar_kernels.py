@@ -44,11 +44,17 @@ def test_series_product_and_powers_equal_the_term_by_term_sums(K):
         assert np.abs(p - want).max() <= 1e-13 * max(1.0, np.abs(want).max())
 
 
-def test_implicit_series_equals_the_monomial_sum():
-    """z - F along radial curves, F summed monomial by monomial with loop products."""
+@pytest.mark.parametrize("shared", [False, True])
+def test_implicit_series_equals_the_monomial_sum(shared):
+    """z - F along radial curves, F summed monomial by monomial with loop products; with
+    ``shared`` all curves start at one point (a cap's pole: the top coefficient then comes
+    from the polynomial re-expanded there, pole_height._implicit_top_at_pole)."""
     rng = np.random.default_rng(7)
     field = _random_field(rng)
     taylor = rng.normal(size=(30, 5, 3)) + field.c
+    if shared:
+        taylor[:, 0] = taylor[0, 0]
+        taylor[:, 1:] *= 0.3                     # curves of a cap: short series terms
     got = pole_height._implicit_series(field, taylor)
     q = taylor.copy()
     q[:, 0] -= field.c
@@ -67,6 +73,27 @@ def test_implicit_series_equals_the_monomial_sum():
     for K in (1, 3, 5):                 # the top coefficient alone, as match_pole takes it
         top = pole_height._implicit_top(field, taylor[:, :K])
         assert np.abs(top - want[:, K - 1]).max() <= 1e-12 * np.abs(want).max()
+    if shared:                          # the shifted form is the one that ran
+        K = 4
+        top = pole_height._implicit_top_at_pole(field, pole_height._frame_series(
+            field, taylor[:, :K]))
+        assert np.abs(top - want[:, K - 1]).max() <= 1e-12 * np.abs(want).max()
+        assert np.abs(want[:, K - 1]).max() > 1e-3 * np.abs(want).max()   # not a trivial 0
+
+
+def test_taylor_of_bezier_rows_equals_the_iterated_differences():
+    """pole_height._taylor (one product with the differences to the pole row) against
+    C(q, k) Delta^k R_0 by repeated differences, rows far from the origin."""
+    rng = np.random.default_rng(3)
+    rows = rng.normal(size=(40, 9, 3)) * 0.2 + np.array([30.0, -12.0, 7.0])
+    got = pole_height._taylor(rows, 4)
+    want, d = [rows[:, 0]], rows[:, :5]
+    for k in range(1, 5):
+        d = d[:, 1:] - d[:, :-1]
+        want.append(comb(8, k) * d[:, 0])
+    want = np.stack(want, axis=1)
+    assert np.array_equal(got[:, 0], want[:, 0])
+    assert np.abs(got[:, 1:] - want[:, 1:]).max() <= 1e-13 * np.abs(want[:, 1:]).max()
 
 
 @pytest.mark.parametrize("order", [0, 1, 2, 3])

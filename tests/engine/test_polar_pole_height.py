@@ -200,3 +200,47 @@ def test_height_field_partials_equal_the_monomial_sums():
             for o in range(3) for dy in range(o + 1)]
     for a, b in zip(got, want):
         assert np.abs(a - b).max() <= 1e-13 * max(1.0, np.abs(b).max())
+
+
+def test_second_order_from_the_component_major_jets_equals_the_row_jets():
+    """second_order takes C', C'', D, D', E from HoleJets.jets_cm; the same figures as from
+    HoleJets.jets (the row-major evaluation with the general quotient rule) to rounding
+    (second derivatives of degree-5 pieces at their far ends: 6e-12 relative here)."""
+    hole = graph_hole(5)
+    jets = HoleJets(hole)
+    k, t = polar_fill._sample_at(hole)
+    got = pole_height.second_order(jets, k, t)
+    (_, C1, C2), (D, D1), E = jets.jets(k, t)
+    n = np.cross(C1, D)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    want = (C1, D, np.sum(C2 * n, axis=1), np.sum(D1 * n, axis=1), np.sum(E * n, axis=1))
+    for g, w in zip(got, want):
+        assert g.shape == w.shape
+        assert np.abs(g - w).max() <= 1e-10 * max(np.abs(w).max(), 1.0)
+
+
+def test_height_least_squares_equal_the_svd_solution_and_fall_back_when_ill_conditioned():
+    """pole_height._lstsq (corrected semi-normal equations) against numpy's SVD solution:
+    the same coefficients to 1e-12 on a well-conditioned height fit (the graph hole's own
+    system), and the SVD solution itself on a system of condition 1e8."""
+    hole = graph_hole(5)
+    pts, nrm = polar_fill._samples(hole)
+    jets = HoleJets(hole)
+    second = pole_height.second_order(jets, *polar_fill._sample_at(hole))
+    got = {}
+    real = pole_height._lstsq
+    pole_height._lstsq = lambda A, b: got.update(A=A, b=b) or real(A, b)
+    try:
+        assert pole_height.fit_height(pts, nrm, hole.size(), second=second) is not None
+    finally:
+        pole_height._lstsq = real
+    A, b = got["A"], got["b"]
+    ref = np.linalg.lstsq(A, b, rcond=None)[0]
+    print("cond", np.linalg.cond(A))
+    assert np.abs(real(A, b) - ref).max() <= 1e-12 * np.abs(ref).max()
+    rng = np.random.default_rng(4)
+    U, _ = np.linalg.qr(rng.normal(size=(300, 12)))
+    V, _ = np.linalg.qr(rng.normal(size=(12, 12)))
+    B = U @ np.diag(np.logspace(0, -8, 12)) @ V.T
+    y = rng.normal(size=300)
+    assert np.array_equal(real(B, y), np.linalg.lstsq(B, y, rcond=None)[0])

@@ -114,3 +114,86 @@ def test_cap_follows_ellipsoid(n):
     assert sp[0] < 1e-3 and sp[0] > 30 * sp[1] and max(sp[1], sp[2]) < 1e-5
     assert sp[0] < 1.2 * sp6[0] and sp[1] < 1.2 * sp6[1]      # row 5 moves O(v^5) terms only
     assert S.weights.min() > 0
+
+
+@pytest.mark.parametrize("n, phase", [(3, 0.3), (5, 0.1), (6, 0.0)])
+def test_foot_point_pole_is_the_arc_pole_on_a_sphere(n, phase):
+    """fill passes the first estimate lazily: on a sphere the pole is the boundary
+    centroid's foot point (the line from the centre through the centroid), which is the
+    circle-arc pole on the estimate's line, so the estimate is never computed."""
+    hole = mapped_hole(sphere_ngon(n, r=2.0, theta=0.6, phase=phase),
+                       lambda x: x + [0.3, -0.2, 4.0])
+    pts, nrm = polar_fill._samples(hole)
+    O, N, _ = polar_fill.estimate_pole(hole)
+    calls = []
+    lazy = quadric.fit_pole(pts, nrm, lambda: calls.append(1) or (O, N), None, hole.size())
+    line = quadric.fit_pole(pts, nrm, O, N, hole.size())
+    assert not calls and lazy is not None and line is not None
+    centre = np.array([0.3, -0.2, 4.0])
+    c = pts.mean(axis=0)
+    assert np.linalg.norm(lazy[0] - line[0]) < 1e-12 * hole.size()
+    assert np.linalg.norm(lazy[1] - line[1]) < 1e-12
+    # on the sphere, the normal there, and its normal line passes through the centroid
+    assert abs(np.linalg.norm(lazy[0] - centre) - 2.0) < 1e-10      # the fitted quadric's
+    assert np.linalg.norm(np.cross(lazy[1], c - lazy[0])) < 1e-12 * hole.size()
+    assert np.allclose(lazy[2], line[2], rtol=0, atol=1e-11)
+
+
+def test_foot_point_on_the_ellipsoid_and_the_estimate_as_fallback(monkeypatch):
+    """Off a sphere the foot point still lies on the quadric with its normal line through
+    the centroid; where it is out of reach the lazy estimate is asked for instead."""
+    hole = _hole(5, phase=0.3)
+    pts, nrm = polar_fill._samples(hole)
+    O, N, _ = polar_fill.estimate_pole(hole)
+    calls = []
+    est = lambda: calls.append(1) or (O, N)          # noqa: E731
+    P, Nq, *_ = quadric.fit_pole(pts, nrm, est, None, hole.size())
+    g = 2 * P / AXES ** 2
+    c = pts.mean(axis=0)
+    assert not calls and abs(((P / AXES) ** 2).sum() - 1) < 1e-9
+    assert np.linalg.norm(np.cross(Nq, g / np.linalg.norm(g))) < 1e-9
+    assert np.linalg.norm(np.cross(Nq, c - P)) < 1e-9 * hole.size()
+    # the estimate's line gives a pole nearby (not the same point off a sphere)
+    Pl = quadric.fit_pole(pts, nrm, O, N, hole.size())[0]
+    print("foot point - estimate line", np.linalg.norm(P - Pl) / hole.size())
+    assert np.linalg.norm(P - Pl) < 1e-3 * hole.size()
+    monkeypatch.setattr(quadric, "FOOT_REACH", 1e-6)
+    P2 = quadric.fit_pole(pts, nrm, est, None, hole.size())[0]
+    assert calls == [1] and np.linalg.norm(P2 - Pl) < 1e-12 * hole.size()
+    assert quadric.fit_pole(pts, nrm, None, None, hole.size()) is None
+
+
+@pytest.mark.parametrize("n", [4, 5])
+def test_follow_measures_the_distance_twice_and_after_is_the_surface_s(n, monkeypatch):
+    """follow evaluates the distance at the samples twice (the check, reused by the step,
+    and after the step, at the samples moved by the step's own move); that last figure is
+    the returned rows' own distance to rounding."""
+    hole = _hole(n, phase=0.3 * (n != 4))
+    captured = {}
+    real = quadric.follow
+
+    def spy(rows, quad, knots):
+        captured.update(rows=rows, quad=quad, knots=knots)
+        return real(rows, quad, knots)
+    monkeypatch.setattr(quadric, "follow", spy)
+    get("polar")(hole)
+    monkeypatch.undo()
+    dist, _ = quadric._distance_function(captured["quad"])
+    count = []
+    monkeypatch.setattr(quadric, "_distance_function",
+                        lambda q: (lambda P, normals=True: count.append(1) or dist(P, normals), _))
+    rows, before, after = quadric.follow(captured["rows"], captured["quad"], captured["knots"])
+    monkeypatch.undo()
+    assert len(count) == 2 and rows.shape[1] == 9 and after < before / 2
+    # a fresh evaluation of the returned rows at the same samples
+    from freecad_polarfill.methods.polar import space
+    from math import comb
+    knots = captured["knots"]
+    t = space.sample_params(knots, 6, quadric.FOLLOW_PER_SPAN)
+    B, cols = space.design_rows(knots, 6, t)
+    v = quadric.FOLLOW_V
+    Bv = np.array([comb(8, i) * v ** i * (1 - v) ** (8 - i) for i in range(9)]).T
+    P = np.einsum("kj,kjrd->krd", B, np.einsum("ri,mid->mrd", Bv, rows[..., :3])[cols])
+    fresh = float(np.abs(dist(P, False)[0]).max())
+    print(n, "after", after, "fresh", fresh)
+    assert abs(after - fresh) <= 1e-9 * fresh

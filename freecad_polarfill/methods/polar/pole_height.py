@@ -63,11 +63,14 @@ def second_order(jets, k, t):
     (C' (s, 3), D (s, 3), II(C', C') (s,), II(C', D) (s,), II(D, D) (s,) or None
     without E), the normal parts of C'', D' and E along ``C' x D``.
     """
-    (_, C1, C2), (D, D1), E = jets.jets(k, t)
-    n = np.cross(C1, D)
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    return (C1, D, np.sum(C2 * n, axis=1), np.sum(D1 * n, axis=1),
-            np.sum(E * n, axis=1) if jets.has_e else None)
+    # component-major jets (C to the second derivative, D to the first, E none: the
+    # Horner rows run on what is needed only, join.HoleJets.jets_cm)
+    (_, C1, C2), (D, D1), E = jets.jets_cm(k, t)
+    n = np.stack([C1[1] * D[2] - C1[2] * D[1], C1[2] * D[0] - C1[0] * D[2],
+                  C1[0] * D[1] - C1[1] * D[0]])
+    n /= np.sqrt(np.einsum("ij,ij->j", n, n))
+    dot = lambda a: np.einsum("ij,ij->j", a, n)      # noqa: E731
+    return C1.T, D.T, dot(C2), dot(D1), dot(E) if jets.has_e else None
 
 
 @lru_cache(maxsize=None)
@@ -313,13 +316,77 @@ def fit_height(pts, nrm, size, deg=DEGREE, second=None):
                             np.sqrt(1 + sx * sx + sy * sy))
         rows, rhs = rows + [more[0]], rhs + [more[1]]
     A, b = np.vstack(rows), np.concatenate(rhs)
-    coef = np.linalg.lstsq(A, b, rcond=None)[0]
+    coef = _lstsq(A, b)
     r = (A[:3 * len(z)] @ coef - b[:3 * len(z)]).reshape(3, -1)
     hres = float(np.sqrt(np.mean(r[0] ** 2))) * rho / size
     sres = float(np.sqrt(np.mean(r[1:] ** 2)))
     if hres > HEIGHT_RTOL or sres > SLOPE_RTOL:
         return None
     return HeightField(c, X0, Y0, N0, rho, coef, (hres, sres), size)
+
+
+#: Largest condition number of ``A^T A`` (= cond(A)^2) for which :func:`_lstsq` keeps the
+#: semi-normal equations: cond(A)^2 eps <= 2e-6, where one refinement step recovers the
+#: accuracy of an orthogonal factorization.
+LSTSQ_COND = 1e10
+#: Largest refinement step of :func:`_lstsq` (relative to the solution) taken as settled.
+LSTSQ_STEP = 1e-6
+
+
+def _lstsq(A, b):
+    """Least-squares solution of ``A x = b`` (A (k, n), k >> n, full column rank): the
+    corrected semi-normal equations (Bjorck, *Numerical Methods for Least Squares
+    Problems*, 2.5.4): Cholesky of ``A^T A``, then one refinement step on the
+    residual, which brings the cond(A)^2 error of the normal equations back to the
+    cond(A) of an orthogonal factorization while cond(A)^2 eps << 1 (the height
+    fits of the bench holes: cond 65 .. 430, coefficients within 1e-11 of the SVD
+    solution, in a third of its time: 0.2 ms against 0.53 .. 0.67).  Falls back to
+    the SVD solution (``numpy.linalg.lstsq``) where ``A^T A`` is not numerically
+    positive definite, is ill-conditioned (LAPACK's ``dpocon`` estimate of
+    cond(A^T A) = cond(A)^2 above ``LSTSQ_COND``; a torus hole across its seam has
+    cond(A) = 4e7), or the step does not settle (``LSTSQ_STEP``).
+    """
+    G = A.T @ A
+    try:
+        L = np.linalg.cholesky(G)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(A, b, rcond=None)[0]
+    if _cond_estimate(L, G) > LSTSQ_COND:
+        return np.linalg.lstsq(A, b, rcond=None)[0]
+
+    def solve(r):                            # G x = r by the two triangular factors
+        return _back(L.T, _forward(L, r))
+    x = solve(A.T @ b)
+    dx = solve(A.T @ (b - A @ x))
+    if not np.all(np.isfinite(dx)) or np.abs(dx).max() > LSTSQ_STEP * max(np.abs(x).max(), 1e-300):
+        return np.linalg.lstsq(A, b, rcond=None)[0]
+    return x + dx
+
+
+def _cond_estimate(L, G):
+    """1-norm condition estimate of the SPD matrix G from its Cholesky factor L (LAPACK
+    ``dpocon``), or the squared spread of L's diagonal (a lower bound) without it."""
+    try:
+        from scipy.linalg import lapack
+        rc, info = lapack.dpocon(np.ascontiguousarray(L.T), float(np.abs(G).sum(axis=0).max()))
+        if info == 0 and rc > 0:
+            return 1.0 / rc
+    except (ImportError, AttributeError, TypeError, ValueError):
+        pass
+    d = np.abs(np.diag(L))
+    return (d.max() / max(d.min(), 1e-300)) ** 2
+
+
+def _forward(L, r):
+    """``L^-1 r`` for lower-triangular L (n, n), r (n,)."""
+    from scipy.linalg import solve_triangular
+    return solve_triangular(L, r, lower=True, check_finite=False)
+
+
+def _back(U, r):
+    """``U^-1 r`` for upper-triangular U (n, n), r (n,)."""
+    from scipy.linalg import solve_triangular
+    return solve_triangular(U, r, lower=False, check_finite=False)
 
 
 def fit_pole(pts, nrm, size, second):
@@ -350,14 +417,29 @@ MATCH_ORDERS = (3, 4)
 def _taylor(rows, order):
     """Taylor coefficients ``S^(k)(0) / k!``, k = 0..order, of radial Bezier rows (m, q+1, d).
 
-    ``S^(k)(0) / k! = C(q, k) Delta^k R_0`` (forward differences of the rows).
+    ``S^(k)(0) / k! = C(q, k) Delta^k R_0 = C(q, k) sum_j (-1)^(k-j) C(k, j) (R_j - R_0)``
+    (forward differences of the rows, k >= 1; :func:`_difference_matrix`): one product of
+    the differences from the pole row, all rows at once.
     """
-    q = rows.shape[1] - 1
-    out, d = [rows[:, 0]], rows[:, :order + 1]
-    for k in range(1, order + 1):
-        d = d[:, 1:] - d[:, :-1]
-        out.append(comb(q, k) * d[:, 0])
-    return np.stack(out, axis=1)                                  # (m, order + 1, d)
+    m, _, dim = rows.shape
+    K = order + 1
+    out = np.empty((m, K, dim))
+    out[:, 0] = rows[:, 0]
+    if order:
+        R = (rows[:, 1:K] - rows[:, :1]).transpose(1, 0, 2).reshape(order, -1)   # (order, m d)
+        D = _difference_matrix(rows.shape[1] - 1, order)
+        out[:, 1:] = (D @ R).reshape(order, m, dim).transpose(1, 0, 2)
+    return out
+
+
+@lru_cache(maxsize=None)
+def _difference_matrix(q, order):
+    """``C(q, k) (-1)^(k-j) C(k, j)``, k, j = 1..order, (order, order), read-only: the Taylor
+    coefficients of a degree-q Bezier row from its rows' differences to the first."""
+    D = np.array([[comb(q, k) * comb(k, j) * (-1) ** (k - j) if j <= k else 0
+                   for j in range(1, order + 1)] for k in range(1, order + 1)], float)
+    D.setflags(write=False)
+    return D
 
 
 @lru_cache(maxsize=None)
@@ -372,9 +454,21 @@ def _cauchy(K):
 
 
 def _mul(a, b):
-    """Truncated product of power series a, b (..., K) in v: ``c_k = sum_{i+j=k} a_i b_j``."""
+    """Truncated product of power series a, b (..., K) in v: ``c_k = sum_{i+j=k} a_i b_j``.
+
+    K shifted multiply-adds over the whole arrays (``c[i:] += a_i b[:K-i]``), with the
+    series index first so that every product runs over the long axes (2 x 2 x 618
+    series of 5 terms, a cap's pole: 0.10 ms, against 0.26 ms for the outer product
+    times the Cauchy table :func:`_cauchy`, and 0.25 ms for the same sums along a last
+    axis of K).
+    """
     K = a.shape[-1]
-    return (a[..., :, None] * b[..., None, :]).reshape(a.shape[:-1] + (K * K,)) @ _cauchy(K)
+    A = np.ascontiguousarray(np.moveaxis(a, -1, 0))
+    B = np.ascontiguousarray(np.moveaxis(b, -1, 0))
+    c = np.zeros((K,) + np.broadcast_shapes(a.shape[:-1], b.shape[:-1]))
+    for i in range(K):
+        c[i:] += A[i] * B[:K - i]
+    return np.ascontiguousarray(np.moveaxis(c, 0, -1))
 
 
 def _series_powers(xy, deg):
@@ -400,14 +494,15 @@ def _series_factors(field, taylor):
     """Scaled frame coordinates of radial Taylor series (m, K, 3), and the factors of
     ``F = sum_j G_j y^j`` along them: ``G_j = sum_i A[i, j] x^i`` and ``y^j`` as series,
     both (deg + 1, m, K) (:func:`_series_powers`, x and y at once)."""
-    q = taylor.copy()
-    q[:, 0] -= field.c
-    q = q @ np.stack([field.X0, field.Y0, field.N0], axis=1) / field.rho    # (m, K, 3)
+    q = _frame_series(field, taylor)
+    return (q,) + _power_factors(field, q)
+
+
+def _power_factors(field, q):
+    """``G_j`` and ``y^j`` (deg + 1, m, K) of :func:`_series_factors` for frame series q."""
     deg = int(field.ex.max())
     p = _series_powers(np.moveaxis(q[..., :2], -1, 0), deg)                # (deg+1, 2, m, K)
-    A = np.zeros((deg + 1, deg + 1))
-    A[field.ex[:, 0], field.ex[:, 1]] = field.coef
-    return q, np.tensordot(A, p[:, 0], axes=(0, 0)), p[:, 1]
+    return np.tensordot(_coefficient_matrix(field), p[:, 0], axes=(0, 0)), p[:, 1]
 
 
 def _implicit_series(field, taylor):
@@ -426,9 +521,74 @@ def _implicit_series(field, taylor):
 
 def _implicit_top(field, taylor):
     """The last coefficient (m,) of :func:`_implicit_series` (v^(K-1), K terms given):
-    ``z_(K-1) - sum_j sum_a G_j,a y^j_(K-1-a)``, the Cauchy product's top term only."""
-    q, G, Y = _series_factors(field, taylor)
+    ``z_(K-1) - sum_j sum_a G_j,a y^j_(K-1-a)``, the Cauchy product's top term only.
+
+    Radial curves that all start at one point (a cap's pole) take the shifted form
+    (:func:`_implicit_top_at_pole`), others the powers of the whole coordinate series.
+    """
+    q = _frame_series(field, taylor)
+    if q.shape[1] > 1 and np.all(q[:, 0, :2] == q[0, 0, :2]):
+        return _implicit_top_at_pole(field, q)
+    G, Y = _power_factors(field, q)
     return q[:, -1, 2] - np.einsum("jma,jma->m", G, Y[..., ::-1])
+
+
+def _frame_series(field, taylor):
+    """Scaled frame coordinates (m, K, 3) of radial Taylor series (m, K, 3) (model units)."""
+    q = taylor.copy()
+    q[:, 0] -= field.c
+    M = np.stack([field.X0, field.Y0, field.N0], axis=1)
+    return (q.reshape(-1, 3) @ M).reshape(q.shape) / field.rho        # one 2-D product
+
+
+def _coefficient_matrix(field):
+    """Coefficients ``A[i, j]`` of ``x^i y^j`` (deg + 1, deg + 1) of the field's polynomial."""
+    deg = int(field.ex.max())
+    A = np.zeros((deg + 1, deg + 1))
+    A[field.ex[:, 0], field.ex[:, 1]] = field.coef
+    return A
+
+
+@lru_cache(maxsize=None)
+def _binomials(deg):
+    """``C(i, a)`` (0 for a > i) and the exponents ``max(i - a, 0)``, (deg + 1, deg + 1)
+    each, read-only."""
+    i = np.arange(deg + 1)
+    C = np.array([[comb(int(r), int(c)) for c in i] for r in i], float)
+    e = np.maximum(i[:, None] - i[None, :], 0)
+    for a in (C, e):
+        a.setflags(write=False)
+    return C, e
+
+
+def _shift_matrix(x0, deg):
+    """``S[i, a] = C(i, a) x0^(i - a)`` (i >= a), (deg + 1, deg + 1): ``(x0 + d)^i = sum_a
+    S[i, a] d^a`` (binomial theorem), so ``S_x^T A S_y`` re-expands a polynomial at (x0, y0)."""
+    C, e = _binomials(deg)
+    return C * float(x0) ** e
+
+
+def _implicit_top_at_pole(field, q):
+    """:func:`_implicit_top` of series q (m, K, 3) (frame coordinates) sharing their start.
+
+    With ``x = x0 + dx``, ``y = y0 + dy`` (dx, dy series without constant term) and the
+    polynomial re-expanded at the start, ``F = sum A'[a, b] dx^a dy^b`` with
+    ``A' = S_x^T A S_y`` (:func:`_shift_matrix`), only ``a + b <= K - 1`` reaches
+    ``v^(K-1)``: the powers of the coordinate series to degree K - 1 (not the
+    polynomial's degree), and ``A'`` cut to the terms that reach it.
+    """
+    K = q.shape[1]
+    k = K - 1
+    deg = int(field.ex.max())
+    x0, y0 = q[0, 0, :2]
+    Ap = (_shift_matrix(x0, deg).T @ _coefficient_matrix(field) @ _shift_matrix(y0, deg))
+    a = np.arange(min(k, deg) + 1)
+    Ap = np.where(a[:, None] + a[None, :] <= k, Ap[:a.size, :a.size], 0.0)
+    d = np.moveaxis(q[..., :2], -1, 0).copy()                                # (2, m, K)
+    d[..., 0] = 0.0
+    p = _series_powers(d, a.size - 1)                                        # (k' + 1, 2, m, K)
+    G = np.tensordot(Ap, p[:, 0], axes=(0, 0))                               # (k' + 1, m, K)
+    return q[:, -1, 2] - np.einsum("jma,jma->m", G, p[:, 1, ..., ::-1])
 
 
 def match_pole(rows, field, N, orders=MATCH_ORDERS):

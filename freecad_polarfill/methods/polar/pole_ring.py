@@ -34,7 +34,9 @@ Then the second ring: ``D_vv = q (q - 1) (R_2 - 2 R_1 + R_0)``, so ``R_2``
 moves by twice ``R_1``'s move (``D_vv`` kept), and along N by
 :func:`second_ring_moves`, which restores Shi's eq. (8) for the moved ``D_v``
 (the slide changes alpha, beta by ~1e-11 pole by pole; uncorrected, the
-ellipsoid's spread stays at 1.8e-6 on every ring below 1e-4).
+ellipsoid's spread stays at 1.8e-6 on every ring below 1e-4) -- where the first
+ring slid tangentially by more than ``SECOND_RING_RTOL`` of its radius: moves
+along N (an axis normal's whole ulps, a dropped tilt) leave alpha and beta alone.
 
 Cleaning the normal.  A component under ``TILT_MAX`` (a pole normal within
 1e-9 rad of an axis, the sphere holes: 3e-11 on the triangle) cannot be
@@ -66,6 +68,15 @@ EQUAL_RTOL = 1e-13
 #: ring absorbs (:func:`second_ring_moves`; round hole, slide 6e-10: residual 2.6e-12).  It
 #: reaches the plane for normals ``>= ulp(|O|) / (2 SLIDE_RTOL radius)`` off an axis (~2e-6).
 SLIDE_RTOL = 1e-9
+#: Largest tangential move of a first-ring pole (relative to the ring radius) after which the
+#: second ring needs no eq. (8) projection (:func:`second_ring_moves`): the moves change
+#: alpha, beta by about twice this (relative), a Condition 2 residual the projection would
+#: answer with second-ring moves of a few ulps.  Measured on the bench and robustness holes:
+#: the slides that need it (normals 1e-4 .. 1e-6 off an axis: ellipsoid, round, cylinder and
+#: torus-seam holes) move by 8.6e-12 .. 4.3e-10, every other cap by rounding only, at most
+#: 3.8e-14 (axis normals: 0); skipping the projection there changes the spread at 1e-4 by
+#: at most 2x at the 1e-9 .. 1e-8 level (box corner 4.1e-8 -> 4.4e-8).
+SECOND_RING_RTOL = 1e-13
 _SPLIT = 134217729.0            # 2^27 + 1, Dekker's splitter for doubles
 
 
@@ -341,7 +352,9 @@ def g2_first_ring(rows, normal, knots, degree, reach=REACH):
     as dropping the tilt of a nearly-axis normal makes, changes ``D_vv . N`` by
     ``-2 q (q - 1) delta . N``: sphere triangle, Condition 2 residual 1e-13 ->
     1.7e-9 and a flat pole spread 5.7e-8); then along the normal by
-    :func:`second_ring_moves`, which puts back eq. (8) for the moved ``D_v``.
+    :func:`second_ring_moves`, which puts back eq. (8) for the moved ``D_v``
+    (only where the first ring slid tangentially by more than ``SECOND_RING_RTOL``
+    x its radius: normal moves leave alpha and beta alone, and D_vv is kept).
     Rows whose first ring needs no move are returned unchanged.
 
     Parameters
@@ -362,6 +375,15 @@ def g2_first_ring(rows, normal, knots, degree, reach=REACH):
     out, before, after = _snap(old, N, reach, slide=True)
     if np.array_equal(out, old):
         return out, before, after
-    out[:, 2, :3] += 2.0 * (out[:, 1, :3] - old[:, 1, :3])
-    out[:, 2, :3] += np.outer(second_ring_moves(old, out, N, knots, degree), N)
+    move = out[:, 1, :3] - old[:, 1, :3]
+    out[:, 2, :3] += 2.0 * move
+    if _tangential_move(move, N, old) > SECOND_RING_RTOL:
+        out[:, 2, :3] += np.outer(second_ring_moves(old, out, N, knots, degree), N)
     return out, before, after
+
+
+def _tangential_move(move, N, rows):
+    """Largest tangential part of the first ring's moves (m, 3), relative to the ring radius."""
+    tan = move - np.outer(move @ N, N)
+    d = rows[:, 1, :3] - rows[0, 0, :3]
+    return float(np.sqrt(np.einsum("ij,ij->i", tan, tan).max() / np.einsum("ij,ij->i", d, d).max()))

@@ -32,11 +32,9 @@ ORDER = 7
 def series_quotient(a, w):
     """Power series ``a / w``: a (n, d, m), w (n, m) with w[0] != 0, truncated, (n, d, m)."""
     c = np.empty_like(a)
-    for k in range(a.shape[0]):
-        acc = a[k].copy()
-        for j in range(1, k + 1):
-            acc -= w[j] * c[k - j]
-        c[k] = acc / w[0]
+    c[0] = a[0] / w[0]
+    for k in range(1, a.shape[0]):          # the convolution sum of order k in one product
+        c[k] = (a[k] - np.einsum("jm,jdm->dm", w[1:k + 1], c[k - 1::-1])) / w[0]
     return c
 
 

@@ -5,9 +5,11 @@ the loop's points and the neighbours' normals determine that quadric
 ``Q(x) = x^T A x + b . x + c = 0``: ``Q(p_i) = 0`` and ``grad Q(p_i) . t = 0``
 for two tangents ``t`` of every sample are linear and homogeneous in the ten
 coefficients, so the quadric is the right singular vector of the smallest
-singular value.  The pole is where the line ``c + h N`` (the first estimate)
-meets it; the normal is ``grad Q / |grad Q|`` there and the second
-fundamental form in the frame (X, Y) is
+singular value.  The pole is the foot point of the boundary centroid on it
+(the point whose normal line passes through the centroid, :func:`_foot_point`:
+on a sphere the circle-arc pole, with no first estimate to compute), or where
+the line ``O + h N`` of a given first estimate meets it; the normal is
+``grad Q / |grad Q|`` there and the second fundamental form in the frame (X, Y) is
 
     ``II = -2 P^T A P / |grad Q|``   (P = [X Y], implicit surface curvature),
 
@@ -21,6 +23,8 @@ small against the data (the hole lies on a quadric, ``QUADRIC_RTOL``), and well
 separated from the next one (``QUADRIC_GAP``: a round hole's circle lies on a
 one-parameter family of quadrics, sphere + lambda plane^2).
 """
+import math
+from functools import lru_cache
 from math import comb
 
 import numpy as np
@@ -36,6 +40,13 @@ QUADRIC_RTOL = 1e-6
 QUADRIC_GAP = 1e-3
 #: Largest move of the pole from the first estimate, as a fraction of the hole size.
 QUADRIC_MOVE = 0.1
+#: Largest distance of the pole from the boundary centroid (its foot point on the
+#: quadric, :func:`_foot_point`), as a fraction of the hole size: a hemisphere's pole
+#: is 0.35 away, the bench's box corner 0.16 (beyond, the first estimate is asked).
+FOOT_REACH = 0.5
+#: Steps and normal tolerance of the foot-point iteration (:func:`_foot_point`): one to
+#: three steps on a sphere or cylinder, about 15 on the ellipsoid hole.
+FOOT_STEPS, FOOT_NTOL = 40, 1e-14
 #: Radial degree of a cap that follows its quadric, its free row and the sample rings.
 FOLLOW_DEGREE, FOLLOW_ROW = 8, 5
 FOLLOW_V = np.linspace(0.1, 0.9, 9)
@@ -62,18 +73,17 @@ def _rows(q, nrm):
     """
     x, y, z = q.T
     k = x.size
-    val = np.stack([x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, x, y, z,
-                    np.ones(k)], axis=1)
+    out = np.empty((10, 3, k))          # coefficient-major, written in place, transposed once
+    out[:, 0] = x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, x, y, z, np.ones(k)
     t1 = cross(nrm, np.eye(3)[np.argmin(np.abs(nrm), axis=1)])
     t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
     t2 = cross(nrm, t1)
     x2, y2, z2 = 2 * x, 2 * y, 2 * z
-
-    def along(t):                       # t . grad of every coefficient's term, (k, 10)
+    for r, t in ((1, t1), (2, t2)):     # t . grad of every coefficient's term
         a, b, c = t.T
-        return np.stack([a * x2, b * y2, c * z2, a * y2 + b * x2, a * z2 + c * x2,
-                         b * z2 + c * y2, a, b, c, np.zeros(k)], axis=1)
-    return np.vstack([val, along(t1), along(t2)])
+        out[:, r] = (a * x2, b * y2, c * z2, a * y2 + b * x2, a * z2 + c * x2,
+                     b * z2 + c * y2, a, b, c, np.zeros(k))
+    return out.reshape(10, 3 * k).T
 
 
 def fit_pole(pts, nrm, O, N, size, second=None):
@@ -88,9 +98,12 @@ def fit_pole(pts, nrm, O, N, size, second=None):
     Parameters
     ----------
     pts, nrm : ndarray (k, 3), boundary points and unit neighbour normals
-    O, N : ndarray (3,), first estimate of the pole and its unit normal; or O a
-        function returning ``(O, N)`` (N None), called only when a quadric fits
-        (the height field does not need the estimate)
+    O, N : ndarray (3,), first estimate of the pole and its unit normal (the pole is
+        where the line ``O + h N`` meets the quadric); or O a function returning
+        ``(O, N)`` (N None) or None: then the pole is the foot point of the boundary
+        centroid on the quadric (:func:`_foot_point`; exact for the circle-arc pole
+        on a sphere), and the function is called only where that point is unusable
+        (the height field does not need the estimate either)
     size : float, hole size
     second : tuple or callable, optional
         :func:`pole_height.second_order` at the samples of ``pts`` (or a
@@ -119,26 +132,25 @@ def _fit_quadric(pts, nrm, O, N, size):
     sv, vt = np.linalg.svd(_rows((pts - c) / size, nrm), full_matrices=False)[1:]
     if not (sv[-1] <= QUADRIC_RTOL * sv[0] and sv[-1] <= QUADRIC_GAP * sv[-2]):
         return None
-    if callable(O):
-        O, N = O()
     a = vt[-1]
     A = np.array([[a[0], a[3], a[4]], [a[3], a[1], a[5]], [a[4], a[5], a[2]]])
     b, cc = a[6:9], a[9]
-    g0 = (O - c) / size                    # Q(g0 + h N) = qa h^2 + qb h + qc
-    qa, qb, qc = N @ A @ N, 2 * g0 @ A @ N + b @ N, g0 @ A @ g0 + b @ g0 + cc
-    if abs(qa) > 1e-14 * (abs(qb) + abs(qc)):
-        disc = qb * qb - 4 * qa * qc
-        if disc < 0:
+    foot = None
+    if O is None or callable(O):
+        n0 = nrm.sum(axis=0)
+        foot = _foot_point(A, b, cc, n0 / max(np.linalg.norm(n0), 1e-300))
+        if foot is None and O is None:
             return None
-        roots = (-qb + np.array([1.0, -1.0]) * np.sqrt(disc)) / (2 * qa)
-    elif abs(qb) > 0:
-        roots = np.array([-qc / qb])
+        if foot is None:
+            O, N = O()
+    if foot is None:
+        g0 = (O - c) / size
+        h = _nearest_root(A, b, cc, g0, N)
+        if h is None or abs(h) > QUADRIC_MOVE:
+            return None
+        p = g0 + h * N
     else:
-        return None
-    h = roots[np.argmin(np.abs(roots))]
-    if abs(h) > QUADRIC_MOVE:
-        return None
-    p = g0 + h * N
+        p, N = foot
     grad = 2 * A @ p + b
     gn = np.linalg.norm(grad)
     if gn == 0:
@@ -151,6 +163,76 @@ def _fit_quadric(pts, nrm, O, N, size):
             float(sv[-1] / sv[0]), (A, b, cc, c, size))
 
 
+def _nearest_root(A, b, cc, g0, n):
+    """Parameter h (float) of the point of the quadric nearest g0 on the line ``g0 + h n``
+    (scaled coordinates), or None where the line misses it.
+
+    ``Q(g0 + h n) = qa h^2 + qb h + qc``: the root of smaller magnitude.  Plain floats
+    (three-vectors: no array overhead; :func:`_foot_point` calls it per step).
+    """
+    A = [list(r) for r in np.asarray(A, float).tolist()]
+    b, g0, n = (np.asarray(x, float).tolist() for x in (b, g0, n))
+    An = [sum(A[i][j] * n[j] for j in range(3)) for i in range(3)]
+    Ag = [sum(A[i][j] * g0[j] for j in range(3)) for i in range(3)]
+    qa = sum(n[i] * An[i] for i in range(3))
+    qb = 2 * sum(g0[i] * An[i] for i in range(3)) + sum(b[i] * n[i] for i in range(3))
+    qc = sum(g0[i] * Ag[i] for i in range(3)) + sum(b[i] * g0[i] for i in range(3)) + float(cc)
+    return _smaller_root(qa, qb, qc)
+
+
+def _smaller_root(qa, qb, qc):
+    """Root of smaller magnitude of ``qa h^2 + qb h + qc`` (floats), or None (no real root)."""
+    if abs(qa) > 1e-14 * (abs(qb) + abs(qc)):
+        disc = qb * qb - 4 * qa * qc
+        if disc < 0:
+            return None
+        r = math.sqrt(disc)
+        roots = ((-qb + r) / (2 * qa), (-qb - r) / (2 * qa))
+        return roots[0] if abs(roots[0]) <= abs(roots[1]) else roots[1]
+    if qb != 0:
+        return -qc / qb
+    return None
+
+
+def _foot_point(A, b, cc, n0):
+    """Foot point on the quadric of the boundary centroid (the origin of the scaled
+    coordinates) and the direction to it, or None.
+
+    The point p whose normal line passes through the centroid: p_k is where the line
+    along n_k meets the quadric (:func:`_smaller_root`), n_(k+1) the unit gradient at
+    p_k (oriented like the neighbours' mean normal n0), until n stops moving
+    (``FOOT_NTOL``).  On a sphere this is the circle-arc pole (the line from the
+    centre through the centroid), so no first estimate is needed there.  Plain floats:
+    a step is a few dozen float operations.
+
+    Returns
+    -------
+    (p (3,), n (3,)) or None when a line misses the quadric, the iteration does not
+    settle in ``FOOT_STEPS``, or p is farther than ``FOOT_REACH`` from the centroid.
+    """
+    A = np.asarray(A, float).tolist()
+    b = np.asarray(b, float).tolist()
+    cc = float(cc)
+    n = np.asarray(n0, float).tolist()
+    m0 = list(n)
+    for _ in range(FOOT_STEPS):
+        An = [A[i][0] * n[0] + A[i][1] * n[1] + A[i][2] * n[2] for i in range(3)]
+        h = _smaller_root(n[0] * An[0] + n[1] * An[1] + n[2] * An[2],
+                          b[0] * n[0] + b[1] * n[1] + b[2] * n[2], cc)
+        if h is None or abs(h) > FOOT_REACH:
+            return None
+        G = [2 * h * An[i] + b[i] for i in range(3)]           # grad Q at p = h n
+        gn = math.sqrt(G[0] * G[0] + G[1] * G[1] + G[2] * G[2])
+        if gn == 0:
+            return None
+        sg = 1.0 if G[0] * m0[0] + G[1] * m0[1] + G[2] * m0[2] >= 0 else -1.0
+        n1 = [sg * g / gn for g in G]
+        if max(abs(n1[i] - n[i]) for i in range(3)) <= FOOT_NTOL:
+            return h * np.array(n), np.array(n)
+        n = n1
+    return None
+
+
 def _distance_function(quad):
     """(signed distance and unit normal of points (..., 3), size) of a :func:`fit_pole` model.
 
@@ -159,13 +241,16 @@ def _distance_function(quad):
     if isinstance(quad, pole_height.HeightField):
         return quad.distance, quad.size
     A, b, cc, c, size = quad
+    A2 = 2.0 * A
 
     def dist(P, normals=True):                     # signed distance and unit gradient
-        g = (P - c) / size
-        G = 2 * g @ A + b
-        Q = 0.5 * np.einsum("...i,...i->...", g, G + b) + cc      # g A g + b g + c
-        gn = np.linalg.norm(G, axis=-1)
-        return size * Q / gn, (G / gn[..., None] if normals else None)
+        shp = P.shape[:-1]
+        g = (P.reshape(-1, 3) - c) / size          # (k, 3): one 2-D product, not a stack of them
+        G = g @ A2 + b
+        Q = 0.5 * np.einsum("ij,ij->i", g, G + b) + cc                 # g A g + b g + c
+        gn = np.sqrt(np.einsum("ij,ij->i", G, G))
+        return (size * Q / gn).reshape(shp), \
+            ((G / gn[:, None]).reshape(shp + (3,)) if normals else None)
     return dist, size
 
 
@@ -185,13 +270,15 @@ def follow(rows, quad, knots):
     ellipsoid: the cap follows the ellipsoid instead of the radial
     Hermite's own bulge.  With a height field (:mod:`pole_height`) rows 3
     and 4 first take the field's cubic and quartic terms at the pole
-    (:func:`pole_height.match_pole`, normal parts only).  On a quadric the
-    first step reuses the distances and normals of the check against
+    (:func:`pole_height.match_pole`, normal parts only), before the check.
+    The first step reuses the distances and normals of the check against
     ``FOLLOW_RTOL`` (degree elevation does not move the surface): one
     evaluation less; the step's data then differ by rounding only, which the
     weakly determined row 5 (Tikhonov ``1e-12``) turns into pole moves up to
     5e-7 on the ellipsoid hole (the surface moves 1.7e-8, every metric of
-    ``bench/run.py`` is unchanged).
+    ``bench/run.py`` is unchanged).  The distance after the step is taken at
+    the samples moved by the step's own move (``B_5(v_r) Y(u_s)``), not at a
+    fresh evaluation of the surface.  Two distance evaluations in all.
 
     Parameters
     ----------
@@ -201,44 +288,53 @@ def follow(rows, quad, knots):
 
     Returns
     -------
-    rows (m, 9, 4) -- or the given rows when the cap is within ``FOLLOW_RTOL`` x
-    size of the quadric already --, max |distance| at the samples before and
-    after (model units)
+    rows (m, 9, 4) -- or the given rows (a height field: matched) when the cap is
+    within ``FOLLOW_RTOL`` x size of the quadric already --, max |distance| at the
+    samples before and after the free row's move (model units)
     """
     q, k = FOLLOW_DEGREE, FOLLOW_ROW
-    v = FOLLOW_V
     m = rows.shape[0]
     Bu, cols = space.design_rows(knots, 6, space.sample_params(knots, 6, FOLLOW_PER_SPAN))
     # the samples of a span share its 7 poles: one (per-span x 7) x (7 x r 3) product a span
     Bs, cs = space._grouped_rows(Bu, cols) or (Bu[:, None, :], cols)
-
-    def bernstein(q):
-        return np.array([comb(q, i) * v ** i * (1 - v) ** (q - i) for i in range(q + 1)]).T
+    nr = FOLLOW_V.size
 
     def surface(rows, Bv):                         # (s, r, 3) points at samples x rings
-        cols_v = (Bv @ rows[:, :, :3]).reshape(m, -1)             # (m, r * 3): rings of poles
-        return np.matmul(Bs, cols_v[cs]).reshape(len(Bu), len(v), 3)
+        cols_v = np.tensordot(Bv, rows[:, :, :3], axes=(1, 1))    # (r, m, 3): rings of poles
+        cols_v = cols_v.transpose(1, 0, 2).reshape(m, -1)         # (m, r * 3)
+        return np.matmul(Bs, cols_v[cs]).reshape(len(Bu), nr, 3)
 
     dist, size = _distance_function(quad)
-
-    field = isinstance(quad, pole_height.HeightField)
-    # a quadric's first step sees the same surface (degree elevation keeps it): its
-    # distances and normals at the samples are those of the rows as given, to rounding
-    first = dist(surface(rows, bernstein(rows.shape[1] - 1)), not field)
-    before = float(np.abs(first[0]).max())
+    if isinstance(quad, pole_height.HeightField):
+        # the field's pole terms first: the check and the step see the matched cap
+        rows = pole_height.match_pole(elevate_v(rows, q), quad, quad.pole()[1])
+    P = surface(rows, _bernstein(rows.shape[1] - 1))
+    # distances (s, r) and normals (s, r, 3) at the samples: the check's, and the first
+    # step's (degree elevation does not move the surface: the same to rounding)
+    d, n = dist(P)
+    before = float(np.abs(d).max())
     if before <= FOLLOW_RTOL * size:
         return rows, before, before
     rows = elevate_v(rows, q).copy()
-    if field:
-        rows = pole_height.match_pole(rows, quad, quad.pole()[1])
-    Bv = bernstein(q)
-    bk = Bv[:, k]
+    bk = _bernstein(q)[:, k]
     w = np.sqrt(bk @ bk)
     for step in range(FOLLOW_STEPS):
-        # distances (s, r) and normals (s, r, 3) at the samples
-        d, n = first if step == 0 and not field else dist(surface(rows, Bv))
+        if step:
+            d, n = dist(P)
         x = np.matmul((d * bk)[:, None, :], n)[:, 0]            # (s, 3): W x-hat n
         # (W N^T N + eps) y = N^T x: the cyclic-banded least squares of sqrt(W) N y = x / sqrt(W)
-        rows[:, k, :3] -= space.faired_lsq(Bu * w, cols, x / w, m, knots, 6, FOLLOW_FAIR, 1e-12)
-    after = float(np.abs(dist(surface(rows, Bv), False)[0]).max())
+        y = space.faired_lsq(Bu * w, cols, x / w, m, knots, 6, FOLLOW_FAIR, 1e-12)
+        rows[:, k, :3] -= y
+        # the samples move with row k alone: by B_k(v_r) times the spline of -y at u_s
+        P = P - bk[None, :, None] * np.matmul(Bs, y[cs]).reshape(len(Bu), 1, 3)
+    after = float(np.abs(dist(P, False)[0]).max())
     return rows, before, after
+
+
+@lru_cache(maxsize=None)
+def _bernstein(q):
+    """Bernstein polynomials of degree q at the rings ``FOLLOW_V``, (r, q + 1), read-only."""
+    v = FOLLOW_V
+    B = np.array([comb(q, i) * v ** i * (1 - v) ** (q - i) for i in range(q + 1)]).T
+    B.setflags(write=False)
+    return B

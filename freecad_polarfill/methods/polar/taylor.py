@@ -89,13 +89,16 @@ class PiecewiseTaylor:
 def _shared_knot_tables(curves):
     """Taylor tables of curves with one degree, knot vector and periodicity.
 
-    Their homogeneous poles are stacked side by side into one ``BSpline``
-    (scipy's compiled de Boor), evaluated with derivatives 0..p at the span
-    starts -- as :class:`PiecewiseTaylor` does curve by curve.
+    Their homogeneous poles are stacked side by side into one spline
+    (scipy's compiled de Boor, :func:`_spline_derivatives`), evaluated with
+    derivatives 0..p at the span starts -- as :class:`PiecewiseTaylor` does
+    curve by curve.
 
     Returns
     -------
-    starts (r,), dcoef (r, NMAX + 1, p + 1, d + 1, len(curves))
+    starts (r,), coef (r, p + 1, d + 1, len(curves)): the Taylor coefficients of the
+    curves themselves (:meth:`TaylorSet._build` keeps no derivative tables: its Horner
+    scheme carries the derivatives along)
     """
     c0 = curves[0]
     p = c0.degree
@@ -103,13 +106,40 @@ def _shared_knot_tables(curves):
     brk = breaks_and_mults(c0.knots, KNOT_TOL)[0]
     brk = brk[(brk >= a - KNOT_TOL) & (brk < b - KNOT_TOL)]
     q = np.stack([c.unwrapped_cpw() for c in curves], axis=2)      # (n, d + 1, g)
-    spline = BSpline(c0.knots, q.reshape(q.shape[0], -1), p, extrapolate=True)
-    t = c0.wrap(brk)
-    fact = np.array([math.factorial(k) for k in range(p + 1)], float)
-    coef = np.stack([spline(t, nu=k) / fact[k] for k in range(p + 1)], axis=1)
-    coef = coef.reshape(brk.size, p + 1, q.shape[1], q.shape[2])     # (r, p + 1, d + 1, g)
-    dc = _derivative_tables(coef.reshape(brk.size, p + 1, -1))
-    return brk, dc.reshape(dc.shape[:3] + q.shape[1:])
+    coef = _spline_derivatives(c0.knots, q.reshape(q.shape[0], -1), p, c0.wrap(brk))
+    coef /= _factorials(p)[None, :, None]
+    return brk, coef.reshape(brk.size, p + 1, q.shape[1], q.shape[2])   # (r, p + 1, d + 1, g)
+
+
+def _factorials(p):
+    """0!, 1!, ..., p! as floats, shape (p + 1,)."""
+    return np.array([math.factorial(k) for k in range(p + 1)], float)
+
+
+def _spline_derivatives(knots, c, p, t):
+    """Derivatives 0..p of the spline (knots, poles c (n, e), degree p) at t (r,): (r, p + 1, e).
+
+    scipy's compiled de Boor (NURBS Book A3.2), called once per order: its private
+    ``evaluate_spline`` where it exists (building a ``BSpline`` and its ``__call__``
+    check and reshape around the same call: 1.7x the cost for p = 5 at a few dozen
+    points), the public ``BSpline`` otherwise.  Orders never exceed p (scipy 1.10
+    corrupts memory above).
+    """
+    knots = np.ascontiguousarray(knots, float)
+    c = np.ascontiguousarray(c, float)
+    t = np.ascontiguousarray(t, float)
+    out = np.empty((t.size, p + 1, c.shape[1]))
+    try:
+        from scipy.interpolate import _bspl
+        buf = np.empty((t.size, c.shape[1]))
+        for k in range(p + 1):
+            _bspl.evaluate_spline(knots, c, p, t, k, True, buf)
+            out[:, k] = buf
+    except (ImportError, AttributeError, TypeError, ValueError):
+        spline = BSpline(knots, c, p, extrapolate=True)
+        for k in range(p + 1):
+            out[:, k] = spline(t, nu=k)
+    return out
 
 
 class TaylorSet:
@@ -147,34 +177,40 @@ class TaylorSet:
         for i, c in enumerate(curves):
             groups.setdefault((c.degree, c.periodic, c.knots.tobytes()), []).append(i)
         for idx in groups.values():
-            st, dcoef = _shared_knot_tables([curves[i] for i in idx])
+            st, coef = _shared_knot_tables([curves[i] for i in idx])
             for g, i in enumerate(idx):
-                parts[i] = (st, dcoef[..., g], curves[i].degree) + curves[i].domain \
+                parts[i] = (st, coef[..., g], curves[i].degree) + curves[i].domain \
                     + (curves[i].periodic,)
-        self._build(parts)
+        self._build(parts, derivatives=False)
         self.tays = None
         self.rational = any(c.rational for c in curves)
         return self
 
-    def _build(self, parts):
-        """Stack per-curve tables ``(starts, dcoef, degree, a, b, periodic)``."""
+    def _build(self, parts, derivatives=True):
+        """Stack per-curve tables ``(starts, dcoef, degree, a, b, periodic)``.
+
+        ``dcoef`` (r, NMAX + 1, p + 1, d) as :class:`PiecewiseTaylor` keeps it, or, without
+        ``derivatives``, the curve's own coefficients (r, p + 1, d) (all that is used).
+        """
         P = max(x[2] for x in parts)
-        d = parts[0][1].shape[3]
+        d = parts[0][1].shape[-1]
         self.degree = P
         self.offset = np.cumsum([0] + [x[0].size for x in parts])
         coef = np.zeros((self.offset[-1], P + 1, d))
         for x, o in zip(parts, self.offset):
-            coef[o:o + x[0].size, :x[2] + 1] = x[1][:, 0]
+            coef[o:o + x[0].size, :x[2] + 1] = x[1][:, 0] if derivatives else x[1]
         #: Taylor coefficients of every span, (spans, P + 1, d), and component-major
         self.coef = coef
         self.coef_cm = np.ascontiguousarray(coef.transpose(1, 2, 0))    # (P + 1, d, spans)
-        #: keys curve index * 4 + local start (local parameters mapped to [0, 1])
-        self.keys = np.concatenate([4.0 * i + (x[0] - x[3]) / (x[4] - x[3])
-                                    for i, x in enumerate(parts)])
         self.a = np.array([x[3] for x in parts])
         self.span = np.array([x[4] - x[3] for x in parts])
         self.starts = np.concatenate([x[0] for x in parts])
         self.periodic = np.array([x[5] for x in parts])
+        #: keys curve index * 4 + local start (local parameters mapped to [0, 1]), all
+        #: curves' spans in one expression (the same operations span by span)
+        sizes = np.diff(self.offset)
+        curve = np.repeat(np.arange(len(parts)), sizes)
+        self.keys = 4.0 * curve + (self.starts - self.a[curve]) / self.span[curve]
 
     def homogeneous(self, k, t, n=0):
         """Homogeneous derivatives 0..n (n <= 2) of curve k[i] at t[i] in [0, 1], (n + 1, m, d + 1).
