@@ -38,8 +38,8 @@ def _pending_rounds(hole, monkeypatch):
     seen = []
     orig = compat._round_samples
 
-    def spy(pending):
-        got = orig(pending)
+    def spy(pending, trials=None):
+        got = orig(pending, trials)
         seen.append((list(pending), got, [(e.U.copy(), e.PR.copy()) for e in pending]))
         return got
     monkeypatch.setattr(compat, "_round_samples", spy)

@@ -58,6 +58,8 @@ TINY = 1e-300
 #: Samples per changed interval for the angular deviation.
 TWIST_SAMPLES = 49
 _GRID = np.linspace(0.0, 1.0, TWIST_SAMPLES)
+#: Angle over budget below which :meth:`_End.step` halves the span (0.9 / 0.5).
+HALVING_RATIO = 1.8
 #: Eq. 15 with a margin: a twist's weight coordinate is changed (eq. 16) where the
 #: weight of the pole diagonal to a patch corner falls below this share of the mean of
 #: its two neighbours' weights.
@@ -365,9 +367,10 @@ def _groups(keys):
     return list(out.values())
 
 
-def _round_samples(pending):
+def _round_samples(pending, trials=None):
     """:meth:`_End.trial` of every pending end, stacked: ``(e0, e1, f)``, shapes
-    (N m, 4), (N m, 4), (N m, 8).
+    (N m, 4), (N m, 4), (N m, 8); ``trials``: their :meth:`_End.trial_poles` if
+    already taken.
 
     The same numbers as one :meth:`_End.trial` per end, in fewer and leaner
     compiled calls (:func:`spline4.evaluate_raw`, writing into the result):
@@ -377,7 +380,7 @@ def _round_samples(pending):
     combines each column with the same basis values: the numbers of separate
     calls).
     """
-    trials = [e.trial_poles() for e in pending]
+    trials = [e.trial_poles() for e in pending] if trials is None else trials
     n, m = len(pending), _GRID.size - 1
     ts = [t for _, t in trials]
     f = np.empty((n, m, 8))
@@ -431,6 +434,72 @@ def _whole_field_ok(ends, budget):
     return ok
 
 
+def _rounds_both(first, twists, budget):
+    """:func:`_rounds` of the ends at t = 0, then of the ends at t = 1, in shared rounds.
+
+    The end at t = 1 of a field starts from the field its end at t = 0 leaves
+    (``_End(.., first.PR, T1, 1)``), and that is the end-0 trial's poles once
+    it passes.  So each round also evaluates, for every pending end 0, the
+    end-1 trial built on its current trial: where end 0 passes, that is the
+    very first end-1 round (the same poles and abscissae, so the same numbers)
+    and it is taken; where end 0 inserts a knot it is dropped.  A fill whose
+    twists need no knot then takes one round instead of two, and no round is
+    spent on end 1 alone while some end 0 is still inserting.  The fields and
+    knots are those of :func:`_rounds` on ``first`` and then on the seconds.
+
+    Parameters
+    ----------
+    first : list of _End
+        The ends at t = 0.
+    twists : list of ndarray (4,)
+        The twist wanted at t = 1 of each field.
+    budget : float
+
+    Returns
+    -------
+    list of _End
+        The ends at t = 1, run to completion (``first`` is, too).
+    """
+    second = [None] * len(first)
+    open0 = list(range(len(first)))              # fields whose end 0 is still pending
+    open1 = []                                   # fields on their end 1
+    while open0 or open1:
+        trials = [first[i].trial_poles() for i in open0]
+        guessed = [j for j, i in enumerate(open0) if _likely(first[i], budget)]
+        guess = [_End(first[open0[j]].planes, first[open0[j]].p, first[open0[j]].U,
+                      trials[j][0], twists[open0[j]], 1) for j in guessed]
+        later = guess + [second[i] for i in open1]
+        pending = [first[i] for i in open0] + later
+        ang = angles(*_round_samples(pending, trials + [e.trial_poles() for e in later]))
+        worst = ang.reshape(len(pending), -1).max(axis=1)
+        n0, at = len(open0), dict(zip(guessed, range(len(open0), len(open0) + len(guessed))))
+        still0, still1 = [], []
+        for j, i in enumerate(open0):
+            if not first[i].step(float(worst[j]), budget):
+                still0.append(i)
+            elif j in at:                        # the guess was the first end-1 round
+                second[i] = guess[at[j] - n0]
+                if not second[i].step(float(worst[at[j]]), budget):
+                    still1.append(i)
+            else:                                # its first end-1 round comes next
+                second[i] = _End(first[i].planes, first[i].p, first[i].U, first[i].PR,
+                                 twists[i], 1)
+                still1.append(i)
+        for j, i in enumerate(open1):
+            if not second[i].step(float(worst[n0 + len(guess) + j]), budget):
+                still1.append(i)
+        open0, open1 = still0, still1
+    return second
+
+
+def _likely(end, budget):
+    """Whether an end-0 trial is likely to pass (:func:`_rounds_both` guesses its end 1):
+    its first trial, or one after a halving step (angle under ``0.9 / 0.5`` budgets, where
+    :meth:`_End.step` halves the span: 83 of 84 such retries on the bench holes at
+    epsilon 1, 0.1, 0.01 passed, against 141 of 269 after a step set by the linear model)."""
+    return end.angle is None or end.angle < HALVING_RATIO * budget
+
+
 def _impose(jobs, budget, spread, confined=None):
     state, confined = [], confined or {}
     for i, job in enumerate(jobs):
@@ -442,6 +511,8 @@ def _impose(jobs, budget, spread, confined=None):
         basis = (job[4] if len(job) > 4 and job[4] is not None else X) if spread else None
         state.append(_End(_Planes(edge, basis), p, U, np.concatenate([P, P], axis=1), t0, 0,
                           confined.get(i)))
+    if not spread:                  # _spread does nothing: both ends in shared rounds
+        return state, _rounds_both(state, [j[3] for j in jobs], budget)
     _spread(state, [j[2] for j in jobs], 0, budget)
     _rounds(state, budget)
     second = [_End(s.planes, s.p, s.U, s.PR, j[3], 1) for s, j in zip(state, jobs)]

@@ -19,6 +19,7 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs import Curve
+from ...nurbs.elevate import bezier_elevation_matrix
 from ...nurbs.tolerances import SINGULAR_TWIST_SHARE, SINGULAR_TWIST_STRETCH
 from .boundary import align_flat_corners, split_halves, weight_margins
 from .center import centre
@@ -29,7 +30,7 @@ from .inner import inner_curves
 from . import space
 from .patch import coons_patch, coons_patches  # noqa: F401 (coons_patch)
 from .prepare import flat_flags, prepare
-from .spline4 import spline
+from .spline4 import Spline, spline
 from .splines import angle_deg, h4, plane_normals, to3
 from .twist import balance_singular, limit_angle
 
@@ -126,7 +127,8 @@ def _corner(k, out, inn, ci, xa, xb, left, right):
     (dl, res_l), (dr, res_r) = left, right
     cip, cik = ci[k - 1], ci[k]
     C0, E0 = out[k].edge, inn[k].edge
-    d1, f1 = xb[k - 1], xa[k]
+    d1 = raised(xb[k - 1], _patch_degree(C0, dl, cip))
+    f1 = raised(xa[k], _patch_degree(E0, dr, cik))
     gl, gr, g1, h1 = (end_data(spline(c))[:, 1] for c in (dl, dr, d1, f1))
     tw = {(0, 0): average_twist(gl[0], gr[0]),
           (1, 0): average_twist(gl[1], h1[0]),
@@ -136,6 +138,54 @@ def _corner(k, out, inn, ci, xa, xb, left, right):
                                      corner_steps([E0, dr, cik, f1]))
     info = {"corner_residual": max(res_l, res_r), "twists_restricted": restricted}
     return CornerData(C0, dl, cip, d1, E0, dr, cik, f1, tw, info)
+
+
+def _patch_degree(*curves):
+    """Degree of a patch direction: the largest of its curves', at least cubic
+    (:func:`space.merged_space` of the direction, :func:`patch._direction`)."""
+    return max([3] + [spline(c).degree for c in curves])
+
+
+def raised(X, degree):
+    """A Bézier field raised to ``degree`` (NURBS Book eq. 5.36), the same curve.
+
+    The inner cross derivatives (:func:`cross.inner_cross`, cubic or quartic
+    Béziers) are raised to their patch direction's degree P *before* the twists
+    are imposed (§7.2 step 3): a knot inserted there is then a simple knot of
+    the patch (one pole row), where a simple knot of the cubic needed
+    multiplicity ``1 + P - 3`` in the patch's space (four rows at P = 6) to
+    keep the cubic's continuity.  Not a Bézier, or already of that degree: X itself.
+
+    Parameters
+    ----------
+    X : Spline
+        Poles (p + 1, 4) on [0, 1] when a Bézier.
+    degree : int
+
+    Returns
+    -------
+    Spline
+    """
+    X = spline(X)
+    p = X.degree
+    if p >= degree or X.n_ctrl != p + 1:
+        return X
+    E, U = _elevation(p, degree - p)
+    return Spline(degree, U, E @ X.points)
+
+
+_ELEVATIONS = {}
+
+
+def _elevation(p, t):
+    """:func:`nurbs.elevate.bezier_elevation_matrix` ``(p + t + 1, p + 1)`` and the Bézier
+    knots of degree p + t (shared, not to be modified), kept per (p, t)."""
+    got = _ELEVATIONS.get((p, t))
+    if got is None:
+        q = p + t
+        got = _ELEVATIONS[p, t] = (bezier_elevation_matrix(p, t),
+                                   np.concatenate([np.zeros(q + 1), np.ones(q + 1)]))
+    return got
 
 
 def _singular_ends(cd):
