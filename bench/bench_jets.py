@@ -14,11 +14,17 @@ equator, geodesic E).  Prints the median CPU time (``time.process_time``;
 orienting and jets; G2, default fit tolerance), split into ordering and jets,
 with the fit's refinement rounds and the samples it evaluated.
 
+``--stages`` prints, per case, the least time of each stage of ``engine_hole`` over
+the runs (ordering, iso-line test, sampler setup with its follow check and knot-line
+crossings, first grids, sampling, fit, refinement, curves; a stage includes the
+ones it calls) and of the whole.
+
 ``--against CHECKOUT`` (e.g. ``git worktree add /tmp/head HEAD``) times that
 checkout's ``engine_hole`` and this one's on the same shapes instead, run by
 run alternately (both packages imported from copies, so neither is favoured),
 so that both see the same machine load (the shared machine's speed changes by
-2x within minutes), and prints both medians and their ratio.
+2x within minutes), and prints both medians and their ratio, then both minima
+(the run least disturbed by other processes) and theirs.
 """
 import argparse
 import importlib
@@ -42,7 +48,7 @@ import Part  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
 from bench import cases  # noqa: E402
-from freecad_polarfill.freecad import holes, jets  # noqa: E402
+from freecad_polarfill.freecad import holes, jet_fit, jet_sample, jets  # noqa: E402
 from freecad_polarfill.blas import single_threaded  # noqa: E402
 
 
@@ -104,7 +110,7 @@ def _interleaved(name, packages, repeat):
                 t0 = CLOCK()
                 packages[w][1].engine_hole(pairs[w])
                 runs[w].append(CLOCK() - t0)
-    return [1e3 * statistics.median(t) for t in runs]
+    return [1e3 * statistics.median(t) for t in runs] + [1e3 * min(t) for t in runs]
 
 
 def _against(checkout, repeat):
@@ -115,10 +121,12 @@ def _against(checkout, repeat):
     try:
         packages = [_package_copy(os.path.dirname(HERE), "polarfill_this", tmp),
                     _package_copy(checkout, "polarfill_against", tmp)]
-        print(f"{'case':38s} {'sides':>5s} {'this ms':>8s} {'other ms':>9s} {'ratio':>6s}")
+        print(f"{'case':38s} {'sides':>5s} {'this ms':>8s} {'other ms':>9s} {'ratio':>6s}"
+              f" {'this min':>9s} {'other min':>9s} {'ratio':>6s}")
         for name, make in CASES.items():
-            this, that = _interleaved(name, packages, repeat)
-            print(f"{name:38s} {len(make()):5d} {this:8.2f} {that:9.2f} {this / that:6.2f}")
+            this, that, this_min, that_min = _interleaved(name, packages, repeat)
+            print(f"{name:38s} {len(make()):5d} {this:8.2f} {that:9.2f} {this / that:6.2f}"
+                  f" {this_min:9.2f} {that_min:9.2f} {this_min / that_min:6.2f}")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -135,17 +143,72 @@ def _rounds_and_samples(pairs):
     return len(calls), sum(calls)
 
 
+#: The stages of engine_hole timed by --stages: (label, module, function name).  A stage's
+#: time includes the stages it calls (setup includes follow check and crossings).
+STAGES = [("order", jets, "order_hole"), ("exact", jets, "_try_exact"),
+          ("setup", jets, "setup_samplers"),
+          ("follow", jet_sample, "_decide_follow"), ("crossings", jet_sample, "_crossings"),
+          ("grids", jets, "_first_grids"), ("sampling", jets, "_sample_sides"),
+          ("fit", jet_fit._Batch, "fit"), ("refine", jets, "_refine_side"),
+          ("curves", jets, "_fitted_curves")]
+
+
+def _stages(pairs, repeat):
+    """Per-stage minima (ms) over ``repeat`` runs of engine_hole (each stage's time summed
+    over one run, then the least over the runs: the run least disturbed by other
+    processes), by wrapping the STAGES functions for the duration."""
+    acc, saved = {}, []
+    for label, owner, fname in STAGES:
+        real = owner.__dict__[fname]
+
+        def timed(*a, _real=real, _label=label, **k):
+            t0 = CLOCK()
+            try:
+                return _real(*a, **k)
+            finally:
+                acc[_label] = acc.get(_label, 0.0) + CLOCK() - t0
+        saved.append((owner, fname, real))
+        setattr(owner, fname, timed)
+    best = {label: float("inf") for label, _, _ in STAGES + [("total", None, None)]}
+    try:
+        with single_threaded():
+            for _ in range(repeat):
+                acc.clear()
+                t0 = CLOCK()
+                jets.engine_hole(pairs)
+                acc["total"] = CLOCK() - t0
+                for label in best:
+                    best[label] = min(best[label], acc.get(label, 0.0))
+    finally:
+        for owner, fname, real in saved:
+            setattr(owner, fname, real)
+    return {label: 1e3 * v for label, v in best.items()}
+
+
+def _stage_table(repeat):
+    labels = [label for label, _, _ in STAGES] + ["total"]
+    print(f"{'case (min ms per stage)':38s}" + "".join(f" {lb:>9s}" for lb in labels))
+    for name, make in CASES.items():
+        got = _stages(make(), repeat)
+        print(f"{name:38s}" + "".join(f" {got[lb]:9.2f}" for lb in labels))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--wall", action="store_true", help="wall time instead of process CPU time")
     ap.add_argument("--against", metavar="CHECKOUT",
                     help="also time this other checkout's jets, interleaved with these")
+    ap.add_argument("--stages", action="store_true",
+                    help="per-stage minima of engine_hole (follow check, crossings, ...)")
     args = ap.parse_args()
     global CLOCK
     CLOCK = time.perf_counter if args.wall else time.process_time
     if args.against:
         _against(args.against, args.repeat)
+        return
+    if args.stages:
+        _stage_table(args.repeat)
         return
     print(f"{'case':38s} {'sides':>5s} {'order ms':>9s} {'jets ms':>8s} {'total ms':>9s}"
           f" {'exact':>6s} {'max fit err':>12s} {'rounds':>6s} {'samples':>7s}")

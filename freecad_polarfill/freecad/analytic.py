@@ -26,11 +26,15 @@ _NODES = {"lin": (np.array([0.0, 1.0]), np.array([[1.0, 0.0], [-1.0, 1.0]])),
 
 def _basis_1d(kind, x, k):
     """k-th derivative of the basis (1, x) or (1, cos x, sin x) at x, shape (m, 2 or 3)."""
-    x = np.asarray(x, dtype=float)
-    one = np.full(x.size, 1.0 if k == 0 else 0.0)
+    x = np.asarray(x, dtype=float).ravel()
+    out = np.empty((x.size, 2 if kind == "lin" else 3))
+    out[:, 0] = 1.0 if k == 0 else 0.0
     if kind == "lin":
-        return np.column_stack([one, x if k == 0 else np.full(x.size, 1.0 if k == 1 else 0.0)])
-    return np.column_stack([one, np.cos(x + 0.5 * k * np.pi), np.sin(x + 0.5 * k * np.pi)])
+        out[:, 1] = x if k == 0 else (1.0 if k == 1 else 0.0)
+    else:
+        y = x + 0.5 * k * np.pi
+        out[:, 1], out[:, 2] = np.cos(y), np.sin(y)
+    return out
 
 
 def _basis_stack(kind, x):
@@ -120,8 +124,9 @@ class Analytic:
         n_seg = max(1, int(np.ceil(abs(xb - xa) / (0.5 * np.pi) - 1e-9)))
         x = np.linspace(xa, xb, n_seg + 1)
         phi = 0.5 * (xb - xa) / n_seg
-        knots = np.r_[0.0, 0.0, 0.0, np.repeat(np.arange(1, n_seg) / n_seg, 2), 1.0, 1.0, 1.0]
-        weights = np.r_[np.tile([1.0, np.cos(phi)], n_seg), 1.0]
+        knots = np.concatenate((_ZEROS3, (np.arange(1, n_seg) / n_seg).repeat(2), _ONES3))
+        weights = np.empty(2 * n_seg + 1)
+        weights[0::2], weights[1::2] = 1.0, np.cos(phi)
         ends = self._along(fix, c0, x, n_fix, 0) * signs
         slopes = self._along(fix, c0, x[:-1], n_fix, 1) * signs
         pts = np.empty((n_fix, 2 * n_seg + 1, 3))
@@ -131,6 +136,9 @@ class Analytic:
                                                                        (n_fix, weights.size, 1))],
                              axis=2)
         return [trusted_curve(2, knots, c, True) for c in cpw]
+
+
+_ZEROS3, _ONES3 = np.zeros(3), np.ones(3)
 
 
 def trusted_curve(degree, knots, cpw, rational):

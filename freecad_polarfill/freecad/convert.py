@@ -116,19 +116,36 @@ def _xyz(points, what):
                       " (project or drop coordinates first)")
 
 
-def _vectors(points):
-    """Nested lists of [x, y, z] (doubles, exactly) from an array of shape (..., 3);
-    OCC's builders take them like FreeCAD.Vector, at a fraction of the cost."""
-    return np.asarray(points, dtype=float).tolist()
-
-
 def _homogeneous(points, weights):
     return np.concatenate([points * weights[..., None], weights[..., None]], axis=-1)
 
 
-def _cartesian(cpw):
+def _part_poles(cpw, rational, rolls, what):
+    """Cartesian poles as nested lists of [x, y, z] (OCC's builders take them like
+    FreeCAD.Vector, at a fraction of the cost) and the weights as nested lists (None
+    when not rational), rolled by ``rolls`` (one shift per leading axis: OCC pole ``j``
+    is kernel pole ``j + roll``).
+
+    The same numbers as ``np.roll`` of ``cpw[..., :-1] / w`` (bit for bit): where a
+    non-rational spline's weights are all exactly 1 the division (``x / 1.0 == x``) is
+    skipped, and the roll is a rotation of the lists (no array copy); one ``tolist`` of
+    the points, none of the weights of a non-rational spline."""
     w = cpw[..., -1]
-    return cpw[..., :-1] / w[..., None], w
+    exact_ones = not rational and (w == 1.0).all()
+    points = cpw[..., :-1] if exact_ones else cpw[..., :-1] / w[..., None]
+    points = _xyz(points, what)
+    lists = [points.tolist(), w.tolist() if rational else None]
+    for axis, r in enumerate(rolls):
+        if r:
+            lists = [None if a is None else _rotate(a, r, axis) for a in lists]
+    return lists[0], lists[1]
+
+
+def _rotate(nested, r, axis):
+    """``np.roll(a, -r, axis)`` of a nested list (axis 0 or 1)."""
+    if axis == 0:
+        return nested[r:] + nested[:r]
+    return [row[r:] + row[:r] for row in nested]
 
 
 # -- curves ------------------------------------------------------------------
@@ -166,15 +183,11 @@ def curve_to_part(curve):
     degree, weights)``.  Curves of dimension 2 get z = 0; other dimensions
     raise :class:`KernelError`.
     """
-    points, w = _cartesian(curve.cpw)
-    points = _xyz(points, "curve")
     knots, mults, roll = _occ_knots(curve.knots, curve.degree, curve.periodic,
                                     curve.n_ctrl, "curve")
-    if roll:
-        points, w = np.roll(points, -roll, axis=0), np.roll(w, -roll)
+    poles, weights = _part_poles(curve.cpw, curve.rational, (roll,), "curve")
     bc = Part.BSplineCurve()
-    bc.buildFromPolesMultsKnots(_vectors(points), mults, knots, curve.periodic,
-                                curve.degree, w.tolist() if curve.rational else None)
+    bc.buildFromPolesMultsKnots(poles, mults, knots, curve.periodic, curve.degree, weights)
     return bc
 
 
@@ -212,19 +225,14 @@ def surface_to_part(surface):
     Built with ``buildFromPolesMultsKnots(poles, umults, vmults, uknots,
     vknots, uperiodic, vperiodic, udegree, vdegree, weights)``.
     """
-    points, w = _cartesian(surface.cpw)
-    points = _xyz(points, "surface")
     per_u, per_v = bool(surface.periodic_u), bool(surface.periodic_v)
     nu, nv = surface.cpw.shape[:2]
     ku, mu, ru = _occ_knots(surface.knots_u, surface.degree_u, per_u, nu, "surface (u)")
     kv, mv, rv = _occ_knots(surface.knots_v, surface.degree_v, per_v, nv, "surface (v)")
-    if ru or rv:
-        points = np.roll(points, (-ru, -rv), axis=(0, 1))
-        w = np.roll(w, (-ru, -rv), axis=(0, 1))
+    poles, weights = _part_poles(surface.cpw, surface.rational, (ru, rv), "surface")
     bs = Part.BSplineSurface()
-    bs.buildFromPolesMultsKnots(_vectors(points), mu, mv, ku, kv, per_u, per_v,
-                                surface.degree_u, surface.degree_v,
-                                w.tolist() if surface.rational else None)
+    bs.buildFromPolesMultsKnots(poles, mu, mv, ku, kv, per_u, per_v,
+                                surface.degree_u, surface.degree_v, weights)
     return bs
 
 

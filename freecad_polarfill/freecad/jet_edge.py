@@ -73,11 +73,12 @@ class EdgeCurve:
         out.range = edge.ParameterRange
         return out
 
-    def agrees(self):
+    def agrees(self, length=None):
         """True if the evaluation matches ``edge.valueAt`` at the ends and the middle
-        (within SAME_CURVE_RTOL of the edge's length); computed once."""
+        (within SAME_CURVE_RTOL of the edge's length; ``length``: that length if the
+        caller knows it, max(edge.Length, 1e-300), else asked for); computed once."""
         if self._agreed is None:
-            self._agreed = self._agrees(self.edge)
+            self._agreed = self._agrees(self.edge, length)
         return self._agreed
 
     @classmethod
@@ -86,8 +87,8 @@ class EdgeCurve:
         if bc.isPeriodic():
             bc.setNotPeriodic()
         flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
-        pts = np.array([[*q] for q in bc.getPoles()], dtype=float)
-        w = np.array(bc.getWeights(), dtype=float)
+        pw = np.array(bc.getPolesAndWeights(), dtype=float).reshape(-1, 4)   # (x, y, z, w)
+        pts, w = pw[:, :3], pw[:, 3]
         rational = bool(np.ptp(w) > 0)
         coef = np.column_stack([pts * w[:, None], w]) if rational else pts
         fast = FastSpline(flat, coef, bc.Degree)
@@ -97,12 +98,12 @@ class EdgeCurve:
         out.mults = list(crv.getMultiplicities())
         return out
 
-    def _agrees(self, edge):
+    def _agrees(self, edge, length=None):
         a, b = edge.ParameterRange
         t = np.array([a, 0.5 * (a + b), b])
-        got = self.evaluate(t)[0]
+        got = self.points(t)
         ref = np.array([_vec(edge.valueAt(float(x))) for x in t])
-        tol = SAME_CURVE_RTOL * max(edge.Length, 1e-300)
+        tol = SAME_CURVE_RTOL * (max(edge.Length, 1e-300) if length is None else length)
         return bool(np.all(np.isfinite(got)) and np.abs(got - ref).max() <= tol)
 
     def evaluate(self, t):

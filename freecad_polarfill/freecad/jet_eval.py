@@ -76,20 +76,24 @@ def _quotient2(hom):
     hom : (m, 6, 4), the homogeneous S, S_u, S_v, S_uu, S_uv, S_vv, or (m, 3, 4)
     (S, S_u, S_v only), or (m, 1, 4) (S only).
     Returns (m, 6, 3), (m, 3, 3) or (m, 1, 3): the same for the rational surface.
+
+    Computed on a (jets, 4, m) copy, where every component is a contiguous row (the
+    same operations per element in the same order, twice as fast as on the strided
+    (m, jets) columns for a few hundred points).
     """
-    a, w = hom[:, :, :3], hom[:, :, 3:]
-    iw = 1.0 / w[:, 0]
+    h = np.ascontiguousarray(hom.transpose(1, 2, 0))
+    a, w = h[:, :3], h[:, 3]
+    iw = 1.0 / w[0]
     out = np.empty(a.shape)
-    s = out[:, 0] = a[:, 0] * iw
-    if hom.shape[1] == 1:                                   # S only
-        return out
-    su = out[:, 1] = (a[:, 1] - w[:, 1] * s) * iw
-    sv = out[:, 2] = (a[:, 2] - w[:, 2] * s) * iw
-    if hom.shape[1] > 3:
-        out[:, 3] = (a[:, 3] - 2 * w[:, 1] * su - w[:, 3] * s) * iw
-        out[:, 4] = (a[:, 4] - w[:, 1] * sv - w[:, 2] * su - w[:, 4] * s) * iw
-        out[:, 5] = (a[:, 5] - 2 * w[:, 2] * sv - w[:, 5] * s) * iw
-    return out
+    s = out[0] = a[0] * iw
+    if h.shape[0] > 1:
+        su = out[1] = (a[1] - w[1] * s) * iw
+        sv = out[2] = (a[2] - w[2] * s) * iw
+    if h.shape[0] > 3:
+        out[3] = (a[3] - 2 * w[1] * su - w[3] * s) * iw
+        out[4] = (a[4] - w[1] * sv - w[2] * su - w[4] * s) * iw
+        out[5] = (a[5] - 2 * w[2] * sv - w[5] * s) * iw
+    return np.ascontiguousarray(out.transpose(2, 0, 1))
 
 
 class _NetEvaluator:
@@ -123,8 +127,9 @@ class _NetEvaluator:
                 uv[:, axis] = lo + np.mod(uv[:, axis] - lo, hi - lo)
         m, n = uv.shape[0], order + 1
         jets = (1, 3, 6)[min(order, 2)]
-        rv = [self.basis_v(uv[:, 1], k) for k in range(n)]              # (m, nv) each
-        au = [self.rows_u(uv[:, 0], k).reshape(m, self.nv, 4) for k in range(n)]  # A_k(u)
+        u, v = np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1])    # once
+        rv = [self.basis_v(v, k) for k in range(n)]                     # (m, nv) each
+        au = [self.rows_u(u, k).reshape(m, self.nv, 4) for k in range(n)]   # A_k(u)
         hom = np.empty((m, jets, 4))                                    # FastSpline: zeros
         for i in range(jets):                                           # above the degree
             np.einsum("mj,mjc->mc", rv[JET_L[i]], au[JET_K[i]], out=hom[:, i])
@@ -167,8 +172,12 @@ def _normal_part(e, su, sv):
     (its acceleration is normal to the surface): E . n = II(D, D) is kept,
     the tangential part, which is free for G2 (DESIGN), is dropped.
     """
-    n = np.cross(su, sv)
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.empty(su.shape)                   # np.cross's products and differences, in its order
+    np.subtract(su[:, 1] * sv[:, 2], su[:, 2] * sv[:, 1], out=n[:, 0])
+    np.subtract(su[:, 2] * sv[:, 0], su[:, 0] * sv[:, 2], out=n[:, 1])
+    np.subtract(su[:, 0] * sv[:, 1], su[:, 1] * sv[:, 0], out=n[:, 2])
+    sq = n * n                               # |n| as np.linalg.norm sums it: in order of the axis
+    n /= np.sqrt(sq[:, 0] + sq[:, 1] + sq[:, 2])[:, None]
     return np.einsum("md,md->m", e, n)[:, None] * n
 
 

@@ -258,8 +258,12 @@ def _into_hole(pair, uv, tangent, d):
 def _signed(pair, pc, a, b, c, d):
     """D made to point into the hole (flip the Cartesian part of its homogeneous points)."""
     if _sigma(pair, pc, 0.5 * (a + b), c, d) < 0:
-        d = d.with_cpw(d.cpw * np.r_[-np.ones(3), 1.0])
+        d = d.with_cpw(d.cpw * _FLIP)
     return d
+
+
+#: The factors that flip the Cartesian part of homogeneous points (:func:`_signed`).
+_FLIP = np.array([-1.0, -1.0, -1.0, 1.0])
 
 
 def _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface):

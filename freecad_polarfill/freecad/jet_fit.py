@@ -10,7 +10,12 @@ reused, the module jets evaluates only the new ones).
 """
 import numpy as np
 from scipy.interpolate import BSpline
-from scipy.linalg import solveh_banded
+from scipy.linalg import LinAlgError, solveh_banded
+
+try:  # LAPACK's banded Cholesky solver, the routine solveh_banded calls
+    from scipy.linalg.lapack import dpbsv as _PBSV
+except ImportError:  # pragma: no cover - other scipy versions
+    _PBSV = None
 
 try:  # scipy's compiled design-matrix routine (private; see _design_rows)
     from scipy.interpolate import _bspl
@@ -159,25 +164,28 @@ def _refine_nested(knots, x, ratio):
     bit), so every new interval again has S samples, alternately fitted and checked.
     """
     k, sub = FIT_DEGREE, _SUBSTEPS.size
-    br = _distinct(knots)
+    keep = _distinct_mask(knots)
+    br = knots[keep]
     worst = ratio.reshape(br.size - 1, sub // 2).max(axis=1)
     worst[np.isnan(worst)] = np.inf             # no number: cut as much as allowed
     parts = np.ones(worst.size, dtype=np.int64)
     fail = worst > 1.0
-    parts[fail] = np.clip(np.ceil(NESTED_SAFETY * worst[fail] ** (1.0 / NESTED_RATE)),
-                          2, REFINE_MAX_FACTOR)
-    per = np.repeat(parts, sub)                                 # parts of each old gap
-    first = np.repeat(np.cumsum(per) - per, per)
-    q = np.arange(first.size) - first
-    new = np.empty(first.size + 1)
-    new[:-1] = np.repeat(x[:-1], per) + (q / np.repeat(per, per)) * np.repeat(np.diff(x), per)
+    parts[fail] = np.minimum(np.maximum(np.ceil(NESTED_SAFETY * worst[fail]
+                                                ** (1.0 / NESTED_RATE)), 2), REFINE_MAX_FACTOR)
+    per = parts.repeat(sub)                                     # parts of each old gap
+    gap = np.arange(per.size).repeat(per)                       # old gap of each new one
+    ends = per.cumsum()
+    q = np.arange(gap.size) - (ends - per)[gap]
+    new = np.empty(gap.size + 1)
+    new[:-1] = x[:-1][gap] + (q / per[gap]) * (x[1:] - x[:-1])[gap]
     new[-1] = x[-1]
-    fresh = np.append(q != 0, False)
-    mult = np.ones(int(parts.sum()) - 1, dtype=np.int64)        # interior distinct knots
-    inner = br[1:-1]
-    mult[np.cumsum(parts)[:-1] - 1] = (np.searchsorted(knots, inner, side="right")
-                                       - np.searchsorted(knots, inner, side="left"))
-    out = np.concatenate((np.zeros(k + 1), np.repeat(new[sub:-1:sub], mult), np.ones(k + 1)))
+    fresh = np.empty(gap.size + 1, dtype=bool)
+    np.not_equal(q, 0, out=fresh[:-1])
+    fresh[-1] = False
+    mult = np.ones(int(ends[-1]) // sub - 1, dtype=np.int64)   # interior distinct knots
+    first = np.flatnonzero(keep)                                # multiplicity of each old knot
+    mult[parts.cumsum()[:-1] - 1] = np.diff(np.append(first, knots.size))[1:-1]
+    out = np.concatenate((np.zeros(k + 1), new[sub:-1:sub].repeat(mult), np.ones(k + 1)))
     return out, new, fresh
 
 
@@ -282,7 +290,7 @@ class _Batch:
         fitting = ~odd
         fitting[starts] = False
         fitting[starts + sizes - 1] = False
-        df, bf, yf = data[fitting], base[fitting], y[fitting]
+        df, bf, yf = (a.compress(fitting, axis=0) for a in (data, base, y))   # = a[fitting]
         first, last = self.off[:-1], self.off[1:] - 1
         c_first, c_last = y[starts], y[starts + sizes - 1]
         ab = self._normal_band(df, bf)
@@ -300,8 +308,9 @@ class _Batch:
         ab[np.broadcast_to(k - d, inside.shape)[inside], (ends + d)[inside]] = 0.0
         ab[k, ends[:, 0]] = 1.0
         rhs[first], rhs[last] = c_first, c_last
-        coef = solveh_banded(ab, rhs, check_finite=False)
-        self._check = self._split(coef, data[odd], base[odd], y[odd], sizes)
+        coef = _solve_band(ab, rhs)
+        self._check = self._split(coef, *(a.compress(odd, axis=0) for a in (data, base, y)),
+                                  sizes)
         return self._check[0], _pieces(self._check[1], self._check[2])
 
     def stacked_errors(self):
@@ -315,9 +324,8 @@ class _Batch:
         (m, k + 1), first indices (m,) and samples (m, 9)."""
         k = FIT_DEGREE
         res = -yc
-        near = coef[base[:, None] + np.arange(k + 1)]            # (m, k + 1, 9), one gather
-        for j in range(k + 1):
-            res += data[:, j:j + 1] * near[:, j]
+        for j in range(k + 1):              # one row gather per j (a 3D fancy gather is slower)
+            res += data[:, j:j + 1] * coef.take(base + j, axis=0)
         r = res.reshape(-1, 3, 3)
         err = np.sqrt(np.einsum("mij,mij->mi", r, r))
         return _pieces(coef, self.off.tolist()), err, [0] + np.cumsum(sizes // 2).tolist()
@@ -331,6 +339,22 @@ _BAND_ROW = FIT_DEGREE - (_PAIR_J2 - _PAIR_J1)
 #: 9 j + c for the basis offsets j <= FIT_DEGREE and the nine columns c of one fitting
 #: row: its entries' places in the right-hand side A^T y, relative to 9 x its first index.
 _RHS_COLS = (9 * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(9)[None, :]).ravel()
+
+
+def _solve_band(ab, rhs):
+    """x of A x = rhs, A symmetric positive definite in LAPACK's upper band storage ab
+    (k + 1, N), rhs (N, c): LAPACK ``dpbsv`` (banded Cholesky), the routine of
+    ``scipy.linalg.solveh_banded``, called directly (its argument checks and
+    routine look-up cost more than the solve of a jet fit); ab and rhs are
+    overwritten.  LinAlgError where A is not positive definite."""
+    if _PBSV is None:  # pragma: no cover - other scipy versions
+        return solveh_banded(ab, rhs, check_finite=False)
+    _, x, info = _PBSV(ab, rhs, lower=0, overwrite_ab=1, overwrite_b=1)
+    if info > 0:
+        raise LinAlgError(f"{info}th leading minor not positive definite")
+    if info < 0:  # pragma: no cover - arguments are valid by construction
+        raise ValueError(f"illegal value in argument {-info} of dpbsv")
+    return x
 
 
 def _pieces(a, offsets):

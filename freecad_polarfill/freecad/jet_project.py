@@ -24,6 +24,13 @@ from ..nurbs.tolerances import PROJECT_RTOL
 MAX_STEPS = 4
 
 
+def row_norms(a):
+    """|a_i| of the rows of a (m, 3): np.linalg.norm(a, axis=1) without its dispatch (the
+    same squares summed in the same order, so the same numbers)."""
+    sq = a * a
+    return np.sqrt(sq[:, 0] + sq[:, 1] + sq[:, 2])
+
+
 def _solve_tangent(su, sv, rhs):
     """(J^T J)^-1 J^T rhs for J = [su sv] (each (m, 3)), shape (m, 2); Cramer's rule,
     with the determinant (m,) (0 where J is singular: the solution is 0 there)."""
@@ -35,7 +42,7 @@ def _solve_tangent(su, sv, rhs):
     return np.column_stack([(g22 * b1 - g12 * b2) * inv, (g11 * b2 - g12 * b1) * inv]), det
 
 
-def foot_points(evaluate, uv0, target, scale):
+def foot_points(evaluate, uv0, target, scale, order=2):
     """Foot points of ``target`` on S from ``uv0``, with the surface jets there.
 
     Parameters
@@ -49,11 +56,15 @@ def foot_points(evaluate, uv0, target, scale):
     scale : (m,)
         Length scale per point (the edge's length): converged when the
         tangential step |J delta| is below PROJECT_RTOL times it.
+    order : 1 or 2
+        The jets evaluated at the iterates (the steps use S, S_u, S_v only, so the
+        foot points are the same bit for bit; 1 where the second derivatives are
+        not needed).
 
     Returns
     -------
     uv : (m, 2)
-    jets : (m, 6, 3)
+    jets : (m, 6, 3), or (m, 3, 3) for ``order`` 1
         S, S_u, S_v, S_uu, S_uv, S_vv at uv.
     moved : (m,)
         Length of the last step taken, |J delta| (model units): 0 where the
@@ -62,26 +73,30 @@ def foot_points(evaluate, uv0, target, scale):
         |S(uv0) - target|, the distance of the start from the target.
     """
     d1 = evaluate(uv0, 1)
-    start = np.linalg.norm(d1[:, 0] - target, axis=1)
+    start = row_norms(d1[:, 0] - target)
     step, _ = _solve_tangent(d1[:, 1], d1[:, 2], target - d1[:, 0])
     uv = uv0 + step
-    jets = evaluate(uv, 2)
-    todo = np.arange(uv.shape[0])
+    jets = evaluate(uv, order)
+    todo = None                                   # all points (no gather in the first pass)
     last = np.zeros(uv.shape[0])
     for _ in range(MAX_STEPS - 1):
-        d = jets[todo]
-        step, _ = _solve_tangent(d[:, 1], d[:, 2], target[todo] - d[:, 0])
-        moved = np.linalg.norm(step[:, :1] * d[:, 1] + step[:, 1:] * d[:, 2], axis=1)
-        big = ~(moved <= PROJECT_RTOL * scale[todo])          # NaN counts as not converged
-        todo = todo[big]
+        d, tg, sc = (jets, target, scale) if todo is None else \
+            (jets[todo], target[todo], scale[todo])
+        step, _ = _solve_tangent(d[:, 1], d[:, 2], tg - d[:, 0])
+        moved = row_norms(step[:, :1] * d[:, 1] + step[:, 1:] * d[:, 2])
+        big = ~(moved <= PROJECT_RTOL * sc)                   # NaN counts as not converged
+        todo = np.flatnonzero(big) if todo is None else todo[big]
         if todo.size == 0:
             break
         last[todo] = moved[big]
         uv[todo] += step[big]
-        jets[todo] = evaluate(uv[todo], 2)
-    done = np.ones(uv.shape[0], dtype=bool)
-    done[todo] = False
-    last[done] = 0.0
+        jets[todo] = evaluate(uv[todo], order)
+    if todo is not None and todo.size:
+        done = np.ones(uv.shape[0], dtype=bool)
+        done[todo] = False
+        last[done] = 0.0
+    else:
+        last[:] = 0.0
     return uv, jets, last, start
 
 

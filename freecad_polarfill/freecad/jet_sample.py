@@ -20,7 +20,7 @@ from .jet_edge import EdgeCurve
 from .jet_eval import _normal_part, _surface_breaks, _surface_evaluator
 from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
-from .jet_project import foot_points, foot_velocity
+from .jet_project import foot_points, foot_velocity, row_norms
 from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
@@ -362,37 +362,82 @@ class _Sampler:
 
     def _pcurve_crossings(self):
         """Crossings of the face's knot lines located on the pcurve: parameters x (k,),
-        line axes (k,), values (k,) and continuity of S there (k,), or None (sign
-        changes of pcurve - line at 257 samples, all lines at once, then Newton on
-        the pcurve; :func:`_crossings` refines them on the foot points)."""
+        line axes (k,), values (k,) and continuity of S there (k,), or None
+        (:func:`_pcurve_crossings_of` of this side alone)."""
+        return _pcurve_crossings_of([self])[0]
+
+    def _pcurve_brackets(self):
+        """Secant starts of the crossings of the face's knot lines on the pcurve: x (k,),
+        line axes (k,), values (k,) and continuity of S there (k,), or None
+        (:func:`_brackets_of` of this side alone)."""
+        return _brackets_of([self])[0]
+
+    def _line_gaps(self):
+        """pcurve - line at the 257 samples of the crossing search, all lines of the face at
+        once: (257, lines), and the lines' axes, values and continuity (lines,) each."""
         axes, values, ks = (np.array(c) for c in zip(*self.lines))
-        x = _CROSSING_GRID
-        f = self.pcurve.points(self.edge_param(x)[0])[:, axes] - values   # (257, lines)
-        i, j = np.nonzero(f[:-1] * f[1:] < 0)
-        if not i.size:
-            return None
-        lo = x[i] - f[i, j] * (x[i + 1] - x[i]) / (f[i + 1, j] - f[i, j])
-        roots = self._newton_on(self._pcurve_uv, lo, np.arange(lo.size), axes[j], values[j], 6)
-        return roots, axes[j], values[j], ks[j]
+        t = self._param_speed(_CROSSING_GRID)[0]
+        return self.pcurve.points(t)[:, axes] - values, axes, values, ks
 
     def _pcurve_uv(self, x):
         """The pcurve's uv and its x-derivative at x, each (m, 2) (:meth:`start`
         without the 3D curve)."""
-        t, dt = self.edge_param(x)
+        t, dt = self._param_speed(x)
         uv, duv = self.pcurve.evaluate(t)
-        return uv, duv * dt[:, None]
+        return uv, duv * dt
 
-    @staticmethod
-    def _newton_on(params, x, rows, axes, values, steps):
-        """Newton's method for params(x)[axis] = value, vectorised over the crossings
-        (stops when every step is below 1e-13: quadratic convergence from the
-        secant start on 256 intervals takes two or three steps)."""
-        for _ in range(steps):
-            uv, duv = params(x)
-            x, step = _newton_step(x, uv, duv, rows, axes, values)
-            if np.abs(step).max() < 1e-13:
-                break
-        return x
+
+def _brackets_of(samplers):
+    """:meth:`_Sampler._pcurve_brackets` of several samplers (with knot lines): the sign
+    changes of pcurve - line between neighbouring samples of each side's crossing
+    search (:meth:`_Sampler._line_gaps`) and their secant roots, found for all sides in
+    one pass over the gaps stacked side by side (padded with zeros, which change no
+    sign); the same numbers as side by side.  Returns a list (per sampler) of
+    (x, axes, values, continuity), each (k,), or None where a side crosses no line."""
+    gaps = [sm._line_gaps() for sm in samplers]
+    width = max(g[0].shape[1] for g in gaps)
+    f = np.zeros((len(gaps), _CROSSING_GRID.size, width))
+    for k, g in enumerate(gaps):
+        f[k, :, :g[0].shape[1]] = g[0]
+    side, i, j = np.nonzero(f[:, :-1] * f[:, 1:] < 0)
+    x = _CROSSING_GRID
+    lo = x[i] - f[side, i, j] * (x[i + 1] - x[i]) / (f[side, i + 1, j] - f[side, i, j])
+    cuts = np.searchsorted(side, np.arange(len(gaps) + 1)).tolist()
+    out = []
+    for k, (_, axes, values, ks) in enumerate(gaps):
+        a, b = cuts[k], cuts[k + 1]
+        jj = j[a:b]
+        out.append((lo[a:b], axes[jj], values[jj], ks[jj]) if b > a else None)
+    return out
+
+
+def _pcurve_crossings_of(samplers, steps=6):
+    """:meth:`_Sampler._pcurve_crossings` of several samplers (with knot lines): the
+    secant starts of each (:meth:`_Sampler._pcurve_brackets`), then Newton's method for
+    pcurve(x)[axis] = value on the crossings of all of them, one vectorised step per
+    round (:func:`_newton_step`; each pcurve evaluated by itself).  A sampler stops
+    after the round in which all its steps are below 1e-13 (quadratic convergence from
+    the secant start on 256 intervals takes two or three), so its roots are those of
+    the side alone, bit for bit.  Returns a list (per sampler) of (x, axes, values,
+    continuity), each (k,), or None."""
+    found = _brackets_of(samplers) if samplers else []
+    todo = [i for i, f in enumerate(found) if f is not None]
+    x = {i: found[i][0] for i in todo}
+    for _ in range(steps):
+        if not todo:
+            break
+        got = [samplers[i]._pcurve_uv(x[i]) for i in todo]
+        offs = np.cumsum([0] + [x[i].size for i in todo])
+        new, step = _newton_step(np.concatenate([x[i] for i in todo]),
+                                 np.concatenate([g[0] for g in got]),
+                                 np.concatenate([g[1] for g in got]), np.arange(offs[-1]),
+                                 np.concatenate([found[i][1] for i in todo]),
+                                 np.concatenate([found[i][2] for i in todo]))
+        done = np.maximum.reduceat(np.abs(step), offs[:-1]) < 1e-13     # NaN: not done
+        for i, a, b in zip(todo, offs[:-1].tolist(), offs[1:].tolist()):
+            x[i] = new[a:b]
+        todo = [i for i, d in zip(todo, done.tolist()) if not d]
+    return [None if f is None else (x[i], f[1], f[2], f[3]) for i, f in enumerate(found)]
 
 
 def _combine(d, duv, continuity, geodesic):
@@ -469,11 +514,11 @@ def _decide_follow(samplers):
         uv0 = np.concatenate([sm.pcurve.points(t) for sm, t in zip(group, ts)])
         pts = EdgeCurve.points_stacked([sm.edge3d for sm in group], ts)
         surface = group[0].surface
-        gap0 = np.linalg.norm(surface(uv0, 0)[:, 0] - pts, axis=1).reshape(len(group), -1)
+        gap0 = row_norms(surface(uv0, 0)[:, 0] - pts).reshape(len(group), -1)
         worst = gap0.max(axis=1).tolist()
         need = [k for k, sm in enumerate(group)
                 if (worst[k] > EDGE_FOLLOW_RTOL * sm.size
-                    or any(c <= 0 for _, c in sm.pcurve.breaks())) and sm.edge3d.agrees()]
+                    or any(c <= 0 for _, c in sm.pcurve.breaks())) and sm.edge3d.agrees(sm.scale)]
         keep = np.zeros(len(group), dtype=bool)
         if need:
             rows = (np.array(need)[:, None] * x.size + np.arange(x.size)).ravel()
@@ -482,14 +527,15 @@ def _decide_follow(samplers):
             uv_all, jets, moved, _ = foot_points(
                 surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]),
                 np.concatenate([pts[rows]] + [e[2] for e in extra]),
-                np.concatenate([scale] + [np.full(e[1].shape[0], e[0].scale) for e in extra]))
+                np.concatenate([scale] + [np.full(e[1].shape[0], e[0].scale) for e in extra]),
+                order=1)                  # positions, and S_u, S_v for the crossings' velocity
             at = rows.size
             for sm, uv_c, _ in extra:                      # foot points at the crossings
                 sm._crossing_feet = (uv_all[at:at + uv_c.shape[0]],
                                      jets[at:at + uv_c.shape[0]])
                 at += uv_c.shape[0]
             jets, moved = jets[:rows.size], moved[:rows.size]
-            gap = np.linalg.norm(jets[:, 0] - pts[rows], axis=1).reshape(len(need), -1)
+            gap = row_norms(jets[:, 0] - pts[rows]).reshape(len(need), -1)
             moved = moved.reshape(len(need), -1)
             for r, k in enumerate(need):
                 sm = group[k]
@@ -512,12 +558,9 @@ def _crossing_starts(samplers):
     [(sampler, pcurve uv (k, 2), 3D curve points (k, 3))] at the crossings found on
     the pcurve (stored as ``_pcurve_found``), for their foot points to be computed with
     the follow check's (the same start and target as :func:`_surface_samples`)."""
-    out = []
-    for sm in samplers:
-        if not _early_crossings(sm):
-            continue
-        found = sm._pcurve_found = sm._pcurve_crossings()
-        sm._found_early = True
+    out, early = [], [sm for sm in samplers if _early_crossings(sm)]
+    for sm, found in zip(early, _pcurve_crossings_of(early)):
+        sm._pcurve_found, sm._found_early = found, True
         if found is None:
             continue
         t = sm.edge_param(found[0])[0]
@@ -532,8 +575,10 @@ def _crossings(samplers):
     side follows its 3D curve, one Newton step on the foot points (they are a
     few 1e-6 away, so the root moves by ~1e-6 and one step leaves ~1e-12), for
     all such sides in one :func:`_surface_samples` call."""
-    found = [sm._pcurve_found if sm._found_early else sm._pcurve_crossings() if sm.lines
-             else None for sm in samplers]
+    late = [i for i, sm in enumerate(samplers) if sm.lines and not sm._found_early]
+    found = [sm._pcurve_found for sm in samplers]
+    for i, f in zip(late, _pcurve_crossings_of([samplers[i] for i in late])):
+        found[i] = f
     feet = [i for i, (sm, f) in enumerate(zip(samplers, found))
             if f is not None and sm.edge3d is not None]
     known = [i for i in feet if samplers[i]._crossing_feet is not None]
@@ -607,8 +652,7 @@ def _face_groups(samplers, xs, pcurve_derivative=True):
             pts = np.concatenate([starts[i][2] for i in feet])
             scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
                                     for i in feet])
-            uv[foot], got, _, _ = foot_points(surface, uv[foot], pts, scale)
-            jets[foot] = got[:, :jets.shape[1]]
+            uv[foot], jets[foot], _, _ = foot_points(surface, uv[foot], pts, scale, order)
             if len(feet) < len(idx):
                 jets[~foot] = surface(uv[~foot], order)
             if TRANSVERSAL_FROM_EDGE:
