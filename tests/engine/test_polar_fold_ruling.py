@@ -3,8 +3,10 @@
 A round hole in a cone, one closed side starting where the chord from the pole
 runs along the cone's ruling (``H q1 ~ 0`` there): the pole quartic's correction
 ``lambda H q1`` used to turn row 3 backwards next to u = 0 and the cap folded
-(Jacobian -1 at v 0.2 - 0.56).  The no-fold rows of
-:func:`quartic._hold_corners` at the fit points hold it.  The cone here is the
+(Jacobian -1 at v 0.2 - 0.56).  The Jacobian guard of :func:`quartic._guard`
+holds it (it replaced the rows at the fit points of 2d9fecb, which measured
+row 3 against the boundary's B_v and missed the extrusion sheet's fold,
+test_polar_quartic_jacobian.py).  The cone here is the
 FreeCAD case's (r 4 -> 2 over 6, cut by a unit cylinder along y at z = 3) with
 analytic data; it did not fold before either (the FreeCAD hole's 180-span
 boundary fit did), so the tests below are guards and checks of the rows.

@@ -229,9 +229,7 @@ def test_fill_meets_issue8_promises(name, method):
 #: ~180 degrees between neighbouring interior samples, S_u or S_v reverses across a
 #: line), as measured when the fold metric was added; the report lists each as an
 #: unmet "fold".  Strict: a fix shows as XPASS and the entry goes.
-FOLDS = {
-    ("extrusion_sheet", "polar"): "fold 180 deg at (u, v) = (0.337, 0.39)",
-}
+FOLDS = {}
 
 
 def _fold_params():

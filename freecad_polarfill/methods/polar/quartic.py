@@ -18,7 +18,19 @@ it is corrected by a least-squares fit in the u-space, jointly with the
 quartic form it should match (5 coefficients), and held at the hole's corners
 so that row 3 never runs backwards there (the cap would fold next to the
 corner, :func:`_corner_rows`).
+
+Where ``H q1 ~ 0`` (q1 along a ruling of the neighbour: a cone, an extruded
+sheet) the fit drives lambda to ``6 r / |H q1|^2`` for a residual r the form
+cannot take, and ``dS_vvv = lambda H q1`` becomes a narrow spike whose
+u-derivative can turn ``S_u`` backwards in the middle of the cap (the
+extrusion sheet: J -0.13 at v 0.26 - 0.48 next to 4e-4 u-spans).  So the
+corrected cap's Jacobian is checked against the uncorrected one (exactly, it
+is quadratic in lambda, :func:`_turn`) on a coarse (u, v) grid, and where it
+falls low the correction is re-solved as a quadratic programme holding it
+(:func:`_guard`, :func:`_programme`).
 """
+import functools
+
 import numpy as np
 
 from . import space
@@ -43,8 +55,35 @@ FAIR = 1e-10
 #: Tikhonov weight of the quartic form's move from its own fit (:func:`_joint_fit`),
 #: relative to |F^T F|.
 FORM_REGULAR = 1e-6
-#: Most solves of the no-fold active set (:func:`_hold_corners`).
+#: Most solves of the corners' no-fold active set (:func:`_hold_corners`).
 HOLD_PASSES = 4
+#: The coarse Jacobian check on every cap (:func:`smooth_pole_quartic`): Gauss points
+#: per u-span (and every break), radial parameters (row 3 weighs most at v = 0.5,
+#: b6_3 = 20 v^3 (1 - v)^3), and the corrected-over-uncorrected Jacobian above which
+#: nothing more is done (lowest on the bench: bumpy 0.51, ellipsoid 0.75).
+SCREEN_POINTS = 2
+SCREEN_V = (0.15, 0.3, 0.45, 0.6, 0.75, 0.9)
+SAFE = 0.5
+#: The fine check where the coarse one is below SAFE (:func:`_guard`): Gauss points per
+#: span (4 missed a turn between fit points on the extrusion sheet) and v.
+CHECK_POINTS = 6
+#: Gauss points per span of the guard's check over the whole period (:func:`_guard`),
+#: evaluated CHUNK points at a time.
+WHOLE_POINTS = 4
+CHUNK = 256
+JACOBIAN_V = tuple(np.linspace(0.1, 0.95, 12))
+#: Relative Jacobian under which :func:`_programme` holds a grid point (to CORNER_SPEED).
+TURN = 0.1
+#: Most linearisations of the Jacobian in :func:`_programme` (the extrusion sheet: 3)
+#: and most rows held (its 47; a correction turning the cap at more points is scaled
+#: down instead: the 12-gon in a random sheet, 409 points, residual 16x worse than
+#: without it).
+FOLD_ROUNDS = 10
+PROGRAMME_ROWS = 200
+#: Spans either side of a flagged one on the fine grid, and most regrowths of that
+#: region (:func:`_guard`).
+GUARD_SPANS = 3
+GUARD_ROUNDS = 3
 
 
 def _derivatives(rows):
@@ -83,54 +122,342 @@ def _broken(cr, cc, need, lam, limit):
     return (have < limit - 1e-9 * np.abs(need)) & (reach > 1e-9 * max(reach.max(), 1e-300))
 
 
-def _hold_corners(rows, knots, corners, t, gT, sol, fit):
-    """Re-solve :func:`_joint_fit` with no-fold rows (:func:`_corner_rows`) where needed.
+def _hold_corners(rows, knots, corners, gT, sol, fit):
+    """Re-solve :func:`_joint_fit` with no-fold rows at the corners where needed.
 
-    An active set: a corner gets a row where the correction breaks its target
-    ``j3 >= CORNER_SPEED j2``; so does any fit point where the correction
-    turns row 3 backwards (``j3 < 0``, same j3 with the boundary's B_v), held
-    to the same target.  Where ``H q1 ~ 0`` (a cone's ruling: the round hole
-    in a cone, one side and no corner, next to u = 0) lambda moves F4 only
-    by ``|H q1|^2 lambda / 6``, the fit drives it to 600 x its median and
-    ``dS_vvv = lambda H q1`` turned row 3 back (fold 180 deg); the rows hold
-    it there and lower the residual (0.048 -> 0.042).  Up to ``HOLD_PASSES``
-    solves, each adding the rows then broken.
+    An active set: a corner gets a row (:func:`_corner_rows`) where the
+    correction breaks its target ``j3 >= CORNER_SPEED j2``; up to
+    ``HOLD_PASSES`` solves, each adding the rows then broken.
 
     Parameters
     ----------
     rows : ndarray (m, 7, 4), the uncorrected rows
-    knots : the u-knots; corners : (r,) u of the corners; t : (k,) fit points
+    knots : the u-knots; corners : (r,) u of the corners
     gT : ndarray (m, 3), the correction's directions ``T H q1``
     sol : (lambda (m,), fitted (k,), c (5,)) of the fit without rows
-    fit : (Mv, cols, rhs, form, m), the arguments of :func:`_joint_fit`
+    fit : (Mv, cols, rhs, form, m, c0, reg), the arguments of :func:`_joint_fit`
 
     Returns
     -------
-    (lambda, fitted, c), re-solved or ``sol`` itself
+    (lambda, fitted, c), re-solved or ``sol`` itself, and the weighted rows
+    it was solved with (rows, cols, right-hand side), or None
     """
-    Mv, cols, rhs, form, m = fit
-    empty = (np.zeros((0, 7)), np.zeros((0, 7), int), np.zeros(0), np.zeros(0))
-    probe = [_corner_rows(rows, knots, np.asarray(corners, float), gT) if len(corners)
-             else empty, _corner_rows(rows, knots, t, gT, space.basis_rows(knots, 6, t, 1))]
-    held = [np.zeros(len(p[2]), bool) for p in probe]
-    for _ in range(HOLD_PASSES):
-        new = False
-        for k, (cr, cc, need, j2) in enumerate(probe):
-            if need.size:       # corners: their target; fit points: row 3 runs back
-                bad = _broken(cr, cc, need, sol[0], need if k == 0 else need - CORNER_SPEED * j2)
-                new |= bool((bad & ~held[k]).any())
-                held[k] |= bad
-        if not new:
+    if not len(corners):
+        return sol, None
+    Mv, cols, rhs, form, m = fit[:5]
+    cr0, cc0, need0, _ = _corner_rows(rows, knots, np.asarray(corners, float), gT)
+    held, extra = np.zeros(len(need0), bool), None
+    for _ in range(HOLD_PASSES if need0.size else 0):
+        bad = _broken(cr0, cc0, need0, sol[0], need0)
+        if not (bad & ~held).any():
             break
-        cr, cc, need = (np.concatenate([p[i][h] for p, h in zip(probe, held)]) for i in range(3))
+        held |= bad
+        cr, cc, need = cr0[held], cc0[held], need0[held]
         # weighted rows, CORNER_WEIGHT x the largest collocation entry (heavier
         # rows condition the banded normal equations so badly that the poles of
         # tiny spans far from the corner pick up rounding ripples)
         w = CORNER_WEIGHT * np.abs(Mv).max() / np.abs(cr).max(axis=1)
         ex = np.zeros((len(w), rhs.shape[1]))
         ex[:, 0] = need * w
-        sol = _joint_fit(Mv, cols, rhs, form, m, knots, (cr * w[:, None], cc, ex))
-    return sol
+        extra = (cr * w[:, None], cc, ex)
+        sol = _joint_fit(*fit, knots, extra)
+    return sol, extra
+
+
+def _check_params(knots, per_span, spans=None):
+    """u where the Jacobian is checked (k,) and their span indices (k,): every break,
+    ``per_span`` Gauss points per span and, at a C0 break (multiplicity 6: S_u jumps),
+    its left side 1e-9 of the span's width before it; ``spans`` (S,) bool selects spans."""
+    brk, mult = space.sorted_unique(knots, return_counts=True)    # multiplicities across the seam
+    inside = (brk >= knots[6]) & (brk <= knots[-7])
+    brk, mult = brk[inside], mult[inside]
+    w = np.diff(brk)
+    g = np.concatenate([[0.0], space._gauss(per_span)])
+    sel = np.arange(w.size) if spans is None else np.flatnonzero(spans)
+    t = (brk[sel, None] + w[sel, None] * g[None, :]).ravel()
+    c0 = sel[mult[sel + 1] >= 6]                              # spans ending at a C0 break
+    return (np.concatenate([t, brk[c0 + 1] - 1e-9 * w[c0]]),
+            np.concatenate([np.repeat(sel, g.size), c0]))
+
+
+def _cross(a, b):
+    """``a x b`` over the last axis (3,) of broadcasting arrays."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+@functools.lru_cache(maxsize=8)
+def _bernstein(v):
+    """Bernstein bases at the tuple v (nv,): degree 6 (7, nv) and degree 5 (6, nv)
+    (cached: the grids' v are module constants; read-only arrays)."""
+    from math import comb
+    v = np.asarray(v, float)
+    out = (np.array([comb(6, i) * v ** i * (1 - v) ** (6 - i) for i in range(7)]),
+           np.array([comb(5, i) * v ** i * (1 - v) ** (5 - i) for i in range(6)]))
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
+def _jacobian_grid(rows, knots, t, v, more=None):
+    """The uncorrected radial family's S_u, S_v at u = t (k,) and v (nv,).
+
+    ``S_u = sum_i b6_i(v) R_i'(u)`` and ``S_v = 6 sum_i b5_i(v) (R_{i+1} - R_i)(u)``
+    (Bernstein b6, b5) are u-splines whose poles are those sums of the rows'
+    poles: one compiled de Boor call for the values and one for the
+    derivatives (:func:`space.values`), with the further u-splines ``more``
+    (m, d) in the same calls.  The correction ``dR_3`` enters as
+    ``S_u + b6_3 dR_3'`` and ``S_v + c5 dR_3``, ``c5 = 6 (b5_2 - b5_3)``
+    (:func:`_turn`).
+
+    Returns
+    -------
+    dict: t (k,), su, sv (k, 3, nv), b3 = b6_3 and c5 (nv,); and the value and
+    u-derivative (k, d) of ``more``
+    """
+    return _grid_at(_grid_poles(rows, v, more), knots, t)
+
+
+def _grid_poles(rows, v, more=None):
+    """The u-poles of S_v and S_u at v (:func:`_jacobian_grid`), each with ``more``
+    appended: (pv (m, 3 nv + d), pu (m, 3 nv + d), nv, b3, c5)."""
+    b6, b5 = _bernstein(tuple(float(x) for x in v))
+    R = rows[:, :, :3].transpose(0, 2, 1)                                       # (m, 3, 7)
+    m, nv = R.shape[0], b6.shape[1]
+    pu = np.matmul(R, b6).reshape(m, 3 * nv)
+    pv = 6 * np.matmul(np.diff(R, axis=2), b5).reshape(m, 3 * nv)
+    more = np.zeros((m, 0)) if more is None else more
+    return (np.concatenate([pv, more], axis=1), np.concatenate([pu, more], axis=1), nv,
+            b6[3], 6 * (b5[2] - b5[3]))
+
+
+def _grid_at(poles, knots, t):
+    """:func:`_jacobian_grid` at u = t from :func:`_grid_poles`."""
+    pv, pu, nv, b3, c5 = poles
+    val = space.values(knots, 6, pv, t)
+    der = space.values(knots, 6, pu, t, 1)
+    k = len(t)
+    grid = dict(t=t, su=der[:, :3 * nv].reshape(k, 3, nv), sv=val[:, :3 * nv].reshape(k, 3, nv),
+                b3=b3, c5=c5)
+    return grid, val[:, 3 * nv:], der[:, 3 * nv:]
+
+
+def _correction(grid, lam, gT, knots):
+    """``dR_3, dR_3'`` (k, 3) at the grid's u, ``dR_3 = sum_j B_j lambda_j (T g_j) / 120``."""
+    lg = lam[:, None] * gT / 120
+    return space.values(knots, 6, lg, grid["t"]), space.values(knots, 6, lg, grid["t"], 1)
+
+
+def _turn(grid, dr, dr1, parts=False):
+    """``J / J0`` (k, nv) of the corrected cap against the uncorrected one's unit normal
+    nu (``J = (S_u x S_v) . nu``, ``J0 = |S_u x S_v|`` uncorrected; below 0 it folds).
+
+    Exact, quadratic in the correction; with ``n0 = S_u x S_v`` (Lagrange's
+    identities, dot products only): ``(S_v x n0) . a = |S_v|^2 S_u . a -
+    (S_u . S_v) S_v . a``, ``(n0 x S_u) . a = |S_u|^2 S_v . a - (S_u . S_v) S_u . a``,
+    ``n0 . (a x b) = (S_u . a)(S_v . b) - (S_u . b)(S_v . a)``,
+    ``|n0|^2 = |S_u|^2 |S_v|^2 - (S_u . S_v)^2``.  ``parts``: the linear and
+    quadratic terms (k, nv) instead, ``J / J0 = 1 + lin + quad``.
+    """
+    su, sv, b3, c5 = grid["su"], grid["sv"], grid["b3"], grid["c5"]
+    uu, vv, uv = (np.einsum("kdv,kdv->kv", a, b) for a, b in ((su, su), (sv, sv), (su, sv)))
+    u1, v1 = np.matmul(dr1[:, None], su)[:, 0], np.matmul(dr1[:, None], sv)[:, 0]    # (k, nv)
+    u0, v0 = np.matmul(dr[:, None], su)[:, 0], np.matmul(dr[:, None], sv)[:, 0]
+    J2 = np.maximum(uu * vv - uv * uv, 1e-300)
+    lin = (b3 * (vv * u1 - uv * v1) + c5 * (uu * v0 - uv * u0)) / J2
+    quad = b3 * c5 * (u1 * v0 - u0 * v1) / J2
+    return (lin, quad) if parts else 1 + lin + quad
+
+
+def _largest_scale(lin, quad, floor):
+    """Largest s in [0, 1] with ``1 + s lin + s^2 quad >= floor`` at every point (< 1)."""
+    c = 1.0 - floor                                            # > 0: s = 0 is fine
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = np.sqrt(np.maximum(lin * lin - 4 * quad * c, 0.0))
+        roots = np.stack([(-lin - disc) / (2 * quad), (-lin + disc) / (2 * quad),
+                          np.where(lin < 0, -c / lin, np.inf)])
+    real = lin * lin - 4 * quad * c >= 0
+    ok = np.isfinite(roots) & (roots > 0) & np.stack([real, real, quad == 0])
+    return float(min(1.0, np.where(ok, roots, np.inf).min()))
+
+
+def _jacobian_rows(grid, dr, dr1, gT, knots, idx):
+    """Gradient rows (n, 7) in lambda of ``J / J0`` (:func:`_turn`) at the flat grid
+    indices idx, at the correction (dR_3, dR_3') = (dr, dr1) (k, 3), their pole
+    columns (n, 7) and ``J / J0`` there (n,):
+    ``dJ/dlambda_j = (b6_3 B_j' (T g_j) x S_v + c5 B_j S_u x (T g_j)) . nu / 120``
+    (S_u, S_v corrected, nu uncorrected; NURBS Book A2.3 for B_j, B_j')."""
+    i, iv = np.divmod(idx, grid["b3"].size)
+    b3, c5 = grid["b3"][iv, None], grid["c5"][iv, None]
+    su0, sv0 = grid["su"][i, :, iv], grid["sv"][i, :, iv]                       # (n, 3)
+    n0 = _cross(su0, sv0)
+    nu = n0 / np.einsum("nd,nd->n", n0, n0)[:, None]                           # nu / J0
+    su, sv = su0 + b3 * dr1[i], sv0 + c5 * dr[i]
+    cols, ders = space.basis_rows(knots, 6, grid["t"][i], 1)
+    g = gT[cols]                                                                # (n, 7, 3)
+    c = (b3 * ders[:, 1] * np.einsum("njd,nd->nj", g, _cross(sv, nu))
+         + c5 * ders[:, 0] * np.einsum("njd,nd->nj", g, _cross(nu, su)))
+    return c / 120, cols, np.einsum("nd,nd->n", _cross(su, sv), nu)
+
+
+def _guard(rows, knots, gT, sol, fit, extra, coarse, rel):
+    """The correction held where it would turn the cap's Jacobian (:func:`_programme`).
+
+    The fine grid (``CHECK_POINTS``, ``JACOBIAN_V``) covers the spans where the
+    coarse one found ``J / J0 < SAFE`` and ``GUARD_SPANS`` spans either side; where
+    the held correction turns the Jacobian on a grid over the whole period
+    (``WHOLE_POINTS``, ``JACOBIAN_V``) outside them, those spans join and the
+    programme is solved again (``GUARD_ROUNDS`` times at most).  What the
+    programme cannot hold is scaled down towards no correction (lambda = 0 does
+    not turn the cap) until no grid point is below ``TURN / 2``.
+
+    Parameters
+    ----------
+    rows, knots, gT : as :func:`_hold_corners`; sol : (lambda, fitted, c) after it
+    fit : the arguments of :func:`_joint_fit`; extra : its weighted corner rows or None
+    coarse : the coarse grid (:func:`_jacobian_grid`) with ``span`` (k,) and ``spans``
+    rel : (k, nv) its ``J / J0``
+
+    Returns
+    -------
+    (lambda, fitted, c), or ``sol`` itself where nothing was held
+    """
+    flag = np.zeros(coarse["spans"], bool)
+    flag[coarse["span"][rel.min(axis=1) < SAFE]] = True
+    lam, x0 = sol[0], sol[0]
+    # the whole period at the fine grid's v (WHOLE_POINTS a span), for the checks below
+    tw, wspan = _check_params(knots, WHOLE_POINTS)
+    for _ in range(GUARD_ROUNDS):
+        near = np.zeros_like(flag)
+        for d in range(-GUARD_SPANS, GUARD_SPANS + 1):
+            near |= np.roll(flag, d)
+        t, span = _check_params(knots, CHECK_POINTS, near)
+        grid = _jacobian_grid(rows, knots, t, JACOBIAN_V)[0]
+        grid["span"] = span
+        lam = _programme(grid, gT, x0, fit, knots, extra)
+        low, s_whole = _whole_check(rows, knots, tw, lam, gT)
+        out = (low < TURN) & ~near[wspan]
+        if not out.any():
+            break
+        flag[wspan[out]] = True
+    # the safety net: what the programme could not hold, lambda scaled towards 0 holds
+    # (J / J0 is quadratic in the scale)
+    s = min(s_whole, _largest_scale(*_turn(grid, *_correction(grid, lam, gT, knots),
+                                           parts=True), TURN / 2))
+    lam = lam if s >= 1 else 0.99 * s * lam
+    if lam is x0:
+        return sol
+    Mv, cols = fit[:2]
+    return lam, np.einsum("kj,kj->k", Mv, lam[cols]), sol[2]
+
+
+def _whole_check(rows, knots, t, lam, gT):
+    """Over the grid at u = t (k,) and ``JACOBIAN_V``, ``CHUNK`` points at a time (the
+    whole grid would hold some MB of temporaries at once): the lowest ``J / J0`` at
+    each u (k,) and the largest scale of lambda that keeps ``J / J0 >= TURN / 2``."""
+    poles = _grid_poles(rows, JACOBIAN_V, lam[:, None] * gT / 120)
+    low, s = [], 1.0
+    for i in range(0, len(t), CHUNK):
+        lin, quad = _turn(*_grid_at(poles, knots, t[i:i + CHUNK]), parts=True)
+        low.append((1 + lin + quad).min(axis=1))
+        s = min(s, _largest_scale(lin, quad, TURN / 2))
+    return np.concatenate(low), s
+
+
+def _programme(grid, gT, x0, fit, knots, extra):
+    """lambda nearest the fit's x0 (in its normal matrix G) keeping ``J / J0 >= CORNER_SPEED``
+    at the grid points where it would fall below ``TURN``.
+
+    The quadratic programme ``min (x - x0)^T G (x - x0) s.t. A x >= b`` (the
+    Jacobian linearised at the last solution, :func:`_jacobian_rows`) by its dual
+    ``min_{mu >= 0} mu^T Q mu / 2 - mu^T (b - A x0)``, ``Q = A W``,
+    ``W = G^{-1} A^T`` (:func:`_normal_solver`), as a non-negative least squares
+    (Lawson-Hanson on :func:`_half_system`); x = x0 + W mu.  Each
+    round re-linearises, up to ``FOLD_ROUNDS`` rounds; each round adds one row per
+    span that still turns (at its worst point and v: the neighbours follow it).
+    """
+    from scipy.optimize import nnls
+    Mv, cols, m = fit[0], fit[1], fit[4]
+    lam, idx, solve = x0, np.zeros(0, int), None
+    for _ in range(FOLD_ROUNDS):
+        dr, dr1 = _correction(grid, lam, gT, knots)
+        rel = _turn(grid, dr, dr1)
+        worst = rel.min(axis=1)
+        k = np.flatnonzero(worst < TURN)
+        # one new row per span that still turns, at its worst point and v
+        k = k[np.lexsort((worst[k], grid["span"][k]))]
+        k = k[np.concatenate([[True], np.diff(grid["span"][k]) != 0])] if k.size else k
+        new = np.union1d(idx, k * rel.shape[1] + np.argmin(rel[k], axis=1))
+        if not k.size or new.size > PROGRAMME_ROWS:
+            break                    # held, or too wild to hold: :func:`_guard` scales it
+        idx = new
+        A, gc, J = _jacobian_rows(grid, dr, dr1, gT, knots, idx)
+        solve = solve or _normal_solver(Mv, cols, m, knots, extra)
+        At = np.zeros((m, len(A)))
+        np.add.at(At, (gc, np.arange(len(A))[:, None]), A)                     # A^T
+        W = solve(At)                                                           # (m, n)
+        Q = np.einsum("nj,njk->nk", A, W[gc])
+        r = CORNER_SPEED - J - np.einsum("nj,nj->n", A, (x0 - lam)[gc])       # b - A x0
+        mu = nnls(*_half_system((Q + Q.T) / 2, r), maxiter=20 * len(r))[0]
+        lam = x0 + W @ mu
+    return lam
+
+
+def _half_system(Q, r):
+    """(L^T, L^{-1} r) with ``Q = L L^T`` (n, n) PSD: ``|L^T mu - L^{-1} r|^2`` is
+    ``mu^T Q mu - 2 mu^T r`` up to a constant.  Cholesky with a 1e-12 ridge; where
+    collinear rows leave Q singular, its eigenvalues floored at that ridge."""
+    ridge = 1e-12 * max(np.abs(np.diag(Q)).max(), 1e-300)
+    try:
+        L = np.linalg.cholesky(Q + ridge * np.eye(len(Q)))
+        from scipy.linalg import solve_triangular
+        return L.T, solve_triangular(L, r, lower=True)
+    except np.linalg.LinAlgError:
+        w, V = np.linalg.eigh(Q)
+        w = np.sqrt(np.maximum(w, ridge))
+        return w[:, None] * V.T, (V.T @ r) / w
+
+
+def _normal_solver(Mv, cols, m, knots, extra):
+    """``y -> G^{-1} y`` (y (m, n)) for the normal matrix G of :func:`_joint_fit`'s solve.
+
+    ``G = M^T M + mu F^T F + E^T E + eps I`` (collocation rows, roughness rows
+    of :func:`space.faired_lsq`, the ``extra`` rows, Tikhonov ``REGULAR``),
+    assembled from per-span Gram matrices (the fit points and the roughness
+    rows come ``POINTS`` and 6 a span, sharing their columns) and factored
+    once as :func:`space.cyclic_lsq` does (unknowns interleaved
+    ``0, m-1, 1, m-2, ...``: a band of half-width 13), so that each round of
+    :func:`_programme` costs one banded solve.
+    """
+    from scipy.linalg import cho_solve_banded, cholesky_banded
+    F, fc = space.fairing_rows(knots, 6, 1)
+    F = np.sqrt(FAIR * np.einsum("kj,kj->", Mv, Mv) / m) * F
+    grams, gc, parts = [], [], [(Mv, cols, POINTS), (F, fc, 6)]
+    if extra is not None:
+        parts.append((extra[0], extra[1], 1))
+    for R, C, q in parts:
+        Rs, Cs = R.reshape(-1, q, 7), C[::q]
+        if not np.array_equal(np.repeat(Cs, q, axis=0), C):         # not in runs: row by row
+            Rs, Cs = R[:, None, :], C
+        grams.append(np.matmul(Rs.transpose(0, 2, 1), Rs))
+        gc.append(Cs)
+    G, C = np.concatenate(grams), np.concatenate(gc)
+    half = min(13, m - 1)
+    order = np.empty(m, int)
+    order[0::2] = np.arange((m + 1) // 2)
+    order[1::2] = m - 1 - np.arange(m // 2)
+    pos = np.empty(m, int)
+    pos[order] = np.arange(m)
+    iu, ju = np.triu_indices(7)
+    P = pos[C]
+    lo, hi = np.minimum(P[:, iu], P[:, ju]), np.maximum(P[:, iu], P[:, ju])
+    w = G[:, iu, ju] * np.where((lo == hi) & (iu != ju), 2.0, 1.0)
+    ab = np.bincount(((half + lo - hi) * m + hi).ravel(), weights=w.ravel(),
+                     minlength=(half + 1) * m).reshape(half + 1, m)
+    ab[half] += REGULAR * max(ab[half].max(), 1e-300)
+    chol = cholesky_banded(ab)
+    return lambda y: cho_solve_banded((chol, False), y[order])[pos]
 
 
 def _corner_rows(rows, knots, corners, gT, basis_rows=None):
@@ -162,13 +489,13 @@ def _corner_rows(rows, knots, corners, gT, basis_rows=None):
     r2 = np.einsum("rj,rjd->rd", d1, R[cols, 2])
     r3 = np.einsum("rj,rjd->rd", d1, R[cols, 3])
     bv = np.einsum("rj,rjd->rd", ders[:, 0], 6 * (R[cols, 6] - R[cols, 5]))
-    n2 = np.cross(r2, bv)
+    n2 = _cross(r2, bv)
     j2 = np.linalg.norm(n2, axis=1)
     ok = j2 > 1e-12 * np.maximum(np.linalg.norm(r2, axis=1) * np.linalg.norm(bv, axis=1),
                                  1e-300)
     nu = n2[ok] / j2[ok, None]
-    j3 = np.einsum("rd,rd->r", np.cross(r3[ok], bv[ok]), nu)
-    dirs = np.einsum("rjd,rd->rj", np.cross(gT[cols[ok]], bv[ok, None, :]), nu)
+    j3 = np.einsum("rd,rd->r", _cross(r3[ok], bv[ok]), nu)
+    dirs = np.einsum("rjd,rd->rj", _cross(gT[cols[ok]], bv[ok, None, :]), nu)
     return d1[ok] * dirs / 120, cols[ok], CORNER_SPEED * j2[ok] - j3, j2[ok]
 
 
@@ -208,10 +535,15 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     where it cannot move it: on the conic hole row 3 then ran backwards by
     6x its own speed next to every corner (fold 180 deg) and the residual
     fell by 2 % only.  Corners where the correction still breaks the no-fold
-    target, and fit points where it turns row 3 backwards, get one weighted
-    row each (:func:`_corner_rows`, ``CORNER_WEIGHT``, :func:`_hold_corners`)
-    and the solve is repeated.  A small roughness term on lambda (``FAIR``) keeps the
-    poles of tiny spans (between two close breaks) from jumping.
+    target get one weighted row each (:func:`_corner_rows`, ``CORNER_WEIGHT``,
+    :func:`_hold_corners`) and the solve is repeated.  Then the corrected
+    cap's Jacobian is checked on a coarse (u, v) grid against the uncorrected
+    one's (:func:`_turn`: two compiled spline calls); below ``SAFE`` the
+    correction is held by :func:`_guard` where it would turn the cap (this
+    replaces the earlier rows at fit points, which measured row 3 against the
+    boundary's B_v: 41 deg from S_v where the extrusion sheet folded, so
+    they did not see it).  A small roughness term on lambda (``FAIR``) keeps
+    the poles of tiny spans (between two close breaks) from jumping.
     """
     m = rows.shape[0]
     T = np.stack([X, Y], axis=1)                            # (3, 2)
@@ -226,14 +558,23 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     f4 = z4 / 24 - np.einsum("ij,ij->i", q1H, q3) / 6 - np.einsum("ij,jk,ik->i", q2, H, q2) / 8
     form = _form_basis(q1)
     scale = max(np.abs(f4).max(), 1e-300)
-    res = f4 - form @ np.linalg.lstsq(form, f4, rcond=None)[0]
+    c0 = np.linalg.lstsq(form, f4, rcond=None)[0]          # the form fitted alone
+    res = f4 - form @ c0
     # rows of the correction's collocation: M[k, cols[k, j]] = Mv[k, j] / 6
     Mv = B * _pair_products(B, cols, q1H, g) / 6
     rhs = np.column_stack([f4, form])
-    lam, fitted, c = _joint_fit(Mv, cols, rhs, form, m, knots)
+    fit = (Mv, cols, rhs, form, m, c0, FORM_REGULAR * np.linalg.norm(form.T @ form, 2))
+    lam, fitted, c = _joint_fit(*fit, knots)
     gT = g @ T.T                                            # (m, 3): the correction's directions
-    lam, fitted, c = _hold_corners(rows, knots, corners, t, gT, (lam, fitted, c),
-                                   (Mv, cols, rhs, form, m))
+    (lam, fitted, c), extra = _hold_corners(rows, knots, corners, gT, (lam, fitted, c), fit)
+    # the corrected cap's Jacobian: a coarse check (every bench hole passes it), the
+    # full grid and the no-fold programme only where the correction turns it
+    t, span = _check_params(knots, SCREEN_POINTS)
+    coarse, dr, dr1 = _jacobian_grid(rows, knots, t, SCREEN_V, lam[:, None] * gT / 120)
+    rel = _turn(coarse, dr, dr1)
+    if rel.min() < SAFE:
+        coarse.update(span=span, spans=span.max() + 1)
+        lam, fitted, c = _guard(rows, knots, gT, (lam, fitted, c), fit, extra, coarse, rel)
     dT = lam[:, None] * gT
     # a correction far larger than S_vvv itself would bend the whole cap (the
     # boundary, not the pole, then rules the fourth-order term): cut it down
@@ -245,13 +586,13 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     return out, (float(np.abs(res).max() / scale), float(np.abs(after).max() / scale))
 
 
-def _joint_fit(Mv, cols, rhs, form, m, knots, extra=None):
+def _joint_fit(Mv, cols, rhs, form, m, c0, reg, knots, extra=None):
     """lambda (m,), its fit M lambda at the fit points (k,) and the form c (5,) of the
     joint least squares of :func:`smooth_pole_quartic`, with a small roughness
     term (``FAIR``, :func:`space.faired_lsq`, weighed against the fit rows);
     ``extra`` constraint rows (rows, cols, right-hand side with column 0 only)
-    take part in the solve but not in the form's reduced problem."""
-    k = Mv.shape[0]
+    take part in the solve but not in the form's reduced problem.  c0 (5,) is the
+    form fitted alone, reg the weight of the form's move from it."""
     lam_all = space.faired_lsq(Mv, cols, rhs, m, knots, 6, FAIR, REGULAR,      # (m, 6)
                                extra=extra)
     fit_all = np.einsum("kj,kjd->kd", Mv, lam_all[cols])                # (k, 6)
@@ -260,8 +601,6 @@ def _joint_fit(Mv, cols, rhs, form, m, knots, extra=None):
     # where lambda can absorb a form (a sphere: H q1 never 0) A is nearly singular
     # and c would be rounding noise; c0 is then kept, as by the sequential fit
     A, b = form.T @ R[:, 1:], form.T @ R[:, 0]
-    c0 = np.linalg.lstsq(form, rhs[:k, 0], rcond=None)[0]      # k: all fit points
-    reg = FORM_REGULAR * np.linalg.norm(form.T @ form, 2)
     c = c0 + np.linalg.lstsq(np.vstack([A, reg * np.eye(5)]),
                              np.concatenate([b - A @ c0, np.zeros(5)]), rcond=None)[0]
     return lam_all[:, 0] - lam_all[:, 1:] @ c, fit_all[:, 0] - fit_all[:, 1:] @ c, c
