@@ -153,20 +153,22 @@ def side_breaks(bnd, k):
     return a + (b - a) * np.concatenate([s0, s]), np.concatenate([m0, mult])
 
 
-def all_jet_breaks(bnd):
-    """The jet knots kept as breaks (:func:`side_breaks`), of every side at once.
+def jet_knot_table(bnd):
+    """The distinct interior knots of all the sides' jets and the data's continuity there.
 
-    The distinct knots of all the sides' jet curves (curves sharing a degree,
-    domain and knot vector looked at once, with the largest loss, as in
-    :func:`_jet_knots`) in one concatenated pass: breaks where the knots of a
-    curve differ by more than ``KNOT_TOL``, the smallest continuity of a side's
-    curves at each of its breaks, then the ``MAX_JET_BREAKS`` rule per side.
+    Curves sharing a degree, domain and knot vector are looked at once, with the
+    largest loss (as in :func:`_jet_knots`), in one concatenated pass: breaks where
+    the knots of a curve differ by more than ``KNOT_TOL``, the smallest continuity of
+    a side's curves at each.  Computed once per boundary (:func:`all_jet_breaks` and
+    :func:`jump_breaks` both read it).
 
     Returns
     -------
-    t (r,) side parameters, mult (r,) multiplicities, side (r,) side indices;
-    sorted by side, then t
+    side (r,) int, t (r,) side parameters, cont (r,) int; sorted by side, then t
     """
+    tab = getattr(bnd, "_jet_knot_table", None)
+    if tab is not None:
+        return tab
     curves = {}
     for k, side in enumerate(bnd.hole.sides):
         for curve, loss in ((side.C, 2), (side.D, 1), (side.E if bnd.need_e else None, 0)):
@@ -192,7 +194,23 @@ def all_jet_breaks(bnd):
     order = np.lexsort((cont, t, side))                   # smallest continuity first
     side, t, cont = side[order], t[order], cont[order]
     first = np.concatenate(([True], (side[1:] != side[:-1]) | (t[1:] != t[:-1])))[:side.size]
-    side, t, cont = side[first], t[first], cont[first]
+    bnd._jet_knot_table = tab = (side[first], t[first], cont[first])
+    return tab
+
+
+def all_jet_breaks(bnd):
+    """The jet knots kept as breaks (:func:`side_breaks`), of every side at once.
+
+    The distinct knots of all the sides' jet curves and the smallest
+    continuity there (:func:`jet_knot_table`), then the ``MAX_JET_BREAKS`` rule
+    per side and the simple breaks of :func:`knot_jumps`.
+
+    Returns
+    -------
+    t (r,) side parameters, mult (r,) multiplicities, side (r,) side indices;
+    sorted by side, then t
+    """
+    side, t, cont = jet_knot_table(bnd)
     # many knots: keep only the kinks (data at most C0 there), where uniform spans
     # converge slowest; the many knots of a long fitted side join almost smoothly
     n = bnd.hole.n
@@ -355,3 +373,28 @@ def knots_from_pieces(u, mult, pieces):
     brk = u[i] + (ends - u)[i] * local / pieces[i]
     mlt = np.where(local == 0, np.asarray(mult, int)[i], 1)
     return periodic_knots(brk, mlt, DEGREE)
+
+
+
+def jump_breaks(bnd):
+    """Jet knots of fitted sides where the boundary data B_v or B_vv may jump.
+
+    A jet knot where the continuity of (C'', D', E) is below 0
+    (:func:`jet_knot_table`; a C0 knot of a fitted side's C or D, which a kink of a
+    B-spline neighbour gives its jets) can make B_v or B_vv discontinuous in
+    u; the boundary space is at most C0 there (multiplicity ``DEGREE``).  How
+    much they jump is measured by the caller (:func:`fill._jump_pieces`).
+
+    Returns
+    -------
+    u (r,) in [0, 1), side index (r,) int, side parameter t (r,)
+    """
+    n = bnd.hole.n
+    side, t, cont = jet_knot_table(bnd)
+    fitted = np.array([not s.exact for s in bnd.hole.sides])
+    keep = (cont < 0) & fitted[side]
+    k, t = side[keep], t[keep]
+    j = n - 1 - k
+    a, b = bnd.breaks[j], bnd.breaks[j + 1]
+    u = a + (b - a) * (1 - t if n == 1 else smoothstep_inverse(1 - t))
+    return np.mod(u, 1.0), k, t

@@ -80,6 +80,12 @@ RATE, SAFETY = 6.0, 1.2
 RETRY = 2.0
 #: A refined piece whose error fell by less than this factor is not refined again.
 STALL = 0.25
+#: One-sided offset (side parameter) at which the jump of the data at a jet knot is read
+#: (the knots are known to 1e-12), the factor by which a piece's error ratio may exceed
+#: the half jump's and still be the jump's, and the fall per piece of a jump's
+#: least-squares error up to which a piece is that error's ringing (:func:`_jump_pieces`;
+#: measured 0.1-0.2 on the saddle hole, 0.1-0.45 on a synthetic kink).
+JUMP_DT, JUMP_SLACK, RING = 1e-11, 4.0, 0.5
 
 
 def _samples(hole, m=33, jets=None):
@@ -446,6 +452,88 @@ def _first_pieces(bnd, u, spans0):
     return np.maximum(pieces, need), np.where(need > pieces, RETRY, 1.0), tolp
 
 
+def _jump_pieces(bnd, u, piece_ratio, tolp, scale):
+    """Pieces (r,) bool whose error is a jump of the data or that jump's ringing.
+
+    At a jet knot of a fitted side where B_v or B_vv jump
+    (:func:`breaks.jump_breaks`), a fit that is at most C0 there errs by about
+    half the jump ``J`` (one-sided values ``JUMP_DT`` apart) on both pieces at
+    the break, whatever their spans; the least-squares error decays away from
+    it, piece by piece (saddle hole: 77.8, 8.1, 1.8 x the tolerance on the
+    pieces 0, 1, 2 away; a synthetic kink, :mod:`tests`: 0.1-0.45 a piece).
+    Such a piece calls for no refinement pass (:func:`fit_boundary`): a piece
+    at the break where ``J / 2`` exceeds its tolerance and its error ratio is
+    at most ``JUMP_SLACK`` x that of ``J / 2``, and, outwards from those, every
+    next piece whose error ratio is at most ``RING`` x its marked neighbour's
+    (its error adds nothing that refining it could remove to the largest error
+    next to it, the jump's).  (Refined, the pieces at the break keep their
+    error: saddle 256 -> 343, 223 -> 337, 608 -> 666; their neighbours refined
+    alone too: 8.1 -> 6.9, 7.0 -> 6.0, 2.3 -> 2.9.)
+
+    Parameters
+    ----------
+    bnd : join.Boundary
+    u : ndarray (r,), sorted breaks in [0, 1) (piece i is ``[u_i, u_(i+1))``)
+    piece_ratio : ndarray (r,), the pieces' error ratios after the first pass
+    tolp : ndarray (3, r), relative tolerances; scale : (3,), the ratio's scales
+
+    Returns
+    -------
+    ndarray (r,) bool
+    """
+    frozen = np.zeros(u.size, bool)
+    ju, jk, jt = breaks.jump_breaks(bnd)
+    if not ju.size:
+        return frozen
+    r = ju.size
+    try:
+        d = bnd.data_cm(np.concatenate([jk, jk]), np.concatenate([jt - JUMP_DT, jt + JUMP_DT]))
+    except FillError:          # a mu <= 0 right at a knot: leave the refinement to the passes
+        return frozen
+    J = np.abs(d[:, r:] - d[:, :r]).reshape(3, 3, r).max(axis=1) / np.asarray(scale)[:, None]
+    i, ok = _break_index(u, ju)
+    for at in (i[ok], (i[ok] - 1) % u.size):       # the pieces starting and ending there
+        jr = (0.5 * J[:, ok] / tolp[:, at]).max(axis=0)
+        hit = (jr > 1) & (piece_ratio[at] <= JUMP_SLACK * jr)
+        frozen[at[hit]] = True
+    return _ringing(frozen, piece_ratio)
+
+
+def _break_index(u, ju):
+    """Index (j,) of the break ``u`` (r,) at every ``ju`` (j,), and whether there is one."""
+    i = np.minimum(np.searchsorted(u, ju - breaks.MERGE_TOL), u.size - 1)
+    i = np.where(np.abs(ju - 1.0) <= breaks.MERGE_TOL, 0, i)
+    return i, np.abs(u[i] - np.where(ju > 1 - breaks.MERGE_TOL, 0.0, ju)) <= breaks.MERGE_TOL
+
+
+def _ringing(frozen, piece_ratio):
+    """``frozen`` (r,) bool grown outwards, piece by piece, while the error ratio
+    (r,) falls by ``RING`` a piece (:func:`_jump_pieces`); a new array."""
+    frozen, new = frozen.copy(), frozen.copy()
+    while new.any():
+        idx = np.flatnonzero(new)
+        new = np.zeros(frozen.size, bool)
+        for nb in ((idx + 1) % frozen.size, (idx - 1) % frozen.size):
+            new[nb[~frozen[nb] & (piece_ratio[nb] <= RING * piece_ratio[idx])]] = True
+        frozen |= new
+    return frozen
+
+
+def _pass_needless(bnd, u, bad, piece_ratio, tolp, scale):
+    """True when the error of every ``bad`` piece (r,) is a jump's or its ringing
+    (:func:`_jump_pieces`).  Checked first with every candidate break taken for a
+    jump (a superset of the pieces, no data evaluated): most holes stop there."""
+    ju = breaks.jump_breaks(bnd)[0]
+    if not ju.size:
+        return False
+    i, ok = _break_index(u, ju)
+    cand = np.zeros(u.size, bool)
+    cand[i[ok]] = cand[(i[ok] - 1) % u.size] = True
+    if (bad & ~_ringing(cand, piece_ratio)).any():
+        return False
+    return not (bad & ~_jump_pieces(bnd, u, piece_ratio, tolp, scale)).any()
+
+
 def fit_boundary(bnd, spans0=8, extra=None, brk=None):
     """B_o, B_v, B_vv as degree-6 periodic poles on data-placed breaks, adaptively refined.
 
@@ -454,7 +542,9 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
     spans (raised a priori to what B_o needs, :func:`_first_pieces`) and is
     refined where the residual at the fit points (:func:`fit_params`, Gauss
     points per span for about one new pole per span) exceeds the tolerance,
-    up to ``MAX_SPANS`` per piece.  At a corner B_o is the corner point and
+    up to ``MAX_SPANS`` per piece; errors that are a jump of the data at a
+    jet knot (or its ringing) alone call for no pass (:func:`_jump_pieces`).
+    At a corner B_o is the corner point and
     its first two u-derivatives vanish: the 3 poles there are fixed
     (:func:`space.corner_poles`) and the sides' poles decouple
     (:func:`space.banded_fit_fixed`).
@@ -516,7 +606,10 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         done |= ratio > STALL * last
         # after the first refinement only a piece well over the tolerance pays a pass
         bad = (ratio > (thresh if bnd.fit_passes == 1 else RETRY)) & ~done & (pieces < MAX_SPANS)
-        if not bad.any():
+        # no pass for pieces whose error is a jump of the data or its ringing alone; a
+        # pass paid for other pieces refines them too (their ringing then narrows)
+        if not bad.any() or (bnd.fit_passes == 1
+                             and _pass_needless(bnd, u, bad, ratio, tolp, scale)):
             break
         rhs, fresh = rhs[~bad[piece]], bad
         # error ~ h^RATE: predict the spans that meet the tolerance (at least 1.5 x)
