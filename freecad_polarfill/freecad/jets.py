@@ -42,7 +42,8 @@ Fitted (any other edge)
     Part's ``getDN`` otherwise; one vectorised call
     per face and round for all its sides) are fitted by least squares
     (degree 5, uniform knots plus knots where the pcurve or the face's knot
-    lines make the data less smooth; both ends interpolated), cutting the
+    lines make the data less smooth, the knot intervals where the side's curve
+    predicts a miss cut beforehand, :mod:`.jet_prior`; both ends interpolated), cutting the
     knot intervals where the fit misses into equal parts (from an h^3 error
     law), the new sample grid nested in the old one so that only the new
     samples are evaluated, until the max error on the midpoints between the fitting
@@ -69,19 +70,22 @@ from .jet_exact import _try_exact, banded_solve, exact_jets  # noqa: F401
 from .jet_fit import (FIRST_SPANS, FIT_DEGREE, MAX_SPANS, _Batch, _batch_tolerances,  # noqa: F401
                       _design_rows, _distinct, _fit_curve, _fit_knots, _grid, _refine_knots,
                       _refine_nested)
-from . import jet_fit
+from . import jet_fit, jet_prior
 from .jet_sample import _PCurve, _Sampler, _sample_sides, sample_jets, setup_samplers  # noqa: F401
 
 
-def _fit_sides(samplers, names, fit_rtol):
+def _fit_sides(samplers, names, fit_rtol, coarsen=None):
     """Least-squares jets of several sides in lockstep rounds, one :class:`_Batch` per round.
 
-    Each side starts from FIRST_SPANS uniform spans plus its breaks and is
+    Each side starts from FIRST_SPANS uniform spans plus its breaks, cut where its
+    curve predicts a miss (:func:`.jet_prior.prior_knots`), and is
     refined until the max check errors of C, D, E are below the tolerances
     (:func:`_batch_tolerances` of its first samples): by cutting its failing
     knot intervals (:func:`_refine_nested`, NESTED_REFINE: the grid is nested,
     only the new samples are evaluated), else by re-placing its knots
-    (:func:`_refine_knots`, new samples everywhere).
+    (:func:`_refine_knots`, new samples everywhere).  ``coarsen`` (None:
+    jet_prior.COARSEN): refit the sides that met the tolerance in the first round
+    by a wide margin on fewer knots (:func:`_coarsen`).
 
     Returns
     -------
@@ -89,10 +93,11 @@ def _fit_sides(samplers, names, fit_rtol):
     """
     if not samplers:
         return []
-    knots, xs = _first_grids(samplers)
+    knots, xs = _first_grids(samplers, fit_rtol)
     ys = _sample_sides(samplers, xs)
     tols, out = _batch_tolerances(ys, fit_rtol), [None] * len(samplers)
-    todo = list(range(len(samplers)))
+    todo, first = list(range(len(samplers))), None
+    coarsen = jet_prior.COARSEN if coarsen is None else coarsen
     while todo:
         batch = _Batch([knots[i] for i in todo])
         try:
@@ -115,25 +120,60 @@ def _fit_sides(samplers, names, fit_rtol):
                                 f" (errors {err.tolist()} > {tols[i].tolist()}); raise fit_rtol"
                                 " or use continuity=1 if the neighbour's curvature jumps")
             later.append(i)
+        if coarsen and first is None:
+            first = [(i, knots[i], float((worst[k] / tols[i]).max()))
+                     for k, (i, ok) in enumerate(zip(todo, met)) if ok]
         _sample_fresh(later, samplers, xs, ys)
         todo = later
+    if coarsen:
+        _coarsen(first, samplers, xs, ys, tols, out)
     return out
 
 
-def _first_grids(samplers):
-    """First knots (:func:`_fit_knots`) and grids (:func:`_grid`) of the samplers, two
-    lists; sides with the same breaks share the arrays (not modified in place: a
+def _coarsen(first, samplers, xs, ys, tols, out):
+    """Fewer knots for the sides that met the tolerance in the first round by a wide
+    margin: :func:`.jet_prior.coarse_knots` (uniform, fewer spans, the same breaks),
+    fitted in one batch to the same samples (the grid's odd samples still check the
+    fit); a side keeps the coarse fit where it meets the tolerance too (in place in
+    ``out``).  ``first``: (side, its first knots, worst error / tolerance)."""
+    cand = []
+    for i, kn, ratio in first:
+        coarse = jet_prior.coarse_knots(kn, samplers[i].breaks(), ratio)
+        if coarse is not None:
+            cand.append((i, coarse))
+    if not cand:
+        return
+    batch = _Batch([kn for _, kn in cand])
+    try:
+        coefs, _ = batch.fit([xs[i] for i, _ in cand], [ys[i] for i, _ in cand])
+    except np.linalg.LinAlgError:          # pragma: no cover - more samples than knots
+        return
+    stacked, offs = batch.stacked_errors()
+    worst = np.maximum.reduceat(stacked, offs[:-1])
+    for (i, kn), coef, err in zip(cand, coefs, worst):
+        if (err <= tols[i]).all():
+            out[i] = (kn, coef, err)
+
+
+def _first_grids(samplers, fit_rtol=FIT_RTOL):
+    """First knots (:func:`_fit_knots`, then :func:`.jet_prior.prior_knots` where the
+    side's curve predicts a miss) and grids (:func:`_grid`) of the samplers, two
+    lists; sides with the same knots share the arrays (not modified in place: a
     refined side gets new ones, :func:`_fitted_curves` copies the knots)."""
-    memo, knots, xs = {}, [], []
+    memo, knots = {}, []
     for sm in samplers:
         breaks = sm.breaks()
         key = tuple(breaks)
         if key not in memo:
-            kn = _fit_knots(FIRST_SPANS, breaks)
-            memo[key] = (kn, _grid(kn))
-        knots.append(memo[key][0])
-        xs.append(memo[key][1])
-    return knots, xs
+            memo[key] = _fit_knots(FIRST_SPANS, breaks)
+        knots.append(memo[key])
+    if jet_prior.PRIOR_KNOTS:
+        knots = jet_prior.prior_knots(samplers, knots, fit_rtol)
+    grids = {}
+    for kn in knots:
+        if id(kn) not in grids:
+            grids[id(kn)] = _grid(kn)
+    return knots, [grids[id(kn)] for kn in knots]
 
 
 def _refine_side(i, knots, xs, ys, ratio, sampler):
@@ -206,7 +246,7 @@ def side_jets(pair, continuity=2, fit_rtol=FIT_RTOL, cache=None):
     return Side(c, d, e, name=pair.name, exact=False, fit_error=err)
 
 
-def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL):
+def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL, coarsen=None):
     """Engine :class:`~freecad_polarfill.hole.Hole` from (Part.Edge, Part.Face) pairs.
 
     Parameters
@@ -217,6 +257,10 @@ def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL):
         2 also extracts the second derivatives E.
     fit_rtol : float
         Tolerance of fitted jets relative to the data's scale.
+    coarsen : bool or None
+        Fit the sides that meet the tolerance by a wide margin again on fewer knots
+        (:func:`_coarsen`; fewer poles downstream: good for the Coons filling, not
+        for the polar cap, see :data:`.jet_prior.COARSEN`); None: that default.
     """
     if continuity not in (1, 2):
         raise PolarFillError(f"continuity must be 1 or 2, got {continuity!r}")
@@ -232,7 +276,8 @@ def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL):
         else:
             pending.append((i, pair, _Sampler(pair, continuity, cache, pcd, setup=False)))
     setup_samplers([sm for _, _, sm in pending])     # the sides' setup batched per face
-    fits = _fit_sides([sm for _, _, sm in pending], [p.name for _, p, _ in pending], fit_rtol)
+    fits = _fit_sides([sm for _, _, sm in pending], [p.name for _, p, _ in pending], fit_rtol,
+                      coarsen)
     for (i, pair, sampler), fitted in zip(pending, fits):
         curves = _fitted_curves(pair, sampler, fitted, continuity, cache)
         sides[i] = Side(*curves, name=pair.name, exact=False, fit_error=fitted[2])

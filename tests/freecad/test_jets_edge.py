@@ -14,7 +14,8 @@ from FreeCAD import Vector as V  # noqa: E402
 
 from bench import cases  # noqa: E402
 from freecad_polarfill import api  # noqa: E402
-from freecad_polarfill.freecad import holes, jet_eval, jet_fit, jet_project, jet_sample, jets  # noqa: E402
+from freecad_polarfill.freecad import (holes, jet_eval, jet_fit, jet_prior,  # noqa: E402
+                                      jet_project, jet_sample, jets)
 from freecad_polarfill.freecad.jet_edge import EdgeCurve  # noqa: E402
 from freecad_polarfill.nurbs.tolerances import EDGE_FOLLOW_RTOL  # noqa: E402
 
@@ -196,9 +197,11 @@ def test_refinement_takes_two_rounds(monkeypatch):
     the h^3 law measured on OCC's intersection curves) fits the B-spline hexagon and the
     ellipsoid in two rounds, the second evaluating only the new samples (under a third
     of the first round's); re-placing all knots (the h^6 law) took three on the hexagon,
-    every round sampled anew."""
+    every round sampled anew.  (Without the prior knots of jet_prior, which make
+    both fit in one round: test_prior_knots_fit_in_one_round.)"""
     hexagon = [h for h in holes.find_holes(hs.bspline_ngon_shell(6)) if len(h) >= 6][0]
     ellipsoid = holes.find_holes(cases.ellipsoid_hole().shape)[0]
+    monkeypatch.setattr(jet_prior, "PRIOR_KNOTS", False)
     with monkeypatch.context() as m:
         m.setattr(jet_fit, "NESTED_REFINE", False)
         assert len(_rounds(m, hexagon)) == 3

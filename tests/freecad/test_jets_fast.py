@@ -15,7 +15,8 @@ from FreeCAD import Vector as V  # noqa: E402
 from scipy.interpolate import BSpline  # noqa: E402
 
 from bench import cases  # noqa: E402
-from freecad_polarfill.freecad import holes, jet_eval, jet_fit, jet_sample, jets  # noqa: E402
+from freecad_polarfill.freecad import (holes, jet_eval, jet_fit, jet_prior,  # noqa: E402
+                                      jet_sample, jets)
 from freecad_polarfill.freecad.jet_edge import EdgeCurve  # noqa: E402
 from freecad_polarfill.freecad.jet_spline import FastSpline  # noqa: E402
 
@@ -214,8 +215,10 @@ def test_nested_refinement_cuts_failing_intervals_and_keeps_every_sample():
 
 def test_nested_samples_are_fresh_samples(monkeypatch):
     """The samples kept from earlier rounds are those of a fresh evaluation at the final
-    grid, bit for bit (the fit of the last round is a fit of fresh samples)."""
+    grid, bit for bit (the fit of the last round is a fit of fresh samples).  (The
+    hexagon without the prior knots of jet_prior, with which it takes one round.)"""
     pairs = [h for h in holes.find_holes(hs.bspline_ngon_shell(6)) if len(h) >= 6][0]
+    monkeypatch.setattr(jet_prior, "PRIOR_KNOTS", False)
     seen, fits = [], []
     real_sample, real_fit = jets._sample_sides, jet_fit._Batch.fit
     monkeypatch.setattr(jets, "_sample_sides",
@@ -243,9 +246,11 @@ def test_net_evaluator_order_zero_is_the_point():
 
 def test_refinement_past_max_spans_names_the_side(monkeypatch):
     """A side that would need more than MAX_SPANS intervals: HoleError naming its edge
-    and saying what to do (the hexagon's worst side needs 30 intervals)."""
+    and saying what to do (the hexagon's worst side needs 30 intervals; refined from the
+    uniform first grid, without the prior knots of jet_prior)."""
     from freecad_polarfill.errors import HoleError
     pairs = [h for h in holes.find_holes(hs.bspline_ngon_shell(6)) if len(h) >= 6][0]
+    monkeypatch.setattr(jet_prior, "PRIOR_KNOTS", False)
     monkeypatch.setattr(jets, "MAX_SPANS", 20)
     with pytest.raises(HoleError, match=r"the jets of Edge\d+ \(Face\d+\) could not be fitted"
                                         r".*raise fit_rtol"):

@@ -13,7 +13,9 @@ import Part  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
 from bench import cases  # noqa: E402
-from freecad_polarfill.freecad import analytic, holes, jet_fit, jet_sample, jets  # noqa: E402
+from freecad_polarfill.freecad import (analytic, holes, jet_fit, jet_prior,  # noqa: E402
+                                      jet_sample, jets)
+from freecad_polarfill.nurbs.tolerances import FIT_RTOL  # noqa: E402
 from freecad_polarfill.freecad.jet_edge import EdgeCurve  # noqa: E402
 from freecad_polarfill.freecad.jet_spline import FastSpline  # noqa: E402
 
@@ -80,9 +82,12 @@ def _sides(hole):
     return [(s.C.knots, s.C.cpw, s.D.cpw, s.E.cpw, s.fit_error) for s in hole.sides]
 
 
-def _unshared_first_grids(samplers):
-    """jets._first_grids without the sharing: fresh knots and grid per side."""
+def _unshared_first_grids(samplers, fit_rtol=FIT_RTOL):
+    """jets._first_grids without the sharing: fresh knots and grid per side (with the
+    prior knots of jet_prior where they apply)."""
     knots = [jet_fit._fit_knots(jet_fit.FIRST_SPANS, sm.breaks()) for sm in samplers]
+    if jet_prior.PRIOR_KNOTS:
+        knots = jet_prior.prior_knots(samplers, knots, fit_rtol)
     return knots, [jet_fit._grid(kn) for kn in knots]
 
 
