@@ -137,7 +137,9 @@ def test_twelve_sides_and_higher_degree_boundaries():
         assert np.abs(np.linalg.norm(pts, axis=1) - 1).max() <= 1e-8
         assert g1 <= 0.1 and inner_metrics(surfs)[1] <= 0.1
         assert min(S.weights.min() for S in surfs) > 0
-    assert rep["degrees"][0] == (7, 7)     # cubic arcs: D of degree 6 times a linear factor
+    # cubic arcs: D of degree 6 times a linear factor is of degree 7 exactly; it is held
+    # within the lean share of epsilon by the leaner space of degree 6 (bcross._lean_spaces)
+    assert rep["degrees"][0] == (6, 6)
 
 
 @pytest.mark.parametrize("case,sides,flat", [("lens", 3, 1), ("circle", 3, 3)])

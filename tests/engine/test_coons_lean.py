@@ -56,7 +56,8 @@ def test_lean_fields_are_smaller_keep_ends_and_planes(make):
     lean = bcross.cross_fields(halves, starts, ends, names, tolerance=TOL)
     saved = 0
     for h, (de, re), (dl, rl), s, e in zip(halves, exact, lean, starts, ends):
-        assert dl.degree == de.degree and dl.n_ctrl <= de.n_ctrl
+        # the leaner space (bcross._lean_spaces) is one degree below the exact one
+        assert de.degree - 1 <= dl.degree <= de.degree and dl.n_ctrl <= de.n_ctrl
         saved += de.n_ctrl - dl.n_ctrl
         assert rl == re
         scale = np.abs(de.points).max()
@@ -85,10 +86,15 @@ def test_zero_tolerance_falls_back_to_the_exact_space():
 def test_fill_nets_shrink_quality_kept(eps, monkeypatch):
     hole = sphere_hole(5, jitter=0.3, refine=REFINED)
     lean, rl = coons_fill.fill(hole, angular_tolerance=eps, measure=True)
+    share = coons_fill.BUDGET_SHARE + coons_fill.APPROX_SHARE
     monkeypatch.setattr(coons_fill, "APPROX_SHARE", 0.0)  # every field in its exact space
     exact, re = coons_fill.fill(hole, angular_tolerance=eps, measure=True)
     count = lambda surfs: sum(S.cpw.shape[0] * S.cpw.shape[1] for S in surfs)   # noqa: E731
     assert count(lean) < count(exact)
     assert rl["min_weight"] > 0 and rl["engine_g0_max"] <= 1e-9
     assert rl["engine_g1_boundary_max_deg"] <= eps and rl["g1_inner_max_deg"] <= eps
-    assert rl["engine_g1_boundary_max_deg"] <= re["engine_g1_boundary_max_deg"] + 0.05 * eps
+    # on the boundary only one patch's field: its twist budget and its lean share (the
+    # leaner space is one degree lower, so the twists' pole steps h / P, and the angles
+    # they leave, differ from the exact fill's too: 0.148 against 0.097 deg at eps 1)
+    assert rl["engine_g1_boundary_max_deg"] <= share * eps
+    assert re["engine_g1_boundary_max_deg"] <= share * eps

@@ -22,6 +22,16 @@ above the tolerance (or at a flat corner, where ``mu(0) = 0`` leaves no
 transversal part to measure against) the exact space is used.  On fitted
 jets the measured angle is ~1e-6 degrees: the jump of ``H``'s top derivative
 at a knot is of the order of the fit tolerance.
+
+The *leaner* space is tried first: the merged space of ``F`` and ``H`` without
+the linear factor's extra order (degree ``max(p_F, p_H)``, their own
+multiplicities), so ``mu F`` and ``nu H`` are collocated one degree lower too.
+Their top-order term ``(p + 1) mu' F^(p)`` is what a degree-p spline on those
+knots leaves out: on fitted jets (knots placed for the fit tolerance) the
+planes move by 4e-12 .. 1.6e-6 degrees on the bench and robustness holes.  The same check decides (then the lean space, then
+the exact one); taken, the patch is one degree lower in that direction and its
+net ~2x smaller (sphere holes 17 x 17 -> 11 x 11 poles per patch).  Where the lean
+space is exact (polynomial jets) it is kept: no leaner space is tried.
 """
 from types import SimpleNamespace
 
@@ -37,6 +47,8 @@ from .splines import bezier, c0_knots, combine, corner_term, hodograph, tangent_
 FLAT_RTOL = 1e-5
 #: Where in each knot span of the lean space the lean field's plane is checked.
 CHECK_FRACTIONS = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
+#: Lowest degree of a leaner space (the patches are at least cubic).
+LEANER_MIN_DEGREE = 3
 
 
 def end_data(s):
@@ -91,20 +103,33 @@ def _check_points(U):
     return (br[:-1, None] + np.diff(br)[:, None] * CHECK_FRACTIONS[None, :]).ravel()
 
 
-def _lean_spaces(firsts):
+def _lean_spaces(firsts, leaner=False):
     """Lean space of each group and whether ``lambda H'`` lies in it too (see the module
     docstring), all groups' knots in one pass (:func:`space.merged_knots_many`).
 
-    ``firsts``: one ``(H, F)`` per group.  Returns list of (Space, bool).
+    ``firsts``: one ``(H, F)`` per group.  Returns list of (Space, bool).  With
+    ``leaner`` also each group's leaner space: the merged space of ``F`` and ``H``
+    themselves (degree ``max(p_F, p_H)``, their own multiplicities; the lean space
+    is it degree-elevated, NURBS Book §5.5), or None where the lean space is exact
+    (``lambda H'`` in it: kept exact) or the leaner degree would be below
+    ``LEANER_MIN_DEGREE``: list of ((degree, knots) of the lean space, bool, Space or
+    None).
     """
     G = len(firsts)
     dHs = [SimpleNamespace(degree=H.degree - 1, knots=H.knots[1:-1])   # the space of H'
            for H, _ in firsts]
-    knots = space.merged_knots_many([[F, H] for H, F in firsts]
-                                    + [[F, dH, H] for (H, F), dH in zip(firsts, dHs)], None,
-                                    [[1, 1]] * G + [[1, 1, 1]] * G)
-    return [(space.space_of(P, U), U.size == full.size)
-            for (P, U), (_, full) in zip(knots[:G], knots[G:])]
+    groups = [[F, H] for H, F in firsts] + [[F, dH, H] for (H, F), dH in zip(firsts, dHs)]
+    extras = [[1, 1]] * G + [[1, 1, 1]] * G
+    if leaner:
+        groups, extras = groups + [[F, H] for H, F in firsts], extras + [[0, 0]] * G
+    knots = space.merged_knots_many(groups, None, extras)
+    same = [U.size == full.size for (_, U), (_, full) in zip(knots[:G], knots[G:2 * G])]
+    if not leaner:
+        return [(space.space_of(P, U), s) for (P, U), s in zip(knots[:G], same)]
+    # the lean space is built only where the leaner one is not taken (_leaner_then_lean)
+    return [(lean, s, None if s or P < LEANER_MIN_DEGREE or P >= lean[0]
+             else space.space_of(P, U))
+            for lean, s, (P, U) in zip(knots[:G], same, knots[2 * G:])]
 
 
 def _lean_group(items, tolerance, lean=None):
@@ -226,6 +251,43 @@ def _lean_groups(groups, tolerance, spaces=None):
     return out
 
 
+def _leaner_then_lean(groups, idx, tolerance):
+    """``{half index: D~}`` of the halves whose ``D~`` fits a lean space within ``tolerance``:
+    the leaner space first (:func:`_lean_spaces`, where there is one), then the lean one
+    for the halves it does not hold.
+
+    Parameters
+    ----------
+    groups : list of list of items (as :func:`_lean_group`)
+    idx : list of list of int
+        The half index of each item.
+    tolerance : float
+
+    Returns
+    -------
+    dict
+        Halves with no lean field are left out.
+    """
+    spaces = _lean_spaces([g[0][:2] for g in groups], leaner=True)
+    first = [i for i, (_, _, thin) in enumerate(spaces) if thin is not None]
+    out, retry, retry_idx, retry_sp = {}, [], [], []
+    if first:
+        done = _lean_groups([groups[i] for i in first], tolerance,
+                            [(spaces[i][2], False) for i in first])
+        for i, fields in zip(first, done):
+            out.update((h, D) for h, D in zip(idx[i], fields) if D is not None)
+    for g, ids, (sp, same, _) in zip(groups, idx, spaces):
+        left = [j for j, h in enumerate(ids) if h not in out]
+        if left:
+            retry.append([g[j] for j in left])
+            retry_idx.append([ids[j] for j in left])
+            retry_sp.append((space.space_of(*sp), same))
+    if retry:
+        for ids, fields in zip(retry_idx, _lean_groups(retry, tolerance, retry_sp)):
+            out.update((h, D) for h, D in zip(ids, fields) if D is not None)
+    return out
+
+
 def cross_fields(halves, starts, ends, names, tolerance=None):
     """:func:`compat.boundary_cross` for many halves (§7.1).
 
@@ -265,11 +327,8 @@ def cross_fields(halves, starts, ends, names, tolerance=None):
         if tolerance is not None and mu0[i] != 0.0 and not c0_knots(H).size:
             key = (H.degree, H.knots.tobytes(), F.degree, F.knots.tobytes())
             groups.setdefault(key, []).append(i)
-    lean = {}
-    if groups:
-        done = _lean_groups([[prep[i] for i in idx] for idx in groups.values()], tolerance)
-        for idx, fields in zip(groups.values(), done):
-            lean.update(zip(idx, fields))
+    lean = _leaner_then_lean([[prep[i] for i in idx] for idx in groups.values()],
+                             list(groups.values()), tolerance) if groups else {}
     out = []
     for i, (H, F, c0, c1, r0, r1) in enumerate(prep):
         D = lean.get(i)

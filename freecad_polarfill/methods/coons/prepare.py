@@ -123,11 +123,21 @@ def split_sides(sides, with_tol=False, smooth=False):
     with the same tangent, curvature and field at the split points (refitting
     each piece on its own moved them apart within the fit tolerance, and the
     flat corner's two twists then disagreed off the tangent plane).
+
+    Only the boundaries C are smoothed.  A C0 knot of C makes ``lambda H'``
+    (§7.1) jump and sends the half to the exact space (:mod:`.bcross`); a knot
+    of the cross derivative D lowered within the fit error only takes one pole
+    row off the patch where C's knot there is lower too.  Refitting D as well
+    (one least-squares solve per side, most of them rejected or changing
+    nothing) left G0, G1 (boundary, inner, a step inside), knots inserted and
+    weights the same to 4 digits on every bench and robustness hole at epsilon
+    1, 0.1, 0.01; it took 3-6 % poles off saddle_hole, bumpy_hole and
+    offset_sheet and cost 12 % of the engine time (saddle 16 %, bumpy 12 %).
     """
     tols = [_fit_tol(s) for s in sides]
     curves = [c for s in sides for c in (s.C, s.D)]
     if smooth:
-        curves = smooth_all(curves, [t for t in tols for _ in (0, 1)])
+        curves[0::2] = smooth_all(curves[0::2], tols)
     data = [(curves[2 * i], curves[2 * i + 1], (tol,) if with_tol else ())
             for i, tol in enumerate(tols)]
     n = len(sides)
@@ -537,7 +547,7 @@ def smooth_all(curves, atols):
 
     The pieces at every knot of every curve come from one vectorised
     evaluation per degree; the refits of curves with the same knots and the
-    same new multiplicities (a fitted side's C and D, mostly) share one
+    same new multiplicities (curves fitted on one grid) share one
     collocation matrix and one QR least-squares solve with their poles as the
     columns of the right-hand side; each curve gets the result
     :func:`smooth_knots` gives it alone.
