@@ -17,6 +17,21 @@ import ctypes
 
 _LIBS = ("libopenblas.so.0", "libblas.so.3", "libopenblas.so")
 _lib = None
+_NO_TPL = object()
+_tpl = None
+
+
+def _threadpool_limits():
+    """``threadpoolctl.threadpool_limits``, or None; looked up once (a failed
+    import searches sys.path again on every call: ~0.1 ms per fill)."""
+    global _tpl
+    if _tpl is None:
+        try:
+            from threadpoolctl import threadpool_limits
+        except ImportError:
+            threadpool_limits = _NO_TPL
+        _tpl = threadpool_limits
+    return None if _tpl is _NO_TPL else _tpl
 
 
 def _openblas():
@@ -38,10 +53,7 @@ def _openblas():
 @contextlib.contextmanager
 def single_threaded():
     """Context manager: BLAS on one thread inside, the previous setting after."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        threadpool_limits = None
+    threadpool_limits = _threadpool_limits()
     if threadpool_limits is not None:
         with threadpool_limits(limits=1, user_api="blas"):
             yield

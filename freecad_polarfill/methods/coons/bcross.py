@@ -36,11 +36,10 @@ space is exact (polynomial jets) it is kept: no leaner space is tried.
 from types import SimpleNamespace
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from ...errors import FillError
 from . import space
-from .spline4 import Spline, spline
+from .spline4 import Spline, evaluate_bs, spline
 from .splines import bezier, c0_knots, combine, corner_term, hodograph, tangent_field
 
 #: Relative |mu_0| below which a corner is flat (as :data:`compat.FLAT_RTOL`).
@@ -164,19 +163,16 @@ def _lean_samples(items, lean, same):
     p, U = H.degree, H.knots
     g = lean.greville
     t = g if same else np.concatenate([g, _check_points(lean.knots)])
-    if k == 1:
-        bs = H.spline()
-    else:
-        bs = BSpline.construct_fast(U, np.concatenate([it[0].points for it in items], 1), p)
-    dh = bs(t, nu=1).reshape(t.size, k, 4)
+    hp = H.points if k == 1 else np.concatenate([it[0].points for it in items], 1)
+    dh = evaluate_bs(U, hp, p, t, 1).reshape(t.size, k, 4)
     if F.degree == p and np.array_equal(F.knots, U):     # one evaluation of H and F
         both = np.concatenate([it[j].points for j in (0, 1) for it in items], 1)
-        v = BSpline.construct_fast(U, both, p)(t)
+        v = evaluate_bs(U, both, p, t)
         h, f = v[:, :4 * k].reshape(t.size, k, 4), v[:, 4 * k:].reshape(t.size, k, 4)
     else:
-        fs = F.spline() if k == 1 else BSpline.construct_fast(
-            F.knots, np.concatenate([it[1].points for it in items], 1), F.degree)
-        h, f = bs(t).reshape(t.size, k, 4), fs(t).reshape(t.size, k, 4)
+        fp = F.points if k == 1 else np.concatenate([it[1].points for it in items], 1)
+        h = evaluate_bs(U, hp, p, t).reshape(t.size, k, 4)
+        f = evaluate_bs(F.knots, fp, F.degree, t).reshape(t.size, k, 4)
     return t, h, dh, f
 
 
@@ -210,7 +206,7 @@ def _lean_fit(lean, same, sample, d):
     if same:
         return P, None
     tc = t[n:]
-    dl = BSpline.construct_fast(lean.knots, P, lean.degree)(tc).reshape(tc.size, k, 4)
+    dl = evaluate_bs(lean.knots, P, lean.degree, tc).reshape(tc.size, k, 4)
     flat = lambda a: a.transpose(1, 0, 2).reshape(-1, a.shape[2])      # noqa: E731
     return P, (flat(h[n:]), flat(dh[n:]), flat(np.concatenate([dl, d[n:]], axis=2)))
 

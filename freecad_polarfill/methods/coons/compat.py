@@ -42,12 +42,11 @@ coordinate is set so that it is the mean of its two neighbours' weights
 (eq. 16, :func:`restrict_twist`).
 """
 import numpy as np
-from scipy.interpolate import BSpline
 
 from ...errors import FillError
 from ...nurbs.tolerances import PLANE_DEGENERATE_SINE
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
-from .spline4 import Spline, evaluate_raw, insert, spline
+from .spline4 import Spline, evaluate_bs, evaluate_raw, insert, spline
 from .splines import hodograph
 from .twist import spread_end, whole_field_points
 
@@ -246,7 +245,8 @@ class _Planes:
 
     def samples(self, p, U, PR, t):
         """``(C, C', [new field, exact field])`` at t, shapes (m, 4), (m, 4), (m, 8)."""
-        return self.edge(t), self.tangent(t), BSpline.construct_fast(U, PR, p)(t)
+        (ke, Ue, ce), (kt, Ut, ct) = self.raw
+        return (evaluate_bs(Ue, ce, ke, t), evaluate_bs(Ut, ct, kt, t), evaluate_bs(U, PR, p, t))
 
     def deviation(self, p, U, PR, t):
         """Largest angle (degrees) between the planes of a field and of the exact one.

@@ -111,6 +111,8 @@ def _fits(M, B, names):
         ``(p, q, r)`` per target.
     res : ndarray (m, 4, 2)
         Residuals ``B - M c``.
+    off : ndarray (m, 2)
+        Their lengths relative to the targets'.
 
     Raises FillError where a residual exceeds INNER_END_RTOL relative.
     """
@@ -123,7 +125,7 @@ def _fits(M, B, names):
         raise FillError(f"inner cross derivative at {names[i]}: end vector off its tangent"
                         f" plane by {off[i, k]:.3g} (relative); the inner curves are"
                         " degenerate (a side whose tangent turns there?); try method='polar'")
-    return c, res
+    return c, res, off
 
 
 def _parts_many(Q, c0, c1, res0, res1, ts, te, d):
@@ -252,11 +254,10 @@ def inner_cross(curves, out, inn, centre, info=None, ratio=None):
     Qs = [spline(c).points for c in curves]                             # (4, 4) each
     M, B, ts, te = _end_data(Qs, out, inn, centre)
     names = [f"the {w} of inner curve {j}" for j in range(n) for w in ("midpoint", "centre end")]
-    c, res = _fits(M, B, names)
+    c, res, rel = _fits(M, B, names)
     flip = c[1::2, 1, 0] < 0.0                                          # q_a(1) > 0 wanted
     te[flip] *= -1.0
     c[1::2, 1][flip] *= -1.0
-    rel = np.linalg.norm(res, axis=1) / np.maximum(np.linalg.norm(B, axis=1), 1e-300)
     c0, c1, r0, r1 = c[0::2], c[1::2], res[0::2], res[1::2]              # (n, 3|4, 2)
     bad = ~((c1[:, 1, 0] > 0.0) & (c1[:, 1, 1] < 0.0) & (c0[:, 1, 1] < 0.0))
     if bad.any():

@@ -23,7 +23,7 @@ from scipy.optimize import brentq
 
 from ...errors import FillError
 from ...nurbs import Curve
-from .spline4 import Spline, spline
+from .spline4 import Spline, spline, vnorm
 
 BEZ3 = np.r_[np.zeros(4), np.ones(4)]
 
@@ -50,7 +50,7 @@ def _mid_speed(cpw):
     """3D speed at t = 1/2 of a homogeneous cubic Bézier (de Casteljau at 1/2 in closed form)."""
     h = (cpw[0] + 3.0 * (cpw[1] + cpw[2]) + cpw[3]) / 8.0
     d = 0.75 * (cpw[3] + cpw[2] - cpw[1] - cpw[0])
-    return float(np.linalg.norm((d[:3] - d[3] * h[:3] / h[3]) / h[3]))
+    return vnorm((d[:3] - d[3] * h[:3] / h[3]) / h[3])
 
 
 def _speed_coefficients(p0, p3, ts, te, w0, w3, wt):
@@ -95,7 +95,7 @@ def solve_alpha(p0, p3, ts, te, w0=1.0, w3=1.0, wt=0.0):
     -------
     float
     """
-    chord = float(np.linalg.norm(p3 - p0))
+    chord = vnorm(p3 - p0)
     if chord <= 0.0:
         raise FillError("a side midpoint coincides with the central point; the hole is"
                         " degenerate")
@@ -138,13 +138,13 @@ def inner_curves(centre, sides):
         p0 = centre.mids[k]
         proj = p0 - np.dot(p0 - c, nrm) * nrm
         te = c - proj
-        if np.linalg.norm(te) <= 1e-12 * np.linalg.norm(p0 - c):
+        if vnorm(te) <= 1e-12 * vnorm(p0 - c):
             te = c - p0
-        te = te / np.linalg.norm(te)
+        te = te / vnorm(te)
         # eq. 11: w_1 = w_0 + t w~ with the 3D speed 3 |D - w~ P_0| t / w_0 = alpha
         f = spline(s.Fw)(0.5)[0] if centre.fields is None else centre.fields[k]
         w0 = centre.mid_weights[k]
-        speed = np.linalg.norm(f[:3] - f[3] * p0)
+        speed = vnorm(f[:3] - f[3] * p0)
         wt = f[3] * w0 / (3.0 * speed)
         a = solve_alpha(p0, c, centre.tangents[k], te, w0, centre.weight, wt)
         out.append(Spline(3, BEZ3, _homogeneous_cubic(p0, c, centre.tangents[k], te, w0,

@@ -23,11 +23,10 @@ import numpy as np
 from ...errors import FillError
 from ...nurbs import Surface
 from ...nurbs.tolerances import MIN_WEIGHT
-from scipy.interpolate import BSpline
 
 from . import space
 from .bcross import end_data
-from .spline4 import evaluate_many, spline
+from .spline4 import evaluate_bs, evaluate_many, spline
 
 
 #: Bézier poles of a cubic from ``[f(0), f'(0), f(1), f'(1)]`` (Hermite to Bézier).
@@ -102,7 +101,7 @@ def _directions(groups):
             for j in range(4):
                 c0 = curves[0][j]
                 P = np.concatenate([cs[j].points for cs in curves], axis=1)
-                v = BSpline.construct_fast(c0.knots, P, c0.degree)(g)
+                v = evaluate_bs(c0.knots, P, c0.degree, g)
                 vals.append(v.reshape(g.size, len(idx), 4))
             vals = [vals[j][:, q] for q in range(len(idx)) for j in range(4)]
         X = sp.solve(np.concatenate(vals + [bern], axis=1))

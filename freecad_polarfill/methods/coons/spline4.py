@@ -10,6 +10,8 @@ evaluator (``BSpline.construct_fast``, de Boor, NURBS Book A3.1 on the
 homogeneous coordinates) is built once.  All other Curve operations (split,
 insert_knot, reverse, ...) work on it and return ordinary Curves.
 """
+import math
+
 import numpy as np
 from scipy.interpolate import BSpline
 
@@ -70,6 +72,39 @@ def evaluate_raw(knots, coef, degree, x, nu=0, out=None):
         _EVALUATE(knots, coef, degree, x, nu, True, out)
     return out
 
+
+
+
+def vnorm(v):
+    """Euclidean length of a 1-D float vector (d,), as a float.
+
+    ``np.linalg.norm(v)`` computes ``sqrt(v.dot(v))`` for such a vector; this is
+    that, bit for bit, without its argument dispatch.
+    """
+    return math.sqrt(v.dot(v))
+
+def evaluate_bs(knots, coef, degree, x, nu=0):
+    """``BSpline.construct_fast(knots, coef, degree)(x, nu)`` for 2-D ``coef``, bit for bit.
+
+    The contiguity and dtype conversions ``BSpline.__call__`` makes, then
+    :func:`evaluate_raw` (de Boor, NURBS Book A3.1) without the rest of its
+    Python-level handling.
+
+    Parameters
+    ----------
+    knots : ndarray (n + degree + 1,)
+    coef : ndarray (n, d)
+    degree : int
+    x : array_like (m,)
+    nu : int
+
+    Returns
+    -------
+    ndarray (m, d)
+    """
+    return evaluate_raw(np.ascontiguousarray(knots, dtype=float),
+                        np.ascontiguousarray(coef, dtype=float), int(degree),
+                        np.ascontiguousarray(np.ravel(x), dtype=float), nu)
 
 class Spline(Curve):
     """Non-rational clamped spline from trusted arrays.

@@ -39,12 +39,11 @@ creased revolved hole of issue #8, 7.6 times; the bench holes vary at most
 1.38 times and are untouched).
 """
 import numpy as np
-from scipy.interpolate import BSpline
 
 from ...nurbs import Curve
 from ...nurbs.product import product
 from .space import Space, combine, merged_space
-from .spline4 import Spline
+from .spline4 import Spline, evaluate_bs
 from .splines import hodograph, to3
 
 #: Tangential change per unit parameter, relative to the field's size, above which
@@ -160,14 +159,13 @@ def tangential_measures(pairs):
     for edges, fields in _by_space(pairs):
         c0 = (edges or fields)[0][0]
         P = np.concatenate([c.points for c, _ in edges + fields], axis=1)
-        v = BSpline.construct_fast(c0.knots, P, c0.degree)(t).reshape(m, -1, 4)
+        v = evaluate_bs(c0.knots, P, c0.degree, t).reshape(m, -1, 4)
         for j, (_, i) in enumerate(edges):
             e[i] = v[:, j]
         for j, (_, i) in enumerate(fields):
             f[i] = v[:, len(edges) + j]
         if edges:
-            d = BSpline.construct_fast(c0.knots, P[:, :4 * len(edges)], c0.degree)
-            v1 = d(t, nu=1).reshape(m, -1, 4)
+            v1 = evaluate_bs(c0.knots, P[:, :4 * len(edges)], c0.degree, t, 1).reshape(m, -1, 4)
             for j, (_, i) in enumerate(edges):
                 e1[i] = v1[:, j]
     _, tau, size = _beta_of(e.reshape(-1, 4), e1.reshape(-1, 4), f.reshape(-1, 4))
