@@ -10,18 +10,13 @@ reused, the module jets evaluates only the new ones).
 """
 import numpy as np
 from scipy.interpolate import BSpline
-from scipy.linalg import LinAlgError, solveh_banded
-
-try:  # LAPACK's banded Cholesky solver, the routine solveh_banded calls
-    from scipy.linalg.lapack import dpbsv as _PBSV
-except ImportError:  # pragma: no cover - other scipy versions
-    _PBSV = None
 
 try:  # scipy's compiled design-matrix routine (private; see _design_rows)
     from scipy.interpolate import _bspl
 except ImportError:  # pragma: no cover - other scipy versions
     _bspl = None
 
+from ..nurbs.banded import solve_spd_banded
 from .analytic import trusted_curve
 
 #: Degree of the least-squares jet fits.
@@ -308,7 +303,7 @@ class _Batch:
         ab[np.broadcast_to(k - d, inside.shape)[inside], (ends + d)[inside]] = 0.0
         ab[k, ends[:, 0]] = 1.0
         rhs[first], rhs[last] = c_first, c_last
-        coef = _solve_band(ab, rhs)
+        coef = solve_spd_banded(ab, rhs)[0]
         self._check = self._split(coef, *(a.compress(odd, axis=0) for a in (data, base, y)),
                                   sizes)
         return self._check[0], _pieces(self._check[1], self._check[2])
@@ -339,22 +334,6 @@ _BAND_ROW = FIT_DEGREE - (_PAIR_J2 - _PAIR_J1)
 #: 9 j + c for the basis offsets j <= FIT_DEGREE and the nine columns c of one fitting
 #: row: its entries' places in the right-hand side A^T y, relative to 9 x its first index.
 _RHS_COLS = (9 * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(9)[None, :]).ravel()
-
-
-def _solve_band(ab, rhs):
-    """x of A x = rhs, A symmetric positive definite in LAPACK's upper band storage ab
-    (k + 1, N), rhs (N, c): LAPACK ``dpbsv`` (banded Cholesky), the routine of
-    ``scipy.linalg.solveh_banded``, called directly (its argument checks and
-    routine look-up cost more than the solve of a jet fit); ab and rhs are
-    overwritten.  LinAlgError where A is not positive definite."""
-    if _PBSV is None:  # pragma: no cover - other scipy versions
-        return solveh_banded(ab, rhs, check_finite=False)
-    _, x, info = _PBSV(ab, rhs, lower=0, overwrite_ab=1, overwrite_b=1)
-    if info > 0:
-        raise LinAlgError(f"{info}th leading minor not positive definite")
-    if info < 0:  # pragma: no cover - arguments are valid by construction
-        raise ValueError(f"illegal value in argument {-info} of dpbsv")
-    return x
 
 
 def _pieces(a, offsets):

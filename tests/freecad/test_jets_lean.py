@@ -17,6 +17,7 @@ from scipy.linalg import solveh_banded  # noqa: E402
 from bench import cases  # noqa: E402
 from freecad_polarfill.freecad import holes, jet_fit, jet_project, jet_sample  # noqa: E402
 from freecad_polarfill.freecad.jet_edge import EdgeCurve  # noqa: E402
+from freecad_polarfill.nurbs.banded import solve_spd_banded  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
 
@@ -100,11 +101,11 @@ def test_direct_banded_solve_is_solveh_banded():
         ab[k - d, d:] = np.diag(dense, d)
     rhs = rng.normal(size=(n, 9))
     ref = solveh_banded(ab, rhs, check_finite=False)
-    assert np.array_equal(jet_fit._solve_band(ab.copy(), rhs.copy()), ref)
+    assert np.array_equal(solve_spd_banded(ab.copy(), rhs.copy())[0], ref)
     bad = ab.copy()
     bad[k, 7] = -1.0
     with pytest.raises(np.linalg.LinAlgError):
-        jet_fit._solve_band(bad, rhs.copy())
+        solve_spd_banded(bad, rhs.copy())
 
 
 def test_agrees_with_the_samplers_length_is_agrees():

@@ -44,6 +44,19 @@ def _first_round(sm, knots):
     return (errs[0] / tol).reshape(cells, -1, 3).max(axis=(1, 2))
 
 
+def _assert_meets_tolerance(side, sm):
+    """The side's reported fit errors within its tolerance, and C, D, E within 3x it
+    against fresh jets of its sampler ``sm`` at the samples X."""
+    y = sm(X)
+    tol = jet_fit._batch_tolerances([y], FIT_RTOL)[0]
+    sigma = np.sign(np.sum(side.D(X) * y[:, 3:6]))
+    err = [np.abs(side.C(X) - y[:, 0:3]).max(),
+           np.abs(side.D(X) - sigma * y[:, 3:6]).max(),
+           np.abs(side.E(X) - y[:, 6:9]).max()]
+    assert (side.fit_error <= tol).all(), (side.name, side.fit_error, tol)
+    assert (np.array(err) <= 3 * tol).all(), (side.name, err, tol)
+
+
 def test_chebyshev_tail_measures_the_high_coefficients():
     """The tail of a degree <= FIT_DEGREE polynomial is zero (to rounding); that of
     3 T_7 + 2 T_6 (on the interval) is 5."""
@@ -68,14 +81,7 @@ def test_prior_knots_fit_in_one_round(name, monkeypatch):
     hole = jets.engine_hole(pairs)
     assert len(fitted) == 1, fitted
     for side, sm in zip(hole.sides, _samplers(pairs)):
-        y = sm(X)
-        tol = jet_fit._batch_tolerances([y], FIT_RTOL)[0]
-        sigma = np.sign(np.sum(side.D(X) * y[:, 3:6]))
-        err = [np.abs(side.C(X) - y[:, 0:3]).max(),
-               np.abs(side.D(X) - sigma * y[:, 3:6]).max(),
-               np.abs(side.E(X) - y[:, 6:9]).max()]
-        assert (side.fit_error <= tol).all(), (side.name, side.fit_error, tol)
-        assert (np.array(err) <= 3 * tol).all(), (side.name, err, tol)
+        _assert_meets_tolerance(side, sm)
 
 
 def test_prior_predicts_the_first_round_misses():
@@ -155,11 +161,4 @@ def test_coarse_sphere_sides_meet_the_tolerance(n, monkeypatch):
     for side, ref, sm in fitted:
         spans = jet_fit._distinct(np.asarray(side.C.knots)).size - 1
         assert 3 <= spans <= 6 and side.C.cpw.shape[0] < ref.C.cpw.shape[0]
-        y = sm(X)
-        tol = jet_fit._batch_tolerances([y], FIT_RTOL)[0]
-        sigma = np.sign(np.sum(side.D(X) * y[:, 3:6]))
-        err = [np.abs(side.C(X) - y[:, 0:3]).max(),
-               np.abs(side.D(X) - sigma * y[:, 3:6]).max(),
-               np.abs(side.E(X) - y[:, 6:9]).max()]
-        assert (side.fit_error <= tol).all(), (side.name, side.fit_error, tol)
-        assert (np.array(err) <= 3 * tol).all(), (side.name, err, tol)
+        _assert_meets_tolerance(side, sm)

@@ -13,43 +13,13 @@ import functools
 import numpy as np
 from scipy import sparse
 from scipy.interpolate import BSpline
-from scipy.linalg import cho_solve_banded, get_lapack_funcs
+from scipy.linalg import cho_solve_banded
 from scipy.sparse import linalg as splinalg
 
 from ...errors import FillError
 from ...nurbs import basis
+from ...nurbs.banded import solve_spd_banded  # noqa: F401  (also used as space.solve_spd_banded)
 from ...nurbs.curve import Curve
-
-
-def solve_spd_banded(ab, b):
-    """Solve an SPD banded system, upper band storage (as ``scipy.linalg.solveh_banded``).
-
-    LAPACK ``dpbsv`` (banded Cholesky factorisation and solve in one call)
-    without the wrapper's argument checks and copies, which cost more than
-    the solve at a few hundred unknowns.
-
-    Parameters
-    ----------
-    ab : ndarray (u + 1, m), the upper band (``ab[u + i - j, j] = A[i, j]``, i <= j);
-        overwritten
-    b : ndarray (m,) or (m, d); overwritten
-
-    Returns
-    -------
-    x (like b), factor (u + 1, m) : the solution and the upper Cholesky factor
-    (for ``scipy.linalg.cho_solve_banded((factor, False), ...)``)
-
-    Raises
-    ------
-    numpy.linalg.LinAlgError where the matrix is not positive definite.
-    """
-    pbsv, = get_lapack_funcs(("pbsv",), (ab, b))
-    c, x, info = pbsv(ab, b, lower=0, overwrite_ab=1, overwrite_b=1)
-    if info > 0:
-        raise np.linalg.LinAlgError(f"{info}-th leading minor not positive definite")
-    if info < 0:
-        raise ValueError(f"illegal value in argument {-info} of dpbsv")
-    return x, c
 
 
 def periodic_knots(breaks, mults, degree):
