@@ -9,6 +9,16 @@ polar pole) the results are NaN.
 import numpy as np
 
 
+def cross(a, b):
+    """``a x b`` over the last axis (3,) of broadcasting arrays (``np.cross``
+    without its generic axis handling: the same products and differences,
+    ``a1 b2 - a2 b1``, ...)."""
+    a, b = np.asarray(a), np.asarray(b)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _parts(ders):
     d = np.asarray(ders, dtype=float)
     return d[:, 1, 0], d[:, 0, 1], d[:, 2, 0], d[:, 1, 1], d[:, 0, 2]

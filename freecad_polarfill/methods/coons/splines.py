@@ -15,6 +15,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ...nurbs import Curve
+from ...nurbs.differential import cross as cross3  # noqa: F401  (cross.py, center.py)
 from ...nurbs.knots import breaks_and_mults
 from . import space as _space
 from .spline4 import Spline, spline
@@ -317,17 +318,6 @@ def plane_normals(edge, cross, t):
     x = cross(t)
     n = cross3(to3(e[:, 0], e[:, 1]), to3(e[:, 0], x))
     return n / np.linalg.norm(n, axis=1, keepdims=True)
-
-
-def cross3(a, b):
-    """``np.cross`` of 3-vectors along the last axis (the same products and differences,
-    ``a1 b2 - a2 b1``, ...), without its generic axis handling."""
-    a, b = np.asarray(a), np.asarray(b)
-    out = np.empty(np.broadcast(a, b).shape)
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out
 
 
 def angle_deg(a, b):

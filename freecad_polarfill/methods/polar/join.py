@@ -26,6 +26,7 @@ what remains (normal mismatch, curvature mismatch) is blended over a stretch
 import numpy as np
 
 from ...errors import FillError
+from ...nurbs.differential import cross
 from .taylor import PiecewiseTaylor, TaylorSet
 
 #: Directions searched at a corner (radians from the bisector): coarse, then fine around the best.
@@ -133,13 +134,6 @@ def arc_scale(g, n):
     gp = g - gn * n
     psi = np.arctan2(np.abs(gn), np.linalg.norm(gp, axis=1, keepdims=True))
     return gp * np.where(psi > 1e-8, 2 * psi / np.sin(2 * np.maximum(psi, 1e-8)), 1.0)
-
-
-def cross(a, b):
-    """Row-wise cross product of (k, 3) arrays (np.cross without its axis handling)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _dot(a, b):

@@ -29,10 +29,10 @@ from math import comb
 
 import numpy as np
 
+from ...nurbs.differential import cross
 from . import pole_height, space
 from .construct import frame
 from .hermite import elevate_v
-from .join import cross
 
 #: Largest relative residual (smallest / largest singular value) of a usable quadric.
 QUADRIC_RTOL = 1e-6

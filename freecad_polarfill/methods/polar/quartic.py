@@ -33,6 +33,7 @@ import functools
 
 import numpy as np
 
+from ...nurbs.differential import cross
 from . import space
 
 #: Gauss points per u-span of the fit.
@@ -180,13 +181,6 @@ def _check_params(knots, per_span, spans=None):
             np.concatenate([np.repeat(sel, g.size), c0]))
 
 
-def _cross(a, b):
-    """``a x b`` over the last axis (3,) of broadcasting arrays."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
 @functools.lru_cache(maxsize=8)
 def _bernstein(v):
     """Bernstein bases at the tuple v (nv,): degree 6 (7, nv) and degree 5 (6, nv)
@@ -291,14 +285,14 @@ def _jacobian_rows(grid, dr, dr1, gT, knots, idx):
     i, iv = np.divmod(idx, grid["b3"].size)
     b3, c5 = grid["b3"][iv, None], grid["c5"][iv, None]
     su0, sv0 = grid["su"][i, :, iv], grid["sv"][i, :, iv]                       # (n, 3)
-    n0 = _cross(su0, sv0)
+    n0 = cross(su0, sv0)
     nu = n0 / np.einsum("nd,nd->n", n0, n0)[:, None]                           # nu / J0
     su, sv = su0 + b3 * dr1[i], sv0 + c5 * dr[i]
     cols, ders = space.basis_rows(knots, 6, grid["t"][i], 1)
     g = gT[cols]                                                                # (n, 7, 3)
-    c = (b3 * ders[:, 1] * np.einsum("njd,nd->nj", g, _cross(sv, nu))
-         + c5 * ders[:, 0] * np.einsum("njd,nd->nj", g, _cross(nu, su)))
-    return c / 120, cols, np.einsum("nd,nd->n", _cross(su, sv), nu)
+    c = (b3 * ders[:, 1] * np.einsum("njd,nd->nj", g, cross(sv, nu))
+         + c5 * ders[:, 0] * np.einsum("njd,nd->nj", g, cross(nu, su)))
+    return c / 120, cols, np.einsum("nd,nd->n", cross(su, sv), nu)
 
 
 def _guard(rows, knots, gT, sol, fit, extra, coarse, rel):
@@ -489,13 +483,13 @@ def _corner_rows(rows, knots, corners, gT, basis_rows=None):
     r2 = np.einsum("rj,rjd->rd", d1, R[cols, 2])
     r3 = np.einsum("rj,rjd->rd", d1, R[cols, 3])
     bv = np.einsum("rj,rjd->rd", ders[:, 0], 6 * (R[cols, 6] - R[cols, 5]))
-    n2 = _cross(r2, bv)
+    n2 = cross(r2, bv)
     j2 = np.linalg.norm(n2, axis=1)
     ok = j2 > 1e-12 * np.maximum(np.linalg.norm(r2, axis=1) * np.linalg.norm(bv, axis=1),
                                  1e-300)
     nu = n2[ok] / j2[ok, None]
-    j3 = np.einsum("rd,rd->r", _cross(r3[ok], bv[ok]), nu)
-    dirs = np.einsum("rjd,rd->rj", _cross(gT[cols[ok]], bv[ok, None, :]), nu)
+    j3 = np.einsum("rd,rd->r", cross(r3[ok], bv[ok]), nu)
+    dirs = np.einsum("rjd,rd->rj", cross(gT[cols[ok]], bv[ok, None, :]), nu)
     return d1[ok] * dirs / 120, cols[ok], CORNER_SPEED * j2[ok] - j3, j2[ok]
 
 
