@@ -4,6 +4,8 @@ Implements The NURBS Book (Piegl & Tiller, 2nd ed.) A2.1 (FindSpan) and
 A2.3 (DersBasisFuns) for arrays of parameters at once, without a Python
 loop over the parameters.
 """
+from math import comb
+
 import numpy as np
 
 
@@ -129,3 +131,19 @@ def rational_derivatives(hders):
             v -= comb(k, i) * wders[:, i, None] * out[:, k - i]
         out[:, k] = v / wders[:, 0, None]
     return out
+
+
+def bernstein(q, v):
+    """Bernstein polynomials of degree q, ``C(q, i) v^i (1 - v)^(q - i)``
+    (NURBS Book eq. 1.8), at the parameters v.
+
+    Parameters
+    ----------
+    q : int
+    v : ndarray (m,)
+
+    Returns
+    -------
+    ndarray (q + 1, m)
+    """
+    return np.array([comb(q, i) * v ** i * (1 - v) ** (q - i) for i in range(q + 1)])

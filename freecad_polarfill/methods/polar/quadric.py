@@ -25,10 +25,10 @@ one-parameter family of quadrics, sphere + lambda plane^2).
 """
 import math
 from functools import lru_cache
-from math import comb
 
 import numpy as np
 
+from ...nurbs.basis import bernstein
 from ...nurbs.differential import cross
 from . import pole_height, space
 from .construct import frame
@@ -335,6 +335,6 @@ def follow(rows, quad, knots):
 def _bernstein(q):
     """Bernstein polynomials of degree q at the rings ``FOLLOW_V``, (r, q + 1), read-only."""
     v = FOLLOW_V
-    B = np.array([comb(q, i) * v ** i * (1 - v) ** (q - i) for i in range(q + 1)]).T
+    B = bernstein(q, v).T
     B.setflags(write=False)
     return B

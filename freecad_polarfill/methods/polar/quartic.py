@@ -33,6 +33,7 @@ import functools
 
 import numpy as np
 
+from ...nurbs.basis import bernstein
 from ...nurbs.differential import cross
 from . import space
 
@@ -185,10 +186,8 @@ def _check_params(knots, per_span, spans=None):
 def _bernstein(v):
     """Bernstein bases at the tuple v (nv,): degree 6 (7, nv) and degree 5 (6, nv)
     (cached: the grids' v are module constants; read-only arrays)."""
-    from math import comb
     v = np.asarray(v, float)
-    out = (np.array([comb(6, i) * v ** i * (1 - v) ** (6 - i) for i in range(7)]),
-           np.array([comb(5, i) * v ** i * (1 - v) ** (5 - i) for i in range(6)]))
+    out = (bernstein(6, v), bernstein(5, v))
     for a in out:
         a.flags.writeable = False
     return out
