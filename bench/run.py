@@ -2,7 +2,7 @@
 
 Usage (Debian's interpreter; FreeCAD's lib folder is added to sys.path)::
 
-    /usr/bin/python3 bench/run.py [--repeat 5] [--cases box_corner,sphere_4] [--out bench/RESULTS.md]
+    /usr/bin/python3 bench/run.py [--repeat 11] [--cases box_corner,sphere_4] [--out bench/RESULTS.md]
 
 For every case of ``bench/cases.py`` and every method (polar, coons, piegl,
 Surface::Filling with BoundaryOrder 1 = G1 and 3 = G2) it prints one row:
@@ -186,7 +186,7 @@ def bench_case(name, shape, truth, repeat, rows, failures):
 def main(argv=None):
     import cases as bench_cases
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=11)
     ap.add_argument("--cases", default="")
     ap.add_argument("--out", default="")
     args = ap.parse_args(argv)
