@@ -129,7 +129,8 @@ def test_batched_measures_are_the_single_ones(make):
     rates, leans, spreads = tangential.tangential_measures(pairs)
     np.testing.assert_array_equal(rates, tangential.tangential_rates(pairs))
     for got, f in ((leans, tangential.tangential_lean), (spreads, tangential.size_spread)):
-        np.testing.assert_allclose(got, [f(H, F) for H, F in pairs], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(got, [f(H, F, tangential.MEASURE_SAMPLES) for H, F in pairs],
+                                   rtol=1e-9, atol=1e-12)
 
 
 def scaled_circle(angles_deg, c):

@@ -156,7 +156,7 @@ def test_tangential_rates_are_the_single_rates():
     rates = tangential.tangential_rates(pairs)
     assert rates.shape == (len(pairs),)
     for r, (H, F) in zip(rates, pairs):
-        assert r == tangential.tangential_rate(H, F)
+        assert r == tangential.tangential_rate(H, F, tangential.MEASURE_SAMPLES)
 
 
 def test_lean_groups_check_all_groups_as_each_alone():

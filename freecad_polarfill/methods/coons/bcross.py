@@ -44,8 +44,11 @@ from .splines import bezier, c0_knots, combine, corner_term, hodograph, tangent_
 
 #: Relative |mu_0| below which a corner is flat (as :data:`compat.FLAT_RTOL`).
 FLAT_RTOL = 1e-5
-#: Where in each knot span of the lean space the lean field's plane is checked.
-CHECK_FRACTIONS = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
+#: Where in each knot span of the lean space the lean field's plane is checked.  (With
+#: 0.3 and 0.7 too, on every lean check of the engine and FreeCAD test suites the same
+#: fields were taken; the planes move by ~1e-6 degrees where they are, the tolerance is
+#: 5e-4 .. 0.05.  scipy's de Boor costs per point.)
+CHECK_FRACTIONS = np.array([0.1, 0.5, 0.9])
 #: Lowest degree of a leaner space (the patches are at least cubic).
 LEANER_MIN_DEGREE = 3
 

@@ -115,11 +115,16 @@ def _side_data(sides):
         fw = np.array([at(s.Fw, 0.5)[0] for s in sides])
         return cw, fw, [_samples(s.Cw) for s in sides]
     t = np.linspace(0.0, 1.0, m)
-    vals = evaluate_many(curves, t)
-    d1 = evaluate_many(curves[0::2], np.array([0.5]), nu=1)
-    h = np.stack(vals[0::2])                                            # (n, m, 4)
+    half = np.array([0.5])
+    if all(c.degree == f.degree and c.knots.tobytes() == f.knots.tobytes()
+           for c, f in zip(curves[0::2], curves[1::2])):       # F beside C^w: no extra call
+        vals = evaluate_many(curves, t)
+        h, fw = np.stack(vals[0::2]), np.stack(vals[1::2])[:, m // 2]
+    else:                       # F only at t = 1/2 (sample m // 2 of t: the same number)
+        h = np.stack(evaluate_many(curves[0::2], t))                     # (n, m, 4)
+        fw = np.concatenate(evaluate_many(curves[1::2], half))
+    d1 = evaluate_many(curves[0::2], half, nu=1)
     cw = np.stack([h[:, m // 2], np.concatenate(d1)], axis=1)
-    fw = np.stack(vals[1::2])[:, m // 2]
     return cw, fw, h[..., :3] / h[..., 3:]
 
 

@@ -54,11 +54,13 @@ from .twist import spread_end, whole_field_points
 MAX_TWIST_KNOTS = 40
 #: Squared twist size under which a twist counts as zero (weights of the average).
 TINY = 1e-300
-#: Samples per changed interval for the angular deviation.
-TWIST_SAMPLES = 49
+#: Samples per changed interval for the angular deviation (the trial abscissae of
+#: :meth:`_End.trial_poles`; scipy's de Boor costs per point, so they set the cost of a
+#: §7.2 round).  25 gave the knots of 49 on the bench and engine-test holes at epsilon
+#: 1, 0.1, 0.01 but for two (407 against 408 summed at 0.1, 708 against 709 at 0.01),
+#: G1 / epsilon 0.897 against 0.893 at most; 17 moved more (413 at 0.1).
+TWIST_SAMPLES = 25
 _GRID = np.linspace(0.0, 1.0, TWIST_SAMPLES)
-#: Angle over budget below which :meth:`_End.step` halves the span (0.9 / 0.5).
-HALVING_RATIO = 1.8
 #: Eq. 15 with a margin: a twist's weight coordinate is changed (eq. 16) where the
 #: weight of the pole diagonal to a patch corner falls below this share of the mean of
 #: its two neighbours' weights.
@@ -442,9 +444,15 @@ def _rounds_both(first, twists, budget):
     it passes.  So each round also evaluates, for every pending end 0, the
     end-1 trial built on its current trial: where end 0 passes, that is the
     very first end-1 round (the same poles and abscissae, so the same numbers)
-    and it is taken; where end 0 inserts a knot it is dropped.  A fill whose
-    twists need no knot then takes one round instead of two, and no round is
-    spent on end 1 alone while some end 0 is still inserting.  The fields and
+    and it is taken; where end 0 inserts a knot it is dropped.  Every end 0 gets
+    its guess, at every round (not only first trials and retries after a halving
+    step): a retry after a knot set by the linear model passed 141 times of 269
+    on the bench holes at epsilon 1, 0.1, 0.01, and each pass saves a round of
+    the whole fill, while a failed guess costs one more trial in a round that
+    runs anyway (54 rounds instead of 64 summed over the bench holes at
+    epsilon 0.01, 33 instead of 36 at 0.1).  A fill whose twists need no knot
+    then takes one round instead of two, and no round is spent on end 1 alone
+    while some end 0 is still inserting.  The fields and
     knots are those of :func:`_rounds` on ``first`` and then on the seconds.
 
     Parameters
@@ -465,43 +473,30 @@ def _rounds_both(first, twists, budget):
     open1 = []                                   # fields on their end 1
     while open0 or open1:
         trials = [first[i].trial_poles() for i in open0]
-        guessed = [j for j, i in enumerate(open0) if _likely(first[i], budget)]
-        guess = [_End(first[open0[j]].planes, first[open0[j]].p, first[open0[j]].U,
-                      trials[j][0], twists[open0[j]], 1) for j in guessed]
+        guess = [_End(first[i].planes, first[i].p, first[i].U, q, twists[i], 1)
+                 for i, (q, _) in zip(open0, trials)]
         later = guess + [second[i] for i in open1]
         pending = [first[i] for i in open0] + later
         ang = angles(*_round_samples(pending, trials + [e.trial_poles() for e in later]))
         worst = ang.reshape(len(pending), -1).max(axis=1)
-        n0, at = len(open0), dict(zip(guessed, range(len(open0), len(open0) + len(guessed))))
+        n0 = len(open0)
         still0, still1 = [], []
         for j, i in enumerate(open0):
             if not first[i].step(float(worst[j]), budget):
                 still0.append(i)
-            elif j in at:                        # the guess was the first end-1 round
-                second[i] = guess[at[j] - n0]
-                if not second[i].step(float(worst[at[j]]), budget):
-                    still1.append(i)
-            else:                                # its first end-1 round comes next
-                second[i] = _End(first[i].planes, first[i].p, first[i].U, first[i].PR,
-                                 twists[i], 1)
+                continue
+            second[i] = guess[j]                 # the guess was the first end-1 round
+            if not second[i].step(float(worst[n0 + j]), budget):
                 still1.append(i)
         for j, i in enumerate(open1):
-            if not second[i].step(float(worst[n0 + len(guess) + j]), budget):
+            if not second[i].step(float(worst[2 * n0 + j]), budget):
                 still1.append(i)
         open0, open1 = still0, still1
     return second
 
 
-def _likely(end, budget):
-    """Whether an end-0 trial is likely to pass (:func:`_rounds_both` guesses its end 1):
-    its first trial, or one after a halving step (angle under ``0.9 / 0.5`` budgets, where
-    :meth:`_End.step` halves the span: 83 of 84 such retries on the bench holes at
-    epsilon 1, 0.1, 0.01 passed, against 141 of 269 after a step set by the linear model)."""
-    return end.angle is None or end.angle < HALVING_RATIO * budget
-
-
 def _impose(jobs, budget, spread, confined=None):
-    state, confined = [], confined or {}
+    state, confined, planes = [], confined or {}, {}
     for i, job in enumerate(jobs):
         edge, X, t0 = job[:3]
         X = spline(X)
@@ -509,8 +504,13 @@ def _impose(jobs, budget, spread, confined=None):
         if X.n_ctrl < 4:
             U, P = insert(p, U, P, 0.5 * (U[0] + U[-1]))
         basis = (job[4] if len(job) > 4 and job[4] is not None else X) if spread else None
-        state.append(_End(_Planes(edge, basis), p, U, np.concatenate([P, P], axis=1), t0, 0,
-                          confined.get(i)))
+        if basis is None:           # an inner curve is the edge of two patches: one _Planes
+            pl = planes.get(id(edge))
+            if pl is None:
+                pl = planes[id(edge)] = _Planes(edge)
+        else:
+            pl = _Planes(edge, basis)
+        state.append(_End(pl, p, U, np.concatenate([P, P], axis=1), t0, 0, confined.get(i)))
     if not spread:                  # _spread does nothing: both ends in shared rounds
         return state, _rounds_both(state, [j[3] for j in jobs], budget)
     _spread(state, [j[2] for j in jobs], 0, budget)

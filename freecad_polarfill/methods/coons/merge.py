@@ -27,7 +27,7 @@ import numpy as np
 
 from ...nurbs import Curve
 from ...nurbs.tolerances import FLAT_CREASE_DEG, KINK_MIN_SINE, KINK_PLANE_DEG, KINK_TURN_DEG
-from .splines import angle_deg, at, combine, hodograph, to3
+from .splines import angle_deg, at, combine, cross3, hodograph, to3
 
 #: Corners within this many degrees of 180, with normals within it too, are joined.
 JOIN_DEG = 0.1
@@ -46,8 +46,10 @@ def flat_flags(sides):
     return _flat(*_frames(sides))
 
 
-def _flat(ta, na, tb, nb):
-    return (angle_deg(ta, tb) < JOIN_DEG) & (angle_deg(na, nb) < JOIN_DEG)
+def _flat(ta, na, tb, nb, turn=None):
+    """:func:`flat_flags` from :func:`_frames`; ``turn``: ``angle_deg(ta, tb)`` if known."""
+    turn = angle_deg(ta, tb) if turn is None else turn
+    return (turn < JOIN_DEG) & (angle_deg(na, nb) < JOIN_DEG)
 
 
 def _frames(sides):
@@ -57,7 +59,7 @@ def _frames(sides):
     f0 = np.array([at(s.Fw, 0.0)[0] for s in sides])
     f1 = np.roll(np.array([at(s.Fw, 1.0)[0] for s in sides]), 1, axis=0)
     ta, tb = to3(c1[:, 0], c1[:, 1]), to3(c0[:, 0], c0[:, 1])
-    return ta, np.cross(ta, to3(c1[:, 0], f1)), tb, np.cross(tb, to3(c0[:, 0], f0))
+    return ta, cross3(ta, to3(c1[:, 0], f1)), tb, cross3(tb, to3(c0[:, 0], f0))
 
 
 def _unit(v):
@@ -90,16 +92,24 @@ def needs_join(sides):
     return bool(_flat(*frames).any() or _kinks(*frames).any())
 
 
-def _kinks(ta, na, tb, nb):
-    frames = ta, na, tb, nb
-    nc = np.cross(ta, tb)
+def _kinks(ta, na, tb, nb, flat=None):
+    """:func:`kink_flags` from :func:`_frames`; ``flat``: :func:`_flat` of them if known.
+
+    Where no corner turns by less than ``KINK_TURN_DEG`` (every ordinary hole) the
+    answer is known without the planes and the crease.
+    """
+    turn = angle_deg(ta, tb)
+    near = turn < KINK_TURN_DEG
+    if not near.any():
+        return near
+    flat = _flat(ta, na, tb, nb, turn) if flat is None else flat
+    nc = cross3(ta, tb)
     ok = np.linalg.norm(nc, axis=1) > 0.0
     nc[~ok] = na[~ok]
     tilt = np.maximum(*(np.minimum(a, 180.0 - a) for a in (angle_deg(nc, na), angle_deg(nc, nb))))
-    d = _unit(np.cross(na, nb))
-    sines = [np.linalg.norm(np.cross(d, _unit(t)), axis=1) for t in (ta, tb)]
-    return (~_flat(*frames) & (angle_deg(ta, tb) < KINK_TURN_DEG) & ok
-            & (tilt > KINK_PLANE_DEG) & (np.minimum(*sines) > KINK_MIN_SINE))
+    d = _unit(cross3(na, nb))
+    sines = [np.linalg.norm(cross3(d, _unit(t)), axis=1) for t in (ta, tb)]
+    return (~flat & near & ok & (tilt > KINK_PLANE_DEG) & (np.minimum(*sines) > KINK_MIN_SINE))
 
 
 def is_flat(prev, side):

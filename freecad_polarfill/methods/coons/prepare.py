@@ -685,7 +685,7 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
         out.append(sd)
     frames = _frames(out)                        # merge.needs_join's test, kept
     flat = _flat(*frames)
-    if flat.any() or _kinks(*frames).any():
+    if flat.any() or _kinks(*frames, flat=flat).any():
         joined, flat = join_flat(out, frames=frames, with_flags=True)
         out = move_flat_corners(joined, size, flat)
         if flat is None or out is not joined:

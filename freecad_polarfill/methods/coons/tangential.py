@@ -49,8 +49,13 @@ from .splines import hodograph, to3
 #: Tangential change per unit parameter, relative to the field's size, above which
 #: the tangential part is cancelled.
 TANGENTIAL_RATE = 6.0
-#: Samples for the rate test.
+#: Samples for the rate test (and :func:`even_size`'s factor).
 RATE_SAMPLES = 257
+#: Samples of :func:`tangential_measures` (every other one of RATE_SAMPLES): scipy's de
+#: Boor costs per point.  On every side of the engine and FreeCAD test suites (1051
+#: sides) the three decisions (rate, lean, spread against their thresholds) are those
+#: of RATE_SAMPLES; every fourth (65) gave the same too.
+MEASURE_SAMPLES = 129
 #: Largest tangential length of the field relative to its smallest normal part above
 #: which the tangential part is cancelled (:func:`tangential_lean`).
 TANGENTIAL_LEAN = 1.75
@@ -118,8 +123,9 @@ def tangential_lean(H, F, m=RATE_SAMPLES):
     return float(_lean(tau, size))
 
 
-#: Parameters of the rate test.
+#: Parameters of the rate test, and of :func:`tangential_measures`.
 _RATE_T = np.linspace(0.0, 1.0, RATE_SAMPLES)
+_MEASURE_T = np.linspace(0.0, 1.0, MEASURE_SAMPLES)
 
 
 def tangential_rate(H, F, m=RATE_SAMPLES):
@@ -134,7 +140,7 @@ def tangential_rate(H, F, m=RATE_SAMPLES):
 
 
 def tangential_rates(pairs):
-    """:func:`tangential_rate` of several ``(H, F)`` at the default samples, shape (k,).
+    """:func:`tangential_rate` of several ``(H, F)`` at ``MEASURE_SAMPLES``, shape (k,).
 
     One evaluation per curve and one :func:`_beta_of` on all samples stacked (the
     same arithmetic per sample, so the same rates).
@@ -144,15 +150,17 @@ def tangential_rates(pairs):
 
 def tangential_measures(pairs):
     """:func:`tangential_rate`, :func:`tangential_lean` and :func:`size_spread` of several
-    ``(H, F)`` from one set of samples (see :func:`tangential_rates`).
+    ``(H, F)`` from one set of samples (see :func:`tangential_rates`), at
+    ``MEASURE_SAMPLES`` parameters (the figures decide only whether a field is
+    changed, :func:`cancel_tangential` and :func:`even_size`).
 
     Returns
     -------
     rates, leans, spreads : ndarray (k,) each
     """
-    t, m = _RATE_T, RATE_SAMPLES
+    t, m = _MEASURE_T, MEASURE_SAMPLES
     if not all(isinstance(c, Spline) and c.dim == 4 for pair in pairs for c in pair):
-        return tuple(np.array([f(H, F) for H, F in pairs])
+        return tuple(np.array([f(H, F, m) for H, F in pairs])
                      for f in (tangential_rate, tangential_lean, size_spread))
     k = len(pairs)
     e, e1, f = (np.empty((k, m, 4)) for _ in range(3))
