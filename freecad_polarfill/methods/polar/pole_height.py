@@ -568,27 +568,34 @@ def _shift_matrix(x0, deg):
     return C * float(x0) ** e
 
 
-def _implicit_top_at_pole(field, q):
+def _implicit_top_at_pole(field, q, both=False):
     """:func:`_implicit_top` of series q (m, K, 3) (frame coordinates) sharing their start.
 
     With ``x = x0 + dx``, ``y = y0 + dy`` (dx, dy series without constant term) and the
     polynomial re-expanded at the start, ``F = sum A'[a, b] dx^a dy^b`` with
     ``A' = S_x^T A S_y`` (:func:`_shift_matrix`), only ``a + b <= K - 1`` reaches
     ``v^(K-1)``: the powers of the coordinate series to degree K - 1 (not the
-    polynomial's degree), and ``A'`` cut to the terms that reach it.
+    polynomial's degree), and ``A'`` cut to the terms that reach it.  ``both``: the
+    coefficients of ``v^(K-2)`` and ``v^(K-1)`` (2, m) from the same powers (a term
+    ``dx^a dy^b`` starts at ``v^(a + b)``, so the cut drops none that reach ``v^(K-2)``),
+    and ``A'`` (the re-expanded coefficients at the start).
     """
     K = q.shape[1]
     k = K - 1
     deg = int(field.ex.max())
     x0, y0 = q[0, 0, :2]
-    Ap = (_shift_matrix(x0, deg).T @ _coefficient_matrix(field) @ _shift_matrix(y0, deg))
+    Ap0 = (_shift_matrix(x0, deg).T @ _coefficient_matrix(field) @ _shift_matrix(y0, deg))
     a = np.arange(min(k, deg) + 1)
-    Ap = np.where(a[:, None] + a[None, :] <= k, Ap[:a.size, :a.size], 0.0)
+    Ap = np.where(a[:, None] + a[None, :] <= k, Ap0[:a.size, :a.size], 0.0)
     d = np.moveaxis(q[..., :2], -1, 0).copy()                                # (2, m, K)
     d[..., 0] = 0.0
     p = _series_powers(d, a.size - 1)                                        # (k' + 1, 2, m, K)
     G = np.tensordot(Ap, p[:, 0], axes=(0, 0))                               # (k' + 1, m, K)
-    return q[:, -1, 2] - np.einsum("jma,jma->m", G, p[:, 1, ..., ::-1])
+    top = q[:, -1, 2] - np.einsum("jma,jma->m", G, p[:, 1, ..., ::-1])
+    if not both:
+        return top
+    below = q[:, -2, 2] - np.einsum("jma,jma->m", G[..., :-1], p[:, 1, ..., -2::-1])
+    return np.stack([below, top]), Ap0
 
 
 def match_pole(rows, field, N, orders=MATCH_ORDERS):
@@ -605,6 +612,7 @@ def match_pole(rows, field, N, orders=MATCH_ORDERS):
     instead of the zero normal third derivative of :func:`hermite.pole_third`
     that bends the cap away from a surface with a cubic term); order 4 alone
     keeps that zero and still makes the quartic term a form (spread O(v^2)).
+    Two consecutive orders come from one series (:func:`_match_pair`).
 
     Parameters
     ----------
@@ -620,7 +628,48 @@ def match_pole(rows, field, N, orders=MATCH_ORDERS):
     q = rows.shape[1] - 1
     _, Fx, Fy = field.origin()[:3]
     gn = (field.N0 - Fx * field.X0 - Fy * field.Y0) @ N / field.rho      # grad Phi(P0) . N
-    for k in sorted(orders):
+    ks = sorted(orders)
+    if len(ks) == 2 and ks[1] == ks[0] + 1 and ks[0] >= 2 and field.ex.max() >= 2:
+        return _match_pair(rows, field, N, ks[0], gn)
+    for k in ks:
         phi = _implicit_top(field, _taylor(rows[..., :3], k))
         rows[:, k, :3] -= np.outer(phi / (comb(q, k) * gn), N)
+    return rows
+
+
+def _match_pair(rows, field, N, k, gn):
+    """:func:`match_pole` for the orders k, k + 1 (k >= 2) from one Taylor series, in place.
+
+    The ``v^k`` and ``v^(k+1)`` coefficients ``phi_k, phi_(k+1)`` of ``Phi(S(v))`` come
+    from one series of order k + 1 (:func:`_implicit_top_at_pole` with ``both``).  Row k
+    moves by ``-delta N``, ``delta = phi_k / (C(q, k) gn)`` (as :func:`match_pole`), which
+    changes the Taylor coefficients of ``S`` by ``e_k = -C(q, k) delta N`` and
+    ``e_(k+1) = (k + 1) C(q, k + 1) delta N`` (NURBS Book eq. 3.8 / :func:`_taylor`), and
+    so ``phi_(k+1)`` by ``grad Phi . e_(k+1) + s_1^T Hess Phi e_k`` with ``s_1`` the
+    first coefficient (``Phi(S + E) = Phi(S) + grad Phi(S(v)) . E + O(v^(2k))``, 2k > k + 1,
+    and ``grad Phi(S(v)) = grad Phi(P0) + Hess Phi s_1 v + O(v^2)``; ``Hess Phi = -Hess F``
+    in x, y; all in the scaled frame, gradient and Hessian from the coefficients
+    re-expanded at the pole): what moving row k first and expanding again gives, in
+    exact arithmetic (bench saddle and bumpy holes: rows within 1e-15 of that), without
+    the second expansion.  Then row k + 1 moves by ``phi'_(k+1) / (C(q, k + 1) gn)``
+    along ``-N``.  Rows that do not share their start take the two expansions.
+    """
+    q = rows.shape[1] - 1
+    taylor = _taylor(rows[..., :3], k + 1)
+    fq = _frame_series(field, taylor)
+    if not (fq.shape[1] > 1 and np.all(fq[:, 0, :2] == fq[0, 0, :2])):   # no common start
+        for kk in (k, k + 1):
+            phi = _implicit_top(field, _taylor(rows[..., :3], kk))
+            rows[:, kk, :3] -= np.outer(phi / (comb(q, kk) * gn), N)
+        return rows
+    (phi_k, phi_k1), Ap = _implicit_top_at_pole(field, fq, both=True)
+    delta = phi_k / (comb(q, k) * gn)                                       # (m,)
+    M = np.stack([field.X0, field.Y0, field.N0], axis=1)
+    nf = N @ M / field.rho                                                  # N in the frame, scaled
+    hess = -np.array([[2.0 * Ap[2, 0], Ap[1, 1]], [Ap[1, 1], 2.0 * Ap[0, 2]]])
+    grad = np.array([-Ap[1, 0], -Ap[0, 1], 1.0])
+    s1h = fq[:, 1, :2] @ hess @ nf[:2]                                      # (m,)
+    phi_k1 = phi_k1 + delta * ((k + 1) * comb(q, k + 1) * (grad @ nf) - comb(q, k) * s1h)
+    rows[:, k, :3] -= np.outer(delta, N)
+    rows[:, k + 1, :3] -= np.outer(phi_k1 / (comb(q, k + 1) * gn), N)
     return rows

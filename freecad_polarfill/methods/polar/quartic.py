@@ -73,6 +73,9 @@ CHECK_POINTS = 6
 #: evaluated CHUNK points at a time.
 WHOLE_POINTS = 4
 CHUNK = 256
+#: Lower bound of ``1 - floor + s lin + s^2 quad`` on [0, 1] above which a grid point
+#: cannot limit :func:`_largest_scale` (its roots are not computed).
+SCALE_MARGIN = 1e-6
 JACOBIAN_V = tuple(np.linspace(0.1, 0.95, 12))
 #: Relative Jacobian under which :func:`_programme` holds a grid point (to CORNER_SPEED).
 TURN = 0.1
@@ -264,8 +267,19 @@ def _turn(grid, dr, dr1, parts=False):
 
 
 def _largest_scale(lin, quad, floor):
-    """Largest s in [0, 1] with ``1 + s lin + s^2 quad >= floor`` at every point (< 1)."""
+    """Largest s in [0, 1] with ``1 + s lin + s^2 quad >= floor`` at every point (< 1).
+
+    ``f(s) = 1 - floor + s lin + s^2 quad`` is at least ``1 - floor + min(lin, 0) +
+    min(quad, 0)`` on [0, 1], so only the points where that bound is under
+    ``SCALE_MARGIN`` can put a root there (the rest have none below 1, which the
+    result clips to anyway): the roots are computed for those few points only.
+    """
     c = 1.0 - floor                                            # > 0: s = 0 is fine
+    lin, quad = np.ravel(lin), np.ravel(quad)
+    near = np.flatnonzero(c + np.minimum(lin, 0.0) + np.minimum(quad, 0.0) <= SCALE_MARGIN)
+    if not near.size:
+        return 1.0
+    lin, quad = lin[near], quad[near]
     with np.errstate(divide="ignore", invalid="ignore"):
         disc = np.sqrt(np.maximum(lin * lin - 4 * quad * c, 0.0))
         roots = np.stack([(-lin - disc) / (2 * quad), (-lin + disc) / (2 * quad),
@@ -305,6 +319,15 @@ def _guard(rows, knots, gT, sol, fit, extra, coarse, rel):
     programme cannot hold is scaled down towards no correction (lambda = 0 does
     not turn the cap) until no grid point is below ``TURN / 2``.
 
+    Where the first programme holds nothing (no point of the fine grid below
+    ``TURN``: the correction is the unguarded one) the whole-period check is not
+    made: away from the flagged spans the coarse screen passed (``J / J0 >= SAFE``),
+    which is all a cap that needs no guard gets, and the fine grid covered the rest.
+    Measured on the bench, robustness and property tables (``J / J0`` minima, coarse /
+    whole grid): every cap whose guard held nothing had 0.40 / 0.32 (bench bumpy hole)
+    or more, the whole check then never flagged a span nor scaled lambda; the guard
+    acted only on caps with a coarse minimum of 0.17 or less.
+
     Parameters
     ----------
     rows, knots, gT : as :func:`_hold_corners`; sol : (lambda, fitted, c) after it
@@ -319,16 +342,20 @@ def _guard(rows, knots, gT, sol, fit, extra, coarse, rel):
     flag = np.zeros(coarse["spans"], bool)
     flag[coarse["span"][rel.min(axis=1) < SAFE]] = True
     lam, x0 = sol[0], sol[0]
-    # the whole period at the fine grid's v (WHOLE_POINTS a span), for the checks below
-    tw, wspan = _check_params(knots, WHOLE_POINTS)
-    for _ in range(GUARD_ROUNDS):
-        near = np.zeros_like(flag)
-        for d in range(-GUARD_SPANS, GUARD_SPANS + 1):
-            near |= np.roll(flag, d)
+    tw = wspan = None
+    reach = np.arange(-GUARD_SPANS, GUARD_SPANS + 1)
+    for rnd in range(GUARD_ROUNDS):
+        near = np.zeros_like(flag)                     # the flagged spans, GUARD_SPANS wider
+        near[(np.flatnonzero(flag)[:, None] + reach).ravel() % flag.size] = True
         t, span = _check_params(knots, CHECK_POINTS, near)
         grid = _jacobian_grid(rows, knots, t, JACOBIAN_V)[0]
         grid["span"] = span
-        lam = _programme(grid, gT, x0, fit, knots, extra)
+        lam, parts = _programme(grid, gT, x0, fit, knots, extra)
+        if rnd == 0 and lam is x0:           # nothing held: no whole-period check
+            s_whole = 1.0
+            break
+        if tw is None:      # the whole period at the fine grid's v (WHOLE_POINTS a span)
+            tw, wspan = _check_params(knots, WHOLE_POINTS)
         low, s_whole = _whole_check(rows, knots, tw, lam, gT)
         out = (low < TURN) & ~near[wspan]
         if not out.any():
@@ -336,8 +363,9 @@ def _guard(rows, knots, gT, sol, fit, extra, coarse, rel):
         flag[wspan[out]] = True
     # the safety net: what the programme could not hold, lambda scaled towards 0 holds
     # (J / J0 is quadratic in the scale)
-    s = min(s_whole, _largest_scale(*_turn(grid, *_correction(grid, lam, gT, knots),
-                                           parts=True), TURN / 2))
+    if parts is None:                  # the programme's last lambda was not measured
+        parts = _turn(grid, *_correction(grid, lam, gT, knots), parts=True)
+    s = min(s_whole, _largest_scale(*parts, TURN / 2))
     lam = lam if s >= 1 else 0.99 * s * lam
     if lam is x0:
         return sol
@@ -369,13 +397,19 @@ def _programme(grid, gT, x0, fit, knots, extra):
     (Lawson-Hanson on :func:`_half_system`); x = x0 + W mu.  Each
     round re-linearises, up to ``FOLD_ROUNDS`` rounds; each round adds one row per
     span that still turns (at its worst point and v: the neighbours follow it).
+
+    Returns lambda (m,) and, where the last round measured the returned lambda
+    (it ended the loop), the linear and quadratic terms (k, nv) of its ``J / J0``
+    on the grid (:func:`_turn` with ``parts``; else None) for :func:`_guard`'s scale.
     """
     from scipy.optimize import nnls
     Mv, cols, m = fit[0], fit[1], fit[4]
-    lam, idx, solve = x0, np.zeros(0, int), None
+    lam, idx, solve, parts = x0, np.zeros(0, int), None, None
     for _ in range(FOLD_ROUNDS):
         dr, dr1 = _correction(grid, lam, gT, knots)
-        rel = _turn(grid, dr, dr1)
+        lin, quad = _turn(grid, dr, dr1, parts=True)
+        rel = 1 + lin + quad                               # _turn's J / J0
+        parts = (lam, lin, quad)
         worst = rel.min(axis=1)
         k = np.flatnonzero(worst < TURN)
         # one new row per span that still turns, at its worst point and v
@@ -394,7 +428,7 @@ def _programme(grid, gT, x0, fit, knots, extra):
         r = CORNER_SPEED - J - np.einsum("nj,nj->n", A, (x0 - lam)[gc])       # b - A x0
         mu = nnls(*_half_system((Q + Q.T) / 2, r), maxiter=20 * len(r))[0]
         lam = x0 + W @ mu
-    return lam
+    return lam, (parts[1:] if parts is not None and parts[0] is lam else None)
 
 
 def _half_system(Q, r):
