@@ -15,9 +15,12 @@ orienting and jets; G2, default fit tolerance), split into ordering and jets,
 with the fit's refinement rounds and the samples it evaluated.
 
 ``--stages`` prints, per case, the least time of each stage of ``engine_hole`` over
-the runs (ordering, iso-line test, sampler setup with its follow check and knot-line
-crossings, first grids, sampling, fit, refinement, curves; a stage includes the
-ones it calls) and of the whole.
+the runs (ordering, iso-line test, sampler setup with the knot-line crossings located
+on the pcurves (early), its follow check and the crossings' foot points, first grids,
+sampling, fit, refinement, curves; a stage includes the ones it calls) and of the whole.
+
+``--holes`` adds the fitted holes of bench/cases.py (saddle, ellipsoid, bumpy, the
+sphere n-gons, the conic hole ...) to the cases.
 
 ``--against CHECKOUT`` (e.g. ``git worktree add /tmp/head HEAD``) times that
 checkout's ``engine_hole`` and this one's on the same shapes instead, run by
@@ -146,7 +149,7 @@ def _rounds_and_samples(pairs):
 #: The stages of engine_hole timed by --stages: (label, module, function name).  A stage's
 #: time includes the stages it calls (setup includes follow check and crossings).
 STAGES = [("order", jets, "order_hole"), ("exact", jets, "_try_exact"),
-          ("setup", jets, "setup_samplers"),
+          ("setup", jets, "setup_samplers"), ("early", jet_sample, "_locate_early"),
           ("follow", jet_sample, "_decide_follow"), ("crossings", jet_sample, "_crossings"),
           ("grids", jets, "_first_grids"), ("sampling", jets, "_sample_sides"),
           ("fit", jet_fit._Batch, "fit"), ("refine", jets, "_refine_side"),
@@ -193,6 +196,16 @@ def _stage_table(repeat):
         print(f"{name:38s}" + "".join(f" {got[lb]:9.2f}" for lb in labels))
 
 
+def _add_bench_holes():
+    """Add the holes of bench/cases.py that have a fitted side to CASES (each found by the
+    holes module it is given, like the others)."""
+    for case in cases.all_cases():
+        pairs = holes.find_holes(case.shape)[0]
+        if all(jets._try_exact(p, 2, {}, p.pcurve()) is not None for p in holes.order_hole(pairs)):
+            continue
+        CASES[f"{case.name} (bench)"] = lambda h=holes, shape=case.shape: h.find_holes(shape)[0]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
@@ -201,7 +214,11 @@ def main():
                     help="also time this other checkout's jets, interleaved with these")
     ap.add_argument("--stages", action="store_true",
                     help="per-stage minima of engine_hole (follow check, crossings, ...)")
+    ap.add_argument("--holes", action="store_true",
+                    help="also the holes of bench/cases.py with fitted sides")
     args = ap.parse_args()
+    if args.holes:
+        _add_bench_holes()
     global CLOCK
     CLOCK = time.perf_counter if args.wall else time.process_time
     if args.against:

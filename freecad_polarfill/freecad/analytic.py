@@ -94,11 +94,17 @@ class Analytic:
             return out[:, None]
         return np.einsum("mjb,mjbd->mjd", gv[:, JET_L[:n]], rows[:, JET_K[:n]])
 
-    def _along(self, fix, c0, x, n_fix, along):
+    def _fixed_basis(self, fix, c0, n_fix):
+        """The basis of the fixed direction and its derivatives j < n_fix at c0, (n_fix, a)."""
+        return np.concatenate([_basis_1d(self.kinds[fix], [c0], j) for j in range(n_fix)])
+
+    def _along(self, fix, c0, x, n_fix, along, f_fix=None):
         """d^j/d(fixed)^j d^along/d(along)^along S on the iso-line ``fix = c0`` at the
-        along-values x, for j < n_fix, shape (n_fix, m, 3) (two basis stacks, one einsum)."""
+        along-values x, for j < n_fix, shape (n_fix, m, 3) (two basis stacks, one einsum;
+        ``f_fix``: :meth:`_fixed_basis` if the caller has it)."""
         kinds = self.kinds
-        f_fix = np.concatenate([_basis_1d(kinds[fix], [c0], j) for j in range(n_fix)])
+        if f_fix is None:
+            f_fix = self._fixed_basis(fix, c0, n_fix)
         f_along = _basis_1d(kinds[1 - fix], x, along)
         spec = "ja,abd,mb->jmd" if fix == 0 else "jb,abd,ma->jmd"
         return np.einsum(spec, f_fix, self.coef, f_along)
@@ -122,19 +128,21 @@ class Analytic:
             return [trusted_curve(1, knots, np.column_stack([e, np.ones(2)]), False)
                     for e in ends]
         n_seg = max(1, int(np.ceil(abs(xb - xa) / (0.5 * np.pi) - 1e-9)))
-        x = np.linspace(xa, xb, n_seg + 1)
+        x = np.arange(n_seg + 1.0) * ((xb - xa) / n_seg) + xa    # np.linspace's arithmetic
+        x[-1] = xb
         phi = 0.5 * (xb - xa) / n_seg
         knots = np.concatenate((_ZEROS3, (np.arange(1, n_seg) / n_seg).repeat(2), _ONES3))
         weights = np.empty(2 * n_seg + 1)
         weights[0::2], weights[1::2] = 1.0, np.cos(phi)
-        ends = self._along(fix, c0, x, n_fix, 0) * signs
-        slopes = self._along(fix, c0, x[:-1], n_fix, 1) * signs
+        f_fix = self._fixed_basis(fix, c0, n_fix)
+        ends = self._along(fix, c0, x, n_fix, 0, f_fix) * signs
+        slopes = self._along(fix, c0, x[:-1], n_fix, 1, f_fix) * signs
         pts = np.empty((n_fix, 2 * n_seg + 1, 3))
         pts[:, 0::2] = ends
         pts[:, 1::2] = ends[:, :-1] + np.tan(phi) * slopes
-        cpw = np.concatenate([pts * weights[:, None], np.broadcast_to(weights[:, None],
-                                                                       (n_fix, weights.size, 1))],
-                             axis=2)
+        cpw = np.empty((n_fix, weights.size, 4))
+        cpw[:, :, :3] = pts * weights[:, None]
+        cpw[:, :, 3] = weights
         return [trusted_curve(2, knots, c, True) for c in cpw]
 
 

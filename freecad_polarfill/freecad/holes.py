@@ -250,51 +250,74 @@ def edge_sense(edge, face, name="edge", cache=None, pcd=None):
 
 
 # -- ordering --------------------------------------------------------------------
-def _tolerance(pairs):
+def _union_box(pairs):
+    """The bounding box of the pairs' edges (a new Base.BoundBox)."""
     box = pairs[0].edge.BoundBox
     for p in pairs[1:]:
         box.add(p.edge.BoundBox)
-    vtol = max(v.Tolerance for p in pairs for v in p.edge.Vertexes) if any(
-        p.edge.Vertexes for p in pairs) else 0.0
+    return box
+
+
+def _tolerance(pairs, box=None):
+    """The end-point matching tolerance of a set of sides: VERTEX_RTOL times the
+    diagonal of their edges' box (``box`` if the caller has it), at least twice the
+    largest vertex tolerance."""
+    box = _union_box(pairs) if box is None else box
+    vertices = [v for p in pairs for v in p.edge.Vertexes]
+    vtol = max(v.Tolerance for v in vertices) if vertices else 0.0
     return max(VERTEX_RTOL * box.DiagonalLength, 2.0 * vtol)
+
+
+def _gap(a, b):
+    """|a - b| of two 3D points given as lists (the squares summed in axis order, as
+    np.linalg.norm(..., axis=-1) sums them)."""
+    d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 def _chain(pool, tol):
     """Take one closed loop out of ``pool`` (oriented HolePairs), starting at pool[0].
 
     Sides whose face orientation disagrees with the loop are reversed
-    (``flipped``).  Returns the loop; ``pool`` keeps the unused sides.
+    (``flipped``).  Returns the loop; ``pool`` keeps the unused sides.  The next
+    side is the one with an end nearest to the loop's end (a reversed one pays
+    half the tolerance), the first of equals in pool order, start before end;
+    on plain floats (a few sides: numpy's per-call cost would dominate).
     """
     loop = [pool.pop(0)]
-    start = loop[0].endpoints()[0]
+    start, end = loop[0].endpoints().tolist()
+    ends = [p.endpoints().tolist() for p in pool]                # (start, end) per side
+    penalty = 0.5 * tol
     while True:
-        end = loop[-1].endpoints()[1]
-        if np.linalg.norm(end - start) <= tol:
+        if _gap(end, start) <= tol:
             return loop
-        best, best_d, best_flip = None, np.inf, False
-        if pool:                                  # all candidates at once, (k, 2)
-            ends = np.array([p.endpoints() for p in pool])
-            dist = np.linalg.norm(ends - end, axis=2) + np.array([0.0, 0.5 * tol])
-            k, flip = np.unravel_index(int(np.argmin(dist)), dist.shape)
-            best, best_d, best_flip = int(k), float(dist[k, flip]), bool(flip)
+        best, best_d, best_flip = None, math.inf, False
+        for k, (a, b) in enumerate(ends):
+            d = _gap(a, end)
+            if d < best_d:
+                best, best_d, best_flip = k, d, False
+            d = _gap(b, end) + penalty
+            if d < best_d:
+                best, best_d, best_flip = k, d, True
         if best is None or best_d > 1.5 * tol:
             gap = "" if best is None else f" (nearest other edge end {best_d:.3g} away)"
             raise HoleError(f"the hole is not closed: nothing starts where {loop[-1].name}"
                             f" ends, at {np.round(end, 6).tolist()}{gap}; add the missing"
                             " edges or faces, or sew the faces first")
         p = pool.pop(best)
+        a, b = ends.pop(best)
         loop.append(p.reversed() if best_flip else p)
+        end = a if best_flip else b
 
 
-def _majority(loop):
-    """Reverse the loop if most of its sides had to be flipped; record its size."""
+def _majority(loop, box=None):
+    """Reverse the loop if most of its sides had to be flipped; record its size (the
+    diagonal of its edges' box: ``box`` if the caller has it)."""
     if 2 * sum(p.flipped for p in loop) > len(loop):
         loop = [p.reversed() for p in loop[::-1]]
-    box = loop[0].edge.BoundBox
-    for p in loop[1:]:
-        box.add(p.edge.BoundBox)
+    size = (_union_box(loop) if box is None else box).DiagonalLength
     for p in loop:
-        p.hole_size = box.DiagonalLength
+        p.hole_size = size
     return loop
 
 
@@ -331,12 +354,12 @@ def order_hole(pairs):
         or pairs forming more than one loop.
     """
     pool = _oriented(_as_pairs(pairs))
-    tol = _tolerance(pool)
-    loop = _chain(pool, tol)
+    box = _union_box(pool)
+    loop = _chain(pool, _tolerance(pool, box))
     if pool:
         raise HoleError(f"the edges form more than one loop ({', '.join(p.name for p in pool)}"
                         " are left over); fill one hole at a time")
-    return _majority(loop)
+    return _majority(loop, box)                   # one loop: the same edges' box
 
 
 # -- finding -----------------------------------------------------------------------

@@ -83,10 +83,18 @@ class EdgeCurve:
 
     @classmethod
     def _bspline(cls, crv):
-        bc = crv.copy()
-        if bc.isPeriodic():
+        """The B-spline curve's evaluator: the flat knots and (homogeneous where
+        rational) poles of its open form (a copy made non-periodic only if periodic:
+        ``crv`` is the edge's own copy of its curve, not modified), with its own
+        distinct knots and multiplicities."""
+        knots, mults = crv.getKnots(), crv.getMultiplicities()
+        bc = crv
+        if crv.isPeriodic():
+            bc = crv.copy()
             bc.setNotPeriodic()
-        flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
+            flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
+        else:
+            flat = np.repeat(knots, mults)
         pw = np.array(bc.getPolesAndWeights(), dtype=float).reshape(-1, 4)   # (x, y, z, w)
         pts, w = pw[:, :3], pw[:, 3]
         rational = bool(np.ptp(w) > 0)
@@ -94,8 +102,8 @@ class EdgeCurve:
         fast = FastSpline(flat, coef, bc.Degree)
         out = cls("bspline", (fast, rational, crv), (flat[0], flat[-1]))
         out.fast = fast
-        out.knots = np.asarray(crv.getKnots(), dtype=float)
-        out.mults = list(crv.getMultiplicities())
+        out.knots = np.asarray(knots, dtype=float)
+        out.mults = list(mults)
         return out
 
     def _agrees(self, edge, length=None):

@@ -7,6 +7,8 @@ by scipy's compiled de Boor on the net and the quotient rule
 (:class:`.analytic.Analytic`), offset surfaces from their basis
 (:mod:`.jet_offset`; OCC's ``getDN`` is wrong there), anything else through Part's ``getDN``.
 """
+import itertools
+
 import numpy as np
 from scipy.interpolate import BSpline
 
@@ -48,13 +50,24 @@ def nurbs_surface(face):
 
 
 def _net(bs):
-    """Degrees, flat knots and homogeneous net (nu, nv, 4) of an open Part spline."""
+    """Degrees, flat knots and homogeneous net (nu, nv, 4) of an open Part spline.
+
+    The poles and weights come from one ``getPolesAndWeights`` call (rows of
+    (x, y, z, w) tuples of floats), read by one ``np.fromiter`` (unpacking
+    ``getPoles``' FreeCAD.Vector objects costs ~1 us a pole: 60 us on an 8 x 8 net);
+    the same floats as ``getPoles`` and ``getWeights``."""
     ku = np.repeat(bs.getUKnots(), bs.getUMultiplicities())
     kv = np.repeat(bs.getVKnots(), bs.getVMultiplicities())
-    pts = np.array([[[*p] for p in row] for row in bs.getPoles()], dtype=float)
-    w = np.array(bs.getWeights(), dtype=float)
-    pw = np.concatenate([pts * w[..., None], w[..., None]], axis=-1)
+    rows = bs.getPolesAndWeights()
+    raw = np.fromiter(_flatten(_flatten(rows)), float, count=4 * len(rows) * len(rows[0]))
+    raw = raw.reshape(len(rows), len(rows[0]), 4)
+    w = raw[..., 3]
+    pw = np.concatenate([raw[..., :3] * w[..., None], w[..., None]], axis=-1)
     return bs.UDegree, bs.VDegree, ku, kv, pw
+
+
+#: One level of nesting removed (lazily): rows of tuples -> tuples -> floats.
+_flatten = itertools.chain.from_iterable
 
 
 def _basis_rows(knots, p, n_ctrl, t, n):
@@ -138,15 +151,17 @@ class _NetEvaluator:
         return _quotient2(hom)
 
 
-def _surface_evaluator(face):
+def _surface_evaluator(face, surface=None):
     """Function (uv (m, 2), order=2) -> S, S_u, S_v, S_uu, S_uv, S_vv, shape (m, 6, 3)
     (order 1: S, S_u, S_v, (m, 3, 3); order 0: S first, (m, k, 3) with k >= 1).
 
     B-spline faces: :class:`_NetEvaluator`; planes, cylinders, cones, spheres
     and tori: :class:`Analytic` (both exact and vectorised); offset surfaces:
     :func:`.jet_offset.offset_partials`; others: Part getDN point by point.
+    ``surface``: ``face.Surface`` if the caller has it (each access copies the
+    geometry: 10-20 us for a B-spline face).
     """
-    s = face.Surface
+    s = face.Surface if surface is None else surface
     if isinstance(s, Part.BSplineSurface):
         return _NetEvaluator(s)
     analytic = Analytic.of(s)
@@ -181,15 +196,16 @@ def _normal_part(e, su, sv):
     return np.einsum("md,md->m", e, n)[:, None] * n
 
 
-def _surface_breaks(face):
-    """Knot lines of a B-spline face: [(axis, value, continuity of S)].
+def _surface_breaks(face, surface=None):
+    """Knot lines of a B-spline face: [(axis, value, continuity of S)] (``surface``:
+    ``face.Surface`` if the caller has it).
 
     An offset of a B-spline surface (``Part.OffsetSurface``) has its basis's
     knot lines, one order less smooth (the offset adds the normal, made of
     first derivatives): there E jumps where the basis is only C^2 (a cubic with
     simple knots), tangentially (its curvature is continuous), so those sides
     take the geodesic E (:class:`.jet_sample._Sampler`)."""
-    s, loss = face.Surface, 0
+    s, loss = (face.Surface if surface is None else surface), 0
     if isinstance(s, Part.OffsetSurface):
         s, loss = s.BasisSurface, 1
     if not isinstance(s, Part.BSplineSurface):

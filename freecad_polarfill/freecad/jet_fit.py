@@ -256,7 +256,7 @@ class _Batch:
         return np.bincount(idx.ravel(), (data[:, _PAIR_J1] * data[:, _PAIR_J2]).ravel(),
                            (k + 1) * size).reshape(k + 1, size)
 
-    def fit(self, xs, ys):
+    def fit(self, xs, ys, columns=9):
         """Least squares on the even samples, both ends interpolated; errors on the odd ones.
 
         Parameters
@@ -264,6 +264,11 @@ class _Batch:
         xs, ys : lists of (m_i,) and (m_i, 9)
             Per side: parameters from :func:`_grid` (0 and 1 at the ends, m_i odd)
             and samples.
+        columns : 9 or 6
+            6: only C and D are fitted (G1 jets: the samples' E columns are zeros, whose
+            fit is zero), E's coefficients and check errors returned as zeros, the
+            numbers of C and D the same as with 9 (each column's sums and LAPACK's
+            banded solve are column by column).
 
         Returns
         -------
@@ -279,6 +284,8 @@ class _Batch:
         sizes = np.array([x.size for x in xs])
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
         y = np.concatenate(ys)
+        if columns != 9:
+            y = y[:, :columns]
         data, base = self._rows(xs)
         pos = np.arange(y.shape[0]) - np.repeat(starts, sizes)
         odd = (pos & 1).astype(bool)
@@ -289,9 +296,9 @@ class _Batch:
         first, last = self.off[:-1], self.off[1:] - 1
         c_first, c_last = y[starts], y[starts + sizes - 1]
         ab = self._normal_band(df, bf)
-        cols = ((9 * bf)[:, None] + _RHS_COLS[None, :]).ravel()   # (row, basis, column)
+        cols = ((columns * bf)[:, None] + _rhs_cols(columns)[None, :]).ravel()  # (row, basis, col)
         rhs = np.bincount(cols, (df[:, :, None] * yf[:, None, :]).ravel(),
-                          9 * size).reshape(size, 9)
+                          columns * size).reshape(size, columns)
         # the end coefficients are known: move their columns to the right-hand side
         d = np.arange(1, k + 1)
         after, before = first[:, None] + d, last[:, None] - d                   # (sides, k)
@@ -308,6 +315,15 @@ class _Batch:
                                   sizes)
         return self._check[0], _pieces(self._check[1], self._check[2])
 
+    @staticmethod
+    def _padded(a, width):
+        """a (m, c) with zero columns appended up to ``width`` (a itself if c == width)."""
+        if a.shape[1] == width:
+            return a
+        out = np.zeros((a.shape[0], width))
+        out[:, :a.shape[1]] = a
+        return out
+
     def stacked_errors(self):
         """The check errors of the last :meth:`fit`, all sides stacked: (sum m_i // 2, 3),
         and the offsets of the sides' rows (sides + 1,) (for ``np.maximum.reduceat``)."""
@@ -321,9 +337,10 @@ class _Batch:
         res = -yc
         for j in range(k + 1):              # one row gather per j (a 3D fancy gather is slower)
             res += data[:, j:j + 1] * coef.take(base + j, axis=0)
-        r = res.reshape(-1, 3, 3)
-        err = np.sqrt(np.einsum("mij,mij->mi", r, r))
-        return _pieces(coef, self.off.tolist()), err, [0] + np.cumsum(sizes // 2).tolist()
+        r = res.reshape(res.shape[0], -1, 3)
+        err = self._padded(np.sqrt(np.einsum("mij,mij->mi", r, r)), 3)
+        return (_pieces(self._padded(coef, 9), self.off.tolist()), err,
+                [0] + np.cumsum(sizes // 2).tolist())
 
 
 #: The pairs (j1, j2), j1 <= j2 <= FIT_DEGREE, of one row's basis values, and the band
@@ -334,6 +351,13 @@ _BAND_ROW = FIT_DEGREE - (_PAIR_J2 - _PAIR_J1)
 #: 9 j + c for the basis offsets j <= FIT_DEGREE and the nine columns c of one fitting
 #: row: its entries' places in the right-hand side A^T y, relative to 9 x its first index.
 _RHS_COLS = (9 * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(9)[None, :]).ravel()
+#: The same for 6 columns (C and D only).
+_RHS_COLS6 = (6 * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(6)[None, :]).ravel()
+
+
+def _rhs_cols(columns):
+    """:data:`_RHS_COLS` for 9 columns, :data:`_RHS_COLS6` for 6."""
+    return _RHS_COLS if columns == 9 else _RHS_COLS6
 
 
 def _pieces(a, offsets):

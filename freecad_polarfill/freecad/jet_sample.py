@@ -169,7 +169,9 @@ class _Sampler:
         self.t0, self.t1 = (a, b) if pair.sense == 1 else (b, a)
         key = ("evaluator", pair.face.hashCode())
         if key not in cache:
-            cache[key] = (_surface_evaluator(pair.face), _surface_breaks(pair.face))
+            surface = pair.face.Surface
+            cache[key] = (_surface_evaluator(pair.face, surface),
+                          _surface_breaks(pair.face, surface))
         self.surface, self.lines = cache[key]
         self.face, self.continuity = pair.face, continuity
         self.edge, self._scale = pair.edge, None
@@ -516,9 +518,12 @@ def _decide_follow(samplers):
         surface = group[0].surface
         gap0 = row_norms(surface(uv0, 0)[:, 0] - pts).reshape(len(group), -1)
         worst = gap0.max(axis=1).tolist()
+        # a side whose pcurve misses the 3D curve by more than follow_tol is not followed
+        # whatever its foot points do (the last test of ``keep``): none computed for it
         need = [k for k, sm in enumerate(group)
                 if (worst[k] > EDGE_FOLLOW_RTOL * sm.size
-                    or any(c <= 0 for _, c in sm.pcurve.breaks())) and sm.edge3d.agrees(sm.scale)]
+                    or any(c <= 0 for _, c in sm.pcurve.breaks()))
+                and worst[k] <= sm.follow_tol and sm.edge3d.agrees(sm.scale)]
         keep = np.zeros(len(group), dtype=bool)
         if need:
             rows = (np.array(need)[:, None] * x.size + np.arange(x.size)).ravel()
@@ -540,8 +545,7 @@ def _decide_follow(samplers):
             for r, k in enumerate(need):
                 sm = group[k]
                 keep[k] = bool(np.all(moved[r] <= FOOT_STEP_RTOL * sm.scale)
-                               and gap[r].max() <= sm.follow_tol
-                               and worst[k] <= sm.follow_tol)
+                               and gap[r].max() <= sm.follow_tol)      # worst: in ``need``
         for sm, kept in zip(group, keep):
             if not kept:
                 sm.edge3d = None
@@ -553,15 +557,29 @@ def _early_crossings(sm):
     return bool(sm.lines) and not (USE_ARCLENGTH and (sm.closed or not ARCLENGTH_CLOSED_ONLY))
 
 
+def _locate_early(samplers):
+    """The pcurve crossings (:func:`_pcurve_crossings_of`, one batch) of the samplers whose
+    crossings can be located before the follow check (:func:`_early_crossings`) and are
+    not yet, stored as ``_pcurve_found`` (each side's roots are its own, bit for bit,
+    whatever the batch: one batch for the follow check's sides and the others)."""
+    early = [sm for sm in samplers if not sm._found_early and _early_crossings(sm)]
+    if not early:
+        return
+    for sm, found in zip(early, _pcurve_crossings_of(early)):
+        sm._pcurve_found, sm._found_early = found, True
+
+
 def _crossing_starts(samplers):
     """For the samplers whose crossings are located early (:func:`_early_crossings`):
     [(sampler, pcurve uv (k, 2), 3D curve points (k, 3))] at the crossings found on
-    the pcurve (stored as ``_pcurve_found``), for their foot points to be computed with
-    the follow check's (the same start and target as :func:`_surface_samples`)."""
-    out, early = [], [sm for sm in samplers if _early_crossings(sm)]
-    for sm, found in zip(early, _pcurve_crossings_of(early)):
-        sm._pcurve_found, sm._found_early = found, True
-        if found is None:
+    the pcurve (stored as ``_pcurve_found``, :func:`_locate_early`), for their foot
+    points to be computed with the follow check's (the same start and target as
+    :func:`_surface_samples`)."""
+    _locate_early(samplers)
+    out = []
+    for sm in samplers:
+        found = sm._pcurve_found
+        if not sm._found_early or found is None:
             continue
         t = sm.edge_param(found[0])[0]
         out.append((sm, sm.pcurve.points(t), sm.edge3d.points(t)))
@@ -604,6 +622,7 @@ def setup_samplers(samplers):
     """Finish samplers made with ``setup=False``, all sides of a hole together: which
     sides follow their 3D curve (:func:`_decide_follow`), the arc-length maps, the
     knot-line crossings (:func:`_crossings`) and the breaks.  Returns ``samplers``."""
+    _locate_early(samplers)               # all sides' early crossings in one batch
     _decide_follow(samplers)
     for sm in samplers:
         if USE_ARCLENGTH and (sm.closed or not ARCLENGTH_CLOSED_ONLY):

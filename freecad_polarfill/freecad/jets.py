@@ -98,10 +98,11 @@ def _fit_sides(samplers, names, fit_rtol, coarsen=None):
     tols, out = _batch_tolerances(ys, fit_rtol), [None] * len(samplers)
     todo, first = list(range(len(samplers))), None
     coarsen = jet_prior.COARSEN if coarsen is None else coarsen
+    columns = _fit_columns(samplers)
     while todo:
         batch = _Batch([knots[i] for i in todo])
         try:
-            coefs, errs = batch.fit([xs[i] for i in todo], [ys[i] for i in todo])
+            coefs, errs = batch.fit([xs[i] for i in todo], [ys[i] for i in todo], columns)
         except np.linalg.LinAlgError:
             raise HoleError(f"the jets of {', '.join(names[i] for i in todo)} could not be"
                             " fitted (singular least-squares system after refining the"
@@ -130,6 +131,12 @@ def _fit_sides(samplers, names, fit_rtol, coarsen=None):
     return out
 
 
+def _fit_columns(samplers):
+    """Columns of the samples the fits need: 9 (C, D, E), or 6 where no side is G2 (their
+    E samples are zeros: :func:`.jet_sample._combine`; :meth:`_Batch.fit`)."""
+    return 9 if any(sm.continuity >= 2 for sm in samplers) else 6
+
+
 def _coarsen(first, samplers, xs, ys, tols, out):
     """Fewer knots for the sides that met the tolerance in the first round by a wide
     margin: :func:`.jet_prior.coarse_knots` (uniform, fewer spans, the same breaks),
@@ -145,7 +152,8 @@ def _coarsen(first, samplers, xs, ys, tols, out):
         return
     batch = _Batch([kn for _, kn in cand])
     try:
-        coefs, _ = batch.fit([xs[i] for i, _ in cand], [ys[i] for i, _ in cand])
+        coefs, _ = batch.fit([xs[i] for i, _ in cand], [ys[i] for i, _ in cand],
+                             _fit_columns(samplers))
     except np.linalg.LinAlgError:          # pragma: no cover - more samples than knots
         return
     stacked, offs = batch.stacked_errors()

@@ -184,9 +184,9 @@ def _rounds(monkeypatch, pairs):
     count = []
     real = jets._Batch.fit
 
-    def fit(self, xs, ys):
+    def fit(self, xs, ys, *columns):
         count.append(len(xs))
-        return real(self, xs, ys)
+        return real(self, xs, ys, *columns)
     monkeypatch.setattr(jets._Batch, "fit", fit)
     jets.engine_hole(pairs)
     return count
@@ -212,7 +212,8 @@ def test_refinement_takes_two_rounds(monkeypatch):
             m.setattr(jets, "_sample_sides", lambda sms, xs: sampled.append(
                 sum(x.size for x in xs)) or real_sample(sms, xs))
             m.setattr(jets._Batch, "fit",
-                      lambda self, xs, ys: fitted.append(len(xs)) or real_fit(self, xs, ys))
+                      lambda self, xs, ys, *a: fitted.append(len(xs))
+                      or real_fit(self, xs, ys, *a))
             hole = jets.engine_hole(pairs)
         assert len(fitted) == 2, fitted
         assert len(sampled) == 2 and sampled[1] < sampled[0] / 3, sampled

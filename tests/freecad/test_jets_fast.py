@@ -224,7 +224,8 @@ def test_nested_samples_are_fresh_samples(monkeypatch):
     monkeypatch.setattr(jets, "_sample_sides",
                         lambda sms, xs: seen.append(sms) or real_sample(sms, xs))
     monkeypatch.setattr(jet_fit._Batch, "fit",
-                        lambda self, xs, ys: fits.append((xs, ys)) or real_fit(self, xs, ys))
+                        lambda self, xs, ys, *a: fits.append((xs, ys))
+                        or real_fit(self, xs, ys, *a))
     jets.engine_hole(pairs)
     assert len(fits) == 2 and len(fits[1][0]) < len(fits[0][0])
     xs, ys = fits[1]

@@ -77,7 +77,8 @@ def test_prior_knots_fit_in_one_round(name, monkeypatch):
     pairs = HOLES[name]()
     fitted, real_fit = [], jets._Batch.fit
     monkeypatch.setattr(jets._Batch, "fit",
-                        lambda self, xs, ys: fitted.append(len(xs)) or real_fit(self, xs, ys))
+                        lambda self, xs, ys, *a: fitted.append(len(xs))
+                        or real_fit(self, xs, ys, *a))
     hole = jets.engine_hole(pairs)
     assert len(fitted) == 1, fitted
     for side, sm in zip(hole.sides, _samplers(pairs)):
