@@ -11,6 +11,7 @@ A hole is a list of (Part.Edge, Part.Face) pairs in any order and orientation;
 it is ordered and oriented by :func:`freecad_polarfill.freecad.holes.order_hole`.
 Every error caused by the input is a :class:`~freecad_polarfill.errors.PolarFillError`.
 """
+import functools
 import inspect
 import time
 
@@ -110,9 +111,15 @@ class FillResult:
                f"{self.report.get('g1_max_deg')}>"
 
 
+@functools.lru_cache(maxsize=None)
+def _parameters(fill):
+    """``inspect.signature(fill).parameters`` (20-30 us a call), once per method function."""
+    return inspect.signature(fill).parameters
+
+
 def _method_options(fill, method, options):
     """Check option names against the fill function's signature."""
-    params = inspect.signature(fill).parameters
+    params = _parameters(fill)
     if any(p.kind == p.VAR_KEYWORD for p in params.values()):
         return options
     known = [n for n, p in params.items() if p.kind == p.KEYWORD_ONLY or
@@ -158,7 +165,7 @@ def fill_hole(hole, method="polar", continuity=None, fit_rtol=FIT_RTOL, samples=
     if continuity not in (1, 2):
         raise PolarFillError(f"continuity must be 1 (G1) or 2 (G2), got {continuity!r}")
     options = _method_options(fill, method, options)
-    if "continuity" in inspect.signature(fill).parameters:
+    if "continuity" in _parameters(fill):
         options = dict(options, continuity=continuity)
     t0 = time.perf_counter()
     with single_threaded():
