@@ -1,11 +1,11 @@
-"""The cap's u-space on fitted jets: simple breaks where the jets join smoothly (seeded).
+"""The cap's u-space on fitted jets: no breaks where the jets join smoothly (seeded).
 
 A fitted side's jet knots used to be C2 breaks of the degree-6 boundary space
-(multiplicity 4: three poles more each); where the jets' top derivative
-barely jumps (:func:`breaks.knot_jumps`) and the side has no kink they are
-now simple breaks.  Checked: the jump estimate against its definition, which
-knots become simple, that the per-side and all-sides break lists still agree,
-and that the fill keeps its figures with fewer poles.  Also the banded solver
+(multiplicity 4: three poles more each), then simple breaks; where the jets'
+top derivative barely jumps (:func:`breaks.knot_jumps`) and the side has no
+kink they are now no breaks at all.  Checked: the jump estimate against its
+definition, which knots are dropped, that the per-side and all-sides break
+lists still agree, and that the fill keeps its figures with fewer poles.  Also the banded solver
 of the cyclic least squares (:func:`space.solve_spd_banded`) against a dense one.
 """
 import math
@@ -73,10 +73,16 @@ def _ref_jumps(bnd, k, t):
     return out
 
 
+def _all_jet_knots(bnd):
+    """(t, side) of every interior jet knot (:func:`breaks.jet_knot_table`)."""
+    side, t, _ = breaks.jet_knot_table(bnd)
+    return t, side
+
+
 def test_knot_jumps_match_their_definition():
     hole = _fitted_hole()
     bnd = _boundary(hole)
-    t, _, side = breaks.all_jet_breaks(bnd)
+    t, side = _all_jet_knots(bnd)
     got = breaks.knot_jumps(bnd, side, t)
     ref = np.array([_ref_jumps(bnd, int(k), float(x)) for k, x in zip(side, t)])
     assert t.size >= 4 * 5 and np.all(np.isfinite(got))
@@ -85,21 +91,27 @@ def test_knot_jumps_match_their_definition():
     assert got.max() < 0.1 * breaks.JUMP_RTOL
 
 
-def test_fitted_smooth_sides_get_simple_breaks_exact_ones_keep_c2():
-    fitted = breaks.all_jet_breaks(_boundary(_fitted_hole()))
+def test_fitted_smooth_sides_get_no_breaks_exact_ones_keep_c2():
+    bnd = _boundary(_fitted_hole())
+    fitted = breaks.all_jet_breaks(bnd)
     exact = breaks.all_jet_breaks(_boundary(_fitted_hole(exact=True)))
-    assert np.array_equal(fitted[0], exact[0]) and np.array_equal(fitted[2], exact[2])
-    assert np.all(fitted[1] == 1)
+    assert fitted[0].size == 0 and exact[0].size == 4 * 11
+    t, side = _all_jet_knots(bnd)
+    assert np.array_equal(np.sort(t), np.sort(exact[0])) and np.array_equal(side, exact[2])
     assert np.all(exact[1] == breaks.C2_MULT)      # C'' of a degree-5 jet: C2 at a simple knot
 
 
 def test_a_side_with_a_kink_keeps_its_multiple_breaks():
+    """The kink: C0 (multiplicity 6); the side's other knots: C2 breaks (near a kink the
+    fit meets the jets' noise and the multiple knots localise it; simple breaks there let
+    the kink's ringing reach further: the 1e-3 kink of test_polar_jump_pieces then takes
+    3 passes); the smooth sides: no breaks."""
     t, mult, side = breaks.all_jet_breaks(_boundary(_fitted_hole(kink_side=2)))
     kinked = side == 2
     at_kink = kinked & np.isclose(t, 0.37)
     assert at_kink.sum() == 1 and mult[at_kink][0] == breaks.DEGREE
-    assert np.all(mult[kinked & ~at_kink] == breaks.C2_MULT)
-    assert np.all(mult[~kinked] == 1)
+    assert np.all(mult[kinked & ~at_kink] == breaks.C2_MULT) and kinked.sum() == 12
+    assert np.all(kinked)                          # the smooth sides: no breaks
 
 
 @pytest.mark.parametrize("kink_side", [None, 1])
@@ -112,9 +124,9 @@ def test_all_breaks_equal_the_per_side_breaks_on_fitted_sides(kink_side):
 
 
 def test_fill_on_fitted_jets_has_fewer_poles_and_the_same_figures():
-    """The cap on the fitted-flagged hole carries 3 poles fewer per jet knot than on the
-    same jets flagged exact (312 -> 180 poles), and its G0, G1 and G2 (along the whole
-    edges, corners included) are as good."""
+    """The cap on the fitted-flagged hole carries at least 3 poles fewer per jet knot than
+    on the same jets flagged exact (312 -> 148 poles), and its G0, G1 and G2 (along the
+    whole edges, corners included) are as good."""
     out = {}
     for exact in (True, False):
         hole = _fitted_hole(exact=exact)
@@ -122,8 +134,8 @@ def test_fill_on_fitted_jets_has_fewer_poles_and_the_same_figures():
         g0, g1, g2 = edge_metrics(S, hole, rep["pole"])[:3]
         out[exact] = (S.shape[0], rep["fit_passes"], g0, g1, g2)
     n_exact, n_fit = out[True][0], out[False][0]
-    knots = breaks.all_jet_breaks(_boundary(_fitted_hole()))[0].size
-    assert n_fit <= n_exact - 2 * knots, out
+    knots = _all_jet_knots(_boundary(_fitted_hole()))[0].size
+    assert n_fit <= n_exact - 3 * knots, out
     assert out[False][1] <= out[True][1], out
     (_, _, g0, g1, g2), (_, _, e0, e1, e2) = out[False], out[True]
     assert g0 < 1e-7 * 4.0 and g1 < 2e-3, out

@@ -95,7 +95,8 @@ def test_pieces_at_the_jump_and_its_ringing_are_marked_and_the_rest_not():
     i = int(np.argmin(np.abs(u - ju[0])))
     assert abs(u[i] - ju[0]) < 1e-9 and out[i] and out[i - 1]      # both pieces at the break
     assert ratio[i] > 1e3 and np.all(out[ratio > 1])                 # every bad piece explained
-    assert out.sum() < u.size // 3                                   # a neighbourhood, not all
+    # a neighbourhood, not all: under a third of the period (here the kinked side, 0.25)
+    assert np.diff(np.append(u, 1.0))[out].sum() < 1 / 3
 
 
 @pytest.mark.parametrize("move", [0.0, 1e-9])

@@ -139,7 +139,7 @@ def test_quadric_hole_continuity(name):
 
 
 def test_ellipsoid_hole_g2_whole_edge():
-    """Up to the corners (the pieces at a corner are fitted 100x tighter, fill.CORNER_TOL)."""
+    """Up to the corners (the pieces at a corner are fitted 10x tighter, fill.CORNER_TOL)."""
     assert _filled("ellipsoid_hole")[3]["g2_max_rel"] <= 1e-3
 
 

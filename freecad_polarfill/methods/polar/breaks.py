@@ -11,8 +11,11 @@ u except at known points:
   every break costs poles and pole-evaluation accuracy, and the many knots
   of a long fitted side join smooth data almost smoothly; on a fitted side
   without kinks a knot where the jets' top derivative barely jumps
-  (:func:`knot_jumps`) is a simple break (the jets' knot density, one pole),
-  not a C2 one (the sphere holes' caps: 312 -> 180 poles for 4 sides);
+  (:func:`knot_jumps`) is no break at all: the data are as smooth there as
+  between knots, and the pieces' spans follow the data, not the jets' knot
+  density (a C2 break costs 3 poles, a simple one still splits the side into
+  pieces of at least one span each: the sphere holes' caps, 4 sides,
+  312 -> 180 -> 140 poles);
 * the breaks of the cubic D_v space (corners and thirds of the sides), multiplicity 4 so
   that the cubic space and its products nest in the degree-6 one.
 
@@ -48,9 +51,10 @@ BLEND_MULT = 2
 #: Two breaks closer than this (in u) are merged.
 MERGE_TOL = 1e-9
 #: Relative effect of a jet knot (:func:`knot_jumps`) under which a knot of a fitted side
-#: without kinks is a simple break.  The bench's fitted sphere and conic sides: <= 1e-5;
-#: the sides near kinks of B-spline neighbours (saddle, bumpy, the 12-gon sheet): 1e-3 to
-#: 1e-1 (they keep their C2 breaks by the kink rule anyway).  0 turns the rule off.
+#: without kinks is no break (the fit's residual check still sees what it leaves).  The
+#: bench's fitted sphere and conic sides: <= 1e-5; the sides near kinks of B-spline
+#: neighbours (saddle, bumpy, the 12-gon sheet): 1e-3 to 1e-1 (they keep their C2 breaks
+#: by the kink rule anyway).  0 turns the rule off.
 JUMP_RTOL = 1e-4
 
 
@@ -139,7 +143,8 @@ def side_breaks(bnd, k):
             (np.zeros(0), np.zeros(0, int))
     mult = np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
     if smooth and t.size and JUMP_RTOL > 0:
-        mult[knot_jumps(bnd, np.full(t.size, k), t) <= JUMP_RTOL] = 1
+        keep = knot_jumps(bnd, np.full(t.size, k), t) > JUMP_RTOL
+        t, mult = t[keep], mult[keep]
     if n == 1:                                # t = 1 - u, no corners
         s = 1 - t
         s0 = np.arange(8) / 8                  # coarse breaks of the cubic D_v
@@ -203,7 +208,7 @@ def all_jet_breaks(bnd):
 
     The distinct knots of all the sides' jet curves and the smallest
     continuity there (:func:`jet_knot_table`), then the ``MAX_JET_BREAKS`` rule
-    per side and the simple breaks of :func:`knot_jumps`.
+    per side, and no break where :func:`knot_jumps` finds the jets joining smoothly.
 
     Returns
     -------
@@ -218,14 +223,14 @@ def all_jet_breaks(bnd):
     kinks = np.bincount(side, weights=cont <= KINK_CONT, minlength=n)
     keep = ~many[side] | ((cont <= KINK_CONT) & (kinks[side] <= MAX_JET_BREAKS))
     mult = np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
-    # a fitted side without kinks whose jets join almost smoothly at a knot: a simple
-    # break there (3 poles fewer than the C2 break; near a kink the fit meets the
-    # jets' noise and keeps the multiple knots that localise it)
+    # a fitted side without kinks whose jets join almost smoothly at a knot: no break
+    # there (4 poles fewer than the C2 break; near a kink the fit meets the jets' noise
+    # and keeps the multiple knots that localise it)
     fitted = np.array([not s.exact for s in bnd.hole.sides])
     soft = fitted[side] & (kinks[side] == 0)
     if soft.any() and JUMP_RTOL > 0:
         soft[soft] = knot_jumps(bnd, side[soft], t[soft]) <= JUMP_RTOL
-        mult[soft] = 1
+        keep &= ~soft
     return t[keep], mult[keep], side[keep]
 
 
@@ -387,14 +392,25 @@ def jump_breaks(bnd):
 
     Returns
     -------
-    u (r,) in [0, 1), side index (r,) int, side parameter t (r,)
+    u (r,) in [0, 1), side index (r,) int, side parameter t (r,); computed once per
+    boundary (the fit asks twice), read-only arrays
     """
+    out = getattr(bnd, "_jump_breaks", None)
+    if out is not None:
+        return out
     n = bnd.hole.n
     side, t, cont = jet_knot_table(bnd)
     fitted = np.array([not s.exact for s in bnd.hole.sides])
     keep = (cont < 0) & fitted[side]
     k, t = side[keep], t[keep]
-    j = n - 1 - k
-    a, b = bnd.breaks[j], bnd.breaks[j + 1]
-    u = a + (b - a) * (1 - t if n == 1 else smoothstep_inverse(1 - t))
-    return np.mod(u, 1.0), k, t
+    if k.size:
+        j = n - 1 - k
+        a, b = bnd.breaks[j], bnd.breaks[j + 1]
+        u = np.mod(a + (b - a) * (1 - t if n == 1 else smoothstep_inverse(1 - t)), 1.0)
+    else:
+        u = np.zeros(0)
+    out = (u, k, t)
+    for x in out:
+        x.flags.writeable = False
+    bnd._jump_breaks = out
+    return out

@@ -33,8 +33,10 @@ from .join import Boundary, HoleJets, arc_scale
 FIT_TOL = (1e-9, 1e-8, 1e-6)
 #: Tolerance factor on the pieces that end at a blended corner: the cap's curvature
 #: there divides fit errors by |S_u|^2 -> 0, and the data carry the C4 bump of the
-#: blend composed with the smoothstep, which degree 6 resolves slowly.
-CORNER_TOL = 1e-2
+#: blend composed with the smoothstep, which degree 6 resolves slowly.  1e-2 gave the
+#: same G0, G1, G2 and pole figures on the bench holes (bumpy G2 2.0e-5 instead of 6.7e-5)
+#: with 3-10 % more u-poles; 1 lets the ellipsoid's G2 at a corner grow to 5.8e-4.
+CORNER_TOL = 1e-1
 #: Fraction of the jets' own relative fit error that the boundary fit may add.
 JET_FRACTION = 0.25
 #: Tolerance factor of a round hole: no corners amplify its fit errors, and every
@@ -56,7 +58,10 @@ DV_MIN_GAP = 0.25
 #: left break (the basis functions that start there: the fit stays regular and overdetermined).
 #: Measured with FIT_MIN 4-5: the same figures on smooth jets, but the fits of fitted
 #: (noisy) jets follow their noise more and need another pass; the cost of a pass is
-#: mostly per call, not per point, so 7 everywhere.
+#: mostly per call, not per point, so 7 everywhere.  (FIT_MIN 5 with the first pass
+#: refining above RETRY: the same spans and passes on every bench hole, but G2 on the
+#: middle 80 % of the cylinder-revolution-cone and 12-gon B-spline sheet holes of the
+#: robustness tables 1.05e-3 and 1.3e-3, over the 1e-3 promise.)
 FIT_POINTS, FIT_MIN, FIT_EXTRA = 7, 7, 2
 #: Maximum number of spans per piece between two data breaks.
 MAX_SPANS = 64
@@ -75,8 +80,10 @@ PREDICT_SAMPLES = 8
 GAP_FLOOR = 2.0
 #: Assumed convergence order of the degree-6 fit and safety factor of the span prediction.
 RATE, SAFETY = 6.0, 1.2
-#: After the first refinement, a piece is refined again only above RETRY x the tolerance
-#: (a whole fit pass for a span or two; the tolerances are 100x under the G0-G2 bars).
+#: A piece of an n > 1 hole is refined only above RETRY x the tolerance (a whole fit pass
+#: for a span or two; the tolerances are 100x under the G0-G2 bars): the conic and
+#: cylinder holes' middle pieces end their first pass at 1.1 x; a round hole's first pass
+#: refines above 1 x (at 2 x its G1 doubles).
 RETRY = 2.0
 #: A refined piece whose error fell by less than this factor is not refined again.
 STALL = 0.25
@@ -413,9 +420,10 @@ def _first_pieces(bnd, u, spans0):
 
     ``spans0`` spans per 1/15 of u (a round hole's pieces are smooth: 1/16 of
     that; too many u-spans cost time and accuracy at the pole), raised to the
-    spans B_o needs by its a priori error (:func:`predict.spans_needed`, n > 1):
-    a piece so raised counts as refined once (``RETRY``).  Tolerances
-    (:func:`_tolerances`, relative, depending on the hole size only):
+    spans B_o needs by its a priori error (:func:`predict.spans_needed`, n > 1).
+    A piece is refined above ``RETRY`` x its tolerance (n > 1) or above it
+    (n = 1).  Tolerances (:func:`_tolerances`, relative, depending on the hole
+    size only):
     ``CORNER_TOL`` x on the pieces at a blended corner, and B_o's there not
     under ``GAP_FLOOR`` x the gap between the two sides' jets at the corner
     (the corner pole takes one side's point: no span removes that error).
@@ -449,7 +457,7 @@ def _first_pieces(bnd, u, spans0):
     tolp[0] = np.maximum(tolp[0], floor)
     need = np.minimum(predict.spans_needed(bnd, u, bnd.size * tolp[0] * PREDICT_TARGET, pieces,
                                            const=PREDICT_CONST, samples=PREDICT_SAMPLES), MAX_SPANS)
-    return np.maximum(pieces, need), np.where(need > pieces, RETRY, 1.0), tolp
+    return np.maximum(pieces, need), np.full(u.size, RETRY), tolp
 
 
 def _jump_pieces(bnd, u, piece_ratio, tolp, scale):
@@ -604,7 +612,7 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         bnd.fit_trace.append((pieces.copy(), ratio))
         # a piece whose error stopped falling has hit the noise of the jets
         done |= ratio > STALL * last
-        # after the first refinement only a piece well over the tolerance pays a pass
+        # only a piece well over the tolerance pays a pass (n = 1: over it, first pass)
         bad = (ratio > (thresh if bnd.fit_passes == 1 else RETRY)) & ~done & (pieces < MAX_SPANS)
         # no pass for pieces whose error is a jump of the data or its ringing alone; a
         # pass paid for other pieces refines them too (their ringing then narrows)

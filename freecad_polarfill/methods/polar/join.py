@@ -242,15 +242,15 @@ class Boundary:
 
         (mu, lambda) of :meth:`_Jet.coeffs` are linear in the direction, so they
         are found for bis and e2 (n, 3) once; II(B_v, B_v) and |B_v|^2 are
-        quadratic forms in them.  Returns a function of th (n, K) -> (n, K).
+        quadratic forms in them.  Returns a function of (cos th, sin th), each
+        (n, K), -> (n, K).
         """
         a, b = jet.coeffs(bis), jet.coeffs(e2)                      # (n, 2) each
         n = jet.n
         en, d1n, c2n = (jet.E * n).sum(1), (jet.D1 * n).sum(1), (jet.C2 * n).sum(1)
         dd, dc, cc = (jet.D * jet.D).sum(1), (jet.D * jet.C1).sum(1), (jet.C1 * jet.C1).sum(1)
 
-        def kappa(th):
-            c, s = np.cos(th), np.sin(th)
+        def kappa(c, s):
             mu = c * a[:, :1] + s * b[:, :1]
             lam = c * a[:, 1:] + s * b[:, 1:]
             two = mu * mu, mu * lam, lam * lam
@@ -290,7 +290,7 @@ class Boundary:
             c, s = np.cos(th), np.sin(th)
             side_ok = (c * o[:n, :1] + s * o[:n, 1:] > 0.05) & (c * o[n:, :1] + s * o[n:, 1:] > 0.05)
             side_ok[~side_ok.any(axis=1)] = True
-            kk = kap(np.concatenate([th, th]))
+            kk = kap(np.concatenate([c, c]), np.concatenate([s, s]))
             ka, kb = kk[:n], kk[n:]
             mis = np.abs(ka - kb)
             kscale = np.maximum(np.maximum(np.abs(ka), np.abs(kb)), 1.0 / size)
@@ -301,7 +301,7 @@ class Boundary:
         # preferred: the free direction (the chord from the pole, as along the sides);
         # left only where that lowers the curvature mismatch by more than noise
         g = 0.5 * (jet.C[:n] + jet.C[n:]) - self.O
-        th0 = np.clip(np.arctan2((g * e2).sum(1), (g * bis).sum(1)), *np.radians([-85, 85]))
+        th0 = np.clip(np.arctan2((g * e2).sum(1), (g * bis).sum(1)), _COARSE[0], _COARSE[-1])
         th = np.concatenate([np.tile(_COARSE, (n, 1)), th0[:, None]], axis=1)
         best = th[rows, np.argmin(mismatch(th)[0], axis=1)]
         th = np.concatenate([best[:, None] + _FINE[None], th0[:, None]], axis=1)
@@ -405,11 +405,16 @@ class Boundary:
         out[6:9] = (mu * mu * _dot(E, n) - 2 * mu * lam * _dot(D1, n)
                     + lam * lam * _dot(C2, n)) * n
         if self.hole.n > 1:
+            # the corner blends where they do not vanish: bump_step's argument under 1
+            # (at 1 and above it is exactly 1, and the blend adds exactly 0)
             d = self.blend
-            ps = 1 - bump_step(t / d)
-            pe = 1 - bump_step((1 - t) / d)
-            out[3:6] += ps * e["dv0"][k].T + pe * e["dv1"][k].T
-            out[6:9] += ps * e["dvv0"][k].T + pe * e["dvv1"][k].T
+            x0, x1 = t / d, (1 - t) / d
+            i = np.flatnonzero((x0 < 1) | (x1 < 1))
+            ki = k[i]
+            ps = 1 - bump_step(x0[i])
+            pe = 1 - bump_step(x1[i])
+            out[3:6, i] += ps * e["dv0"][ki].T + pe * e["dv1"][ki].T
+            out[6:9, i] += ps * e["dvv0"][ki].T + pe * e["dvv1"][ki].T
         return out
 
     def side_data(self, k, t):

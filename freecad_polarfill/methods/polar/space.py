@@ -575,7 +575,7 @@ def common_space(curves):
     return periodic_knots(brk, P - cont, P), P
 
 
-def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None):
+def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None):
     """Least squares ``min |M x - r|^2 + eps |x|^2`` for a cyclic-banded collocation M.
 
     ``M[k, cols[k, j]] = rows[k, j]`` (every row touches q consecutive poles
@@ -592,6 +592,9 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None):
     extra : (rows (e, q), cols (e, q), r (e,) or (e, d)), optional
         A few more rows of M, assembled one by one (the main rows keep their
         per-span Gram matrices when they come in runs sharing their columns).
+    groups : (B (S, q', q), cols (S, q)), optional
+        The main rows already grouped by span (:func:`_grouped_rows`), when the
+        caller built them so (``cols`` is then not read).
 
     Returns
     -------
@@ -606,7 +609,7 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None):
     pos[order] = np.arange(m)
     r2 = r.reshape(r.shape[0], -1)
     d = r2.shape[1]
-    grp = _grouped_rows(rows, cols)
+    grp = _grouped_rows(rows, cols) if groups is None else groups
     if grp is None:                      # one "span" per row
         Bs, cs, rs = rows[:, None, :], cols, r2[:, None, :]
     else:                                # rows sharing their columns: local Gram matrices
@@ -699,10 +702,10 @@ def faired_lsq(rows, cols, r, m, knots, degree, fair, regular=0.0, order=1, scal
         # the fit's points come per span (sample_params): interleave the span's
         # roughness rows, so cyclic_lsq still assembles one local Gram matrix a span
         Bs, q = grp[0], grp[0].shape[1]
-        A = np.concatenate([Bs, Fs], axis=1).reshape(-1, p1)
+        A = np.concatenate([Bs, Fs], axis=1)                       # (S, q + degree, p + 1)
         rr = np.concatenate([r2.reshape(Bs.shape[0], q, d),
                              np.zeros((Bs.shape[0], degree, d))], axis=1).reshape(-1, d)
-        x = cyclic_lsq(A, np.repeat(fcs, q + degree, axis=0), rr, m, regular, extra)
+        x = cyclic_lsq(A.reshape(-1, p1), None, rr, m, regular, extra, groups=(A, fcs))
     else:
         x = cyclic_lsq(np.concatenate([rows, F]), np.concatenate([cols, fc]),
                        np.concatenate([r2, np.zeros((F.shape[0], d))]), m, regular, extra)
