@@ -11,7 +11,8 @@ B-spline surface (plane-section / boolean edges, fitted jets), and the 4-sided
 hole in the rational ellipsoid of bench/cases.py (fitted jets crossing its C^1
 equator, geodesic E).  Prints the median CPU time (``time.process_time``;
 ``--wall``: wall time) of ``--repeat`` runs of ``engine_hole`` (ordering,
-orienting and jets; G2, default fit tolerance), split into ordering and jets,
+orienting and jets; G2, default fit tolerance; ``--continuity 1``: the G1 jets of
+the Coons fill), split into ordering and jets,
 with the fit's refinement rounds and the samples it evaluated.
 
 ``--stages`` prints, per case, the least time of each stage of ``engine_hole`` over
@@ -78,6 +79,8 @@ CASES = {
 #: The clock of the timings: CPU time of this process (the machine is shared, and
 #: wall time counts the other processes' turns), or wall time with --wall.
 CLOCK = time.process_time
+#: The jets' continuity (--continuity): 2 (C, D, E: the polar cap's) or 1 (C, D: Coons').
+CONTINUITY = 2
 
 
 def _median_ms(fn, repeat):
@@ -107,11 +110,11 @@ def _interleaved(name, packages, repeat):
     pairs = [CASES[name](h) for h, _ in packages]
     with single_threaded():
         for (_, j), p in zip(packages, pairs):
-            j.engine_hole(p)                              # warm-up
+            j.engine_hole(p, continuity=CONTINUITY)       # warm-up
         for r in range(repeat):
             for w in ((0, 1) if r % 2 else (1, 0)):
                 t0 = CLOCK()
-                packages[w][1].engine_hole(pairs[w])
+                packages[w][1].engine_hole(pairs[w], continuity=CONTINUITY)
                 runs[w].append(CLOCK() - t0)
     return [1e3 * statistics.median(t) for t in runs] + [1e3 * min(t) for t in runs]
 
@@ -140,7 +143,7 @@ def _rounds_and_samples(pairs):
     calls, real = [], jets._sample_sides
     jets._sample_sides = lambda sms, xs: calls.append(sum(x.size for x in xs)) or real(sms, xs)
     try:
-        jets.engine_hole(pairs)
+        jets.engine_hole(pairs, continuity=CONTINUITY)
     finally:
         jets._sample_sides = real
     return len(calls), sum(calls)
@@ -178,7 +181,7 @@ def _stages(pairs, repeat):
             for _ in range(repeat):
                 acc.clear()
                 t0 = CLOCK()
-                jets.engine_hole(pairs)
+                jets.engine_hole(pairs, continuity=CONTINUITY)
                 acc["total"] = CLOCK() - t0
                 for label in best:
                     best[label] = min(best[label], acc.get(label, 0.0))
@@ -214,13 +217,16 @@ def main():
                     help="also time this other checkout's jets, interleaved with these")
     ap.add_argument("--stages", action="store_true",
                     help="per-stage minima of engine_hole (follow check, crossings, ...)")
+    ap.add_argument("--continuity", type=int, choices=(1, 2), default=2,
+                    help="jets for G2 (C, D, E; the default) or G1 (C, D: the Coons fill)")
     ap.add_argument("--holes", action="store_true",
                     help="also the holes of bench/cases.py with fitted sides")
     args = ap.parse_args()
     if args.holes:
         _add_bench_holes()
-    global CLOCK
+    global CLOCK, CONTINUITY
     CLOCK = time.perf_counter if args.wall else time.process_time
+    CONTINUITY = args.continuity
     if args.against:
         _against(args.against, args.repeat)
         return
@@ -233,7 +239,8 @@ def main():
         pairs = make()
         t_order, ordered = _median_ms(lambda: holes.order_hole(pairs), args.repeat)
         with single_threaded():       # as api.fill_hole runs it (BLAS threads inflate CPU time)
-            t_total, hole = _median_ms(lambda: jets.engine_hole(pairs), args.repeat)
+            t_total, hole = _median_ms(lambda: jets.engine_hole(pairs, continuity=CONTINUITY),
+                                        args.repeat)
         exact = sum(s.exact for s in hole.sides)
         err = max(float(np.max(s.fit_error)) for s in hole.sides)
         rounds, samples = _rounds_and_samples(pairs)

@@ -68,8 +68,9 @@ def _with_breaks(simple, breaks):
     """Clamped degree-FIT_DEGREE knots on [0, 1]: the simple knots ``simple``
     (sorted, in (0, 1)) plus the breaks.
 
-    A break where E is C^k gets multiplicity FIT_DEGREE - max(k, 0) (C^k fit);
-    simple knots closer to a break than a quarter of their spacing are dropped."""
+    A break where the fitted columns are C^k (E on a G2 side, D on a G1 side:
+    :meth:`.jet_sample._Sampler.breaks`) gets multiplicity FIT_DEGREE - max(k, 0)
+    (C^k fit); simple knots closer to a break than a quarter of their spacing are dropped."""
     k = FIT_DEGREE
     if breaks:
         bx = np.array([b for b, _ in breaks])

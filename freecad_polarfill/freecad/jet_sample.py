@@ -55,6 +55,10 @@ FOOT_TOL_FACTOR = 2.0
 FOOT_STEP_RTOL = 1e-9
 #: Finite-difference steps (in x) for the first- and second-derivative jumps.
 JUMP_STEPS = (1e-4, 1e-3)
+#: A G1 side's breaks at the face's knot lines carry D's continuity (one order above E's,
+#: :meth:`_Sampler.breaks`), so its fit has the knots D needs: multiplicity FIT_DEGREE - 1
+#: where a bicubic neighbour's knot line is crossed, not FIT_DEGREE (G2 sides unchanged).
+G1_BREAKS_OF_D = True
 
 
 class _PCurve:
@@ -197,12 +201,17 @@ class _Sampler:
 
     def _finish(self, crossings):
         """Geodesic E and breaks, once :attr:`edge3d` and the arc-length map are
-        decided and the knot-line crossings known (:func:`setup_samplers`)."""
+        decided and the knot-line crossings known (:func:`setup_samplers`).
+
+        ``crossings``: [(x, k)] with E in C^k at the crossing (S in C^(k + 2)).  A
+        G1 side (no E fitted) gets D's continuity there, C^(k + 1) (:meth:`breaks`)."""
         # A knot line where S is only C^1 (E in C^(k - 2), k - 2 < 0) makes the
         # chain-rule E jump; the jump is tangential where the surface is curvature
         # continuous (OCC's rational sphere / ellipsoid: C^1 arcs at the equator),
         # so such sides take the geodesic E (:func:`_normal_part`), continuous there.
         self.geodesic = self.continuity >= 2 and any(k < 0 for _, k in crossings)
+        if self.continuity < 2 and G1_BREAKS_OF_D:
+            crossings = [(x, k + 1) for x, k in crossings]
         own = self._pcurve_breaks()
         self._breaks = [(x, k) for x, k in own + crossings
                         if 1e-9 < x < 1 - 1e-9 and k < FIT_DEGREE]
@@ -301,7 +310,20 @@ class _Sampler:
         return _combine(d, duv, self.continuity, self.geodesic)
 
     def breaks(self):
-        """Parameters x in (0, 1) where the jets lose smoothness, with C^k of E: [(x, k)].
+        """Parameters x in (0, 1) where the fitted jets lose smoothness: [(x, k)], k the
+        continuity C^k of the least smooth column fitted: E on a G2 side, D on a G1 side
+        (continuity 1: only C and D are fitted, :func:`.jets._fit_columns`).
+
+        Where S is C^m across a knot line it crosses, C = S(u, v) is C^m, D = S_u d_u +
+        S_v d_v is C^(m - 1) (S_u, S_v are C^(m - 1); the transversal (d_u, d_v) is as
+        smooth as the pcurve, or, following the 3D curve, comes from the foot points'
+        velocity, a function of S_u, S_v and the curve's smooth tangent) and E (S_uu ..)
+        C^(m - 2): a G1 side's break there is one order smoother than a G2 side's
+        (bicubic neighbour, simple knot: C^1, multiplicity FIT_DEGREE - 1 = 4, not C^0).
+        At a knot of the side's own curve (pcurve or 3D curve, C^m) C is C^m and both D
+        and E are C^(m - 1) (the transversal is the curve's derivative), so there D's
+        continuity is E's; with the arc-length map the jumps measured are those of the
+        columns sampled (C, D on a G1 side).
 
         (The fit makes every break with k <= 0 a C^0 knot, which also covers
         the geodesic E: it is C^0 where S is C^1.)"""
