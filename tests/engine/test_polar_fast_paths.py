@@ -3,7 +3,9 @@
 Each fast path computes the same floating-point operations as the plain
 formula it replaces, only on fewer elements or with less array overhead, so the
 results must be *equal*, not close: the pole's first two rings are placed to a
-fraction of an ulp (pole_ring), where any rounding change would show.
+fraction of an ulp (pole_ring), where any rounding change would show.  One
+exception: :func:`pole_ring.second_ring_moves` projects before it evaluates, to
+a stated tolerance (its test says why).
 """
 import numpy as np
 import pytest
@@ -132,6 +134,14 @@ def test_snap_on_the_poles_that_need_it_equals_the_full_array_snap(slide):
 
 
 def test_second_ring_moves_equal_the_per_column_definition():
+    """second_ring_moves projects the poles onto X, Y, N before evaluating (6 spline
+    columns, not 12 and six (k, 3) products): the same linear maps in another order, so
+    equal to rounding, not bit for bit.  The moves are themselves rounding-sized (here
+    ~2e-13 of the ring radius: eq. 8's residual of the refitted L, M, R), so the stated
+    tolerance is absolute, against the ring radius: 1e-16 of it, under a tenth of an ulp
+    of the coordinates the moves are added to (|O| ~ 11, ulp 1.8e-15; measured 5e-18);
+    a relative one (1e-3 of the largest move, measured 2e-5) shows it is the same
+    function and not a zero."""
     rng = np.random.default_rng(8)
     knots = periodic_knots(np.linspace(0, 1, 31), np.ones(31, int), 6)
     m = space.n_ctrl(knots, 6)
@@ -156,7 +166,9 @@ def test_second_ring_moves_equal_the_per_column_definition():
     a, b = dv1 @ X, dv1 @ Y
     res = L * a * a + 2 * M * a * b + R * b * b - s1
     ref = space.cyclic_lsq(B, cols, res, m).reshape(-1) / (q * (q - 1))
-    assert np.array_equal(got, ref) and np.abs(got).max() > 0
+    radius = np.linalg.norm(old[:, 1, :3] - O, axis=1).max()
+    assert np.abs(got - ref).max() <= 1e-16 * radius
+    assert np.abs(got - ref).max() <= 1e-3 * np.abs(ref).max() and np.abs(ref).max() > 0
 
 
 # -- space / quartic: per-span products against einsum ----------------------------------

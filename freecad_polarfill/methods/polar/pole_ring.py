@@ -327,20 +327,23 @@ def second_ring_moves(old, new, normal, knots, degree):
     t = space.sample_params(knots, degree, degree + 2)
     B, cols = space.design_rows(knots, degree, t)                 # (k, p + 1) each
     O, X, Y = old[0, 0, :3], *_frame(normal)
-    # the four spline columns (D_v / q and D_vv / (q (q - 1)), old and new) at t, (k, 3) each
-    dv0, dvv0, dv1, dvv1 = np.split(space.spline_values(B, cols, np.concatenate(
-        [_radial_differences(r, O) for r in (old, new)], axis=1)), 4, axis=1)
-    a0, b0 = q * dv0 @ X, q * dv0 @ Y                             # alpha, beta at t, (k,)
-    (L, M, R), _ = fit_lmr(a0, b0, q * (q - 1) * dvv0 @ normal)
-    a, b = q * dv1 @ X, q * dv1 @ Y
-    res = L * a * a + 2 * M * a * b + R * b * b - q * (q - 1) * dvv1 @ normal
+    # alpha, beta (old, new) and D_vv . N / (q - 1) (old, new) at t, (k,) each: the poles
+    # projected on X, Y, N first (linear maps: 6 spline columns, no (k, 3) products)
+    a0, b0, a, b, s0, s1 = (q * space.spline_values(
+        B, cols, _projected_differences(old, new, O, X, Y, normal))).T
+    (L, M, R), _ = fit_lmr(a0, b0, (q - 1) * s0)
+    res = L * a * a + 2 * M * a * b + R * b * b - (q - 1) * s1
     return space.cyclic_lsq(B, cols, res, old.shape[0]).reshape(-1) / (q * (q - 1))
 
 
-def _radial_differences(rows, O):
-    """``R_1 - O`` and ``R_2 - 2 R_1 + O`` of radial rows (m, q + 1, >= 3), side by side (m, 6)."""
-    R1, R2 = rows[:, 1, :3], rows[:, 2, :3]
-    return np.concatenate([R1 - O, R2 - 2 * R1 + O], axis=1)
+def _projected_differences(old, new, O, X, Y, N):
+    """Pole columns (m, 6) of :func:`second_ring_moves`: ``(R_1 - O) . X``, ``. Y`` of the
+    old and the new rows (m, q + 1, >= 3), then ``(R_2 - 2 R_1 + O) . N`` of both
+    (D_v / q and D_vv / (q (q - 1)) of Bezier rows, projected on the frame X, Y, N (3,))."""
+    R1 = np.stack([old[:, 1, :3], new[:, 1, :3]], axis=1)            # (m, 2, 3)
+    R2 = np.stack([old[:, 2, :3], new[:, 2, :3]], axis=1)
+    tan = np.matmul(R1 - O, np.column_stack([X, Y]))                 # (m, 2, 2)
+    return np.concatenate([tan.reshape(-1, 4), (R2 - 2 * R1 + O) @ N], axis=1)
 
 
 def g2_first_ring(rows, normal, knots, degree, reach=REACH):

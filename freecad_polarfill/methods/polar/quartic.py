@@ -101,11 +101,12 @@ def _derivatives(rows):
     return d1, d2, d3, d4
 
 
-def _pair_products(B, cols, a, g):
+def _pair_products(B, cols, a, g, grp=False):
     """``a[k] . g[cols[k, j]]``, shape (k, p + 1), for design rows ``B, cols`` (k, p + 1),
     a (k, 2) and pole vectors g (m, 2): one batched product per span when the
-    points come in runs sharing their columns (:func:`space.sample_params`)."""
-    grp = space._grouped_rows(B, cols)
+    points come in runs sharing their columns (:func:`space.sample_params`);
+    ``grp``: their :func:`space._grouped_rows`, when the caller has it."""
+    grp = space._grouped_rows(B, cols) if grp is False else grp
     if grp is None:
         return np.einsum("kd,kjd->kj", a, g[cols])
     Bs, cs = grp
@@ -196,6 +197,19 @@ def _bernstein(v):
     return out
 
 
+@functools.lru_cache(maxsize=8)
+def _radial_weights(v):
+    """``[6 D b5 | b6]`` (7, 2 nv) at the tuple v: row i of the degree-6 Bezier rows
+    times column r gives S_v (first nv columns: ``6 sum_i b5_i (R_(i+1) - R_i)``, D the
+    (7, 6) difference operator) and S_u's poles (last nv: ``sum_i b6_i R_i'``), one
+    product for both (:func:`_grid_poles`); cached, read-only."""
+    b6, b5 = _bernstein(v)
+    w = np.concatenate([6 * (np.vstack([np.zeros((1, b5.shape[1])), b5])
+                             - np.vstack([b5, np.zeros((1, b5.shape[1]))])), b6], axis=1)
+    w.flags.writeable = False
+    return w
+
+
 def _jacobian_grid(rows, knots, t, v, more=None):
     """The uncorrected radial family's S_u, S_v at u = t (k,) and v (nv,).
 
@@ -217,15 +231,19 @@ def _jacobian_grid(rows, knots, t, v, more=None):
 
 def _grid_poles(rows, v, more=None):
     """The u-poles of S_v and S_u at v (:func:`_jacobian_grid`), each with ``more``
-    appended: (pv (m, 3 nv + d), pu (m, 3 nv + d), nv, b3, c5)."""
-    b6, b5 = _bernstein(tuple(float(x) for x in v))
-    R = rows[:, :, :3].transpose(0, 2, 1)                                       # (m, 3, 7)
-    m, nv = R.shape[0], b6.shape[1]
-    pu = np.matmul(R, b6).reshape(m, 3 * nv)
-    pv = 6 * np.matmul(np.diff(R, axis=2), b5).reshape(m, 3 * nv)
-    more = np.zeros((m, 0)) if more is None else more
-    return (np.concatenate([pv, more], axis=1), np.concatenate([pu, more], axis=1), nv,
-            b6[3], 6 * (b5[2] - b5[3]))
+    appended: (pv (m, 3 nv + d), pu (m, 3 nv + d), nv, b3, c5).
+
+    One (m, 3, 7) x (7, 2 nv) product with :func:`_radial_weights` (was two products,
+    a difference and two concatenations): the same sums to rounding (bit-identical on
+    every bench cap, guard included; tests/engine/test_polar_pole_grid.py)."""
+    v = tuple(float(x) for x in v)
+    b6, b5 = _bernstein(v)
+    m, nv = rows.shape[0], b6.shape[1]
+    P = np.matmul(rows[:, :, :3].transpose(0, 2, 1), _radial_weights(v))       # (m, 3, 2 nv)
+    pv, pu = P[:, :, :nv].reshape(m, 3 * nv), P[:, :, nv:].reshape(m, 3 * nv)
+    if more is not None:
+        pv, pu = np.concatenate([pv, more], axis=1), np.concatenate([pu, more], axis=1)
+    return pv, pu, nv, b6[3], 6 * (b5[2] - b5[3])
 
 
 def _grid_at(poles, knots, t):
@@ -579,7 +597,9 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     per_pole = np.column_stack([d1 @ T, d2 @ T, d3 @ T, d4 @ N])        # (m, 7)
     t = space.sample_params(knots, 6, POINTS)
     B, cols = space.design_rows(knots, 6, t)                # (k, 7) each
-    vals = space.spline_values(B, cols, per_pole)
+    grp = space._grouped_rows(B, cols)                      # runs of POINTS a span
+    vals = space.spline_values(B, cols, per_pole) if grp is None else \
+        np.matmul(grp[0], per_pole[grp[1]]).reshape(len(t), -1)
     q1, q2, q3, z4 = vals[:, 0:2], vals[:, 2:4], vals[:, 4:6], vals[:, 6]
     q1H = q1 @ H
     f4 = z4 / 24 - np.einsum("ij,ij->i", q1H, q3) / 6 - np.einsum("ij,jk,ik->i", q2, H, q2) / 8
@@ -588,7 +608,7 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     c0 = np.linalg.lstsq(form, f4, rcond=None)[0]          # the form fitted alone
     res = f4 - form @ c0
     # rows of the correction's collocation: M[k, cols[k, j]] = Mv[k, j] / 6
-    Mv = B * _pair_products(B, cols, q1H, g) / 6
+    Mv = B * _pair_products(B, cols, q1H, g, grp) / 6
     rhs = np.column_stack([f4, form])
     fit = (Mv, cols, rhs, form, m, c0, FORM_REGULAR * np.linalg.norm(form.T @ form, 2))
     lam, fitted, c = _joint_fit(*fit, knots)
@@ -622,7 +642,7 @@ def _joint_fit(Mv, cols, rhs, form, m, c0, reg, knots, extra=None):
     form fitted alone, reg the weight of the form's move from it."""
     lam_all = space.faired_lsq(Mv, cols, rhs, m, knots, 6, FAIR, REGULAR,      # (m, 6)
                                extra=extra)
-    fit_all = np.einsum("kj,kjd->kd", Mv, lam_all[cols])                # (k, 6)
+    fit_all = space.spline_values(Mv, cols, lam_all)                      # (k, 6)
     R = rhs - fit_all
     # the reduced problem A c = b, regularized towards the form fitted alone (c0):
     # where lambda can absorb a form (a sphere: H q1 never 0) A is nearly singular
