@@ -52,6 +52,14 @@ from .twist import spread_end, whole_field_points
 
 #: Knot insertions allowed per curve end before giving up.
 MAX_TWIST_KNOTS = 40
+#: Safety factor of the linear model that places a twist knot (:meth:`_End.step`): the
+#: first span becomes ``delta * min(1/2, KNOT_SAFETY * budget / angle)``.  Smaller
+#: factors need fewer rounds and knots (bench holes: 106 rounds summed over epsilon 1,
+#: 0.1, 0.01 at 0.9, 99 at 0.7, 88 at 0.4), but the knots closer to the corners leave
+#: deviations between the TWIST_SAMPLES check points above the budget: 1.03 x budget
+#: at 4x denser samples (0.7, sphere5 at 0.1; 0.8, sphere6 at 0.01;
+#: test_coons_samples), boundary G1 / epsilon 1.016 at 0.4.  Kept at 0.9.
+KNOT_SAFETY = 0.9
 #: Squared twist size under which a twist counts as zero (weights of the average).
 TINY = 1e-300
 #: Samples per changed interval for the angular deviation (the trial abscissae of
@@ -244,6 +252,7 @@ class _Planes:
         self.raw = [(b.k, np.ascontiguousarray(b.t), np.ascontiguousarray(b.c))
                     for b in (self.edge, self.tangent)]        # for :func:`_round_samples`
         self.keys = [(k, t.tobytes()) for k, t, _ in self.raw]
+        self.known = {}     # abscissae bytes -> (C, C') there (:func:`_round_samples`)
 
     def samples(self, p, U, PR, t):
         """``(C, C', [new field, exact field])`` at t, shapes (m, 4), (m, 4), (m, 8)."""
@@ -345,7 +354,7 @@ class _End:
             raise FillError(f"twist compatibility: {MAX_TWIST_KNOTS} knots did not bring the"
                             f" angular deviation under {budget:.3g} deg; raise"
                             " angular_tolerance")
-        d = self.delta * min(0.5, 0.9 * budget / angle)
+        d = self.delta * min(0.5, KNOT_SAFETY * budget / angle)
         self.U, self.PR = insert(self.p, self.U, self.PR,
                                  self.U[0] + d if self.end == 0 else self.U[-1] - d)
         self.inserted.append(d)
@@ -380,7 +389,10 @@ def _round_samples(pending, trials=None):
     abscissae, edges and their hodographs with the same knots and abscissae
     likewise (de Boor at a point uses only that point and the knots, and
     combines each column with the same basis values: the numbers of separate
-    calls).
+    calls).  An edge's samples at abscissae it was sampled at in an earlier round
+    (the end-1 guess of a field whose end 0 inserted a knot near t = 0 has the
+    same last knots, so the same abscissae, as the round before) are taken from
+    ``_Planes.known``: the same numbers, not computed again.
     """
     trials = [e.trial_poles() for e in pending] if trials is None else trials
     n, m = len(pending), _GRID.size - 1
@@ -389,9 +401,18 @@ def _round_samples(pending, trials=None):
     _fill(f, _groups([(e.p, e.end, e.U.tobytes()) for e in pending]),
           lambda i: (pending[i].p, pending[i].U, trials[i][0]), ts)
     e01 = np.empty((2, n, m, 4))
+    tbs = [t.tobytes() for t in ts]
+    got = [e.planes.known.get(tb) for e, tb in zip(pending, tbs)]   # sampled there before
+    miss = [i for i, g in enumerate(got) if g is None]
+    if len(miss) < n:
+        hit = [i for i, g in enumerate(got) if g is not None]
+        e01[:, hit] = np.stack([got[i] for i in hit], axis=1)
     for j in (0, 1):
-        keys = [e.planes.keys[j] + (t.tobytes(),) for e, t in zip(pending, ts)]
-        _fill(e01[j], _groups(keys), lambda i: pending[i].planes.raw[j], ts)
+        keys = [pending[i].planes.keys[j] + (tbs[i],) for i in miss]
+        _fill(e01[j], [[miss[q] for q in g] for g in _groups(keys)],
+              lambda i: pending[i].planes.raw[j], ts)
+    for i in miss:
+        pending[i].planes.known[tbs[i]] = e01[:, i]          # read only from here on
     return e01[0].reshape(n * m, 4), e01[1].reshape(n * m, 4), f.reshape(n * m, 8)
 
 

@@ -101,16 +101,20 @@ def solve_alpha(p0, p3, ts, te, w0=1.0, w3=1.0, wt=0.0):
                         " degenerate")
     h0, h1, d0, d1 = _speed_coefficients(p0, p3, ts, te, w0, w3, wt)
     w0, wt = float(w0), float(wt)
+    (ha, hb, hc, hw), (ia, ib, ic, iw) = h0, h1
+    (da, db, dc, dw), (ea, eb, ec, ew) = d0, d1
 
     def g(a):
+        # |CI'(1/2)| - alpha on plain floats, written out (the same operations as the
+        # sums over the coordinates: 0 + x is x)
         if w0 + a * wt <= 0.0:
             raise FillError("inner curve: the second weight (eq. 11) is not positive;"
                             " the cross derivative's weight decreases too fast at a midpoint")
-        h = [x + a * y for x, y in zip(h0, h1)]
-        d = [x + a * y for x, y in zip(d0, d1)]
-        r = d[3] / h[3]
-        s = sum((d[i] - r * h[i]) ** 2 for i in range(3)) ** 0.5
-        return s / h[3] - a
+        w = hw + a * iw
+        r = (dw + a * ew) / w
+        s = (((da + a * ea) - r * (ha + a * ia)) ** 2 + ((db + a * eb) - r * (hb + a * ib)) ** 2
+             + ((dc + a * ec) - r * (hc + a * ic)) ** 2) ** 0.5
+        return s / w - a
 
     hi = chord
     while g(hi) > 0.0:

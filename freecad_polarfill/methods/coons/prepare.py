@@ -18,7 +18,6 @@ A hole with 1 or 2 sides is split into 3 or 4 sides first.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline
 from scipy.linalg import lapack, lstsq
 
 from ...errors import FillError, HoleError, KernelError
@@ -29,7 +28,7 @@ from ...nurbs.tolerances import MIN_WEIGHT
 from . import tangential
 from .merge import JOIN_DEG, _flat, _frames, _kinks, flat_flags, join, join_flat
 from .merge import needs_join  # noqa: F401 (API)
-from .spline4 import Spline, evaluate_many, split_unit
+from .spline4 import Spline, evaluate_bs, evaluate_many, split_unit
 from .splines import _one_sided, angle_deg, c0_knots, field4, h4, hodograph, to3
 
 #: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
@@ -215,7 +214,7 @@ def _inward(raw, pts, fields=None):
 
 def _collocation(U, p, n, t):
     """Dense collocation matrix ``N_j,p(t_i)`` (len(t), n): the identity's spline at t."""
-    return BSpline.construct_fast(U, np.eye(n), p)(t)
+    return evaluate_bs(U, np.eye(n), p, t)
 
 
 def _windows(H, spans):

@@ -20,7 +20,7 @@ from scipy.linalg import lapack, lu_factor
 from scipy.sparse.linalg import splu
 
 from ...nurbs.tolerances import KNOT_TOL
-from .spline4 import Spline, spline
+from .spline4 import Spline, evaluate_bs, spline
 
 #: Above this many poles the collocation system is solved as a sparse (banded) one.
 DENSE_MAX = 160
@@ -32,7 +32,7 @@ _SPACES, _MERGED = {}, {}
 def _collocation(t, U, p):
     """Dense collocation matrix ``N_j,p(t_i)``, shape (len(t), n): the identity's spline at t."""
     n = U.size - p - 1
-    return BSpline.construct_fast(U, np.eye(n), p)(t)
+    return evaluate_bs(U, np.eye(n), p, t)
 
 
 def _lu(A):

@@ -160,12 +160,18 @@ class Spline(Curve):
 
     def evaluate(self, t, n=0):
         """Point and derivatives up to n, shape (m, n + 1, d); orders above the degree are 0."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        s = self.spline()
+        t = np.ascontiguousarray(np.ravel(t), dtype=float)
+        U = self._contiguous_knots()
         out = np.zeros((t.size, n + 1, self.dim))
         for k in range(min(n, self.degree) + 1):
-            out[:, k] = s(t, nu=k)
+            out[:, k] = evaluate_raw(U, self._pts, self.degree, t, k)
         return out
+
+    def _contiguous_knots(self):
+        """The knots as scipy's de Boor takes them (C-contiguous float, as ``BSpline``
+        keeps them)."""
+        U = self.knots
+        return U if U.flags.c_contiguous and U.dtype == float else np.ascontiguousarray(U, float)
 
     def at(self, t, n=0):
         """Value and derivatives at one float ``t``, shape (n + 1, d), computed once per (t, n).
@@ -177,10 +183,10 @@ class Spline(Curve):
         if out is None:
             out = self._at[key] = self._end(t, n) if n <= 1 else None
         if out is None:
-            s = self.spline()
+            x, U = np.array([t], dtype=float), self._contiguous_knots()
             out = np.zeros((n + 1, self.dim))
             for k in range(min(n, self.degree) + 1):
-                out[k] = s(t, nu=k)
+                out[k] = evaluate_raw(U, self._pts, self.degree, x, k)[0]
             self._at[key] = out
         return out
 
@@ -214,8 +220,11 @@ class Spline(Curve):
         return e
 
     def __call__(self, t):
-        """Points, shape (m, d)."""
-        return self.spline()(np.atleast_1d(np.asarray(t, dtype=float)))
+        """Points, shape (m, d) (scipy's de Boor called directly, :func:`evaluate_raw`)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        v = evaluate_raw(self._contiguous_knots(), self._pts, self.degree,
+                         np.ascontiguousarray(t.ravel()))
+        return v if t.ndim == 1 else v.reshape(t.shape + (self.dim,))
 
     def homogeneous_derivatives(self, t, n=0):
         """Shape (m, n + 1, d + 1): the derivatives and the weight's (1, 0, ...)."""
@@ -241,7 +250,8 @@ def evaluate_many(curves, t, nu=0):
             for i in idx:
                 out[i] = np.zeros((t.size, curves[i].dim))
         elif len(idx) == 1:
-            out[idx[0]] = c0.spline()(t, nu=nu)
+            out[idx[0]] = evaluate_raw(c0._contiguous_knots(), c0.points, c0.degree,
+                                       np.ascontiguousarray(t.ravel()), nu)
         else:
             points, cols = side_by_side(curves, idx)
             v = evaluate_raw(np.ascontiguousarray(c0.knots, dtype=float), points,
