@@ -50,7 +50,7 @@ def test_corner_blends_only_where_they_do_not_vanish():
     # the reference: the blends' tables zeroed, then every point blended
     plain = Boundary(hole, O, blend=0.1)
     e = {key: v.copy() for key, v in plain._end_tables().items()}
-    for key in ("dv0", "dv1", "dvv0", "dvv1"):
+    for key in ("dv0", "dv1", "dvv0", "dvv1", "dw0", "dw1"):
         plain._ends[key] = np.zeros_like(e[key])
     full = plain.data_cm(k, t)
     ps, pe = 1 - bump_step(t / 0.1), 1 - bump_step((1 - t) / 0.1)

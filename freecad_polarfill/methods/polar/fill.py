@@ -27,7 +27,7 @@ from ...nurbs.surface import Surface
 from . import breaks, hermite, pole_height, pole_ring, predict, quadric, quartic, space, star
 from .conditions import fit_lmr
 from .construct import frame
-from .join import Boundary, HoleJets, arc_scale
+from .join import Boundary, HoleJets, _cross_cm, _dot, arc_scale
 
 #: Relative fit tolerances of B_o (x hole size), B_v (x max |B_v|), B_vv (x max |B_vv|).
 FIT_TOL = (1e-9, 1e-8, 1e-6)
@@ -109,6 +109,28 @@ def _sample_at(hole, m=33):
     """Side indices and side parameters of :func:`_samples`, each (n m,)."""
     t1 = np.arange(m) / m if hole.n == 1 else np.linspace(0, 1, m)
     return np.repeat(np.arange(hole.n), m), np.tile(t1, hole.n)
+
+
+class _SampledJets:
+    """The jets of :func:`_sample_at`'s points, evaluated once (:meth:`HoleJets.jets_cm`).
+
+    ``jets_cm`` and ``has_e`` are what :func:`pole_height.second_order` reads of a
+    :class:`HoleJets`; it is called at these very points, so it gets them from here
+    instead of a second evaluation.  ``samples``: the ``(pts, nrm)`` of :func:`_samples`
+    (points C and unit normals C' x D, the same numbers: :meth:`HoleJets.normals`).
+    """
+
+    def __init__(self, jets, hole):
+        self.has_e = jets.has_e
+        self.kt = _sample_at(hole)
+        self.cm = jets.jets_cm(*self.kt)           # (C, C', C''), (D, D'), E, each (3, s)
+        (C, C1, _), (D, _), _ = self.cm
+        nrm = _cross_cm(C1, D)
+        self.samples = C.T, (nrm / np.sqrt(_dot(nrm, nrm))).T
+
+    def jets_cm(self, k, t):
+        """The jets at the sample points (``k, t`` must be :func:`_sample_at`'s)."""
+        return self.cm
 
 
 def estimate_pole(hole, samples=None, size=None):
@@ -354,8 +376,13 @@ def _tolerances(bnd, scale):
         return np.array(FIT_TOL)
     n, jets = bnd.hole.n, bnd.jets
     sets = 3 if jets.has_e else 2
-    kk = np.repeat(np.arange(sets * n), 9)
-    vals = jets.set.columns(kk, np.tile(np.linspace(0, 1, 9), sets * n))[0].T    # (k, 3)
+    sj = bnd.sample_jets
+    if sj is not None:          # linspace(0, 1, 9) is every 4th of the 33 samples a side
+        vals = np.stack([sj[0][0], sj[1][0], sj[2]][:sets])         # (sets, 3, 33 n)
+        vals = vals.reshape(sets, 3, n, 33)[..., ::4].transpose(0, 2, 1, 3)
+    else:
+        kk = np.repeat(np.arange(sets * n), 9)
+        vals = jets.set.columns(kk, np.tile(np.linspace(0, 1, 9), sets * n))[0].T  # (k, 3)
     mag = np.abs(vals).reshape(sets, n, -1).max(axis=2).min(axis=1)   # C, D, E over the sides
     mag = np.append(mag, [np.inf] * (3 - sets))
     rel = JET_FRACTION * err / np.maximum(mag, 1e-300) * np.array([mag[0] / scale[0], 1, 1])
@@ -516,15 +543,35 @@ def _break_index(u, ju):
 
 def _ringing(frozen, piece_ratio):
     """``frozen`` (r,) bool grown outwards, piece by piece, while the error ratio
-    (r,) falls by ``RING`` a piece (:func:`_jump_pieces`); a new array."""
-    frozen, new = frozen.copy(), frozen.copy()
-    while new.any():
-        idx = np.flatnonzero(new)
-        new = np.zeros(frozen.size, bool)
-        for nb in ((idx + 1) % frozen.size, (idx - 1) % frozen.size):
-            new[nb[~frozen[nb] & (piece_ratio[nb] <= RING * piece_ratio[idx])]] = True
-        frozen |= new
-    return frozen
+    (r,) falls by ``RING`` a piece (:func:`_jump_pieces`); a new array.
+
+    A piece joins from a frozen neighbour i when its ratio is at most ``RING`` x
+    ratio[i]; a piece reached going right has its left neighbour frozen (and the
+    other way round), so the closure is the seeds and what each reaches by a run
+    of such steps to the right or to the left (cyclically): two prefix-maximum
+    scans (:func:`_reach`) instead of a loop over the growth steps.
+    """
+    out = frozen.copy()
+    if not frozen.any():
+        return out
+    for pr, fr, back in ((piece_ratio, frozen, False), (piece_ratio[::-1], frozen[::-1], True)):
+        reach = _reach(fr, np.roll(pr, -1) <= RING * pr)        # step i -> i + 1 allowed
+        out |= reach[::-1] if back else reach
+    return out
+
+
+def _reach(seed, step):
+    """Pieces (r,) bool reached from a ``seed`` (r,) bool by runs of allowed steps
+    ``step[i]``: i -> i + 1 (cyclic), the seeds included.
+
+    On the period laid out twice, piece p is reached when the last seed at or
+    before p comes after the last blocked step before p (prefix maxima).
+    """
+    r = seed.size
+    idx = np.arange(2 * r)
+    last_seed = np.maximum.accumulate(np.where(np.tile(seed, 2), idx, -1))
+    blocked = np.maximum.accumulate(np.where(np.tile(step, 2), -1, idx))
+    return (last_seed[r:] > blocked[r - 1:-1])
 
 
 def _pass_needless(bnd, u, bad, piece_ratio, tolp, scale):
@@ -684,7 +731,11 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if continuity not in (1, 2):
         raise FillError(f"continuity must be 1 or 2, got {continuity!r}")
     jets = HoleJets(hole)
-    smp = _samples(hole, jets=jets)
+    # n > 1: one evaluation of the jets at the samples: points and normals, the pole
+    # fit's second-order data, the corners' end jets, the fit tolerances' magnitudes
+    # (a round hole needs its points and normals only)
+    sampled = _SampledJets(jets, hole) if hole.n > 1 else None
+    smp = sampled.samples if hole.n > 1 else _samples(hole, jets=jets)
     # n > 1: the samples are HoleJets.size()'s points (33 a side, ends included)
     size = jets.size() if hole.n == 1 else \
         float(np.linalg.norm(smp[0].max(axis=0) - smp[0].min(axis=0)))
@@ -692,7 +743,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     est = functools.lru_cache(maxsize=None)(lambda: estimate_pole(hole, smp, size))
     # second-order boundary data only when no quadric fits (pole_height's fallback)
     quad = quadric.fit_pole(*smp, lambda: est()[:2], None, size,
-                            second=lambda: pole_height.second_order(jets, *_sample_at(hole))) \
+                            second=lambda: pole_height.second_order(sampled, *sampled.kt)) \
         if implicit_quadric and hole.n > 1 else None
     O, N = (quad[0], quad[1]) if quad is not None else est()[:2]
     if pole is not None:
@@ -701,7 +752,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
         N = np.asarray(normal, float) / np.linalg.norm(normal)
     X, Y, N = frame(N)
     bnd = Boundary(hole, O, continuity, corner_blend, jets, size,
-                   smp[0] if hole.n > 1 else None)
+                   *((smp[0], sampled.cm) if hole.n > 1 else (None, None)))
     # D_v: eq. (10) as a least-squares cubic periodic fit on the coarse breaks
     brk = data_breaks(bnd)
     k3 = _coarse_knots(bnd)

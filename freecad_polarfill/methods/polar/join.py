@@ -199,6 +199,16 @@ class _Jet:
         return -ml[:, :1] * self.D + ml[:, 1:] * self.C1
 
 
+def _jet_cm(cm, idx=slice(None)):
+    """:class:`_Jet` of the component-major jets ``cm`` (:meth:`HoleJets.jets_cm`) at the
+    points ``idx``."""
+    jet = _Jet.__new__(_Jet)
+    (C, C1, C2), (D, D1), E = cm
+    jet.C, jet.C1, jet.C2, jet.D, jet.D1, jet.E = (a[:, idx].T for a in (C, C1, C2, D, D1, E))
+    jet.n = _unit(cross(jet.C1, jet.D))
+    return jet
+
+
 class Boundary:
     """Joined periodic boundary data of a hole around a pole O.
 
@@ -214,10 +224,15 @@ class Boundary:
     jets : HoleJets, optional; size : float, optional (the hole size)
     points : ndarray (33 n, 3), optional
         The sides' points at ``linspace(0, 1, 33)`` each, if known (the side lengths).
+    sample_jets : tuple, optional
+        :meth:`HoleJets.jets_cm` at those points (n > 1), if known: the corners
+        take the sides' end jets from it (``t = 0`` and ``t = 1`` are samples).
     """
 
-    def __init__(self, hole, O, continuity=2, blend=0.1, jets=None, size=None, points=None):
+    def __init__(self, hole, O, continuity=2, blend=0.1, jets=None, size=None, points=None,
+                 sample_jets=None):
         self.hole, self.O, self.blend = hole, np.asarray(O, float), blend
+        self.sample_jets = sample_jets
         self.need_e = continuity >= 2
         n = hole.n
         missing = [repr(s.name) for s in hole.sides if s.E is None]
@@ -271,7 +286,10 @@ class Boundary:
         """
         sides, size, n = self.hole.sides, self.size, self.hole.n
         k = np.arange(n)
-        jet = self.jets_at(np.concatenate([(k - 1) % n, k]), np.repeat([1.0, 0.0], n))
+        if self.sample_jets is None:
+            jet = self.jets_at(np.concatenate([(k - 1) % n, k]), np.repeat([1.0, 0.0], n))
+        else:                       # the last and the first of every side's 33 samples
+            jet = _jet_cm(self.sample_jets, np.concatenate([(k - 1) % n * 33 + 32, k * 33]))
         self._corner_jet = jet                      # the sides' ends (:meth:`_end_tables`)
         T = _unit(jet.C1)
         nc = _unit(jet.n[:n] + jet.n[n:])
@@ -351,16 +369,13 @@ class Boundary:
             for key, end in (("0", "start"), ("1", "end")):
                 tab["dv" + key] = np.array([e[end]["dv"] for e in self.ends])
                 tab["dvv" + key] = np.array([e[end]["dvv"] for e in self.ends])
+                tab["dw" + key] = np.concatenate([tab["dv" + key], tab["dvv" + key]], axis=1)
             self._ends = tab
         return self._ends
 
     def jets_at(self, k, t):
         """Jets of side k[i] at t[i] (a :class:`_Jet` over mixed sides)."""
-        jet = _Jet.__new__(_Jet)
-        (C, C1, C2), (D, D1), E = self.jets.jets_cm(k, t)
-        jet.C, jet.C1, jet.C2, jet.D, jet.D1, jet.E = C.T, C1.T, C2.T, D.T, D1.T, E.T
-        jet.n = _unit(cross(jet.C1, jet.D))
-        return jet
+        return _jet_cm(self.jets.jets_cm(k, t))
 
     def data(self, k, t):
         """B_o, B_v, B_vv of side k[i] at side parameter t[i], each shape (len(t), 3)."""
@@ -391,8 +406,10 @@ class Boundary:
         mu, lam = (bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det
         if self.hole.n > 1:
             e = self._end_tables()
-            mu += (1 - t) * e["d_ml0"][k, 0] + t * e["d_ml1"][k, 0]
-            lam += (1 - t) * e["d_ml0"][k, 1] + t * e["d_ml1"][k, 1]
+            # the corrections (2, len(t)) of (mu, lambda), linear in t
+            ml = (1 - t) * e["d_ml0"][k].T + t * e["d_ml1"][k].T
+            mu += ml[0]
+            lam += ml[1]
         bad = mu <= 0
         if bad.any():
             raise FillError(f"side {self.hole.sides[int(k[bad][0])].name!r}: the"
@@ -411,10 +428,10 @@ class Boundary:
             x0, x1 = t / d, (1 - t) / d
             i = np.flatnonzero((x0 < 1) | (x1 < 1))
             ki = k[i]
-            ps = 1 - bump_step(x0[i])
-            pe = 1 - bump_step(x1[i])
-            out[3:6, i] += ps * e["dv0"][ki].T + pe * e["dv1"][ki].T
-            out[6:9, i] += ps * e["dvv0"][ki].T + pe * e["dvv1"][ki].T
+            pse = 1 - bump_step(np.concatenate([x0[i], x1[i]]))     # start, end weights
+            ps, pe = pse[:i.size], pse[i.size:]
+            # B_v and B_vv rows together: the corner moves (n, 6) at both ends
+            out[3:9, i] += ps * e["dw0"][ki].T + pe * e["dw1"][ki].T
         return out
 
     def side_data(self, k, t):

@@ -21,6 +21,11 @@ from ...nurbs import basis
 from ...nurbs.banded import solve_spd_banded  # noqa: F401  (also used as space.solve_spd_banded)
 from ...nurbs.curve import Curve
 
+try:        # scipy's compiled de Boor routines (private: the public API is the fallback)
+    from scipy.interpolate import _bspl
+except ImportError:  # pragma: no cover - every scipy of the platform has it
+    _bspl = None
+
 
 def periodic_knots(breaks, mults, degree):
     """Unwrapped periodic knot vector on [0, 1].
@@ -103,7 +108,6 @@ def values(knots, degree, poles, t, nu=0):
     if nu > degree:
         return np.zeros((t.size,) + c.shape[1:])
     try:
-        from scipy.interpolate import _bspl
         c2 = np.ascontiguousarray(c.reshape(c.shape[0], -1))
         out = np.empty((t.size, c2.shape[1]))
         _bspl.evaluate_spline(np.ascontiguousarray(knots, dtype=float), c2, degree, t, nu,
@@ -172,7 +176,7 @@ def basis_at(knots, degree, t, nder):
     span = np.searchsorted(knots, t, side="right") - 1          # knots[span] <= t < next
     cols = (span[:, None] - p + np.arange(p + 1)) % m
     try:
-        from scipy.interpolate._bspl import evaluate_all_bspl
+        evaluate_all_bspl = _bspl.evaluate_all_bspl
         kn = np.ascontiguousarray(knots, float)
         ders = np.array([[evaluate_all_bspl(kn, p, float(x), int(i), nu)[:p + 1]
                           for nu in range(nder + 1)] for x, i in zip(t, span)])
@@ -330,7 +334,6 @@ def design_rows(knots, degree, t):
     p, m = degree, n_ctrl(knots, degree)
     t = np.ascontiguousarray(t, dtype=float)
     try:
-        from scipy.interpolate import _bspl
         data, idx = _bspl._make_design_matrix(t, np.ascontiguousarray(knots, float), p, True,
                                               np.empty(t.size * (p + 1), dtype=np.int32))
     except (ImportError, AttributeError, TypeError, ValueError):
@@ -575,7 +578,7 @@ def common_space(curves):
     return periodic_knots(brk, P - cont, P), P
 
 
-def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None):
+def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None, gram=None):
     """Least squares ``min |M x - r|^2 + eps |x|^2`` for a cyclic-banded collocation M.
 
     ``M[k, cols[k, j]] = rows[k, j]`` (every row touches q consecutive poles
@@ -583,6 +586,14 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None):
     ``0, m-1, 1, m-2, ...`` turns the cyclic band of half-width q - 1 into an
     ordinary band of half-width 2 q - 1, so the SPD normal equations go to
     LAPACK's banded Cholesky (:func:`solve_spd_banded`): O(m q^2), no sparse matrices.
+
+    (Measured and not used: the natural order at half-width h = q - 1 with the
+    wrap-around block K = A[:h, m-h:] moved out by Sherman-Morrison-Woodbury,
+    ``A + W W^T`` banded for ``W = [sqrt(s) I; -K^T / sqrt(s)]`` on the first and
+    last h unknowns, then ``x = y + Z (I - W^T Z)^{-1} W^T y``, ``y, Z = (A + W
+    W^T)^{-1} (b, W)``: exact to 4e-15, but dpbsv's cost here is in its h + d
+    right-hand sides, not the factor: 137 and 466 poles, d = 6: 51 -> 141 us and
+    161 -> 305 us.)
 
     Parameters
     ----------
@@ -595,6 +606,10 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None):
     groups : (B (S, q', q), cols (S, q)), optional
         The main rows already grouped by span (:func:`_grouped_rows`), when the
         caller built them so (``cols`` is then not read).
+    gram : ndarray (S, q, q), optional
+        With ``groups``: Gram matrices of more rows per span (rows with a zero
+        right-hand side, such as the roughness rows of :func:`faired_lsq`), added
+        to the spans' own ``B_s^T B_s``.
 
     Returns
     -------
@@ -625,6 +640,8 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None):
         Bt = Bs.transpose(0, 2, 1)
         G, gl = np.matmul(Bt, Bs), np.matmul(Bt, rs)                # (S, q, q), (S, q, d)
         P = pos[cs]
+    if gram is not None:
+        G[:gram.shape[0]] += gram
     # the local pairs i <= j (G is symmetric); a pole met twice in a row (m < q) gets both
     iu, ju = _triu(q)
     pi, pj = P[:, iu], P[:, ju]
@@ -676,8 +693,26 @@ def fairing_rows(knots, degree, order=1):
     out = d * w[:, None], (span[:, None] - p + np.arange(p + 1)) % m
     for a in out:
         a.flags.writeable = False
+    _FAIR_CACHE.clear()
     _FAIR_CACHE.update(key=key, rows=out)     # a cap asks 2-3 times for its own space
     return out
+
+
+def fairing_gram(knots, degree, order=1):
+    """Per-span Gram matrices ``F_s^T F_s`` of :func:`fairing_rows`, (S, p + 1, p + 1).
+
+    ``degree`` rows a span, sharing the span's p + 1 columns (``fairing_rows``'
+    cols[::degree]); they depend on the knots only, so they are formed once per
+    space (cached with the rows, read-only) and scaled by each fit's weight.
+    """
+    F, _ = fairing_rows(knots, degree, order)
+    G = _FAIR_CACHE.get("gram")
+    if G is None:
+        Fs = F.reshape(-1, degree, degree + 1)
+        G = np.matmul(Fs.transpose(0, 2, 1), Fs)
+        G.flags.writeable = False
+        _FAIR_CACHE["gram"] = G
+    return G
 
 
 def faired_lsq(rows, cols, r, m, knots, degree, fair, regular=0.0, order=1, scale=None,
@@ -693,20 +728,19 @@ def faired_lsq(rows, cols, r, m, knots, degree, fair, regular=0.0, order=1, scal
     """
     F, fc = fairing_rows(knots, degree, order)
     scale = np.einsum("kj,kj->", rows, rows) if scale is None else scale
-    F = np.sqrt(fair * scale / m) * F
+    mu = fair * scale / m
     r2 = r.reshape(r.shape[0], -1)
-    d, p1 = r2.shape[1], rows.shape[1]
+    d = r2.shape[1]
     grp = _grouped_rows(rows, cols)
-    Fs, fcs = F.reshape(-1, degree, p1), fc[::degree]
-    if grp is not None and grp[0].shape[0] == Fs.shape[0] and np.array_equal(grp[1], fcs):
-        # the fit's points come per span (sample_params): interleave the span's
-        # roughness rows, so cyclic_lsq still assembles one local Gram matrix a span
-        Bs, q = grp[0], grp[0].shape[1]
-        A = np.concatenate([Bs, Fs], axis=1)                       # (S, q + degree, p + 1)
-        rr = np.concatenate([r2.reshape(Bs.shape[0], q, d),
-                             np.zeros((Bs.shape[0], degree, d))], axis=1).reshape(-1, d)
-        x = cyclic_lsq(A.reshape(-1, p1), None, rr, m, regular, extra, groups=(A, fcs))
+    fcs = fc[::degree]
+    if grp is not None and grp[0].shape[0] == fcs.shape[0] and np.array_equal(grp[1], fcs):
+        # the fit's points come per span (sample_params): the span's roughness rows
+        # share its columns and have a zero right-hand side, so they add mu F_s^T F_s
+        # (formed once per space, fairing_gram) to its local Gram matrix
+        x = cyclic_lsq(rows, None, r2, m, regular, extra, groups=grp,
+                       gram=mu * fairing_gram(knots, degree, order))
     else:
+        F = np.sqrt(mu) * F
         x = cyclic_lsq(np.concatenate([rows, F]), np.concatenate([cols, fc]),
                        np.concatenate([r2, np.zeros((F.shape[0], d))]), m, regular, extra)
     return x.reshape((m,) + r.shape[1:])
