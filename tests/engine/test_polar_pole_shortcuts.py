@@ -22,15 +22,23 @@ from polar_cases import sphere_ngon
 
 # -- quartic: the guard and its scale ---------------------------------------------------
 def _scale_reference(lin, quad, floor):
-    """:func:`quartic._largest_scale` on every point (the roots of all of them)."""
-    c = 1.0 - floor
-    with np.errstate(divide="ignore", invalid="ignore"):
-        disc = np.sqrt(np.maximum(lin * lin - 4 * quad * c, 0.0))
-        roots = np.stack([(-lin - disc) / (2 * quad), (-lin + disc) / (2 * quad),
-                          np.where(lin < 0, -c / lin, np.inf)])
-    real = lin * lin - 4 * quad * c >= 0
-    ok = np.isfinite(roots) & (roots > 0) & np.stack([real, real, quad == 0])
-    return float(min(1.0, np.where(ok, roots, np.inf).min()))
+    """:func:`quartic._largest_scale` on every point (the roots of all of them, no
+    pre-selection of the points that can limit the scale)."""
+    return quartic._smallest_root(np.ravel(lin), np.ravel(quad), 1.0 - floor)
+
+
+def test_smallest_root_solves_the_quadratics():
+    """The helper's roots are roots: f(s) = c + s lin + s^2 quad is 0 at the result on
+    some point and positive below it on every point (seeded random quadratics)."""
+    rng = np.random.default_rng(7)
+    lin, quad = rng.normal(size=200), rng.normal(size=200)
+    quad[:10] = 0.0
+    c = 0.6
+    s = quartic._smallest_root(lin, quad, c)
+    assert 0 < s < 1
+    f = lambda x: c + x * lin + x * x * quad          # noqa: E731
+    assert np.abs(f(s)).min() < 1e-12
+    assert (f(np.linspace(0, s, 50)[:-1, None]) > 0).all()
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -297,7 +297,12 @@ def _largest_scale(lin, quad, floor):
     near = np.flatnonzero(c + np.minimum(lin, 0.0) + np.minimum(quad, 0.0) <= SCALE_MARGIN)
     if not near.size:
         return 1.0
-    lin, quad = lin[near], quad[near]
+    return _smallest_root(lin[near], quad[near], c)
+
+
+def _smallest_root(lin, quad, c):
+    """min(1, the smallest positive root over the points (m,) of ``c + s lin + s^2 quad``)
+    (``c > 0``; a point with ``quad == 0`` has the linear root ``-c / lin``)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         disc = np.sqrt(np.maximum(lin * lin - 4 * quad * c, 0.0))
         roots = np.stack([(-lin - disc) / (2 * quad), (-lin + disc) / (2 * quad),
