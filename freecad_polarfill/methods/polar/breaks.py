@@ -380,7 +380,6 @@ def knots_from_pieces(u, mult, pieces):
     return periodic_knots(brk, mlt, DEGREE)
 
 
-
 def jump_breaks(bnd):
     """Jet knots of fitted sides where the boundary data B_v or B_vv may jump.
 

@@ -527,10 +527,15 @@ def _implicit_top(field, taylor):
     (:func:`_implicit_top_at_pole`), others the powers of the whole coordinate series.
     """
     q = _frame_series(field, taylor)
-    if q.shape[1] > 1 and np.all(q[:, 0, :2] == q[0, 0, :2]):
+    if _common_start(q):
         return _implicit_top_at_pole(field, q)
     G, Y = _power_factors(field, q)
     return q[:, -1, 2] - np.einsum("jma,jma->m", G, Y[..., ::-1])
+
+
+def _common_start(q):
+    """Whether frame series q (m, K, 3), K > 1, all start at one (x, y) (a cap's pole)."""
+    return q.shape[1] > 1 and bool(np.all(q[:, 0, :2] == q[0, 0, :2]))
 
 
 def _frame_series(field, taylor):
@@ -625,13 +630,18 @@ def match_pole(rows, field, N, orders=MATCH_ORDERS):
     rows (m, q + 1, 4), a new array
     """
     rows = rows.copy()
-    q = rows.shape[1] - 1
     _, Fx, Fy = field.origin()[:3]
     gn = (field.N0 - Fx * field.X0 - Fy * field.Y0) @ N / field.rho      # grad Phi(P0) . N
     ks = sorted(orders)
     if len(ks) == 2 and ks[1] == ks[0] + 1 and ks[0] >= 2 and field.ex.max() >= 2:
         return _match_pair(rows, field, N, ks[0], gn)
-    for k in ks:
+    return _match_each(rows, field, N, ks, gn)
+
+
+def _match_each(rows, field, N, orders, gn):
+    """:func:`match_pole` order by order (sorted ``orders``), one expansion each, in place."""
+    q = rows.shape[1] - 1
+    for k in orders:
         phi = _implicit_top(field, _taylor(rows[..., :3], k))
         rows[:, k, :3] -= np.outer(phi / (comb(q, k) * gn), N)
     return rows
@@ -657,11 +667,8 @@ def _match_pair(rows, field, N, k, gn):
     q = rows.shape[1] - 1
     taylor = _taylor(rows[..., :3], k + 1)
     fq = _frame_series(field, taylor)
-    if not (fq.shape[1] > 1 and np.all(fq[:, 0, :2] == fq[0, 0, :2])):   # no common start
-        for kk in (k, k + 1):
-            phi = _implicit_top(field, _taylor(rows[..., :3], kk))
-            rows[:, kk, :3] -= np.outer(phi / (comb(q, kk) * gn), N)
-        return rows
+    if not _common_start(fq):
+        return _match_each(rows, field, N, (k, k + 1), gn)
     (phi_k, phi_k1), Ap = _implicit_top_at_pole(field, fq, both=True)
     delta = phi_k / (comb(q, k) * gn)                                       # (m,)
     M = np.stack([field.X0, field.Y0, field.N0], axis=1)

@@ -167,10 +167,11 @@ def _nearest_root(A, b, cc, g0, n):
     """Parameter h (float) of the point of the quadric nearest g0 on the line ``g0 + h n``
     (scaled coordinates), or None where the line misses it.
 
-    ``Q(g0 + h n) = qa h^2 + qb h + qc``: the root of smaller magnitude.  Plain floats
-    (three-vectors: no array overhead; :func:`_foot_point` calls it per step).
+    ``Q(g0 + h n) = qa h^2 + qb h + qc``: the root of smaller magnitude
+    (:func:`_smaller_root`, which :func:`_foot_point` calls per step).  Plain floats
+    (three-vectors: no array overhead).
     """
-    A = [list(r) for r in np.asarray(A, float).tolist()]
+    A = np.asarray(A, float).tolist()
     b, g0, n = (np.asarray(x, float).tolist() for x in (b, g0, n))
     An = [sum(A[i][j] * n[j] for j in range(3)) for i in range(3)]
     Ag = [sum(A[i][j] * g0[j] for j in range(3)) for i in range(3)]

@@ -477,7 +477,8 @@ def _normal_solver(Mv, cols, m, knots, extra):
     assembled from per-span Gram matrices (the fit points and the roughness
     rows come ``POINTS`` and 6 a span, sharing their columns) and factored
     once as :func:`space.cyclic_lsq` does (unknowns interleaved
-    ``0, m-1, 1, m-2, ...``: a band of half-width 13), so that each round of
+    ``0, m-1, 1, m-2, ...``: a band of half-width 13, :func:`space.interleaved`,
+    :func:`space.banded_normal`), so that each round of
     :func:`_programme` costs one banded solve.
     """
     from scipy.linalg import cho_solve_banded, cholesky_banded
@@ -493,20 +494,8 @@ def _normal_solver(Mv, cols, m, knots, extra):
         grams.append(np.matmul(Rs.transpose(0, 2, 1), Rs))
         gc.append(Cs)
     G, C = np.concatenate(grams), np.concatenate(gc)
-    half = min(13, m - 1)
-    order = np.empty(m, int)
-    order[0::2] = np.arange((m + 1) // 2)
-    order[1::2] = m - 1 - np.arange(m // 2)
-    pos = np.empty(m, int)
-    pos[order] = np.arange(m)
-    iu, ju = np.triu_indices(7)
-    P = pos[C]
-    lo, hi = np.minimum(P[:, iu], P[:, ju]), np.maximum(P[:, iu], P[:, ju])
-    w = G[:, iu, ju] * np.where((lo == hi) & (iu != ju), 2.0, 1.0)
-    ab = np.bincount(((half + lo - hi) * m + hi).ravel(), weights=w.ravel(),
-                     minlength=(half + 1) * m).reshape(half + 1, m)
-    ab[half] += REGULAR * max(ab[half].max(), 1e-300)
-    chol = cholesky_banded(ab)
+    order, pos = space.interleaved(m)
+    chol = cholesky_banded(space.banded_normal(G, pos[C], m, min(13, m - 1), REGULAR))
     return lambda y: cho_solve_banded((chol, False), y[order])[pos]
 
 

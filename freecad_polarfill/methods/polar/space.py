@@ -617,11 +617,7 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None, gram=None
     """
     q = rows.shape[1]
     half = min(2 * q - 1, m - 1)
-    order = np.empty(m, int)
-    order[0::2] = np.arange((m + 1) // 2)
-    order[1::2] = m - 1 - np.arange(m // 2)
-    pos = np.empty(m, int)
-    pos[order] = np.arange(m)
+    pos = interleaved(m)[1]
     r2 = r.reshape(r.shape[0], -1)
     d = r2.shape[1]
     grp = _grouped_rows(rows, cols) if groups is None else groups
@@ -642,7 +638,34 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None, gram=None
         P = pos[cs]
     if gram is not None:
         G[:gram.shape[0]] += gram
-    # the local pairs i <= j (G is symmetric); a pole met twice in a row (m < q) gets both
+    ab = banded_normal(G, P, m, half, regular)
+    g = np.bincount((P[:, :, None] * d + np.arange(d)).ravel(), weights=gl.ravel(),
+                    minlength=m * d).reshape(m, d)
+    x = solve_spd_banded(ab, g)[0][pos]
+    return x.reshape((m,) + r.shape[1:])
+
+
+def interleaved(m):
+    """The unknowns' order ``0, m-1, 1, m-2, ...`` (m,) and its inverse ``pos`` (m,)
+    (``pos[order] = arange(m)``): a cyclic band of half-width h becomes an ordinary
+    one of half-width 2 h + 1 (:func:`cyclic_lsq`)."""
+    order = np.empty(m, int)
+    order[0::2] = np.arange((m + 1) // 2)
+    order[1::2] = m - 1 - np.arange(m // 2)
+    pos = np.empty(m, int)
+    pos[order] = np.arange(m)
+    return order, pos
+
+
+def banded_normal(G, P, m, half, regular=0.0):
+    """Upper banded form ``ab`` (half + 1, m) of ``sum_s G_s`` placed at the (interleaved)
+    positions ``P`` (S, q) of the local Gram matrices G (S, q, q), with the Tikhonov term
+    ``regular`` x the largest diagonal entry added (:func:`cyclic_lsq`).
+
+    Only the local pairs i <= j are read (G symmetric); a pole met twice in a row
+    (m < q) gets both.
+    """
+    q = G.shape[1]
     iu, ju = _triu(q)
     pi, pj = P[:, iu], P[:, ju]
     lo, hi = np.minimum(pi, pj), np.maximum(pi, pj)
@@ -652,10 +675,7 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None, gram=None
     ab = np.bincount(((half + lo - hi) * m + hi).ravel(), weights=w.ravel(),
                      minlength=(half + 1) * m).reshape(half + 1, m)
     ab[half] += regular * max(ab[half].max(), 1e-300)
-    g = np.bincount((P[:, :, None] * d + np.arange(d)).ravel(), weights=gl.ravel(),
-                    minlength=m * d).reshape(m, d)
-    x = solve_spd_banded(ab, g)[0][pos]
-    return x.reshape((m,) + r.shape[1:])
+    return ab
 
 
 #: The last :func:`fairing_rows` (key and rows; read-only arrays).

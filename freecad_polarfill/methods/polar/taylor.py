@@ -41,7 +41,7 @@ def _derivative_tables(coef):
     """
     r, q, dim = coef.shape
     p = q - 1
-    fact = np.array([math.factorial(k) for k in range(p + 1)], float)
+    fact = _factorials(p)
     out = np.zeros((r, NMAX + 1, p + 1, dim))
     for d in range(min(NMAX, p) + 1):
         j = np.arange(d, p + 1)
@@ -64,8 +64,7 @@ class PiecewiseTaylor:
         self.starts = brk
         p = curve.degree
         der = curve.homogeneous_derivatives(brk, p)              # (r, p + 1, d + 1)
-        fact = np.array([math.factorial(k) for k in range(p + 1)], float)
-        self.dcoef = _derivative_tables(der / fact[None, :, None])
+        self.dcoef = _derivative_tables(der / _factorials(p)[None, :, None])
         self.degree, self.rational = p, curve.rational
         self.a, self.b, self.periodic = a, b, curve.periodic
 
