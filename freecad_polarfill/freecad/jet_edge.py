@@ -101,7 +101,7 @@ class EdgeCurve:
         coef = np.column_stack([pts * w[:, None], w]) if rational else pts
         fast = FastSpline(flat, coef, bc.Degree)
         out = cls("bspline", (fast, rational, crv), (flat[0], flat[-1]))
-        out.fast = fast
+        out.fast, out.rational = fast, rational
         out.knots = np.asarray(knots, dtype=float)
         out.mults = list(mults)
         return out

@@ -14,8 +14,10 @@ from scipy.interpolate import BSpline
 
 import Part  # noqa: F401
 
+from ..nurbs.differential import cross
 from .analytic import JET_K, JET_L, JET_ORDERS, Analytic
 from .jet_offset import offset_partials
+from .jet_project import row_norms
 from .jet_spline import FastSpline
 
 def _open_copy(bs):
@@ -187,12 +189,8 @@ def _normal_part(e, su, sv):
     (its acceleration is normal to the surface): E . n = II(D, D) is kept,
     the tangential part, which is free for G2 (DESIGN), is dropped.
     """
-    n = np.empty(su.shape)                   # np.cross's products and differences, in its order
-    np.subtract(su[:, 1] * sv[:, 2], su[:, 2] * sv[:, 1], out=n[:, 0])
-    np.subtract(su[:, 2] * sv[:, 0], su[:, 0] * sv[:, 2], out=n[:, 1])
-    np.subtract(su[:, 0] * sv[:, 1], su[:, 1] * sv[:, 0], out=n[:, 2])
-    sq = n * n                               # |n| as np.linalg.norm sums it: in order of the axis
-    n /= np.sqrt(sq[:, 0] + sq[:, 1] + sq[:, 2])[:, None]
+    n = cross(su, sv)                        # np.cross's products and differences
+    n /= row_norms(n)[:, None]               # np.linalg.norm's sums, in order of the axis
     return np.einsum("md,md->m", e, n)[:, None] * n
 
 

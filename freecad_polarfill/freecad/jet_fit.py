@@ -297,7 +297,7 @@ class _Batch:
         first, last = self.off[:-1], self.off[1:] - 1
         c_first, c_last = y[starts], y[starts + sizes - 1]
         ab = self._normal_band(df, bf)
-        cols = ((columns * bf)[:, None] + _rhs_cols(columns)[None, :]).ravel()  # (row, basis, col)
+        cols = ((columns * bf)[:, None] + _RHS_COLS[columns][None, :]).ravel()  # (row, basis, col)
         rhs = np.bincount(cols, (df[:, :, None] * yf[:, None, :]).ravel(),
                           columns * size).reshape(size, columns)
         # the end coefficients are known: move their columns to the right-hand side
@@ -349,16 +349,11 @@ class _Batch:
 _PAIR_J1, _PAIR_J2 = (np.array(v) for v in zip(*[(a, b) for a in range(FIT_DEGREE + 1)
                                                   for b in range(a, FIT_DEGREE + 1)]))
 _BAND_ROW = FIT_DEGREE - (_PAIR_J2 - _PAIR_J1)
-#: 9 j + c for the basis offsets j <= FIT_DEGREE and the nine columns c of one fitting
-#: row: its entries' places in the right-hand side A^T y, relative to 9 x its first index.
-_RHS_COLS = (9 * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(9)[None, :]).ravel()
-#: The same for 6 columns (C and D only).
-_RHS_COLS6 = (6 * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(6)[None, :]).ravel()
-
-
-def _rhs_cols(columns):
-    """:data:`_RHS_COLS` for 9 columns, :data:`_RHS_COLS6` for 6."""
-    return _RHS_COLS if columns == 9 else _RHS_COLS6
+#: Per number of columns n (9: C, D, E; 6: C and D only), n j + c for the basis offsets
+#: j <= FIT_DEGREE and the n columns c of one fitting row: its entries' places in the
+#: right-hand side A^T y, relative to n x its first index.
+_RHS_COLS = {n: (n * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(n)[None, :]).ravel()
+             for n in (6, 9)}
 
 
 def _pieces(a, offsets):

@@ -50,12 +50,9 @@ _TAIL_ROWS = np.linalg.inv(np.polynomial.chebyshev.chebvander(2 * _NODES - 1, PR
 def _curve_spline(sampler):
     """The FastSpline of the side's curve (:attr:`_Sampler.base`) if it is a
     non-rational B-spline, else None."""
-    base = sampler.base
+    base = sampler.base                 # a _PCurve or EdgeCurve; B-splines have fast, rational
     fast = getattr(base, "fast", None)
-    if fast is None:
-        return None
-    rational = base.rational if hasattr(base, "rational") else base.data[1]
-    return None if rational else fast
+    return None if fast is None or base.rational else fast
 
 
 def _cheb_tail(y):

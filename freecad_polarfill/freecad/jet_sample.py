@@ -384,18 +384,6 @@ class _Sampler:
         rel = [np.linalg.norm(r - l, axis=2) / scale for l, r in ((left1, right1), (left2, right2))]
         return rel[0].max(axis=1), rel[1].max(axis=1)
 
-    def _pcurve_crossings(self):
-        """Crossings of the face's knot lines located on the pcurve: parameters x (k,),
-        line axes (k,), values (k,) and continuity of S there (k,), or None
-        (:func:`_pcurve_crossings_of` of this side alone)."""
-        return _pcurve_crossings_of([self])[0]
-
-    def _pcurve_brackets(self):
-        """Secant starts of the crossings of the face's knot lines on the pcurve: x (k,),
-        line axes (k,), values (k,) and continuity of S there (k,), or None
-        (:func:`_brackets_of` of this side alone)."""
-        return _brackets_of([self])[0]
-
     def _line_gaps(self):
         """pcurve - line at the 257 samples of the crossing search, all lines of the face at
         once: (257, lines), and the lines' axes, values and continuity (lines,) each."""
@@ -412,12 +400,13 @@ class _Sampler:
 
 
 def _brackets_of(samplers):
-    """:meth:`_Sampler._pcurve_brackets` of several samplers (with knot lines): the sign
-    changes of pcurve - line between neighbouring samples of each side's crossing
-    search (:meth:`_Sampler._line_gaps`) and their secant roots, found for all sides in
-    one pass over the gaps stacked side by side (padded with zeros, which change no
-    sign); the same numbers as side by side.  Returns a list (per sampler) of
-    (x, axes, values, continuity), each (k,), or None where a side crosses no line."""
+    """Secant starts of the crossings of the face's knot lines on the pcurve, for several
+    samplers (with knot lines): the sign changes of pcurve - line between neighbouring
+    samples of each side's crossing search (:meth:`_Sampler._line_gaps`) and their secant
+    roots, found for all sides in one pass over the gaps stacked side by side (padded
+    with zeros, which change no sign); the same numbers as side by side.  Returns a list
+    (per sampler) of (x, axes, values, continuity of S), each (k,), or None where a side
+    crosses no line."""
     gaps = [sm._line_gaps() for sm in samplers]
     width = max(g[0].shape[1] for g in gaps)
     f = np.zeros((len(gaps), _CROSSING_GRID.size, width))
@@ -436,8 +425,8 @@ def _brackets_of(samplers):
 
 
 def _pcurve_crossings_of(samplers, steps=6):
-    """:meth:`_Sampler._pcurve_crossings` of several samplers (with knot lines): the
-    secant starts of each (:meth:`_Sampler._pcurve_brackets`), then Newton's method for
+    """Crossings of the face's knot lines located on the pcurve, for several samplers (with
+    knot lines): the secant starts (:func:`_brackets_of`), then Newton's method for
     pcurve(x)[axis] = value on the crossings of all of them, one vectorised step per
     round (:func:`_newton_step`; each pcurve evaluated by itself).  A sampler stops
     after the round in which all its steps are below 1e-13 (quadratic convergence from
@@ -594,10 +583,9 @@ def _locate_early(samplers):
 def _crossing_starts(samplers):
     """For the samplers whose crossings are located early (:func:`_early_crossings`):
     [(sampler, pcurve uv (k, 2), 3D curve points (k, 3))] at the crossings found on
-    the pcurve (stored as ``_pcurve_found``, :func:`_locate_early`), for their foot
-    points to be computed with the follow check's (the same start and target as
-    :func:`_surface_samples`)."""
-    _locate_early(samplers)
+    the pcurve (stored as ``_pcurve_found`` by :func:`_locate_early`, which
+    :func:`setup_samplers` calls first), for their foot points to be computed with the
+    follow check's (the same start and target as :func:`_surface_samples`)."""
     out = []
     for sm in samplers:
         found = sm._pcurve_found
@@ -611,7 +599,7 @@ def _crossing_starts(samplers):
 def _crossings(samplers):
     """Crossings of the face's knot lines per sampler, [(x, k)] with E in C^k there.
 
-    Located on the pcurve (:meth:`_Sampler._pcurve_crossings`), then, where the
+    Located on the pcurve (:func:`_pcurve_crossings_of`), then, where the
     side follows its 3D curve, one Newton step on the foot points (they are a
     few 1e-6 away, so the root moves by ~1e-6 and one step leaves ~1e-12), for
     all such sides in one :func:`_surface_samples` call."""

@@ -127,7 +127,7 @@ def _fit_sides(samplers, names, fit_rtol, coarsen=None):
         _sample_fresh(later, samplers, xs, ys)
         todo = later
     if coarsen:
-        _coarsen(first, samplers, xs, ys, tols, out)
+        _coarsen(first, samplers, xs, ys, tols, out, columns)
     return out
 
 
@@ -137,12 +137,13 @@ def _fit_columns(samplers):
     return 9 if any(sm.continuity >= 2 for sm in samplers) else 6
 
 
-def _coarsen(first, samplers, xs, ys, tols, out):
+def _coarsen(first, samplers, xs, ys, tols, out, columns):
     """Fewer knots for the sides that met the tolerance in the first round by a wide
     margin: :func:`.jet_prior.coarse_knots` (uniform, fewer spans, the same breaks),
     fitted in one batch to the same samples (the grid's odd samples still check the
     fit); a side keeps the coarse fit where it meets the tolerance too (in place in
-    ``out``).  ``first``: (side, its first knots, worst error / tolerance)."""
+    ``out``).  ``first``: (side, its first knots, worst error / tolerance); ``columns``:
+    :func:`_fit_columns` of the samplers."""
     cand = []
     for i, kn, ratio in first:
         coarse = jet_prior.coarse_knots(kn, samplers[i].breaks(), ratio)
@@ -152,8 +153,7 @@ def _coarsen(first, samplers, xs, ys, tols, out):
         return
     batch = _Batch([kn for _, kn in cand])
     try:
-        coefs, _ = batch.fit([xs[i] for i, _ in cand], [ys[i] for i, _ in cand],
-                             _fit_columns(samplers))
+        coefs, _ = batch.fit([xs[i] for i, _ in cand], [ys[i] for i, _ in cand], columns)
     except np.linalg.LinAlgError:          # pragma: no cover - more samples than knots
         return
     stacked, offs = batch.stacked_errors()

@@ -83,8 +83,9 @@ def test_crossings_of_all_sides_at_once_are_those_of_each_side(name):
         assert (got is None) == (ref is None)
         if ref is not None:
             assert all(np.array_equal(a, b) for a, b in zip(got, ref))
-            assert np.array_equal(sm._pcurve_crossings()[0], ref[0])
-            assert all(np.array_equal(a, b) for a, b in zip(sm._pcurve_brackets()[1:], ref[1:]))
+            assert np.array_equal(jet_sample._pcurve_crossings_of([sm])[0][0], ref[0])
+            assert all(np.array_equal(a, b)
+                       for a, b in zip(jet_sample._brackets_of([sm])[0][1:], ref[1:]))
             uv = sm.pcurve.points(sm.edge_param(ref[0])[0])
             assert np.abs(uv[np.arange(ref[0].size), ref[1]] - ref[2]).max() < 1e-12
 
