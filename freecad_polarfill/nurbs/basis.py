@@ -120,7 +120,6 @@ def rational_derivatives(hders):
     ndarray, shape (m, n + 1, d)
         Derivatives of ``x``, exact for any order.
     """
-    from math import comb
     aders = hders[..., :-1]
     wders = hders[..., -1]
     n = hders.shape[1] - 1

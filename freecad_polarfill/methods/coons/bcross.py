@@ -28,10 +28,11 @@ the linear factor's extra order (degree ``max(p_F, p_H)``, their own
 multiplicities), so ``mu F`` and ``nu H`` are collocated one degree lower too.
 Their top-order term ``(p + 1) mu' F^(p)`` is what a degree-p spline on those
 knots leaves out: on fitted jets (knots placed for the fit tolerance) the
-planes move by 4e-12 .. 1.6e-6 degrees on the bench and robustness holes.  The same check decides (then the lean space, then
-the exact one); taken, the patch is one degree lower in that direction and its
-net ~2x smaller (sphere holes 17 x 17 -> 11 x 11 poles per patch).  Where the lean
-space is exact (polynomial jets) it is kept: no leaner space is tried.
+planes move by 4e-12 .. 1.6e-6 degrees on the bench and robustness holes.  The
+same check decides (then the lean space, then the exact one); taken, the patch
+is one degree lower in that direction and its net ~2x smaller (sphere holes
+17 x 17 -> 11 x 11 poles per patch).  Where the lean space is exact
+(polynomial jets) it is kept: no leaner space is tried.
 """
 from types import SimpleNamespace
 

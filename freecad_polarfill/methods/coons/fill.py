@@ -30,8 +30,8 @@ from .inner import inner_curves
 from . import space
 from .patch import coons_patch, coons_patches  # noqa: F401 (coons_patch)
 from .prepare import flat_flags, prepare
-from .spline4 import Spline, spline
-from .splines import angle_deg, h4, plane_normals, to3
+from .spline4 import spline
+from .splines import angle_deg, bezier, h4, plane_normals, to3
 from .twist import balance_singular, limit_angle
 
 #: Central point choices: Yang §4 (projected onto the midpoints' plane) or unprojected.
@@ -170,22 +170,19 @@ def raised(X, degree):
     p = X.degree
     if p >= degree or X.n_ctrl != p + 1:
         return X
-    E, U = _elevation(p, degree - p)
-    return Spline(degree, U, E @ X.points)
+    return bezier(_elevation(p, degree - p) @ X.points)
 
 
 _ELEVATIONS = {}
 
 
 def _elevation(p, t):
-    """:func:`nurbs.elevate.bezier_elevation_matrix` ``(p + t + 1, p + 1)`` and the Bézier
-    knots of degree p + t (shared, not to be modified), kept per (p, t)."""
-    got = _ELEVATIONS.get((p, t))
-    if got is None:
-        q = p + t
-        got = _ELEVATIONS[p, t] = (bezier_elevation_matrix(p, t),
-                                   np.concatenate([np.zeros(q + 1), np.ones(q + 1)]))
-    return got
+    """:func:`nurbs.elevate.bezier_elevation_matrix` ``(p + t + 1, p + 1)``, kept per (p, t)
+    (shared, not to be modified)."""
+    E = _ELEVATIONS.get((p, t))
+    if E is None:
+        E = _ELEVATIONS[p, t] = bezier_elevation_matrix(p, t)
+    return E
 
 
 def _singular_ends(cd):

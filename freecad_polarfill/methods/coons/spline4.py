@@ -73,8 +73,6 @@ def evaluate_raw(knots, coef, degree, x, nu=0, out=None):
     return out
 
 
-
-
 def vnorm(v):
     """Euclidean length of a 1-D float vector (d,), as a float.
 
@@ -82,6 +80,7 @@ def vnorm(v):
     that, bit for bit, without its argument dispatch.
     """
     return math.sqrt(v.dot(v))
+
 
 def evaluate_bs(knots, coef, degree, x, nu=0):
     """``BSpline.construct_fast(knots, coef, degree)(x, nu)`` for 2-D ``coef``, bit for bit.
@@ -105,6 +104,7 @@ def evaluate_bs(knots, coef, degree, x, nu=0):
     return evaluate_raw(np.ascontiguousarray(knots, dtype=float),
                         np.ascontiguousarray(coef, dtype=float), int(degree),
                         np.ascontiguousarray(np.ravel(x), dtype=float), nu)
+
 
 class Spline(Curve):
     """Non-rational clamped spline from trusted arrays.

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ...nurbs import Curve
-from ...nurbs.differential import cross as cross3  # noqa: F401  (cross.py, center.py)
+from ...nurbs.differential import cross as cross3  # also for center.py, cross.py, merge.py
 from ...nurbs.knots import breaks_and_mults
 from . import space as _space
 from .spline4 import Spline, spline
