@@ -2,8 +2,8 @@
 (issue #5, second round).  No FreeCAD.
 
 * :class:`spline4.Spline` (``__call__``, ``evaluate``, ``at``), the one-curve branch of
-  :func:`spline4.evaluate_many` and both collocation matrices (``space._collocation``,
-  ``prepare._collocation``) give the numbers of ``BSpline.construct_fast(...)(x, nu)``
+  :func:`spline4.evaluate_many` and the collocation matrix (``space._collocation``, which
+  prepare uses too) give the numbers of ``BSpline.construct_fast(...)(x, nu)``
   bit for bit, without its Python-level argument handling;
 * :func:`compat._round_samples` takes an edge's samples at abscissae it has seen
   from ``_Planes.known``: the same arrays as evaluating again, fewer compiled calls, and
@@ -73,7 +73,7 @@ def test_collocation_matrices_are_scipys_bit_for_bit(p):
     g = space.greville(p, s.knots)
     ref = BSpline.construct_fast(s.knots, np.eye(n), p)(g)
     assert np.array_equal(space._collocation(g, s.knots, p), ref)
-    assert np.array_equal(prep._collocation(s.knots, p, n, g), ref)
+    assert prep._collocation is space._collocation      # prepare's is the same one
 
 
 class _NoStore(dict):

@@ -26,9 +26,10 @@ from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import MIN_WEIGHT
 from . import tangential
+from .space import _collocation
 from .merge import JOIN_DEG, _flat, _frames, _kinks, flat_flags, join, join_flat
 from .merge import needs_join  # noqa: F401 (API)
-from .spline4 import Spline, evaluate_bs, evaluate_many, split_unit
+from .spline4 import Spline, evaluate_many, split_unit
 from .splines import _one_sided, angle_deg, c0_knots, field4, h4, hodograph, to3
 
 #: Sides a Coons fill accepts (after splitting 1- and 2-sided holes).
@@ -212,11 +213,6 @@ def _inward(raw, pts, fields=None):
     return list(cos < -INWARD_COS)
 
 
-def _collocation(U, p, n, t):
-    """Dense collocation matrix ``N_j,p(t_i)`` (len(t), n): the identity's spline at t."""
-    return evaluate_bs(U, np.eye(n), p, t)
-
-
 def _windows(H, spans):
     """Local knots ``U[s-p+1 .. s+p]`` (m, 2p) and poles ``P[s-p .. s]`` (m, p+1, d) of spans."""
     p, s = H.degree, np.asarray(spans)
@@ -376,7 +372,7 @@ def _refit(H, vals, mult, samples=None):
     p, U = H.degree, H.knots
     U2 = np.concatenate([U[:p + 1], np.repeat(vals, mult), U[-p - 1:]])
     t, X = samples if samples is not None else _refit_samples(H, vals)
-    B = _collocation(U2, p, U2.size - p - 1, t)
+    B = _collocation(t, U2, p)
     P = _gelsy(B, X)
     return U2, P, np.abs(B @ P - X).max(axis=0)
 
