@@ -18,7 +18,7 @@ import Part  # noqa: F401
 
 from .jet_arclength import ArcLengthMap
 from .jet_fit import FIT_DEGREE
-from .jet_spline import FastSpline
+from .jet_spline import FastSpline, float_rows
 
 #: Sample the side in the arc length of its 3D curve (:mod:`.jet_arclength`) where
 #: ``jet_sample.USE_ARCLENGTH`` is on.
@@ -95,9 +95,9 @@ class EdgeCurve:
             flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
         else:
             flat = np.repeat(knots, mults)
-        pw = np.array(bc.getPolesAndWeights(), dtype=float).reshape(-1, 4)   # (x, y, z, w)
+        pw = float_rows(bc.getPolesAndWeights(), 4)                        # (x, y, z, w)
         pts, w = pw[:, :3], pw[:, 3]
-        rational = bool(np.ptp(w) > 0)
+        rational = bool(w.max() > w.min())                 # np.ptp(w) > 0 without its wrapper
         coef = np.column_stack([pts * w[:, None], w]) if rational else pts
         fast = FastSpline(flat, coef, bc.Degree)
         out = cls("bspline", (fast, rational, crv), (flat[0], flat[-1]))

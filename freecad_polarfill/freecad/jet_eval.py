@@ -115,8 +115,9 @@ class _NetEvaluator:
     """S and its derivatives to order 2 on a Part.BSplineSurface, vectorised.
 
     uv (m, 2) -> (m, 6, 3) (S, S_u, S_v, S_uu, S_uv, S_vv).  The homogeneous
-    net is a spline in u whose coefficients are its rows (nv * 4 numbers), so
-    scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i] (m, nv, 4)
+    net is a spline in u whose coefficients are its rows (nv * 4 numbers; nv * 3, the
+    points, where every weight is 1), so
+    scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i] (m, nv, 4 or 3)
     for k <= 2 in one call each; these are contracted with the v-basis rows
     (:func:`_basis_rows`, NURBS Book eq. 3.17 / A3.6, one einsum per partial), then the
     quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
@@ -128,7 +129,10 @@ class _NetEvaluator:
         self.periodic = (bs.isUPeriodic(), bs.isVPeriodic())
         pu, self.pv, ku, self.kv, pw = _net(_open_copy(bs))
         self.nv = pw.shape[1]
-        self.rational = bool(np.ptp(pw[..., 3]) > 0)
+        self.rational = bool(pw[..., 3].max() > pw[..., 3].min())     # np.ptp(...) > 0
+        if not self.rational:                       # weights 1: the points only
+            pw = np.ascontiguousarray(pw[..., :3])
+        self.width = pw.shape[2]
         self.rows_u = FastSpline(ku, pw.reshape(pw.shape[0], -1), pu)
         self.basis_v = FastSpline(self.kv, np.eye(self.nv), self.pv)
 
@@ -144,12 +148,12 @@ class _NetEvaluator:
         jets = (1, 3, 6)[min(order, 2)]
         u, v = np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1])    # once
         rv = [self.basis_v(v, k) for k in range(n)]                     # (m, nv) each
-        au = [self.rows_u(u, k).reshape(m, self.nv, 4) for k in range(n)]   # A_k(u)
-        hom = np.empty((m, jets, 4))                                    # FastSpline: zeros
+        au = [self.rows_u(u, k).reshape(m, self.nv, self.width) for k in range(n)]   # A_k(u)
+        hom = np.empty((m, jets, self.width))                           # FastSpline: zeros
         for i in range(jets):                                           # above the degree
             np.einsum("mj,mjc->mc", rv[JET_L[i]], au[JET_K[i]], out=hom[:, i])
         if not self.rational:                                  # weights 1: no quotient
-            return hom[:, :, :3]
+            return hom
         return _quotient2(hom)
 
 

@@ -15,6 +15,7 @@ from ..nurbs.tolerances import POINT_TOL
 from .analytic import ANALYTIC_KINDS, Analytic
 from .holes import pcurve
 from .jet_eval import _basis_rows, _net, nurbs_surface
+from .jet_spline import float_rows
 
 #: Relative spread of a pcurve coordinate under which it is an iso-line.
 ISO_RTOL = 1e-12
@@ -150,7 +151,7 @@ def poles_weights_2d(pc, cache=None):
     key = ("poles2d", id(pc))
     if cache is not None and key in cache and cache[key][0] is pc:
         return cache[key][1]
-    pw = np.array(pc.getPolesAndWeights(), dtype=float).reshape(-1, 3)
+    pw = float_rows(pc.getPolesAndWeights(), 3)
     if cache is not None:
         cache[key] = (pc, pw)
     return pw

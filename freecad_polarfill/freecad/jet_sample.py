@@ -188,9 +188,19 @@ class _Sampler:
         #: points there (:func:`_crossing_starts`, :func:`_crossings`)
         self._found_early, self._pcurve_found, self._crossing_feet = False, None, None
         #: the 3D curve while a candidate (:func:`setup_samplers` decides), None if not followed
-        self.edge3d = EdgeCurve.of(pair.edge, check=False) if USE_EDGE_CURVE else None
+        self.edge3d = EdgeCurve.of(pair.edge, check=False) if self._may_follow() else None
         if setup:
             setup_samplers([self])
+
+    def _may_follow(self):
+        """False if the follow check (:func:`_decide_follow`) cannot keep the 3D curve
+        whatever the curves are: it needs a pcurve that misses the curve by more than
+        EDGE_FOLLOW_RTOL x the size but by no more than :attr:`follow_tol`, or a C^0
+        knot of the pcurve; with follow_tol below the first and no such knot (the
+        default edge tolerance 1e-7 on a hole of a few units: the bench's spheres) the
+        curve is neither built nor checked."""
+        return USE_EDGE_CURVE and (self.follow_tol > EDGE_FOLLOW_RTOL * self.size
+                                   or any(c <= 0 for _, c in self.pcurve.breaks()))
 
     @property
     def scale(self):
@@ -517,7 +527,9 @@ def _decide_follow(samplers):
 
     The probes of all sides on one face are evaluated in one surface call, the
     foot points of those that need them in one more (both pointwise, so the
-    decisions are those of one side at a time)."""
+    decisions are those of one side at a time).  A side that cannot pass whatever its
+    curves (:meth:`_Sampler._may_follow`: the tests below with follow_tol under
+    EDGE_FOLLOW_RTOL x the size) has no 3D curve to check (keep the two in step)."""
     x, groups = _probe_parameters(), {}
     for sm in samplers:
         if sm.edge3d is not None:
