@@ -35,7 +35,8 @@ def _ref_normal(N):
 
 
 def _ref_snap(rows, N, reach, slide):
-    """Steps 1-3 on every pole, a move kept where it lowers the exact height."""
+    """Steps 1-3 on every pole (3 on those above the grid floor), a move kept where it
+    lowers the exact height."""
     out = np.array(rows, float)
     O = out[0, 0, :3]
     d = out[:, 1, :3] - O
@@ -64,6 +65,8 @@ def _ref_snap(rows, N, reach, slide):
         moved = step(R1, h)
         hm = pole_ring.exact_heights(moved, O, N)
         better = np.abs(hm) < np.abs(h)
+        if step is grid:          # heights at the floor are final: no grid search there
+            better &= np.abs(h) > pole_ring.GRID_FLOOR_RTOL * radius
         R1, h = np.where(better[:, None], moved, R1), np.where(better, hm, h)
     out[:, 1, :3] = R1
     return out, before, float(np.abs(h).max())

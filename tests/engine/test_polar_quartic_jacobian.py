@@ -62,7 +62,9 @@ def extrusion_hole(width=1.77):
 
 
 def _quartic_input(hole):
-    """The arguments fill() passes to smooth_pole_quartic."""
+    """The arguments fill() passes to smooth_pole_quartic (without the follow step, which
+    comes after it and, on a height field, replaces its fourth-order term: fill may then
+    skip the correction)."""
     got = {}
     orig = quartic.smooth_pole_quartic
 
@@ -71,7 +73,7 @@ def _quartic_input(hole):
         return orig(*args)
     polar_fill.quartic.smooth_pole_quartic = spy
     try:
-        polar_fill.fill(hole)
+        polar_fill.fill(hole, follow_quadric=False)
     finally:
         polar_fill.quartic.smooth_pole_quartic = orig
     return got["args"]

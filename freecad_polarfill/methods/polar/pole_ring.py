@@ -26,9 +26,12 @@ precision) is a small fraction of an ulp:
 2. by a slide in the plane ``x_a = const`` along ``t = N - N_a e_a``,
    ``-h t / |t|^2``, at most ``SLIDE_RTOL`` times the ring radius: the height
    then comes from the other two coordinates, whose ulp times ``N_b`` is far
-   finer (ellipsoid hole, ``|O| = 12``, ``|t| = 3.7e-4``: 2e-15 -> 7e-21, slide
+   finer (ellipsoid hole, ``|O| = 12``, ``|t| = 3.7e-4``: 2e-15 -> 1e-20, slide
    1.9e-12);
-3. the nearest of the ``(2 REACH + 1)^3`` whole-ulp grid neighbours.
+3. the nearest of the ``(2 REACH + 1)^3`` whole-ulp grid neighbours, for the poles
+   still higher than ``GRID_FLOOR_RTOL`` x the ring radius (ellipsoid and round
+   holes: none after the slide, whose heights the grid lowered by 1.4x at most,
+   1.0e-20 -> 7.0e-21, and no bench figure moved).
 
 Then the second ring: ``D_vv = q (q - 1) (R_2 - 2 R_1 + R_0)``, so ``R_2``
 moves by twice ``R_1``'s move (``D_vv`` kept), and along N by
@@ -77,6 +80,12 @@ SLIDE_RTOL = 1e-9
 #: 3.8e-14 (axis normals: 0); skipping the projection there changes the spread at 1e-4 by
 #: at most 2x at the 1e-9 .. 1e-8 level (box corner 4.1e-8 -> 4.4e-8).
 SECOND_RING_RTOL = 1e-13
+#: Exact first-ring heights at or below this fraction of the ring radius are final: the grid
+#: search (step 3) is not tried on them.  A ring wobble delta reaches the ring curvature at
+#: radius v as ~ delta f^2 / (v r^2) for a u-frequency f of the poles (module docstring):
+#: 1e-19 r with 400 poles gives ~ 1e-10 / r at v = 1e-4, under the double-precision floor
+#: of the pole figure there (1e-9 .. 1e-8 on the bench caps).
+GRID_FLOOR_RTOL = 1e-19
 _SPLIT = 134217729.0            # 2^27 + 1, Dekker's splitter for doubles
 
 
@@ -205,9 +214,10 @@ def _snap(rows, normal, reach, slide):
 
     ``normal`` is the cleaned normal (:func:`representable_normal`) or None
     (:func:`ring_normal`, then cleaned).  A step is tried only on the poles it
-    can move: step 1 where its ulp count is not 0, steps 2 and 3 where the
-    exact height is not 0 yet (a pole on the plane cannot get lower); each
-    move is kept per pole where it lowers the exact height.
+    can move: step 1 where its ulp count is not 0, step 2 where the exact
+    height is not 0 yet (a pole on the plane cannot get lower), step 3 where it
+    is above ``GRID_FLOOR_RTOL`` x the ring radius; each move is kept per pole
+    where it lowers the exact height.
     """
     out = np.array(rows, float)
     O = out[0, 0, :3]
@@ -220,11 +230,11 @@ def _snap(rows, normal, reach, slide):
     ulp = np.spacing(np.abs(R1[:, a]))
     k = np.rint(-h / (ulp * N[a]))                                # step 1, in ulps of x_a
     _keep_lower(R1, h, np.flatnonzero(k), O, N, lambda R, i: _axis_move(R, a, k[i] * ulp[i]))
+    radius = float(np.linalg.norm(d, axis=1).max())
     if slide:
-        radius = float(np.linalg.norm(d, axis=1).max())
         _keep_lower(R1, h, np.flatnonzero(h), O, N,
                     lambda R, i: _slide(R, h[i], O, N, radius))
-    _keep_lower(R1, h, np.flatnonzero(h), O, N,
+    _keep_lower(R1, h, np.flatnonzero(np.abs(h) > GRID_FLOOR_RTOL * radius), O, N,
                 lambda R, i: _grid_search(R, h[i], O, N, reach))
     out[:, 1, :3] = R1
     return out, before, float(np.abs(h).max())

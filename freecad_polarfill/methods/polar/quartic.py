@@ -473,20 +473,21 @@ def _normal_solver(Mv, cols, m, knots, extra):
     """``y -> G^{-1} y`` (y (m, n)) for the normal matrix G of :func:`_joint_fit`'s solve.
 
     ``G = M^T M + mu F^T F + E^T E + eps I`` (collocation rows, roughness rows
-    of :func:`space.faired_lsq`, the ``extra`` rows, Tikhonov ``REGULAR``),
-    assembled from per-span Gram matrices (the fit points and the roughness
-    rows come ``POINTS`` and 6 a span, sharing their columns) and factored
-    once as :func:`space.cyclic_lsq` does (unknowns interleaved
-    ``0, m-1, 1, m-2, ...``: a band of half-width 13, :func:`space.interleaved`,
-    :func:`space.banded_normal`), so that each round of
+    of :func:`space.faired_lsq` with its weight ``mu = FAIR sum(M^2) / m``, the
+    ``extra`` rows, Tikhonov ``REGULAR``), assembled from per-span Gram matrices
+    (the fit points come ``POINTS`` a span, sharing their columns; the roughness
+    term is ``mu`` times the space's own per-span Gram matrices,
+    :func:`space.fairing_gram`, formed once per knot vector, as
+    :func:`space.faired_lsq` adds them) and factored once as :func:`space.cyclic_lsq`
+    does (unknowns interleaved ``0, m-1, 1, m-2, ...``: a band of half-width 13,
+    :func:`space.interleaved`, :func:`space.banded_normal`), so that each round of
     :func:`_programme` costs one banded solve.
     """
     from scipy.linalg import cho_solve_banded, cholesky_banded
-    F, fc = space.fairing_rows(knots, 6, 1)
-    F = np.sqrt(FAIR * np.einsum("kj,kj->", Mv, Mv) / m) * F
-    grams, gc, parts = [], [], [(Mv, cols, POINTS), (F, fc, 6)]
-    if extra is not None:
-        parts.append((extra[0], extra[1], 1))
+    mu = FAIR * np.einsum("kj,kj->", Mv, Mv) / m
+    fc = space.fairing_rows(knots, 6, 1)[1][::6]                 # each span's 7 columns
+    grams, gc = [mu * space.fairing_gram(knots, 6, 1)], [fc]
+    parts = [(Mv, cols, POINTS)] + ([(extra[0], extra[1], 1)] if extra is not None else [])
     for R, C, q in parts:
         Rs, Cs = R.reshape(-1, q, 7), C[::q]
         if not np.array_equal(np.repeat(Cs, q, axis=0), C):         # not in runs: row by row
