@@ -146,3 +146,31 @@ def test_flat_seam_corners_keep_epsilon(eps):
     # 31 x 124-pole patch lands on a wrong local minimum there; see the report)
     _, rep = coons_fill.fill(r.hole, angular_tolerance=eps, measure=True)
     assert rep["g1_inner_max_deg"] <= eps and rep["engine_g1_boundary_max_deg"] <= eps
+
+
+@pytest.mark.parametrize("name,eps", [("saddle_hole", 0.1)])
+def test_thin_leaner_space_fewer_poles_same_quality(name, eps, monkeypatch):
+    """Fitted jets keep C0 knots in D where C is C1 (the neighbour curve's own knots):
+    the boundary cross derivatives in the thin leaner space (methods/coons/bcross.py,
+    C's continuity there) give patches with >= 10 % fewer poles and the same G0, G1
+    (boundary and inner edges) and weights as with D's own multiplicities."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    if root not in sys.path:
+        sys.path.insert(0, root)
+    from bench import cases
+    from freecad_polarfill.methods.coons import bcross
+    (hole,) = api.find_holes(getattr(cases, name)()[1])
+    got = {}
+    for thin in (True, False):
+        monkeypatch.setattr(bcross, "THIN_LEANER", thin)
+        r = api.fill_hole(hole, method="coons", angular_tolerance=eps)
+        m = api.continuity(r.faces, hole)
+        poles = sum(S.NbUPoles * S.NbVPoles for S in r.surfaces)
+        got[thin] = poles, m, r.report
+    (p1, m1, r1), (p0, m0, r0) = got[True], got[False]
+    assert p1 <= 0.9 * p0
+    assert m1["g1_max_deg"] <= eps and m1["g1_inner_max_deg"] <= eps
+    assert m1["g0_max"] <= 1.01 * m0["g0_max"] + 1e-12
+    assert m1["g1_max_deg"] <= 1.01 * m0["g1_max_deg"]
+    assert r1["min_weight"] > 0 and r1["knots_inserted_total"] == r0["knots_inserted_total"]
+    assert all(f.isValid() for f in r.faces)

@@ -109,7 +109,10 @@ def test_g2_jets_unchanged(name, monkeypatch):
 
 def test_saddle_coons_fewer_poles_same_promises(monkeypatch):
     """The Coons fill of the saddle hole on D's multiplicities: fewer control points than on
-    E's, G0 under 1e-7 x size, G1 under epsilon on the boundary and the inner edges."""
+    E's, G0 under 1e-7 x size, G1 under epsilon on the boundary and the inner edges (in the
+    merged leaner space: the thin one, bcross.THIN_LEANER, makes D's multiplicities moot)."""
+    from freecad_polarfill.methods.coons import bcross
+    monkeypatch.setattr(bcross, "THIN_LEANER", False)
     pairs = HOLES["saddle"]()
     new = api.fill_hole(pairs, method="coons", angular_tolerance=0.1)
     monkeypatch.setattr(jet_sample, "G1_BREAKS_OF_D", False)

@@ -33,6 +33,17 @@ same check decides (then the lean space, then the exact one); taken, the patch
 is one degree lower in that direction and its net ~2x smaller (sphere holes
 17 x 17 -> 11 x 11 poles per patch).  Where the lean space is exact
 (polynomial jets) it is kept: no leaner space is tried.
+
+With ``THIN_LEANER`` the *thin* leaner space goes first: ``F``'s breaks with
+``H``'s continuity (``F``'s own multiplicities left out).  A fitted jet's D keeps a C0
+knot at every knot of the neighbour's 3D curve, where its parametric speed
+jumps, while C was smoothed to C1 there (:func:`prepare.smooth_knots`): the jump
+of D' lies in the tangent plane (the neighbour's normal turns smoothly), along
+D and C', so the planes of ``D~`` do not kink and it fits the thin space within
+the same check (bench ellipsoid / saddle / bumpy holes at epsilon 1, 0.1, 0.01:
+patches 19-23 / 11-13 / 17-20 % fewer poles; G0, G1, knots inserted, weights,
+truth and fold as before).  Where the planes do kink the check fails and the
+merged space with ``F``'s multiplicities is tried next (:func:`_leaner_then_lean`).
 """
 from types import SimpleNamespace
 
@@ -50,8 +61,21 @@ FLAT_RTOL = 1e-5
 #: fields were taken; the planes move by ~1e-6 degrees where they are, the tolerance is
 #: 5e-4 .. 0.05.  scipy's de Boor costs per point.)
 CHECK_FRACTIONS = np.array([0.1, 0.5, 0.9])
+#: The same for the thin leaner space, whose error peaks *at* the breaks where it is
+#: smoother than F (a crease of F's planes smoothed: on a 0.03 degree crease of a sphere
+#: field the plane angle was 1.7 x the tolerance at the break, under 0.13 x at the
+#: CHECK_FRACTIONS; test_coons_thin): each span's start (the breaks) too.
+THIN_CHECK_FRACTIONS = np.array([0.0, 0.1, 0.5, 0.9])
 #: Lowest degree of a leaner space (the patches are at least cubic).
 LEANER_MIN_DEGREE = 3
+#: Try the thin leaner space first (F's breaks with H's continuity, see the module
+#: docstring).  False: only the merged space of F and H with their own multiplicities
+#: (the fills of before the switch, bit-identical).  On: it takes 11-23 % of the poles off
+#: the B-spline bench holes at the same quality (lighter patches for the document); it
+#: saves no time (paired, process time: coons_patches and the Part conversion gain what
+#: cross_fields' extra check spends, +-1 %).  tests/freecad/test_jets_g1_knots.py measures
+#: the jets' D multiplicities on the patches' size with it off (the thin space makes them moot).
+THIN_LEANER = True
 
 
 def end_data(s):
@@ -101,9 +125,9 @@ def _exact_terms(H, F, c0, c1, r0, r1):
     return terms
 
 
-def _check_points(U):
+def _check_points(U, fractions=CHECK_FRACTIONS):
     br = np.unique(U)
-    return (br[:-1, None] + np.diff(br)[:, None] * CHECK_FRACTIONS[None, :]).ravel()
+    return (br[:-1, None] + np.diff(br)[:, None] * fractions[None, :]).ravel()
 
 
 def _lean_spaces(firsts, leaner=False):
@@ -111,28 +135,40 @@ def _lean_spaces(firsts, leaner=False):
     docstring), all groups' knots in one pass (:func:`space.merged_knots_many`).
 
     ``firsts``: one ``(H, F)`` per group.  Returns list of (Space, bool).  With
-    ``leaner`` also each group's leaner space: the merged space of ``F`` and ``H``
-    themselves (degree ``max(p_F, p_H)``, their own multiplicities; the lean space
-    is it degree-elevated, NURBS Book §5.5), or None where the lean space is exact
-    (``lambda H'`` in it: kept exact) or the leaner degree would be below
+    ``leaner`` also each group's two leaner spaces (degree ``max(p_F, p_H)``, the lean
+    space is either degree-elevated, NURBS Book §5.5): the *thin* one, with ``F``'s
+    breaks but ``H``'s continuity (``F``'s breaks at multiplicity 1, merged with ``H``'s
+    own), and the merged space of ``F`` and ``H`` themselves (their own
+    multiplicities), None where it is the thin one; both None where the lean space is
+    exact (``lambda H'`` in it: kept exact) or the leaner degree would be below
     ``LEANER_MIN_DEGREE``: list of ((degree, knots) of the lean space, bool, Space or
-    None).
+    None, (degree, knots) or None).  (Only the thin space is built here: a space
+    factors its collocation matrix, and the others are wanted only where it fails.)
     """
     G = len(firsts)
     dHs = [SimpleNamespace(degree=H.degree - 1, knots=H.knots[1:-1])   # the space of H'
            for H, _ in firsts]
     groups = [[F, H] for H, F in firsts] + [[F, dH, H] for (H, F), dH in zip(firsts, dHs)]
     extras = [[1, 1]] * G + [[1, 1, 1]] * G
+    caps, thin = None, leaner and THIN_LEANER
     if leaner:
         groups, extras = groups + [[F, H] for H, F in firsts], extras + [[0, 0]] * G
-    knots = space.merged_knots_many(groups, None, extras)
+    if thin:                                        # the thin ones: F's breaks, H's continuity
+        groups, extras = groups + groups[2 * G:], extras + [[0, 0]] * G
+        caps = [None] * (3 * G) + [[1, None]] * G
+    knots = space.merged_knots_many(groups, None, extras, caps)
     same = [U.size == full.size for (_, U), (_, full) in zip(knots[:G], knots[G:2 * G])]
     if not leaner:
         return [(space.space_of(P, U), s) for (P, U), s in zip(knots[:G], same)]
-    # the lean space is built only where the leaner one is not taken (_leaner_then_lean)
-    return [(lean, s, None if s or P < LEANER_MIN_DEGREE or P >= lean[0]
-             else space.space_of(P, U))
-            for lean, s, (P, U) in zip(knots[:G], same, knots[2 * G:])]
+    # the lean space is built only where no leaner one is taken (_leaner_then_lean)
+    out = []
+    for lean, s, (P, U), (_, Ut) in zip(knots[:G], same, knots[2 * G:3 * G],
+                                        knots[3 * G:] if thin else knots[2 * G:3 * G]):
+        if s or P < LEANER_MIN_DEGREE or P >= lean[0]:
+            out.append((lean, s, None, None))
+        else:
+            out.append((lean, s, space.space_of(P, Ut), None if Ut.size == U.size else (P, U)))
+    return out
 
 
 def _lean_group(items, tolerance, lean=None):
@@ -159,14 +195,14 @@ def _lean_group(items, tolerance, lean=None):
     return _lean_groups([items], tolerance, None if lean is None else [lean])[0]
 
 
-def _lean_samples(items, lean, same):
+def _lean_samples(items, lean, same, fractions=CHECK_FRACTIONS):
     """Parameters t (m,) of one group (the lean Greville points, then the check points
     unless ``same``) and ``H, H', F`` there, each (m, k, 4) for its k halves."""
     H, F = items[0][0], items[0][1]
     k = len(items)
     p, U = H.degree, H.knots
     g = lean.greville
-    t = g if same else np.concatenate([g, _check_points(lean.knots)])
+    t = g if same else np.concatenate([g, _check_points(lean.knots, fractions)])
     hp = H.points if k == 1 else np.concatenate([it[0].points for it in items], 1)
     dh = evaluate_bs(U, hp, p, t, 1).reshape(t.size, k, 4)
     if F.degree == p and np.array_equal(F.knots, U):     # one evaluation of H and F
@@ -215,7 +251,7 @@ def _lean_fit(lean, same, sample, d):
     return P, (flat(h[n:]), flat(dh[n:]), flat(np.concatenate([dl, d[n:]], axis=2)))
 
 
-def _lean_groups(groups, tolerance, spaces=None):
+def _lean_groups(groups, tolerance, spaces=None, fractions=CHECK_FRACTIONS):
     """:func:`_lean_group` of several groups, their angle checks in one call.
 
     Parameters
@@ -224,6 +260,9 @@ def _lean_groups(groups, tolerance, spaces=None):
     tolerance : float
     spaces : list of (Space, bool), optional
         :func:`_lean_spaces` of the groups (computed if not given).
+    fractions : ndarray or list of ndarray
+        Where in each knot span the planes are checked (per group if a list;
+        ``THIN_CHECK_FRACTIONS`` for the thin leaner spaces).
 
     Returns
     -------
@@ -231,7 +270,9 @@ def _lean_groups(groups, tolerance, spaces=None):
     """
     from .compat import angles
     spaces = _lean_spaces([g[0][:2] for g in groups]) if spaces is None else spaces
-    samples = [_lean_samples(items, sp, same) for items, (sp, same) in zip(groups, spaces)]
+    fr = fractions if isinstance(fractions, list) else [fractions] * len(groups)
+    samples = [_lean_samples(items, sp, same, f)
+               for items, (sp, same), f in zip(groups, spaces, fr)]
     fits = [_lean_fit(sp, same, smp, d) for (sp, same), smp, d
             in zip(spaces, samples, _combined(groups, samples))]
     checked = [i for i, (_, smp) in enumerate(fits) if smp is not None]
@@ -253,8 +294,9 @@ def _lean_groups(groups, tolerance, spaces=None):
 
 def _leaner_then_lean(groups, idx, tolerance):
     """``{half index: D~}`` of the halves whose ``D~`` fits a lean space within ``tolerance``:
-    the leaner space first (:func:`_lean_spaces`, where there is one), then the lean one
-    for the halves it does not hold.
+    the thin leaner space first, then the leaner one with F's multiplicities where it
+    differs (:func:`_lean_spaces`, where there are any), then the lean one for the
+    halves they do not hold; one angle check per step for all halves.
 
     Parameters
     ----------
@@ -269,14 +311,12 @@ def _leaner_then_lean(groups, idx, tolerance):
         Halves with no lean field are left out.
     """
     spaces = _lean_spaces([g[0][:2] for g in groups], leaner=True)
-    first = [i for i, (_, _, thin) in enumerate(spaces) if thin is not None]
-    out, retry, retry_idx, retry_sp = {}, [], [], []
-    if first:
-        done = _lean_groups([groups[i] for i in first], tolerance,
-                            [(spaces[i][2], False) for i in first])
-        for i, fields in zip(first, done):
-            out.update((h, D) for h, D in zip(idx[i], fields) if D is not None)
-    for g, ids, (sp, same, _) in zip(groups, idx, spaces):
+    out = {}
+    _leaner_step(groups, idx, tolerance, spaces, 2, out)       # the thin (or only) one
+    if THIN_LEANER:
+        _leaner_step(groups, idx, tolerance, spaces, 3, out)   # then F's own continuity
+    retry, retry_idx, retry_sp = [], [], []
+    for g, ids, (sp, same, _, _) in zip(groups, idx, spaces):
         left = [j for j, h in enumerate(ids) if h not in out]
         if left:
             retry.append([g[j] for j in left])
@@ -286,6 +326,30 @@ def _leaner_then_lean(groups, idx, tolerance):
         for ids, fields in zip(retry_idx, _lean_groups(retry, tolerance, retry_sp)):
             out.update((h, D) for h, D in zip(ids, fields) if D is not None)
     return out
+
+
+def _leaner_step(groups, idx, tolerance, spaces, step, out):
+    """One leaner space of :func:`_lean_spaces` (entry ``step``: 2 the thin or only one,
+    3 the one with F's multiplicities) tried on the halves not yet in ``out``, one angle
+    check for all; the fields that pass go into ``out`` (half index -> D~), in place."""
+    if step == 2:
+        todo = [i for i, sp in enumerate(spaces) if sp[2] is not None]
+        sub, ids = [groups[i] for i in todo], [idx[i] for i in todo]
+    else:
+        todo, sub, ids = [], [], []
+        for i, sp in enumerate(spaces):
+            js = [] if sp[3] is None else [j for j, h in enumerate(idx[i]) if h not in out]
+            if js:
+                todo.append(i)
+                sub.append([groups[i][j] for j in js])
+                ids.append([idx[i][j] for j in js])
+    if not todo:
+        return
+    sps = [spaces[i][2] if step == 2 else space.space_of(*spaces[i][3]) for i in todo]
+    fr = (CHECK_FRACTIONS if step == 3 or not THIN_LEANER else
+          [CHECK_FRACTIONS if spaces[i][3] is None else THIN_CHECK_FRACTIONS for i in todo])
+    for hs, fields in zip(ids, _lean_groups(sub, tolerance, [(sp, False) for sp in sps], fr)):
+        out.update((h, D) for h, D in zip(hs, fields) if D is not None)
 
 
 def cross_fields(halves, starts, ends, names, tolerance=None):

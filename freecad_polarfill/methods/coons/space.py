@@ -171,16 +171,16 @@ def merged_spaces(groups, degree=None, extras=None):
     return [_MERGED[k] for k in keys]
 
 
-def merged_knots_many(groups, degree, extras):
+def merged_knots_many(groups, degree, extras, caps=None):
     """Degree and knots of :func:`merged_space` for several lists of curves at once.
 
     Per list: one curve's interior knots closer than ``KNOT_TOL`` (relative to
     the first curve's domain) are one break, its value the group's first knot,
-    its multiplicity the group's size ``+ P - p``; the breaks of all curves,
-    in a stable sort, are merged within the same tolerance (value: the first),
-    taking the largest multiplicity, capped at ``P``.  Segmented over all
-    curves of all lists: one concatenation, one lexsort and one ``reduceat``
-    instead of a dozen numpy calls per list.
+    its multiplicity the group's size ``+ P - p`` (at most the curve's cap, if
+    given); the breaks of all curves, in a stable sort, are merged within the
+    same tolerance (value: the first), taking the largest multiplicity, capped
+    at ``P``.  Segmented over all curves of all lists: one concatenation, one
+    lexsort and one ``reduceat`` instead of a dozen numpy calls per list.
 
     Parameters
     ----------
@@ -189,6 +189,10 @@ def merged_knots_many(groups, degree, extras):
         Lower bound on every degree.
     extras : list of sequence of int
         Per list, per curve.
+    caps : list of sequence of (int or None), optional
+        Per list, per curve: the largest multiplicity its breaks ask for (None:
+        no cap).  A cap of 1 puts a curve's breaks into the space without its
+        lower continuity there (:func:`bcross._lean_spaces`' leaner spaces).
 
     Returns
     -------
@@ -210,6 +214,10 @@ def merged_knots_many(groups, degree, extras):
                 lens.append(U.size - 2 * q - 2)
                 gids.append(g)
                 offs.append(P[g] - q)
+    if caps is not None:                            # per curve with breaks, as ``offs``
+        top = [P[g] if cg is None or cg[i] is None else cg[i]
+               for g, (curves, cg) in enumerate(zip(groups, caps))
+               for i, c in enumerate(curves) if c.knots.size > 2 * c.degree + 2]
     counts = np.zeros(G, int)
     if inner:
         v = np.concatenate(inner)
@@ -224,6 +232,8 @@ def merged_knots_many(groups, degree, extras):
         i = np.flatnonzero(start)                                  # breaks of each curve
         vals = v[i]
         mult = np.diff(np.append(i, v.size)) + np.array(offs)[cid[i]]   # continuity kept
+        if caps is not None:
+            mult = np.minimum(mult, np.array(top)[cid[i]])
         g = gid[i]
         order = np.lexsort((vals, g))                               # stable: curve order
         vals, mult, g = vals[order], mult[order], g[order]
