@@ -31,7 +31,7 @@ import numpy as np
 
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import KNOT_TOL
-from .join import smoothstep
+from .join import _norms, smoothstep
 from .space import periodic_knots
 
 #: Degree of the boundary fit in u.
@@ -72,12 +72,12 @@ def smoothstep_inverse(y):
 
     Start from a table (h is monotone), then Newton steps.
     """
-    y = np.clip(np.asarray(y, float), 0.0, 1.0)
+    y = np.minimum(np.maximum(np.asarray(y, float), 0.0), 1.0)        # clip to [0, 1]
     s = np.interp(y, _H_TABLE, _S_TABLE)
     for _ in range(3):
         h = smoothstep(s, 1)
         s = np.where(h[1] > 1e-8, s - (h[0] - y) / np.maximum(h[1], 1e-8), s)
-    return np.clip(s, 0.0, 1.0)
+    return np.minimum(np.maximum(s, 0.0), 1.0)
 
 
 def _jet_knots(side, need_e):
@@ -106,7 +106,7 @@ def _jet_knots(side, need_e):
         return t, c.astype(int)
     order = np.lexsort((c, t))
     t, c = t[order], c[order]
-    first = np.flatnonzero(np.concatenate([[True], t[1:] != t[:-1]]))
+    first = np.concatenate([[True], t[1:] != t[:-1]]).nonzero()[0]
     return t[first], c[first].astype(int)          # smallest continuity first in each group
 
 
@@ -185,13 +185,17 @@ def jet_knot_table(bnd):
     kn = [np.asarray(c.knots, float) for c, _ in vals]
     cid = np.repeat(np.arange(len(kn)), [x.size for x in kn])
     K = np.concatenate(kn)
-    start = np.flatnonzero(np.concatenate(([True], (np.diff(K) > KNOT_TOL) | (np.diff(cid) != 0))))
-    mlt = np.diff(np.append(start, K.size))
+    new = np.empty(K.size, bool)                          # a distinct knot starts here
+    new[:1] = True
+    np.logical_or(K[1:] - K[:-1] > KNOT_TOL, cid[1:] != cid[:-1], out=new[1:])
+    start = new.nonzero()[0]
+    mlt = np.empty(start.size, int)
+    mlt[:-1], mlt[-1:] = start[1:] - start[:-1], K.size - start[-1:]
     c = cid[start]
     dom = np.array([x[2] for x in keys], float)                     # (curves, 2)
     t = (K[start] - dom[c, 0]) / (dom[c, 1] - dom[c, 0])
     inner = (t > MERGE_TOL) & (t < 1 - MERGE_TOL)
-    c, t = c[inner], np.round(t[inner], 12)
+    c, t = c[inner], t[inner].round(12)
     deg = np.array([x[1] for x in keys])
     loss = np.array([v[1] for v in vals])
     cont = deg[c] - mlt[inner] - loss[c]
@@ -222,7 +226,7 @@ def all_jet_breaks(bnd):
     many = np.bincount(side, minlength=n) > MAX_JET_BREAKS
     kinks = np.bincount(side, weights=cont <= KINK_CONT, minlength=n)
     keep = ~many[side] | ((cont <= KINK_CONT) & (kinks[side] <= MAX_JET_BREAKS))
-    mult = np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
+    mult = np.minimum(np.maximum(DEGREE - np.maximum(cont, 0), 1), DEGREE)   # clip
     # a fitted side without kinks whose jets join almost smoothly at a knot: no break
     # there (4 poles fewer than the C2 break; near a kink the fit meets the jets' noise
     # and keeps the multiple knots that localise it)
@@ -261,7 +265,7 @@ def knot_jumps(bnd, side, t):
     """
     ts, n = bnd.jets.set, bnd.hole.n
     ncur = ts.offset.size - 1
-    cur = np.repeat(np.arange(ncur), np.diff(ts.offset))           # curve of every span
+    cur = np.repeat(np.arange(ncur), ts.offset[1:] - ts.offset[:-1])  # curve of every span
     sides = bnd.hole.sides
     deg = np.array([s.C.degree for s in sides] + [s.D.degree for s in sides]
                    + [s.E.degree for s in sides if s.E is not None], int)[:ncur]
@@ -270,13 +274,14 @@ def knot_jumps(bnd, side, t):
     coef = ts.coef[..., :3]                                        # (S, P + 1, 3)
     fact = np.cumprod(np.concatenate(([1.0], np.arange(1.0, ts.degree + 1))))
     # C'', D', E at the span starts: together the scale of B_vv
-    ref = float((np.linalg.norm(coef[np.arange(cur.size), l], axis=1) * fact[l]).max())
-    ends = np.append(ts.starts[1:], 0.0)
+    ref = float((_norms(coef[np.arange(cur.size), l]) * fact[l]).max())
+    ends = np.empty(ts.starts.size)
+    ends[:-1], ends[-1:] = ts.starts[1:], 0.0
     ends[ts.offset[1:] - 1] = (ts.a + ts.span)
     width = ends - ts.starts
-    inner = np.flatnonzero(cur[1:] == cur[:-1]) + 1                # spans with a left neighbour
+    inner = (cur[1:] == cur[:-1]).nonzero()[0] + 1                # spans with a left neighbour
     top = coef[np.arange(cur.size), p]
-    J = np.linalg.norm(top[inner] - top[inner - 1], axis=1) * fact[p[inner]]
+    J = _norms(top[inner] - top[inner - 1]) * fact[p[inner]]
     w = 0.5 * (width[inner] + width[inner - 1])
     c = np.maximum(p[inner] - l[inner], 0)
     r = J * w ** c / fact[c] / max(ref, np.finfo(float).tiny)
@@ -286,10 +291,10 @@ def knot_jumps(bnd, side, t):
     out = np.full(np.size(t), np.inf)
     if not key.size:
         return out
-    first = np.flatnonzero(np.concatenate(([True], np.diff(key) > 1e-9)))
+    first = np.concatenate(([True], key[1:] - key[:-1] > 1e-9)).nonzero()[0]
     key, r = key[first], np.maximum.reduceat(r, first)            # the side's C, D, E together
     q = side * 4.0 + t
-    i = np.minimum(np.searchsorted(key, q - 1e-9), key.size - 1)
+    i = np.minimum(key.searchsorted(q - 1e-9), key.size - 1)
     hit = np.abs(key[i] - q) <= 1e-9
     out[hit] = r[i[hit]]
     return out
@@ -316,7 +321,9 @@ def all_breaks(bnd):
         s0 = np.concatenate([dv, _blend_breaks(d)]) if 0 < d < 0.5 else dv
         m0 = np.where(np.arange(s0.size) < dv.size, C2_MULT, BLEND_MULT)
     u0 = (a[:, None] + (b - a)[:, None] * s0[None]).ravel()
-    return np.concatenate([u0, u]), np.concatenate([np.tile(m0, n), mult])
+    m = np.empty((n, m0.size), int)
+    m[:] = m0
+    return np.concatenate([u0, u]), np.concatenate([m.ravel(), mult])
 
 
 #: Relative jump of a boundary derivative at the seam of a round hole above which the seam
@@ -352,9 +359,9 @@ def merge(u, mult):
     u[u > 1 - MERGE_TOL] = 0.0
     order = np.argsort(u, kind="stable")
     u, mult = u[order], np.asarray(mult, int)[order]
-    new = np.concatenate(([True], np.diff(u) > MERGE_TOL))
+    new = np.concatenate(([True], u[1:] - u[:-1] > MERGE_TOL))
     # sorted: every group is a run, its largest multiplicity one reduceat
-    return u[new], np.maximum.reduceat(mult, np.flatnonzero(new))
+    return u[new], np.maximum.reduceat(mult, new.nonzero()[0])
 
 
 def knots_from_pieces(u, mult, pieces):
@@ -371,7 +378,8 @@ def knots_from_pieces(u, mult, pieces):
     ndarray : unwrapped periodic knots
     """
     pieces = np.asarray(pieces, int)
-    ends = np.append(u[1:], 1.0)
+    ends = np.empty(u.size)
+    ends[:-1], ends[-1:] = u[1:], 1.0
     first = np.repeat(np.cumsum(pieces) - pieces, pieces)
     local = np.arange(first.size) - first                      # 0..k-1 inside each piece
     i = np.repeat(np.arange(u.size), pieces)

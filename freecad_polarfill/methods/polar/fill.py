@@ -105,10 +105,20 @@ def _samples(hole, m=33, jets=None):
     return (HoleJets(hole) if jets is None else jets).normals(*_sample_at(hole, m))
 
 
+@functools.lru_cache(maxsize=None)
+def _unit_grid(m, closed):
+    """``linspace(0, 1, m)`` (closed) or ``arange(m) / m``, read-only, cached."""
+    t = np.linspace(0, 1, m) if closed else np.arange(m) / m
+    t.flags.writeable = False
+    return t
+
+
 def _sample_at(hole, m=33):
     """Side indices and side parameters of :func:`_samples`, each (n m,)."""
-    t1 = np.arange(m) / m if hole.n == 1 else np.linspace(0, 1, m)
-    return np.repeat(np.arange(hole.n), m), np.tile(t1, hole.n)
+    t1 = _unit_grid(m, hole.n > 1)
+    t = np.empty((hole.n, m))
+    t[:] = t1
+    return np.repeat(np.arange(hole.n), m), t.reshape(-1)
 
 
 class _SampledJets:
@@ -228,7 +238,7 @@ def _plane_pole(hole, pts, nrm, c, size):
 def _arc_resid(pts, nrm, O, N):
     """Circle-arc residuals ``(C_i - O) . (N + n_i)``, shape (k,) (:func:`_arc_pole`)."""
     g = pts - O
-    return g @ N + np.sum(g * nrm, axis=1)
+    return g @ N + np.add.reduce(g * nrm, axis=1)
 
 
 def _height_pole(q, sx, sy, c, X0, Y0, N0, size, deg=HEIGHT_DEGREE):
@@ -284,15 +294,16 @@ def _arc_pole(pts, nrm, c, O, N, size, steps=POLE_STEPS):
     h = (O - c) @ N
 
     def resid(h, N):
-        return (g - h * N) @ N + np.sum((g - h * N) * nrm, axis=1)
+        return (g - h * N) @ N + np.add.reduce((g - h * N) * nrm, axis=1)
 
     r = resid(h, N)
+    J = np.empty((g.shape[0], 3))                   # columns d f / d (h, a, b)
     for _ in range(steps):
         X, Y, _ = frame(N)
-        J = np.column_stack([-(1 + nrm @ N), g @ X - h * (nrm @ X), g @ Y - h * (nrm @ Y)])
+        J[:, 0], J[:, 1], J[:, 2] = -(1 + nrm @ N), g @ X - h * (nrm @ X), g @ Y - h * (nrm @ Y)
         dx = np.linalg.lstsq(J, -r, rcond=None)[0]
         N1 = N + dx[1] * X + dx[2] * Y
-        N1 /= np.linalg.norm(N1)
+        N1 /= np.sqrt(N1.dot(N1))                   # np.linalg.norm of a vector
         r1 = resid(h + dx[0], N1)
         if not r1 @ r1 < r @ r:
             break
@@ -348,16 +359,22 @@ def _dv_products(k3, ab3, X, Y, cu):
     """
     def columns(f):                 # f (3, k, 2): derivatives 0..2 of alpha, beta
         (a, b), (a1, b1), (a2, b2) = f[0].T, f[1].T, f[2].T
-        vals = [np.column_stack([a * a, a * b, b * b, np.outer(a, X) + np.outer(b, Y)]),
-                np.column_stack([2 * a * a1, a1 * b + a * b1, 2 * b * b1,
-                                 np.outer(a1, X) + np.outer(b1, Y)]),
-                np.column_stack([2 * (a1 * a1 + a * a2), a2 * b + 2 * a1 * b1 + a * b2,
-                                 2 * (b1 * b1 + b * b2), np.outer(a2, X) + np.outer(b2, Y)])]
-        return np.stack(vals, axis=1)                        # (k, 3, 6)
+        out = np.empty((a.size, 3, 6))                       # (k, 3, 6)
+        out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = a * a, a * b, b * b
+        out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = 2 * a * a1, a1 * b + a * b1, 2 * b * b1
+        out[:, 2, 0] = 2 * (a1 * a1 + a * a2)
+        out[:, 2, 1] = a2 * b + 2 * a1 * b1 + a * b2
+        out[:, 2, 2] = 2 * (b1 * b1 + b * b2)
+        for d, (x, y) in enumerate(((a, b), (a1, b1), (a2, b2))):
+            out[:, d, 3:] = x[:, None] * X + y[:, None] * Y     # np.outer's products
+        return out
 
     def values(u):
         a, b = space.values(k3, 3, ab3, u).T
-        return np.column_stack([a * a, a * b, b * b, np.outer(a, X) + np.outer(b, Y)])
+        out = np.empty((a.size, 6))
+        out[:, 0], out[:, 1], out[:, 2] = a * a, a * b, b * b
+        out[:, 3:] = a[:, None] * X + b[:, None] * Y
+        return out
 
     if not cu.size:
         return values, np.zeros((0, 3, 6))
@@ -378,13 +395,13 @@ def _tolerances(bnd, scale):
     sets = 3 if jets.has_e else 2
     sj = bnd.sample_jets
     if sj is not None:          # linspace(0, 1, 9) is every 4th of the 33 samples a side
-        vals = np.stack([sj[0][0], sj[1][0], sj[2]][:sets])         # (sets, 3, 33 n)
+        vals = np.array([sj[0][0], sj[1][0], sj[2]][:sets])         # (sets, 3, 33 n)
         vals = vals.reshape(sets, 3, n, 33)[..., ::4].transpose(0, 2, 1, 3)
     else:
         kk = np.repeat(np.arange(sets * n), 9)
         vals = jets.set.columns(kk, np.tile(np.linspace(0, 1, 9), sets * n))[0].T  # (k, 3)
     mag = np.abs(vals).reshape(sets, n, -1).max(axis=2).min(axis=1)   # C, D, E over the sides
-    mag = np.append(mag, [np.inf] * (3 - sets))
+    mag = np.concatenate((mag, [np.inf] * (3 - sets)))
     rel = JET_FRACTION * err / np.maximum(mag, 1e-300) * np.array([mag[0] / scale[0], 1, 1])
     return np.maximum(np.array(FIT_TOL), rel)
 
@@ -408,8 +425,9 @@ def _corner_fixed(knots, cu, ders):
     # the poles whose basis functions do not vanish there (space.corner_poles)
     q = int((np.abs(loc[:, 0]) > 1e-13).sum(axis=1).max())
     order = np.argsort(-np.abs(loc[:, 0]), axis=1, kind="stable")[:, :q]
-    idx = np.take_along_axis(cols, order, axis=1)
-    loc = np.take_along_axis(loc, order[:, None, :].repeat(3, axis=1), axis=2)
+    r = np.arange(order.shape[0])[:, None]                         # take_along_axis
+    idx = cols[r, order]
+    loc = loc[r[:, :, None], np.arange(3)[None, :, None], order[:, None, :]]
     return idx.ravel(), np.linalg.solve(loc, ders).reshape(-1, ders.shape[2])
 
 
@@ -420,7 +438,8 @@ def fit_params(knots):
     break, within ``[FIT_MIN, FIT_POINTS]`` (:func:`space.span_table`).
     """
     left, width, mult = space.span_table(knots, 6)
-    return space.gauss_points(left, width, np.clip(mult + FIT_EXTRA, FIT_MIN, FIT_POINTS))
+    return space.gauss_points(left, width,
+                              np.minimum(np.maximum(mult + FIT_EXTRA, FIT_MIN), FIT_POINTS))
 
 
 def _pass_data(bnd, t, new, kept, extra):
@@ -460,7 +479,8 @@ def _first_pieces(bnd, u, spans0):
     pieces (r,) int, thresh (r,), tolp (3, r) relative tolerances of B_o, B_v, B_vv
     """
     n = bnd.hole.n
-    length = np.diff(np.append(u, 1.0))
+    length = np.empty(u.size)
+    length[:-1], length[-1:] = u[1:] - u[:-1], 1.0 - u[-1:]
     # (ceil of a value a rounding above an integer would add a span at some scales only)
     pieces = np.maximum(1, np.ceil(spans0 * PIECE_U * length * (1 if n > 1 else 1 / 16)
                                    - 1e-6)).astype(int)
@@ -471,7 +491,7 @@ def _first_pieces(bnd, u, spans0):
     # corner j at u = cu[j] is corner (n - j) % n; pieces starting / ending there
     j = np.arange(n)
     corner = (n - j) % n
-    start = np.searchsorted(np.round(u, 12), np.round(bnd.breaks[:-1], 12))
+    start = u.round(12).searchsorted(bnd.breaks[:-1].round(12))
     end = (start - 1) % u.size
     blended = np.array([bnd.corners[c]["blended"] for c in corner])
     at_corner = np.zeros(u.size, bool)
@@ -536,7 +556,7 @@ def _jump_pieces(bnd, u, piece_ratio, tolp, scale):
 
 def _break_index(u, ju):
     """Index (j,) of the break ``u`` (r,) at every ``ju`` (j,), and whether there is one."""
-    i = np.minimum(np.searchsorted(u, ju - breaks.MERGE_TOL), u.size - 1)
+    i = np.minimum(u.searchsorted(ju - breaks.MERGE_TOL), u.size - 1)
     i = np.where(np.abs(ju - 1.0) <= breaks.MERGE_TOL, 0, i)
     return i, np.abs(u[i] - np.where(ju > 1 - breaks.MERGE_TOL, 0.0, ju)) <= breaks.MERGE_TOL
 
@@ -555,7 +575,8 @@ def _ringing(frozen, piece_ratio):
     if not frozen.any():
         return out
     for pr, fr, back in ((piece_ratio, frozen, False), (piece_ratio[::-1], frozen[::-1], True)):
-        reach = _reach(fr, np.roll(pr, -1) <= RING * pr)        # step i -> i + 1 allowed
+        nxt = np.concatenate((pr[1:], pr[:1]))                   # np.roll(pr, -1)
+        reach = _reach(fr, nxt <= RING * pr)                      # step i -> i + 1 allowed
         out |= reach[::-1] if back else reach
     return out
 
@@ -569,8 +590,8 @@ def _reach(seed, step):
     """
     r = seed.size
     idx = np.arange(2 * r)
-    last_seed = np.maximum.accumulate(np.where(np.tile(seed, 2), idx, -1))
-    blocked = np.maximum.accumulate(np.where(np.tile(step, 2), -1, idx))
+    last_seed = np.maximum.accumulate(np.where(np.concatenate((seed, seed)), idx, -1))
+    blocked = np.maximum.accumulate(np.where(np.concatenate((step, step)), -1, idx))
     return (last_seed[r:] > blocked[r - 1:-1])
 
 
@@ -602,7 +623,8 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
     At a corner B_o is the corner point and
     its first two u-derivatives vanish: the 3 poles there are fixed
     (:func:`space.corner_poles`) and the sides' poles decouple
-    (:func:`space.banded_fit_fixed`).
+    (:func:`space.banded_fit_fixed`); a round hole (no corner) solves the
+    cyclic-banded normal equations (:func:`space.cyclic_lsq`).
 
     Parameters
     ----------
@@ -638,13 +660,17 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         bnd.fit_passes += 1
         knots = breaks.knots_from_pieces(u, mult, pieces)
         t = fit_params(knots)
-        piece = np.minimum(np.maximum(np.searchsorted(u, t, side="right") - 1, 0), u.size - 1)
+        piece = np.minimum(np.maximum(u.searchsorted(t, side="right") - 1, 0), u.size - 1)
         rhs = _pass_data(bnd, t, fresh[piece], rhs, extra)
         vals = rhs[:, :9].reshape(-1, 3, 3).transpose(1, 0, 2)
         fixed = _corner_fixed(knots, cu, ders) if n > 1 else (None, None)
         fitter = space.BandedFit(knots, 6, t, fixed[0]) if n > 1 else None
         if fitter is not None and fitter.ok:       # B_o, B_v, B_vv and the extra: one solve
             poles, got = fitter.solve(rhs, fixed[1])
+        elif n == 1:            # no fixed pole: the cyclic-banded normal equations (LAPACK)
+            B, cols = space.design_rows(knots, 6, t)
+            poles = space.cyclic_lsq(B, cols, rhs, space.n_ctrl(knots, 6))
+            got = space.spline_values(B, cols, poles)
         else:
             fitter = None
             A = space.collocation(knots, 6, t)[0]
@@ -655,7 +681,7 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
                / np.array(scale)).T                             # (3, k)
         # t and the pieces are sorted: the largest error ratio of every piece by reduceat
         ratio = np.maximum.reduceat((err / tolp[:, piece]).max(axis=0),
-                                    np.searchsorted(piece, np.arange(u.size)))
+                                    piece.searchsorted(np.arange(u.size)))
         bnd.fit_trace.append((pieces.copy(), ratio))
         # a piece whose error stopped falling has hit the noise of the jets
         done |= ratio > STALL * last
@@ -676,7 +702,7 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         if e > 1e-9 * max(np.abs(rhs[:, 9:]).max(), np.finfo(float).tiny):
             raise FillError(f"internal: D_v products do not lie in the boundary spline"
                             f" space (error {e:.1e})")
-    side = np.minimum(np.maximum(np.searchsorted(bnd.breaks, u, side="right") - 1, 0), n - 1)
+    side = np.minimum(np.maximum(bnd.breaks.searchsorted(u, side="right") - 1, 0), n - 1)
     per_side = np.bincount(side, weights=pieces, minlength=n)[::-1].astype(int)
     return (knots, poles[:, :9].reshape(-1, 3, 3).transpose(1, 0, 2), per_side,
             err.max(axis=1), poles[:, 9:])
@@ -758,8 +784,10 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     k3 = _coarse_knots(bnd)
     tt = space.sample_params(k3, 3, 12)
     chord = bnd.points(tt) - O
-    dv3 = space.lsq_dense(k3, 3, tt, arc_scale(chord, np.tile(N, (len(tt), 1))))
-    ab3 = dv3 @ np.column_stack([X, Y])               # poles of alpha, beta (cubic)
+    dv3 = space.lsq_dense(k3, 3, tt, arc_scale(chord, N[None]))
+    xy = np.empty((3, 2))
+    xy[:, 0], xy[:, 1] = X, Y
+    ab3 = dv3 @ xy                                    # poles of alpha, beta (cubic)
     ab3 = star.star_poles(ab3)[0]                     # D_v turns one way: no fold at the pole
     if curvatures is not None:
         L, M, R = (float(c) for c in curvatures)
@@ -779,13 +807,13 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     extra = _dv_products(k3, ab3, X, Y, bnd.breaks[:-1] if hole.n > 1 else np.zeros(0))
     knots, (bo, bv, bvv), sp, fit_err, cpw = fit_boundary(bnd, spans, extra, brk)
     aa, ab, bb, dv = cpw[:, 0], cpw[:, 1], cpw[:, 2], cpw[:, 3:]
-    dv = dv - np.outer(dv @ N, N)          # D_v in the pole's tangent plane, to rounding
-    dvv = np.outer(L * aa + 2 * M * ab + R * bb, N)
-    m = dv.shape[0]
-    one, zero = np.ones((m, 1)), np.zeros((m, 1))
-    h = lambda p, w: np.concatenate([p, w], axis=1)  # noqa: E731
-    start = (h(np.tile(O, (m, 1)), one), h(dv, zero), h(dvv, zero))
-    end = (h(bo, one), h(bv, zero), h(bvv, zero))
+    # homogeneous rows (m, 4) of the pole's and the boundary's O, D_v, D_vv / B_o, B_v, B_vv
+    hom = np.zeros((2, 3, dv.shape[0], 4))
+    hom[0, 0, :, :3], hom[1, 0, :, :3], hom[:, 0, :, 3] = O, bo, 1.0
+    hom[0, 1, :, :3] = dv - (dv @ N)[:, None] * N      # D_v in the pole's tangent plane
+    hom[0, 2, :, :3] = (L * aa + 2 * M * ab + R * bb)[:, None] * N
+    hom[1, 1, :, :3], hom[1, 2, :, :3] = bv, bvv
+    start, end = tuple(hom[0]), tuple(hom[1])
     third = hermite.pole_third(start, end, N) if radial_degree >= 6 else None
     quartic_res = None
     if third is not None and pole_quartic:

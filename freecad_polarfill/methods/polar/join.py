@@ -77,8 +77,7 @@ class HoleJets:
         k = np.asarray(k, int)
         t = np.asarray(t, float)
         m, sets = k.size, 3 if self.has_e else 2
-        h = self.set(np.concatenate([k + i * self.n for i in range(sets)]),
-                     np.tile(t, sets), 2)
+        h = self.set(*_stacked(k, t, sets, self.n), 2)
         E = h[0, 2 * m:] if self.has_e else np.zeros((m, 3))
         return (h[0, :m], h[1, :m], h[2, :m]), (h[0, m:2 * m], h[1, m:2 * m]), E
 
@@ -88,8 +87,8 @@ class HoleJets:
         t = np.asarray(t, float)
         m, sets = k.size, 3 if self.has_e else 2
         # C to the second derivative, D to the first, E none (Horner rows on prefixes only)
-        h0, h1, h2 = self.set.columns_prefix(np.concatenate([k + i * self.n for i in range(sets)]),
-                                             np.tile(t, sets), (sets * m, 2 * m, m))
+        kk, tt = _stacked(k, t, sets, self.n)
+        h0, h1, h2 = self.set.columns_prefix(kk, tt, (sets * m, 2 * m, m))
         E = h0[:, 2 * m:] if self.has_e else np.zeros((3, m))
         return (h0[:, :m], h1[:, :m], h2), (h0[:, m:2 * m], h1[:, m:]), E
 
@@ -122,17 +121,28 @@ def bump_step(s):
     return s ** 5 * (126 + s * (-420 + s * (540 + s * (-315 + 70 * s))))
 
 
+def _stacked(k, t, sets, n):
+    """Curve indices ``k + i n`` and parameters t for i = 0 .. sets - 1, stacked: (sets m,) each
+    (C of side k, then its D, then its E in :class:`HoleJets`' set)."""
+    kk = np.empty((sets, k.size), int)
+    kk[:] = k
+    kk += n * np.arange(sets)[:, None]
+    tt = np.empty((sets, t.size))
+    tt[:] = t
+    return kk.reshape(-1), tt.reshape(-1)
+
+
 def arc_scale(g, n):
     """Projection of chords g into the planes of normals n, scaled to arc length.
 
     ``P_n(g) * 2 psi / sin(2 psi)``, psi the chord's angle to the plane: for a
     circular arc tangent to the plane the length of the projected chord
     becomes the arc's length, so the radial speed is about uniform.
-    Shapes (k, 3).
+    Shapes (k, 3); n may be one normal (1, 3) for all chords.
     """
-    gn = np.sum(g * n, axis=1, keepdims=True)
+    gn = np.add.reduce(g * n, axis=1, keepdims=True)
     gp = g - gn * n
-    psi = np.arctan2(np.abs(gn), np.linalg.norm(gp, axis=1, keepdims=True))
+    psi = np.arctan2(np.abs(gn), _norms(gp, keepdims=True))
     return gp * np.where(psi > 1e-8, 2 * psi / np.sin(2 * np.maximum(psi, 1e-8)), 1.0)
 
 
@@ -143,12 +153,26 @@ def _dot(a, b):
 
 def _cross_cm(a, b):
     """Column-wise cross product of (3, m) arrays."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    out = np.empty((3,) + np.shape(a[0]))
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
+def _norms(a, keepdims=False):
+    """Euclidean norms of the rows of a (k, d), shape (k,) (or (k, 1) with keepdims): the
+    sums of ``np.linalg.norm(a, axis=-1)`` in the same order, without its dispatch."""
+    return np.sqrt(np.add.reduce(a * a, axis=-1, keepdims=keepdims))
+
+
+def _rdot(a, b):
+    """Row-wise dot products of (k, d) arrays, shape (k,): ``(a * b).sum(1)``."""
+    return np.add.reduce(a * b, 1)
 
 
 def _unit(a):
-    return a / np.linalg.norm(a, axis=-1, keepdims=True)
+    return a / _norms(a, keepdims=True)
 
 
 class _Jet:
@@ -173,13 +197,16 @@ class _Jet:
         The normal matrix of (-D, C') is formed once per jet and kept.
         """
         n, a, b = self.n, -self.D, self.C1
-        vp = vec - (vec * n).sum(1)[:, None] * n
+        vp = vec - _rdot(vec, n)[:, None] * n
         if getattr(self, "_gram", None) is None:
-            aa, ab, bb = (a * a).sum(1), (a * b).sum(1), (b * b).sum(1)
+            aa, ab, bb = _rdot(a, a), _rdot(a, b), _rdot(b, b)
             self._gram = (aa, ab, bb, aa * bb - ab * ab)
         aa, ab, bb, det = self._gram
-        ra, rb = (vp * a).sum(1), (vp * b).sum(1)
-        return np.stack([(bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det], axis=1)
+        ra, rb = _rdot(vp, a), _rdot(vp, b)
+        out = np.empty((ra.size, 2))
+        out[:, 0] = (bb * ra - ab * rb) / det
+        out[:, 1] = (aa * rb - ab * ra) / det
+        return out
 
     def take(self, rows):
         """The jets at the points ``rows`` (indices), a new :class:`_Jet`."""
@@ -192,8 +219,8 @@ class _Jet:
         """II(B_v, B_v) for B_v = -mu D + lambda C', shape (k,)."""
         mu, lam = ml[:, 0], ml[:, 1]
         n = self.n
-        return (mu * mu * (self.E * n).sum(1) - 2 * mu * lam * (self.D1 * n).sum(1)
-                + lam * lam * (self.C2 * n).sum(1))
+        return (mu * mu * _rdot(self.E, n) - 2 * mu * lam * _rdot(self.D1, n)
+                + lam * lam * _rdot(self.C2, n))
 
     def bv(self, ml):
         return -ml[:, :1] * self.D + ml[:, 1:] * self.C1
@@ -243,7 +270,8 @@ class Boundary:
         m = 33
         pts = self.jets.points(np.repeat(np.arange(n), m), np.tile(np.linspace(0, 1, m), n))[0] \
             if points is None else points
-        length = np.linalg.norm(np.diff(pts.reshape(n, m, 3), axis=1), axis=2).sum(axis=1)
+        pts3 = pts.reshape(n, m, 3)
+        length = _norms(pts3[:, 1:] - pts3[:, :-1]).sum(axis=1)
         self.breaks = np.concatenate([[0.0], np.cumsum(length[::-1]) / length.sum()])
         self.size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) \
             if size is None else size
@@ -262,8 +290,8 @@ class Boundary:
         """
         a, b = jet.coeffs(bis), jet.coeffs(e2)                      # (n, 2) each
         n = jet.n
-        en, d1n, c2n = (jet.E * n).sum(1), (jet.D1 * n).sum(1), (jet.C2 * n).sum(1)
-        dd, dc, cc = (jet.D * jet.D).sum(1), (jet.D * jet.C1).sum(1), (jet.C1 * jet.C1).sum(1)
+        en, d1n, c2n = _rdot(jet.E, n), _rdot(jet.D1, n), _rdot(jet.C2, n)
+        dd, dc, cc = _rdot(jet.D, jet.D), _rdot(jet.D, jet.C1), _rdot(jet.C1, jet.C1)
 
         def kappa(c, s):
             mu = c * a[:, :1] + s * b[:, :1]
@@ -295,14 +323,15 @@ class Boundary:
         nc = _unit(jet.n[:n] + jet.n[n:])
         t1, t2 = T[:n], T[n:]
         bis = -cross(nc, t1 + t2)
-        small = np.linalg.norm(bis, axis=1) < 1e-6
+        small = _norms(bis) < 1e-6
         bis[small] = (t1 - t2)[small]
-        bis = _unit(bis - (bis * nc).sum(1)[:, None] * nc)
+        bis = _unit(bis - _rdot(bis, nc)[:, None] * nc)
         e2 = cross(nc, bis)
         bis2, e22 = np.concatenate([bis, bis]), np.concatenate([e2, e2])
         out = -cross(jet.n, T)                                      # (2 n, 3)
         kap = self._curvature(jet, bis2, e22)
-        o = np.stack([(bis2 * out).sum(1), (e22 * out).sum(1)], axis=1)   # (2 n, 2)
+        o = np.empty((2 * n, 2))                                   # (2 n, 2)
+        o[:, 0], o[:, 1] = _rdot(bis2, out), _rdot(e22, out)
 
         def mismatch(th):                                  # th (n, K)
             c, s = np.cos(th), np.sin(th)
@@ -319,15 +348,18 @@ class Boundary:
         # preferred: the free direction (the chord from the pole, as along the sides);
         # left only where that lowers the curvature mismatch by more than noise
         g = 0.5 * (jet.C[:n] + jet.C[n:]) - self.O
-        th0 = np.clip(np.arctan2((g * e2).sum(1), (g * bis).sum(1)), _COARSE[0], _COARSE[-1])
-        th = np.concatenate([np.tile(_COARSE, (n, 1)), th0[:, None]], axis=1)
+        th0 = np.minimum(np.maximum(np.arctan2(_rdot(g, e2), _rdot(g, bis)), _COARSE[0]),
+                         _COARSE[-1])                               # clip
+        th = np.empty((n, _COARSE.size + 1))
+        th[:, :-1], th[:, -1] = _COARSE, th0
         best = th[rows, np.argmin(mismatch(th)[0], axis=1)]
-        th = np.concatenate([best[:, None] + _FINE[None], th0[:, None]], axis=1)
+        th = np.empty((n, _FINE.size + 1))
+        th[:, :-1], th[:, -1] = best[:, None] + _FINE[None], th0
         cost, mis, ka, kb = mismatch(th)
         i = np.argmin(cost, axis=1)
         thi = th[rows, i][:, None]
         wi, mi = np.cos(thi) * bis + np.sin(thi) * e2, mis[rows, i]
-        V = np.linalg.norm(arc_scale(g, nc), axis=1)[:, None] * wi          # (n, 3)
+        V = _norms(arc_scale(g, nc))[:, None] * wi          # (n, 3)
         ml = jet.coeffs(np.concatenate([V, V]))
         bv, bvv = jet.bv(ml), jet.second(ml)[:, None] * jet.n
         ml_a, ml_b, bv_a, bv_b, bvv_a, bvv_b = ml[:n], ml[n:], bv[:n], bv[n:], bvv[:n], bvv[n:]
@@ -335,12 +367,12 @@ class Boundary:
         #: corner k: boundary point (side k-1's end), common B_v and B_vv, each (n, 3)
         self.corner_values = (jet.C[:n], V, W)
         #: corner k: distance between the two sides' boundary points (the jets' gap), (n,)
-        self.corner_gap = np.linalg.norm(jet.C[:n] - jet.C[n:], axis=1)
+        self.corner_gap = _norms(jet.C[:n] - jet.C[n:])
         a_n, b_n = jet.n[:n], jet.n[n:]
         kscale = np.maximum(np.maximum(np.abs(ka[rows, i]), np.abs(kb[rows, i])), 1.0 / size)
-        cos_n = (a_n * b_n).sum(1)
+        cos_n = _rdot(a_n, b_n)
         rel = mi / kscale
-        angle = np.degrees(np.arccos(np.clip(cos_n, -1, 1)))
+        angle = np.degrees(np.arccos(np.minimum(np.maximum(cos_n, -1), 1)))      # clip
         direction = np.degrees(th[rows, i])
         out = []
         for k in range(n):
@@ -362,7 +394,9 @@ class Boundary:
             n = self.hole.n
             # side k at t = 0 and t = 1: rows n + k and (k + 1) % n of the corners' jet
             k = np.arange(n)
-            jet = self._corner_jet.take(np.stack([n + k, (k + 1) % n], axis=1).ravel())
+            rows = np.empty((n, 2), int)
+            rows[:, 0], rows[:, 1] = n + k, (k + 1) % n
+            jet = self._corner_jet.take(rows.ravel())
             free = jet.coeffs(arc_scale(jet.C - self.O, jet.n)).reshape(n, 2, 2)
             tab = {"d_ml0": np.array([e["start"]["ml"] for e in self.ends]) - free[:, 0],
                    "d_ml1": np.array([e["end"]["ml"] for e in self.ends]) - free[:, 1]}
@@ -426,7 +460,7 @@ class Boundary:
             # (at 1 and above it is exactly 1, and the blend adds exactly 0)
             d = self.blend
             x0, x1 = t / d, (1 - t) / d
-            i = np.flatnonzero((x0 < 1) | (x1 < 1))
+            i = ((x0 < 1) | (x1 < 1)).nonzero()[0]
             ki = k[i]
             pse = 1 - bump_step(np.concatenate([x0[i], x1[i]]))     # start, end weights
             ps, pe = pse[:i.size], pse[i.size:]
@@ -443,8 +477,8 @@ class Boundary:
         """Side index and side parameter t of every u in [0, 1], shapes (k,)."""
         n = self.hole.n
         u = np.mod(u, 1.0)
-        j = np.minimum(np.maximum(np.searchsorted(self.breaks, u, side="right") - 1, 0), n - 1)
-        s = (u - self.breaks[j]) / np.diff(self.breaks)[j]
+        j = np.minimum(np.maximum(self.breaks.searchsorted(u, side="right") - 1, 0), n - 1)
+        s = (u - self.breaks[j]) / (self.breaks[1:] - self.breaks[:-1])[j]
         t = 1 - s if n == 1 else 1 - smoothstep(s)[0]
         return n - 1 - j, t
 

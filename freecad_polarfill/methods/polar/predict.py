@@ -45,13 +45,15 @@ def power_tops(y):
     ``y`` (8, m) with y[0] = 0 (and y[6] = y[7] = 0: a quintic smoothstep).
     """
     y1, y2, y3, y4, y5 = y[1], y[2], y[3], y[4], y[5]
-    z = np.zeros_like(y1)
     y1s = y1 * y1
-    return np.stack([z, z, 2 * (y2 * y5 + y3 * y4),
-                     3 * y1s * y5 + 6 * y1 * y2 * y4 + 3 * y1 * y3 * y3 + 3 * y2 * y2 * y3,
-                     4 * y1s * y1 * y4 + 12 * y1s * y2 * y3 + 4 * y1 * y2 * y2 * y2,
-                     5 * y1s * y1s * y3 + 10 * y1s * y1 * y2 * y2,
-                     6 * y1s * y1s * y1 * y2, y1s * y1s * y1s * y1])
+    out = np.zeros((8,) + np.shape(y1))
+    out[2] = 2 * (y2 * y5 + y3 * y4)
+    out[3] = 3 * y1s * y5 + 6 * y1 * y2 * y4 + 3 * y1 * y3 * y3 + 3 * y2 * y2 * y3
+    out[4] = 4 * y1s * y1 * y4 + 12 * y1s * y2 * y3 + 4 * y1 * y2 * y2 * y2
+    out[5] = 5 * y1s * y1s * y3 + 10 * y1s * y1 * y2 * y2
+    out[6] = 6 * y1s * y1s * y1 * y2
+    out[7] = y1s * y1s * y1s * y1
+    return out
 
 
 def compose_top(F, y):
@@ -70,7 +72,11 @@ def smoothstep_series(s, scale, n=ORDER + 1):
     r = 1 - s
     y[1:6] = [30 * s * s * r * r, 30 * s * r * (1 - 2 * s), 10 * (1 - 6 * s * r),
               30 * s - 15, np.full(s.size, 6.0)]
-    y[1:6] *= -np.cumprod(np.tile(1.0 / np.asarray(scale, float), (5, 1)), axis=0)
+    w = 1.0 / np.asarray(scale, float)
+    p = w                                       # scale^-i (np.cumprod's products, in order)
+    for i in range(1, 6):
+        y[i] *= -p
+        p = p * w
     return y
 
 
@@ -90,7 +96,7 @@ def bo_top(bnd, u):
     k, t = bnd.side_of(u)
     n = bnd.hole.n
     j = n - 1 - k
-    L = np.diff(bnd.breaks)[j]
+    L = (bnd.breaks[1:] - bnd.breaks[:-1])[j]
     s = (u - bnd.breaks[j]) / L
     ts = bnd.jets.set
     tc = np.zeros((ORDER + 1, 4, u.size))                       # homogeneous; 0 above the degree
@@ -122,11 +128,13 @@ def spans_needed(bnd, u, tol, pieces, samples=8, const=1.0, corners_only=False):
     -------
     ndarray of int (r,), >= 1
     """
-    length = np.diff(np.append(u, 1.0))
-    if corners_only:
-        cu = np.round(bnd.breaks[:-1], 12)
-        at = np.flatnonzero(np.isin(np.round(u, 12), cu)
-                            | np.isin(np.round(np.append(u[1:], 1.0) % 1.0, 12), cu))
+    ends = np.empty(u.size)
+    ends[:-1], ends[-1:] = u[1:], 1.0
+    length = ends - u
+    if corners_only:               # pieces starting or ending at a corner (np.isin's test)
+        cu = bnd.breaks[:-1].round(12)
+        at = ((u.round(12)[:, None] == cu).any(axis=1)
+              | ((ends % 1.0).round(12)[:, None] == cu).any(axis=1)).nonzero()[0]
     else:
         at = np.arange(u.size)
     x = u[at, None] + length[at, None] * ((np.arange(samples) + 0.5) / samples)[None]

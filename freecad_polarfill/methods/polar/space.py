@@ -139,7 +139,7 @@ def sorted_unique(x, return_counts=False):
     np.not_equal(x[1:], x[:-1], out=mask[1:])
     if not return_counts:
         return x[mask]
-    first = np.flatnonzero(mask)
+    first = mask.nonzero()[0]
     counts = np.empty(first.size, int)
     counts[:-1] = first[1:] - first[:-1]
     counts[-1:] = x.size - first[-1:]
@@ -152,7 +152,7 @@ def sample_params(knots, degree, per_span=None):
     a, b = knots[degree], knots[-degree - 1]
     brk = sorted_unique(knots[(knots >= a) & (knots <= b)])
     g = _gauss(per_span)
-    return (brk[:-1, None] + np.diff(brk)[:, None] * g[None, :]).ravel()
+    return (brk[:-1, None] + (brk[1:] - brk[:-1])[:, None] * g[None, :]).ravel()
 
 
 def basis_at(knots, degree, t, nder):
@@ -215,7 +215,7 @@ def span_table(knots, degree):
     """
     a, b = knots[degree], knots[-degree - 1]
     brk, mult = sorted_unique(knots[(knots >= a) & (knots <= b)], return_counts=True)
-    return brk[:-1], np.diff(brk), mult[:-1]
+    return brk[:-1], brk[1:] - brk[:-1], mult[:-1]
 
 
 @functools.lru_cache(maxsize=None)
@@ -236,7 +236,7 @@ def gauss_points(left, width, counts):
     counts : ndarray of int (S,), >= 1
     """
     counts = np.asarray(counts, int)
-    if counts.size and np.all(counts == counts[0]):       # one count: an outer product
+    if counts.size and (counts == counts[0]).all():       # one count: an outer product
         return (left[:, None] + width[:, None] * _gauss(int(counts[0]))[None]).ravel()
     tab = _gauss_table(int(counts.max()))
     sidx = np.repeat(np.arange(counts.size), counts)
@@ -317,7 +317,7 @@ def _cyclic_free_order(m, fixed):
     """Free pole indices in cyclic order starting right after a fixed pole, (m - f,)."""
     isfree = np.ones(m, bool)
     isfree[fixed] = False
-    after = np.flatnonzero(~isfree[:-1] & isfree[1:])             # fixed, next one free
+    after = (~isfree[:-1] & isfree[1:]).nonzero()[0]             # fixed, next one free
     start = after[0] + 1 if after.size else 0          # else the last pole is fixed: 0
     order = np.concatenate((np.arange(start, m), np.arange(start)))
     return order[isfree[order]]
@@ -351,11 +351,13 @@ def _grouped_rows(B, cols):
     the normal equations can be assembled per span (S x (p + 1)^2 products
     instead of k x (p + 1)^2 scattered ones).
     """
-    first = np.flatnonzero(np.concatenate(([True], np.any(cols[1:] != cols[:-1], axis=1))))
-    q = cols.shape[0] // max(first.size, 1)
-    if q * first.size != cols.shape[0] or np.any(first != q * np.arange(first.size)):
+    k = cols.shape[0]
+    S = int((cols[1:] != cols[:-1]).any(axis=1).sum()) + 1 if k else 0   # runs
+    q = k // max(S, 1)
+    # S runs and S blocks of q rows that each repeat their first row: the runs are the blocks
+    if not k or q * S != k or not (cols.reshape(S, q, -1) == cols[::q, None]).all():
         return None
-    return B.reshape(first.size, q, -1), cols[::q]
+    return B.reshape(S, q, -1), cols[::q]
 
 
 def spline_values(B, cols, poles):
@@ -384,10 +386,11 @@ def _padded_rows(B, cols):
     """
     c0 = cols[:, 0]
     # a span = its first pole
-    first = np.flatnonzero(np.concatenate(([True], c0[1:] != c0[:-1])))
-    counts = np.diff(np.append(first, cols.shape[0]))
+    first = np.concatenate(([True], c0[1:] != c0[:-1])).nonzero()[0]
+    counts = np.empty(first.size, int)
+    counts[:-1], counts[-1:] = first[1:] - first[:-1], cols.shape[0] - first[-1:]
     q = int(counts.max())
-    if np.all(counts == q):
+    if (counts == q).all():
         return B.reshape(first.size, q, -1), cols[first], None
     valid = np.arange(q)[None, :] < counts[:, None]
     Bp = np.zeros((first.size, q, B.shape[1]))
@@ -444,7 +447,7 @@ class BandedFit:
                          minlength=(p + 1) * nf).reshape(p + 1, nf)
         self.ab, self.chol = ab, None                # factored by the first solve
         self.B, self.cols, self.P, self.m = B, cols, P, m
-        self.touch = np.flatnonzero((P < 0).any(axis=1))           # spans seeing a fixed pole
+        self.touch = (P < 0).any(axis=1).nonzero()[0]           # spans seeing a fixed pole
         self.fixed, self.free, self.ok = fixed, free, True
 
     def solve(self, values, fixed_values):
@@ -551,7 +554,7 @@ def _breaks_mults(c, tol=1e-12):
     k[k > c.period - tol] = 0.0
     k = np.sort(k)
     new = np.concatenate(([True], np.diff(k) > tol))
-    starts = np.flatnonzero(new)
+    starts = new.nonzero()[0]
     return k[starts], np.diff(np.append(starts, k.size))
 
 
@@ -753,7 +756,7 @@ def faired_lsq(rows, cols, r, m, knots, degree, fair, regular=0.0, order=1, scal
     d = r2.shape[1]
     grp = _grouped_rows(rows, cols)
     fcs = fc[::degree]
-    if grp is not None and grp[0].shape[0] == fcs.shape[0] and np.array_equal(grp[1], fcs):
+    if grp is not None and grp[1].shape == fcs.shape and (grp[1] == fcs).all():
         # the fit's points come per span (sample_params): the span's roughness rows
         # share its columns and have a zero right-hand side, so they add mu F_s^T F_s
         # (formed once per space, fairing_gram) to its local Gram matrix

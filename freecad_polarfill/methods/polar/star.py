@@ -59,7 +59,8 @@ def star_poles(ab, gap=STAR_GAP):
     ab = np.asarray(ab, float)
     m = ab.shape[0]
     th = np.arctan2(ab[:, 1], ab[:, 0])
-    step = np.angle(np.exp(1j * (np.roll(th, -1) - th)))            # wrapped steps (m,)
+    z = np.exp(1j * (np.concatenate((th[1:], th[:1])) - th))      # next angle (np.roll) ...
+    step = np.arctan2(z.imag, z.real)                   # ... minus this one, wrapped (np.angle)
     s = np.sign(step.sum()) or 1.0
     back = int(np.count_nonzero(s * step <= 0))
     if back == 0 or m < 3:
