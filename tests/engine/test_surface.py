@@ -293,3 +293,14 @@ def test_speed_100k_points_degree5_rational():
     print(f"\nSurface.derivatives: 1e5 points, degree 5 rational, n=2: {best:.3f} s")
     assert out.shape == (100_000, 3, 3, 3) and np.all(np.isfinite(out))
     assert best < 1.5          # target 0.5 s on an idle 2-core machine
+
+
+@pytest.mark.parametrize("shapes", [((7, 3), (7, 3)), ((4, 5, 3), (3,)), ((1, 3), (6, 3))])
+def test_cross_is_numpys_cross_bit_for_bit(shapes):
+    """differential.cross (one preallocated output) equals np.cross exactly, broadcasting."""
+    rng = np.random.default_rng(11)
+    a, b = (rng.standard_normal(s) for s in shapes)
+    got = dg.cross(a, b)
+    want = np.cross(a, b)
+    assert got.shape == want.shape and got.dtype == want.dtype
+    assert np.array_equal(got, want)

@@ -739,6 +739,10 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
         (:mod:`quartic`): the curvature on a ring of radius v then varies
         like v^3, not like v^2 with a constant that grows where D_v follows
         the corners.
+        Not on a cap that follows a height field (``follow_quadric``): there
+        :func:`pole_height.match_pole` gives rows 3 and 4 the field's cubic and
+        quartic terms, a form by construction, which replaces the correction
+        (tests/engine/test_polar_pole_matched.py).
     implicit_quadric : bool
         Where the boundary lies on one implicit quadric (a hole cut from a
         sphere, ellipsoid, cylinder ...), take the pole, normal and, unless
@@ -816,7 +820,14 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     start, end = tuple(hom[0]), tuple(hom[1])
     third = hermite.pole_third(start, end, N) if radial_degree >= 6 else None
     quartic_res = None
-    if third is not None and pole_quartic:
+    # the cap follows its quadric or height field (degree 8, quadric.follow)
+    follows = quad is not None and follow_quadric and pole is None and normal is None \
+        and curvatures is None and radial_degree == 6
+    # a height field's follow gives rows 3 and 4 the field's cubic and quartic terms at the
+    # pole (pole_height.match_pole: forms by construction), which replaces what the quartic
+    # correction would fit
+    matched = follows and isinstance(quad[4], pole_height.HeightField)
+    if third is not None and pole_quartic and not matched:
         rows, quartic_res = quartic.smooth_pole_quartic(
             hermite.bezier_rows(start, end, 6, third), knots, X, Y, N,
             np.array([[L, M], [M, R]]), bnd.breaks[:-1] if hole.n > 1 else ())
@@ -824,8 +835,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     else:
         rows = hermite.bezier_rows(start, end, radial_degree, third)
     follow = None
-    if quad is not None and follow_quadric and pole is None and normal is None \
-            and curvatures is None and rows.shape[1] == 7:
+    if follows and rows.shape[1] == 7:
         rows, *follow = quadric.follow(rows, quad[4], knots)
         radial_degree = rows.shape[1] - 1
     rows = pole_ring.g2_first_ring(rows, N, knots, 6)[0]   # rings 1, 2: on the plane, eq. 8 kept
