@@ -38,8 +38,17 @@ def breaks_and_mults(knots, tol=KNOT_TOL):
     k = np.asarray(knots, dtype=float).ravel()
     if k.size == 0:
         return np.zeros(0), np.zeros(0, dtype=int)
-    starts = np.flatnonzero(np.concatenate([[True], np.diff(k) > tol]))
-    return k[starts].copy(), np.diff(np.append(starts, k.size))
+    # the flags of ``concatenate([[True], diff(k) > tol])`` in one preallocated array, and
+    # the multiplicities ``diff(append(starts, k.size))`` by slicing (few numpy calls: this
+    # runs hundreds of times per fill)
+    start = np.empty(k.size, bool)
+    start[0] = True
+    np.greater(k[1:] - k[:-1], tol, out=start[1:])
+    starts = start.nonzero()[0]
+    mults = np.empty(starts.size, starts.dtype)
+    mults[:-1] = starts[1:] - starts[:-1]
+    mults[-1] = k.size - starts[-1]
+    return k[starts], mults
 
 
 def multiplicity(knots, t, tol=KNOT_TOL):

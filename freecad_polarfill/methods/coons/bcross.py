@@ -51,7 +51,7 @@ import numpy as np
 
 from ...errors import FillError
 from . import space
-from .spline4 import Spline, evaluate_bs, spline
+from .spline4 import Spline, einsum, evaluate_bs, spline
 from .splines import bezier, c0_knots, combine, corner_term, hodograph, tangent_field
 
 #: Relative |mu_0| below which a corner is flat (as :data:`compat.FLAT_RTOL`).
@@ -103,8 +103,8 @@ def _fit_ends(halves, starts, ends):
     ef = np.array([end_data(spline(h.field)) for h in halves])
     M = np.stack([ef[:, :, 0], eh[:, :, 1], eh[:, :, 0]], axis=3)       # (m, 2, 4, 3)
     T = np.stack([np.asarray(starts, float), np.asarray(ends, float)], axis=1)   # (m, 2, 4)
-    c = np.einsum("mekj,mej->mek", np.linalg.pinv(M), T)
-    return c, T - np.einsum("mejk,mek->mej", M, c), M
+    c = einsum("mekj,mej->mek", np.linalg.pinv(M), T)
+    return c, T - einsum("mejk,mek->mej", M, c), M
 
 
 def _exact_terms(H, F, c0, c1, r0, r1):
@@ -126,8 +126,13 @@ def _exact_terms(H, F, c0, c1, r0, r1):
 
 
 def _check_points(U, fractions=CHECK_FRACTIONS):
-    br = np.unique(U)
-    return (br[:-1, None] + np.diff(br)[:, None] * fractions[None, :]).ravel()
+    a = U.flatten()                             # np.unique(U), without its dispatch
+    a.sort()
+    keep = np.empty(a.size, bool)
+    keep[:1] = True
+    np.not_equal(a[1:], a[:-1], out=keep[1:])
+    br = a[keep]
+    return (br[:-1, None] + (br[1:] - br[:-1])[:, None] * fractions[None, :]).ravel()
 
 
 def _lean_spaces(firsts, leaner=False):
@@ -205,7 +210,8 @@ def _lean_samples(items, lean, same, fractions=CHECK_FRACTIONS):
     t = g if same else np.concatenate([g, _check_points(lean.knots, fractions)])
     hp = H.points if k == 1 else np.concatenate([it[0].points for it in items], 1)
     dh = evaluate_bs(U, hp, p, t, 1).reshape(t.size, k, 4)
-    if F.degree == p and np.array_equal(F.knots, U):     # one evaluation of H and F
+    if F.degree == p and F.knots.shape == U.shape and (F.knots == U).all():   # np.array_equal:
+        # one evaluation of H and F
         both = np.concatenate([it[j].points for j in (0, 1) for it in items], 1)
         v = evaluate_bs(U, both, p, t)
         h, f = v[:, :4 * k].reshape(t.size, k, 4), v[:, 4 * k:].reshape(t.size, k, 4)
@@ -224,10 +230,13 @@ def _combined(groups, samples):
     """
     items = [it for g in groups for it in g]
     c0, c1, r0, r1 = (np.array([it[i] for it in items]) for i in range(2, 6))
-    starts = np.cumsum([0] + [len(g) for g in groups])
-    half = np.concatenate([np.tile(np.arange(a, b), t.size)            # t-major rows
-                           for (a, b), (t, *_) in zip(zip(starts[:-1], starts[1:]), samples)])
-    sv = np.concatenate([np.repeat(t, len(g)) for g, (t, *_) in zip(groups, samples)])[:, None]
+    rows = sum(len(g) * smp[0].size for g, smp in zip(groups, samples))
+    half, sv, o, first = np.empty(rows, int), np.empty((rows, 1)), 0, 0
+    for g, (t, *_) in zip(groups, samples):      # t-major rows: item indices, t repeated
+        k = len(g)
+        half[o:o + k * t.size].reshape(t.size, k)[...] = np.arange(first, first + k)
+        sv[o:o + k * t.size].reshape(t.size, k)[...] = t[:, None]
+        o, first = o + k * t.size, first + k
     h, dh, f = (np.concatenate([smp[j].reshape(-1, 4) for smp in samples]) for j in (1, 2, 3))
     a = 1.0 - sv
     lin = a * c0[half] + sv * c1[half]                       # (rows, 3): mu, lambda, nu
@@ -372,7 +381,7 @@ def cross_fields(halves, starts, ends, names, tolerance=None):
         ``D~`` and the relative residual at the corner, per half.
     """
     c, res, M = _fit_ends(halves, starts, ends)
-    norm = lambda x: np.sqrt(np.einsum("ij,ij->i", x, x))               # noqa: E731
+    norm = lambda x: np.sqrt(einsum("ij,ij->i", x, x))               # noqa: E731
     n_start = norm(np.asarray(starts, float))
     flats = FLAT_RTOL * n_start / norm(M[:, 0, :, 0])
     rel = norm(res[:, 0]) / n_start

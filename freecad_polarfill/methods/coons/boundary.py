@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...nurbs import Curve
-from .spline4 import Spline, knot_groups, reversed_unit, side_by_side, split_unit, spline
+from .spline4 import Spline, einsum, knot_groups, reversed_unit, side_by_side, split_unit, spline
 from .splines import at, to3
 
 
@@ -49,7 +49,7 @@ FLAT_ALIGN_RAD = 1e-4
 
 
 def _halves(c):
-    k = c.knots[np.argmin(np.abs(c.knots - 0.5))]
+    k = c.knots[np.abs(c.knots - 0.5).argmin()]
     left, right = split_unit(c, float(k) if 0.0 < abs(k - 0.5) <= SPLIT_SNAP else 0.5)
     return left, reversed_unit(right)
 
@@ -140,10 +140,10 @@ def _flat_candidates(out, inn, slack=2.0):
     FLAT_ALIGN_RAD``), all corners at once; :func:`align_flat_corners` decides on these."""
     d = np.array([at(h.edge, 0.0, 1) for h in out + inn])                 # (2n, 2, 4)
     t = to3(d[:, 0], d[:, 1])
-    u = t / np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+    u = t / np.sqrt(einsum("ij,ij->i", t, t))[:, None]
     n = len(out)
     s = u[:n] + u[n:]
-    return np.flatnonzero(np.sqrt(np.einsum("ij,ij->i", s, s)) <= slack * FLAT_ALIGN_RAD)
+    return np.flatnonzero(np.sqrt(einsum("ij,ij->i", s, s)) <= slack * FLAT_ALIGN_RAD)
 
 
 def align_flat_corners(out, inn, size):

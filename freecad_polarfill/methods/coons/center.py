@@ -148,10 +148,12 @@ def centre(sides, project=True):
     w = cw[:, 0, 3]
     mids = cw[:, 0, :3] / w[:, None]
     v = to3(cw[:, 0], fw)
-    tang = v / np.linalg.norm(v, axis=1, keepdims=True)
-    arcs = np.linalg.norm(np.diff(pts, axis=1), axis=2).sum(axis=1) if isinstance(
-        pts, np.ndarray) else np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum()
-                                        for p in pts])
+    tang = v / np.sqrt(np.add.reduce(v * v, axis=1, keepdims=True))    # np.linalg.norm's
+    if isinstance(pts, np.ndarray):
+        d = pts[:, 1:] - pts[:, :-1]                                  # np.diff
+        arcs = np.sqrt(np.add.reduce(d * d, axis=2)).sum(axis=1)
+    else:
+        arcs = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pts])
     n = arcs.size
     length = (arcs[np.arange(-1, n - 1)] + arcs[np.arange(1, n + 1) % n]) / 8.0
     q = mids + tang * length[:, None]
@@ -164,5 +166,5 @@ def centre(sides, project=True):
     qm = q.mean(axis=0)
     # neighbours standing on the hole's plane (a tube end): the cross derivatives leave
     # the plane, so C~ is kept where they lead (projected, the inner curves would turn back)
-    point = qm - np.dot(qm - mean, normal) * normal if project and not walls else qm
+    point = qm - (qm - mean).dot(normal) * normal if project and not walls else qm
     return Centre(point, normal, float(w.mean()), mids, w, tang, fw)

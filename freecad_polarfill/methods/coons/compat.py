@@ -46,7 +46,7 @@ import numpy as np
 from ...errors import FillError
 from ...nurbs.tolerances import PLANE_DEGENERATE_SINE
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
-from .spline4 import Spline, evaluate_bs, evaluate_raw, insert, spline
+from .spline4 import Spline, einsum, evaluate_bs, evaluate_raw, insert, spline
 from .splines import hodograph
 from .twist import spread_end, whole_field_points
 
@@ -296,7 +296,7 @@ def angles(e0, e1, f):
     T, B, A = ((v[:, :3] - v[:, 3:] * x).T for v in (e1, f[:, :4], f[:, 4:]))
     det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
            + (T[0] * A[1] - T[1] * A[0]) * B[2])
-    tt, ta, tb, ab, aa = (np.einsum("km,km->m", *uv)
+    tt, ta, tb, ab, aa = (einsum("km,km->m", *uv)
                           for uv in ((T, T), (T, A), (T, B), (A, B), (A, A)))
     out = np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb))
     out[tt * aa - ta * ta <= PLANE_DEGENERATE_SINE ** 2 * tt * aa] = 0.0
@@ -374,7 +374,10 @@ def _groups(keys):
     """Indices grouped by equal key, in first-seen order (list of lists)."""
     out = {}
     for i, key in enumerate(keys):
-        out.setdefault(key, []).append(i)
+        if key in out:
+            out[key].append(i)
+        else:
+            out[key] = [i]
     return list(out.values())
 
 
@@ -399,7 +402,7 @@ def _round_samples(pending, trials=None):
     ts = [t for _, t in trials]
     f = np.empty((n, m, 8))
     _fill(f, _groups([(e.p, e.end, e.U.tobytes()) for e in pending]),
-          lambda i: (pending[i].p, pending[i].U, trials[i][0]), ts)
+          [(e.p, e.U, q) for e, (q, _) in zip(pending, trials)], ts)
     e01 = np.empty((2, n, m, 4))
     tbs = [t.tobytes() for t in ts]
     got = [e.planes.known.get(tb) for e, tb in zip(pending, tbs)]   # sampled there before
@@ -409,8 +412,10 @@ def _round_samples(pending, trials=None):
         e01[:, hit] = np.stack([got[i] for i in hit], axis=1)
     for j in (0, 1):
         keys = [pending[i].planes.keys[j] + (tbs[i],) for i in miss]
-        _fill(e01[j], [[miss[q] for q in g] for g in _groups(keys)],
-              lambda i: pending[i].planes.raw[j], ts)
+        raw = [None] * n
+        for i in miss:
+            raw[i] = pending[i].planes.raw[j]
+        _fill(e01[j], [[miss[q] for q in g] for g in _groups(keys)], raw, ts)
     for i in miss:
         pending[i].planes.known[tbs[i]] = e01[:, i]          # read only from here on
     return e01[0].reshape(n * m, 4), e01[1].reshape(n * m, 4), f.reshape(n * m, 8)
@@ -419,17 +424,18 @@ def _round_samples(pending, trials=None):
 def _fill(out, groups, raw, ts):
     """``out[i] = spline_i(ts[i])`` (m, d) per i, one call per group of equal knots and abscissae.
 
-    ``raw(i)``: ``(degree, knots, coefficients (n, d))`` of spline i, C-contiguous
-    coefficients; ``out`` (N, m, d).
+    ``raw[i]``: ``(degree, knots, coefficients (n, d))`` of spline i (None where i is in
+    no group), C-contiguous coefficients; ``out`` (N, m, d).
     """
     for g in groups:
-        k, U, c = raw(g[0])
+        k, U, c = raw[g[0]]
+        if not U.flags.c_contiguous:
+            U = np.ascontiguousarray(U)
         if len(g) == 1:
-            evaluate_raw(np.ascontiguousarray(U), c, k, ts[g[0]], out=out[g[0]])
+            evaluate_raw(U, c, k, ts[g[0]], out=out[g[0]])
             continue
         d = out.shape[2]
-        v = evaluate_raw(np.ascontiguousarray(U), np.concatenate([raw(i)[2] for i in g], axis=1),
-                         k, ts[g[0]])
+        v = evaluate_raw(U, np.concatenate([raw[i][2] for i in g], axis=1), k, ts[g[0]])
         out[g] = v.reshape(-1, len(g), d).transpose(1, 0, 2)
 
 
@@ -531,7 +537,9 @@ def _impose(jobs, budget, spread, confined=None):
                 pl = planes[id(edge)] = _Planes(edge)
         else:
             pl = _Planes(edge, basis)
-        state.append(_End(pl, p, U, np.concatenate([P, P], axis=1), t0, 0, confined.get(i)))
+        PP = np.empty((P.shape[0], 2 * P.shape[1]))               # [P, P] side by side
+        PP[:, :P.shape[1]], PP[:, P.shape[1]:] = P, P
+        state.append(_End(pl, p, U, PP, t0, 0, confined.get(i)))
     if not spread:                  # _spread does nothing: both ends in shared rounds
         return state, _rounds_both(state, [j[3] for j in jobs], budget)
     _spread(state, [j[2] for j in jobs], 0, budget)

@@ -404,7 +404,7 @@ def _size(sides):
 def _min_span(surfs):
     """Smallest non-zero knot span of the patches (knots sorted: the positive steps are the
     steps between distinct knots)."""
-    d = np.concatenate([np.diff(kn) for S in surfs for kn in (S.knots_u, S.knots_v)])
+    d = np.concatenate([kn[1:] - kn[:-1] for S in surfs for kn in (S.knots_u, S.knots_v)])
     return float(d[d > 0.0].min())
 
 

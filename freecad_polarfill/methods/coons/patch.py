@@ -87,7 +87,11 @@ def _directions(groups):
     """
     by_key = {}
     for i, curves in enumerate(groups):
-        by_key.setdefault(_key(curves), []).append(i)
+        key = _key(curves)
+        if key in by_key:
+            by_key[key].append(i)
+        else:
+            by_key[key] = [i]
     out = [None] * len(groups)
     quads = [[[spline(c) for c in groups[i]] for i in idx] for idx in by_key.values()]
     spaces = space.merged_spaces([curves[0] for curves in quads], degree=3)
@@ -119,8 +123,9 @@ def _bernstein(sp):
     if bern is None:
         g = sp.greville
         s = (g - g[0]) / (g[-1] - g[0])
-        bern = sp._bernstein = np.stack([(1 - s) ** 3, 3 * s * (1 - s) ** 2,
-                                         3 * s * s * (1 - s), s ** 3], 1)
+        bern = sp._bernstein = np.empty((s.size, 4))
+        bern[:, 0], bern[:, 1] = (1 - s) ** 3, 3 * s * (1 - s) ** 2
+        bern[:, 2], bern[:, 3] = 3 * s * s * (1 - s), s ** 3
     return bern
 
 

@@ -306,9 +306,12 @@ def _piece_derivatives(H, spans, v):
 def _knot_spans(H, vals):
     """Spans (2m,) of the pieces left and right of each knot value, and the values twice."""
     U = H.knots
-    first = np.searchsorted(U, vals - KNOT_GROUP_TOL, side="left")
-    last = np.searchsorted(U, vals + KNOT_GROUP_TOL, side="right") - 1
-    return np.concatenate([first - 1, last]), np.concatenate([vals, vals])
+    m = vals.size
+    spans, twice = np.empty(2 * m, np.intp), np.empty(2 * m)
+    spans[:m] = U.searchsorted(vals - KNOT_GROUP_TOL, side="left") - 1
+    spans[m:] = U.searchsorted(vals + KNOT_GROUP_TOL, side="right") - 1
+    twice[:m], twice[m:] = vals, vals
+    return spans, twice
 
 
 def _pieces_at_knots(H, vals):
@@ -327,16 +330,19 @@ def _smooth_orders(left, right, rtol):
 
 def _jumps(left, right):
     """Jumps ``|left - right|`` (m, p) of the derivatives at each knot and their scales (m, p)."""
-    nl, nr = np.linalg.norm(left, axis=2), np.linalg.norm(right, axis=2)
+    nl, nr = (np.sqrt(np.add.reduce(x * x, axis=2)) for x in (left, right))  # np.linalg.norm's
     scale = np.maximum(np.maximum(nl, nr), 1e-12 * nl[:, 1:2])
-    return np.linalg.norm(left - right, axis=2), scale
+    d = left - right
+    return np.sqrt(np.add.reduce(d * d, axis=2)), scale
 
 
 def _orders_within(jumps, rtol):
     """:func:`_smooth_orders` from :func:`_jumps`."""
     jump, scale = jumps
-    ok = jump <= np.reshape(rtol, (-1, 1)) * scale                                # (m, p)
-    return np.argmin(np.concatenate([ok[:, 1:], np.zeros((len(ok), 1), bool)], axis=1), axis=1)
+    ok = jump <= np.asarray(rtol).reshape(-1, 1) * scale                          # (m, p)
+    shifted = np.zeros(ok.shape, bool)                  # ok[:, 1:] and a False column
+    shifted[:, :-1] = ok[:, 1:]
+    return shifted.argmin(axis=1)
 
 
 def _true_multiplicities(H, vals, mult, rtol, pieces=None):
@@ -355,9 +361,12 @@ def _refit_samples(H, vals):
     """Parameters of :func:`_refit` (p + 2 per span of H's breaks ``vals``, and the end)
     and H's values there."""
     p, U = H.degree, H.knots
-    brk = np.concatenate([U[p:p + 1], vals, U[-p - 1:-p]])
+    brk = np.empty(vals.size + 2)
+    brk[0], brk[1:-1], brk[-1] = U[p], vals, U[-p - 1]
     f = np.arange(p + 2) / (p + 2.0)
-    t = np.append((brk[:-1, None] + np.diff(brk)[:, None] * f).ravel(), brk[-1])
+    t = np.empty((brk.size - 1) * (p + 2) + 1)
+    t[:-1] = (brk[:-1, None] + (brk[1:] - brk[:-1])[:, None] * f).ravel()
+    t[-1] = brk[-1]
     return t, H(t)
 
 
@@ -408,7 +417,7 @@ class _Job:
         self.curve, self.atol = curve, atol
         if breaks is None:
             vals, cnt = breaks_and_mults(U[p + 1:-p - 1], KNOT_GROUP_TOL)
-            breaks = vals, cnt, np.flatnonzero(cnt > 1)
+            breaks = vals, cnt, (cnt > 1).nonzero()[0]
         # ``multi``: the only knots whose multiplicity may be lowered
         self.vals, self.cnt, self.multi = breaks
         cpw = curve.cpw
@@ -428,7 +437,7 @@ class _Job:
         for level, rtol, tol in levels + [(1, SMOOTH_JUMP_RTOL, self.strict)]:
             r = _orders_within(jumps, rtol)
             low = np.minimum(cnt, np.maximum(self.curve.degree - r, 1))
-            if not np.array_equal(low, cnt):
+            if not (low == cnt).all():              # np.array_equal (same shape)
                 new = self.cnt.copy()
                 new[self.multi] = low
                 self.tries.append((level, new, max(tol, self.strict)))
@@ -491,7 +500,7 @@ def _refit_round(jobs, results):
     samples = _shared_samples(jobs, groups)
     for idx, new in groups:
         j0 = jobs[idx[0]]
-        cols = np.cumsum([0] + [jobs[i].H.points.shape[1] for i in idx])
+        cols = _column_starts([jobs[i].H.points.shape[1] for i in idx])
         H = Spline(j0.curve.degree, j0.curve.knots,
                    np.concatenate([jobs[i].H.points for i in idx], axis=1))
         t, X = samples[j0.curve.degree, j0.curve.knots.tobytes()]
@@ -520,8 +529,17 @@ def _shared_samples(jobs, groups):
         H = Spline(j0.curve.degree, j0.curve.knots,
                    np.concatenate([jobs[i].H.points for i in idx], axis=1))
         t, X = _refit_samples(H, j0.vals)
-        cols = np.cumsum([0] + [jobs[i].H.points.shape[1] for i in idx])
+        cols = _column_starts([jobs[i].H.points.shape[1] for i in idx])
         out[key] = t, {i: X[:, a:b] for i, a, b in zip(idx, cols[:-1], cols[1:])}
+    return out
+
+
+def _column_starts(widths):
+    """``[0, w0, w0 + w1, ...]``: where each of several side-by-side blocks starts (list of
+    int, one more than ``widths``; np.cumsum's, in Python ints)."""
+    out = [0]
+    for w in widths:
+        out.append(out[-1] + w)
     return out
 
 
@@ -529,7 +547,7 @@ def _refitted(c, knots, cpw):
     """``Curve.from_homogeneous(c.degree, knots, cpw, rational=c.rational)`` without the
     knot checks: ``knots`` are c's own with lower interior multiplicities (clamped,
     non-decreasing, sized for ``cpw``).  The weights are checked as there."""
-    if np.any(cpw[:, -1] < MIN_WEIGHT) or not np.all(np.isfinite(cpw)):
+    if (cpw[:, -1] < MIN_WEIGHT).any() or not np.isfinite(cpw).all():
         raise KernelError("homogeneous weights must be finite and positive")
     out = Curve.__new__(Curve)
     out.degree, out.periodic, out.rational = c.degree, False, bool(c.rational)

@@ -50,7 +50,7 @@ def greville(p, U):
     n = U.size - p - 1
     if p == 0:
         return U[:-1].copy()
-    c = np.cumsum(U)
+    c = U.cumsum()
     g = (c[p:p + n] - c[:n]) / p
     np.minimum(np.maximum(g, U[p], out=g), U[n], out=g)
     return g
@@ -157,7 +157,7 @@ def merged_spaces(groups, degree=None, extras=None):
     list of Space
     """
     extras = [0] * len(groups) if extras is None else extras
-    extras = [[e] * len(c) if np.ndim(e) == 0 else [int(x) for x in e]
+    extras = [[e] * len(c) if e.__class__ is int or np.ndim(e) == 0 else [int(x) for x in e]
               for c, e in zip(groups, extras)]
     keys = [(tuple((c.degree, c.knots.tobytes()) for c in curves), tuple(e), degree)
             for curves, e in zip(groups, extras)]
@@ -205,15 +205,11 @@ def merged_knots_many(groups, degree, extras, caps=None):
                     dtype=float).reshape(G, 2)
     tol = KNOT_TOL * np.maximum(np.maximum(1.0, np.abs(ends).max(axis=1)),
                                 ends[:, 1] - ends[:, 0])
-    inner, lens, gids, offs = [], [], [], []
-    for g, curves in enumerate(groups):
-        for c in curves:
-            q, U = c.degree, c.knots
-            if U.size > 2 * q + 2:
-                inner.append(U[q + 1:U.size - q - 1])
-                lens.append(U.size - 2 * q - 2)
-                gids.append(g)
-                offs.append(P[g] - q)
+    rows = [(c.knots[c.degree + 1:c.knots.size - c.degree - 1], c.knots.size - 2 * c.degree - 2,
+             g, P[g] - c.degree)
+            for g, curves in enumerate(groups) for c in curves
+            if c.knots.size > 2 * c.degree + 2]
+    inner, lens, gids, offs = ([r[j] for r in rows] for j in range(4))
     if caps is not None:                            # per curve with breaks, as ``offs``
         top = [P[g] if cg is None or cg[i] is None else cg[i]
                for g, (curves, cg) in enumerate(zip(groups, caps))
@@ -258,8 +254,8 @@ def merged_knots_many(groups, degree, extras, caps=None):
     U = np.repeat(V, M)
     if not G:
         return []
-    stops = np.cumsum(np.add.reduceat(M, at_a))
-    return [(int(p), U[a:b]) for p, a, b in zip(P, np.r_[0, stops[:-1]], stops)]
+    stops = np.add.reduceat(M, at_a).cumsum().tolist()
+    return [(int(p), U[a:b]) for p, a, b in zip(P, [0] + stops[:-1], stops)]
 
 
 def compatible(curves, degree=None):

@@ -41,6 +41,11 @@ def _check_evaluate():
 if _EVALUATE is not None:
     _check_evaluate()
 
+try:  # numpy's compiled einsum: what ``np.einsum`` (optimize=False) calls, without two dispatches
+    from numpy.core._multiarray_umath import c_einsum as einsum
+except ImportError:  # pragma: no cover - numpy 2 (numpy._core) or another layout
+    einsum = np.einsum
+
 
 def evaluate_raw(knots, coef, degree, x, nu=0, out=None):
     """The nu-th derivative of a spline at the points x, shape (m, d) (NURBS Book A3.1).
@@ -101,9 +106,20 @@ def evaluate_bs(knots, coef, degree, x, nu=0):
     -------
     ndarray (m, d)
     """
-    return evaluate_raw(np.ascontiguousarray(knots, dtype=float),
-                        np.ascontiguousarray(coef, dtype=float), int(degree),
-                        np.ascontiguousarray(np.ravel(x), dtype=float), nu)
+    # each conversion only where it would not return its argument itself (no call)
+    if not (knots.__class__ is np.ndarray and knots.dtype == _F8 and knots.flags.c_contiguous
+            and knots.ndim):
+        knots = np.ascontiguousarray(knots, dtype=float)
+    if not (coef.__class__ is np.ndarray and coef.dtype == _F8 and coef.flags.c_contiguous
+            and coef.ndim):
+        coef = np.ascontiguousarray(coef, dtype=float)
+    if not (x.__class__ is np.ndarray and x.dtype == _F8 and x.flags.c_contiguous
+            and x.ndim == 1):
+        x = np.ascontiguousarray(x, dtype=float).ravel()
+    return evaluate_raw(knots, coef, degree if degree.__class__ is int else int(degree), x, nu)
+
+
+_F8 = np.dtype(float)
 
 
 class Spline(Curve):
@@ -118,10 +134,13 @@ class Spline(Curve):
     """
 
     def __init__(self, degree, knots, points):
-        pts = np.asarray(points, dtype=float)
+        pts = points if points.__class__ is np.ndarray and points.dtype == _F8 else \
+            np.asarray(points, dtype=float)
         self.degree = int(degree)
-        self.knots = np.asarray(knots, dtype=float)
-        self._pts = np.ascontiguousarray(pts[:, None] if pts.ndim == 1 else pts)
+        self.knots = knots if knots.__class__ is np.ndarray and knots.dtype == _F8 else \
+            np.asarray(knots, dtype=float)
+        pts = pts[:, None] if pts.ndim == 1 else pts
+        self._pts = pts if pts.flags.c_contiguous else np.ascontiguousarray(pts)
         self.periodic = False
         self.rational = False
         self._bs = None
@@ -137,7 +156,10 @@ class Spline(Curve):
     @property
     def cpw(self):
         """Homogeneous poles ``(P, 1)``, shape (n, d + 1)."""
-        return np.concatenate([self._pts, np.ones((self._pts.shape[0], 1))], axis=1)
+        P = self._pts
+        out = np.empty((P.shape[0], P.shape[1] + 1))
+        out[:, :-1], out[:, -1] = P, 1.0
+        return out
 
     @property
     def points(self):
@@ -160,7 +182,7 @@ class Spline(Curve):
 
     def evaluate(self, t, n=0):
         """Point and derivatives up to n, shape (m, n + 1, d); orders above the degree are 0."""
-        t = np.ascontiguousarray(np.ravel(t), dtype=float)
+        t = np.ascontiguousarray(t, dtype=float).ravel()
         U = self._contiguous_knots()
         out = np.zeros((t.size, n + 1, self.dim))
         for k in range(min(n, self.degree) + 1):
@@ -221,7 +243,8 @@ class Spline(Curve):
 
     def __call__(self, t):
         """Points, shape (m, d) (scipy's de Boor called directly, :func:`evaluate_raw`)."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        t = np.asarray(t, dtype=float)
+        t = t.reshape(1) if t.ndim == 0 else t         # np.atleast_1d
         v = evaluate_raw(self._contiguous_knots(), self._pts, self.degree,
                          np.ascontiguousarray(t.ravel()))
         return v if t.ndim == 1 else v.reshape(t.shape + (self.dim,))
@@ -242,7 +265,9 @@ def evaluate_many(curves, t, nu=0):
     with the same basis values, so each curve gets exactly its own result.
     Orders above a degree are 0 (scipy is never asked for them).
     """
-    t = np.atleast_1d(np.asarray(t, dtype=float))
+    t = np.asarray(t, dtype=float)
+    t = t.reshape(1) if t.ndim == 0 else t             # np.atleast_1d
+    tr = np.ascontiguousarray(t.ravel())
     out = [None] * len(curves)
     for idx in knot_groups(curves):
         c0 = curves[idx[0]]
@@ -250,12 +275,11 @@ def evaluate_many(curves, t, nu=0):
             for i in idx:
                 out[i] = np.zeros((t.size, curves[i].dim))
         elif len(idx) == 1:
-            out[idx[0]] = evaluate_raw(c0._contiguous_knots(), c0.points, c0.degree,
-                                       np.ascontiguousarray(t.ravel()), nu)
+            out[idx[0]] = evaluate_raw(c0._contiguous_knots(), c0.points, c0.degree, tr, nu)
         else:
             points, cols = side_by_side(curves, idx)
             v = evaluate_raw(np.ascontiguousarray(c0.knots, dtype=float), points,
-                             c0.degree, np.ascontiguousarray(t.ravel()), nu)
+                             c0.degree, tr, nu)
             for i, c in zip(idx, cols):
                 out[i] = v[:, c]
     return out
@@ -270,21 +294,28 @@ def knot_groups(curves):
     """
     groups = {}
     for i, c in enumerate(curves):
-        groups.setdefault((c.degree, c.knots.tobytes()), []).append(i)
+        key = (c.degree, c.knots.tobytes())
+        if key in groups:
+            groups[key].append(i)
+        else:
+            groups[key] = [i]
     return list(groups.values())
 
 
 def side_by_side(curves, idx):
     """Poles of ``curves[i]`` (i in idx, same degree and knots) side by side, and each
     curve's column slice: ``(ndarray (n, sum of dims), list of slice)``."""
-    cols = np.cumsum([0] + [curves[i].dim for i in idx])
-    return (np.concatenate([curves[i].points for i in idx], axis=1),
-            [slice(a, b) for a, b in zip(cols[:-1], cols[1:])])
+    cols, a = [], 0
+    for i in idx:
+        b = a + curves[i].dim
+        cols.append(slice(a, b))
+        a = b
+    return np.concatenate([curves[i].points for i in idx], axis=1), cols
 
 
 def spline(curve):
     """A non-rational Curve as a :class:`Spline` (itself if it is one)."""
-    if isinstance(curve, Spline):
+    if curve.__class__ is Spline or isinstance(curve, Spline):     # the first: no call
         return curve
     return Spline(curve.degree, curve.knots, curve.cpw[:, :-1])
 
@@ -305,7 +336,7 @@ def insert(p, U, P, u):
     U2 : ndarray (n + p + 2,)
     P2 : ndarray (n + 1, d)
     """
-    k = int(np.searchsorted(U, u, side="right")) - 1
+    k = int(U.searchsorted(u, side="right")) - 1
     k = min(k, U.size - p - 2)
     lo, hi = U[k - p + 1:k + 1], U[k + 1:k + p + 1]
     a = ((u - lo) / (hi - lo))[:, None]
@@ -340,12 +371,13 @@ def insert_times(p, U, P, u, r):
     U2 : ndarray (n + p + 1 + r,)
     P2 : ndarray (n + r, d)
     """
-    k = int(np.searchsorted(U, u, side="right")) - 1
+    k = int(U.searchsorted(u, side="right")) - 1
     if r <= 0 or k > U.size - p - 2 or k < p:
         for _ in range(max(r, 0)):
             U, P = insert(p, U, P, u)
         return U, P
-    U2 = np.concatenate([U[:k + 1], np.full(r, float(u)), U[k + 1:]])
+    U2 = np.empty(U.size + r)
+    U2[:k + 1], U2[k + 1:k + 1 + r], U2[k + 1 + r:] = U[:k + 1], float(u), U[k + 1:]
     hi = U2[k + r + 1:k + r + p + 1]              # the same knots at every insertion
     lo = U2[k - p + 1 + np.arange(r)[:, None] + np.arange(p)]            # (r, p): step j
     a = ((u - lo) / (hi - lo))[:, :, None]
@@ -355,7 +387,9 @@ def insert_times(p, U, P, u, r):
     for j in range(1, r + 1):
         W[p + j] = W[p + j - 1]
         W[j:p + j] = a[j - 1] * W[j:p + j] + b[j - 1] * W[j - 1:p + j - 1]
-    return U2, np.concatenate([P[:k - p], W, P[k + 1:]])
+    out = np.empty((P.shape[0] + r,) + P.shape[1:])          # [P[:k - p], W, P[k + 1:]]
+    out[:k - p], out[k - p:k + r + 1], out[k + r + 1:] = P[:k - p], W, P[k + 1:]
+    return U2, out
 
 
 def split_unit(curve, t):
@@ -377,8 +411,8 @@ def split_unit(curve, t):
     """
     p, U = curve.degree, curve.knots
     P = curve.points if isinstance(curve, Spline) else curve.cpw[:, :-1]
-    U, P = insert_times(p, U, P, t, p - int(np.count_nonzero(U == t)))
-    k = int(np.searchsorted(U, t, side="right")) - 1          # last index of t
+    U, P = insert_times(p, U, P, t, p - (U == t).nonzero()[0].size)
+    k = int(U.searchsorted(t, side="right")) - 1          # last index of t
     a, b = U[0], U[-1]
     ul = np.empty(k + 2)
     ul[:k + 1], ul[k + 1] = U[:k + 1], t

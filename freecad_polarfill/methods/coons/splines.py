@@ -87,9 +87,11 @@ def _c0_knots(curve, tol):
     start = np.empty(inner.size, bool)
     start[0] = True
     np.greater(inner[1:] - inner[:-1], tol, out=start[1:])
-    grp = np.cumsum(start) - 1
-    cnt = np.bincount(grp)
-    return inner[start][cnt >= p]
+    i = start.nonzero()[0]                     # group starts; sizes by slicing (no bincount)
+    cnt = np.empty(i.size, int)
+    cnt[:-1] = i[1:] - i[:-1]
+    cnt[-1] = inner.size - i[-1]
+    return inner[i][cnt >= p]
 
 
 #: Order to which the corner term's factor vanishes at the C0 knot (2: the term has the
@@ -232,7 +234,9 @@ def bezier(points):
     """Bézier curve on [0, 1] with the given (k + 1, d) poles."""
     pts = np.asarray(points, dtype=float)
     k = pts.shape[0] - 1
-    return Spline(k, np.r_[np.zeros(k + 1), np.ones(k + 1)], pts)
+    knots = np.zeros(2 * k + 2)
+    knots[k + 1:] = 1.0
+    return Spline(k, knots, pts)
 
 
 def compatible(curves):
@@ -322,5 +326,6 @@ def plane_normals(edge, cross, t):
 
 def angle_deg(a, b):
     """Angles in degrees between rows of two vector arrays, shape (m,) (atan2: accurate near 0)."""
-    return np.degrees(np.arctan2(np.linalg.norm(cross3(a, b), axis=-1),
-                                 np.sum(a * b, axis=-1)))
+    c = cross3(a, b)          # np.linalg.norm / np.sum's own reductions, without dispatch
+    return np.degrees(np.arctan2(np.sqrt(np.add.reduce(c * c, axis=-1)),
+                                 np.add.reduce(a * b, axis=-1)))

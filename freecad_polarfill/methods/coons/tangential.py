@@ -43,7 +43,7 @@ import numpy as np
 from ...nurbs import Curve
 from ...nurbs.product import product
 from .space import Space, combine, merged_space
-from .spline4 import Spline, evaluate_bs
+from .spline4 import Spline, einsum, evaluate_bs
 from .splines import hodograph, to3
 
 #: Tangential change per unit parameter, relative to the field's size, above which
@@ -75,9 +75,9 @@ def _beta(H, dH, F, t):
 def _beta_of(e, e1, f):
     """``beta = (D . T) / (T . T)``, the tangential length ``beta |T|`` and ``|D|`` (m,) each."""
     T, D = to3(e, e1), to3(e, f)
-    tt = np.einsum("ij,ij->i", T, T)
-    beta = np.einsum("ij,ij->i", D, T) / tt
-    return beta, beta * np.sqrt(tt), np.sqrt(np.einsum("ij,ij->i", D, D))
+    tt = einsum("ij,ij->i", T, T)
+    beta = einsum("ij,ij->i", D, T) / tt
+    return beta, beta * np.sqrt(tt), np.sqrt(einsum("ij,ij->i", D, D))
 
 
 def _lean(tau, size):
