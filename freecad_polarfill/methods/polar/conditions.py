@@ -12,6 +12,7 @@ import numpy as np
 
 from ...errors import PolarFillError
 from . import space
+from .construct import inv
 
 #: Relative residuals under which Conditions 1 and 2 count as met.
 G1_RTOL = 1e-10
@@ -103,13 +104,14 @@ def fit_lmr(alpha, beta, dvvn):
     -------
     (L, M, R), residual ndarray (k,)
     """
-    A = np.column_stack([alpha ** 2, 2 * alpha * beta, beta ** 2])
+    A = np.empty((len(alpha), 3))
+    A[:, 0], A[:, 1], A[:, 2] = alpha ** 2, 2 * alpha * beta, beta ** 2
     G = A.T @ A
     try:
-        Gi = np.linalg.inv(G)
+        Gi = inv(G)
     except np.linalg.LinAlgError:
         Gi = None
-    if Gi is None or not np.all(np.isfinite(Gi)) \
+    if Gi is None or not np.isfinite(Gi).all() \
             or np.abs(G).sum(axis=0).max() * np.abs(Gi).sum(axis=0).max() > LMR_COND:
         lmr = np.linalg.pinv(A) @ dvvn
         return tuple(float(x) for x in lmr), dvvn - A @ lmr

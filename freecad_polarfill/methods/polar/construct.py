@@ -18,6 +18,86 @@ from ...nurbs.product import product
 from ...nurbs.surface import Surface
 from . import hermite, space
 
+# Lean numpy calls for the pole side's many tiny arrays (issue #4: a fill's cost is
+# its ~1-10 us per Python call): the compiled routines numpy's public wrappers end
+# in (numpy 1.x), called with the same arguments, so the results are bit for bit
+# those of the wrappers (tests/engine/test_polar_pole_calls.py); the wrappers' type
+# checks and ``__array_function__`` dispatch are skipped (float64 input only).  Where
+# those private routines are missing (another numpy), the public functions are used.
+try:
+    from numpy.core._multiarray_umath import c_einsum as einsum  # np.einsum, optimize=False
+    from numpy.linalg import _umath_linalg, linalg as _linalg
+    _EXT = {k: _linalg.get_linalg_error_extobj(getattr(_linalg, "_raise_linalgerror_" + k))
+            for k in ("lstsq", "svd_nonconvergence", "nonposdef", "singular")}
+except (ImportError, AttributeError):             # pragma: no cover - numpy >= 2
+    einsum, _umath_linalg = np.einsum, None
+_EPS = float(np.finfo(float).eps)
+
+
+def lstsq(a, b):
+    """``np.linalg.lstsq(a, b, rcond=None)[0]`` for float64 a (m, n), b (m,) or (m, k):
+    the same LAPACK gelsd gufunc with the same rcond ``eps max(m, n)``."""
+    if _umath_linalg is None:
+        return np.linalg.lstsq(a, b, rcond=None)[0]
+    m, n = a.shape
+    gufunc = _umath_linalg.lstsq_m if m <= n else _umath_linalg.lstsq_n
+    x = gufunc(a, b[:, None] if b.ndim == 1 else b, _EPS * max(n, m),
+               signature="ddd->ddid", extobj=_EXT["lstsq"])[0]
+    return x[:, 0] if b.ndim == 1 else x
+
+
+def svd_values(a):
+    """``np.linalg.svd(a, compute_uv=False)`` (k,) for float64 a (m, n)."""
+    if _umath_linalg is None:
+        return np.linalg.svd(a, compute_uv=False)
+    gufunc = _umath_linalg.svd_m if a.shape[0] < a.shape[1] else _umath_linalg.svd_n
+    return gufunc(a, signature="d->d", extobj=_EXT["svd_nonconvergence"])
+
+
+def svd_thin(a):
+    """``np.linalg.svd(a, full_matrices=False)`` (u, s, vh) for float64 a (m, n)."""
+    if _umath_linalg is None:
+        return np.linalg.svd(a, full_matrices=False)
+    gufunc = _umath_linalg.svd_m_s if a.shape[0] < a.shape[1] else _umath_linalg.svd_n_s
+    return gufunc(a, signature="d->ddd", extobj=_EXT["svd_nonconvergence"])
+
+
+def cholesky(a):
+    """``np.linalg.cholesky(a)`` (n, n) of float64 a (n, n) (LinAlgError if not SPD)."""
+    if _umath_linalg is None:
+        return np.linalg.cholesky(a)
+    return _umath_linalg.cholesky_lo(a, signature="d->d", extobj=_EXT["nonposdef"])
+
+
+def inv(a):
+    """``np.linalg.inv(a)`` (n, n) of float64 a (n, n) (LinAlgError if singular)."""
+    if _umath_linalg is None:
+        return np.linalg.inv(a)
+    return _umath_linalg.inv(a, signature="d->d", extobj=_EXT["singular"])
+
+
+def cross(a, b):
+    """``a x b`` (..., 3) of float64 arrays a, b (..., 3) that broadcast: the products and
+    differences of :func:`nurbs.differential.cross` (``a1 b2 - a2 b1``, ...), without its
+    conversions and type resolution."""
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast(a, b).shape)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
+def row_norms(a):
+    """``np.linalg.norm(a, axis=1)`` (k,) for real a (k, d): ``sqrt(add.reduce(a a, 1))``."""
+    return np.sqrt(np.add.reduce(a * a, axis=1))
+
+
+def norm(x):
+    """``np.linalg.norm(x)`` of a real vector x (d,): ``sqrt(x . x)``."""
+    return math.sqrt(x.dot(x))
+
 
 def cubic_alpha_beta(n=4):
     """Uniform periodic cubic ``alpha ~ cos``, ``beta ~ sin`` with n poles (§5).
@@ -66,7 +146,8 @@ def frame(normal, direction=None):
         if direction is not None:
             raise PolarFillError(f"direction {direction!r} is parallel to the normal;"
                                  " give a tangent direction")
-        d = np.eye(3)[np.argmin(np.abs(N))]
+        d = np.zeros(3)                                # np.eye(3)[argmin |N_i|]
+        d[int(np.abs(N).argmin())] = 1.0
     X = d - (d @ N) * N
     X /= math.sqrt(X @ X)
     Y = np.array([N[1] * X[2] - N[2] * X[1], N[2] * X[0] - N[0] * X[2], N[0] * X[1] - N[1] * X[0]])

@@ -44,8 +44,9 @@ def pole_third(start, end, normal):
     the ring K(pole) + O(v^2): the pole spread converges quadratically.
     """
     h3 = start_third(bezier_rows(start, end, 5))
-    n = np.append(np.asarray(normal, float), 0.0)
-    return h3 - np.outer(h3 @ n, n)
+    n = np.zeros(4)
+    n[:3] = normal
+    return h3 - (h3 @ n)[:, None] * n                  # np.outer's own product
 
 
 def bezier_rows(start, end=None, q=5, third=None):
@@ -72,7 +73,7 @@ def bezier_rows(start, end=None, q=5, third=None):
     if end is None:
         h0, h1, h2 = start
         rows = [h0, h0 + h1 / 3, h0 + 2 * h1 / 3 + h2 / 6, h0 + h1 + h2 / 2]
-        return elevate_v(np.stack(rows, axis=1), q)
+        return elevate_v(_stack_rows(rows), q)
     if q < 5:
         raise FillError(f"radial degree {q} < 5 cannot interpolate G2 data at both"
                         " ends; use radial_degree >= 5")
@@ -85,7 +86,15 @@ def bezier_rows(start, end=None, q=5, third=None):
         a.append(_third_row(a, third, k))
     g0, g1, g2 = end
     b = _start_rows(g0, -g1, g2, k)[::-1]
-    return elevate_v(np.stack(a + b, axis=1), q)
+    return elevate_v(_stack_rows(a + b), q)
+
+
+def _stack_rows(rows):
+    """``np.stack(rows, axis=1)`` (m, len(rows), d) of rows (m, d) each, filled in place."""
+    out = np.empty((rows[0].shape[0], len(rows)) + rows[0].shape[1:])
+    for i, r in enumerate(rows):
+        out[:, i] = r
+    return out
 
 
 def elevate_v(rows, q):
@@ -112,4 +121,4 @@ def elevate_v(rows, q):
 
 def bezier_knots(q):
     """Clamped Bezier knot vector on [0, 1], shape (2 q + 2,)."""
-    return np.repeat([0.0, 1.0], q + 1)
+    return np.array([0.0] * (q + 1) + [1.0] * (q + 1))      # np.repeat([0, 1], q + 1)

@@ -31,7 +31,7 @@ from math import comb, factorial
 
 import numpy as np
 
-from .construct import frame
+from .construct import cholesky, einsum, frame, norm, row_norms
 from .taylor import _synthetic_division
 
 #: Total degree of the height polynomial.
@@ -68,8 +68,8 @@ def second_order(jets, k, t):
     (_, C1, C2), (D, D1), E = jets.jets_cm(k, t)
     n = np.stack([C1[1] * D[2] - C1[2] * D[1], C1[2] * D[0] - C1[0] * D[2],
                   C1[0] * D[1] - C1[1] * D[0]])
-    n /= np.sqrt(np.einsum("ij,ij->j", n, n))
-    dot = lambda a: np.einsum("ij,ij->j", a, n)      # noqa: E731
+    n /= np.sqrt(einsum("ij,ij->j", n, n))
+    dot = lambda a: einsum("ij,ij->j", a, n)      # noqa: E731
     return C1.T, D.T, dot(C2), dot(D1), dot(E) if jets.has_e else None
 
 
@@ -213,14 +213,17 @@ class HeightField:
         """
         P = np.asarray(P, float)
         shp = P.shape[:-1]
-        M = np.stack([self.X0, self.Y0, self.N0])                       # rows X0, Y0, N0
+        M = np.empty((3, 3))                                            # rows X0, Y0, N0
+        M[0], M[1], M[2] = self.X0, self.Y0, self.N0
         x, y, z = M @ (P.reshape(-1, 3) - self.c).T / self.rho           # (3, k)
         F, Fx, Fy = self.partials(x, y, 1)
         g = np.sqrt(1 + Fx * Fx + Fy * Fy)
         d = (self.rho * (z - F) / g).reshape(shp)
         if not normals:
             return d, None
-        n = np.stack([-Fx, -Fy, np.ones_like(Fx)], axis=1) @ M
+        n = np.empty((Fx.size, 3))
+        n[:, 0], n[:, 1], n[:, 2] = -Fx, -Fy, 1.0
+        n = n @ M
         return d, (n / g[:, None]).reshape(shp + (3,))
 
     def origin(self):
@@ -244,7 +247,7 @@ class HeightField:
     def _pole_data(self):
         F, Fx, Fy, Fxx, Fxy, Fyy = self.origin()
         N = self.N0 - Fx * self.X0 - Fy * self.Y0
-        g = np.linalg.norm(N)
+        g = norm(N)
         N = N / g
         X, Y, N = frame(N)
         Q = np.array([[X @ self.X0, X @ self.Y0], [Y @ self.X0, Y @ self.Y0]])
@@ -263,9 +266,9 @@ def _second_rows(second, frame3, rho, Xp, Yp, ex, slope):
     """
     C1, D, iicc, iicd, iidd = second
     pairs = [(C1, C1, iicc), (C1, D, iicd)] + ([(D, D, iidd)] if iidd is not None else [])
-    a, b = np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs])   # (p, s, 3)
-    ii = np.stack([p[2] for p in pairs])                                      # (p, s)
-    la, lb = np.linalg.norm(a, axis=2), np.linalg.norm(b, axis=2)
+    a, b = _stack0([p[0] for p in pairs]), _stack0([p[1] for p in pairs])     # (p, s, 3)
+    ii = _stack0([p[2] for p in pairs])                                       # (p, s)
+    la, lb = np.sqrt(np.add.reduce(a * a, axis=2)), np.sqrt(np.add.reduce(b * b, axis=2))
     ah, bh = (a @ frame3)[..., :2] / la[..., None], (b @ frame3)[..., :2] / lb[..., None]
     hxx, hxy, hyy = (_design(Xp, Yp, ex, 2, 0), _design(Xp, Yp, ex, 1, 1),
                      _design(Xp, Yp, ex, 0, 2))
@@ -296,15 +299,17 @@ def fit_height(pts, nrm, size, deg=DEGREE, second=None):
     """
     ex = _exponents(deg)
     N0 = nrm.sum(axis=0)
-    if len(pts) < MIN_SAMPLES * len(ex) or np.linalg.norm(N0) < 1e-9 * len(nrm):
+    if len(pts) < MIN_SAMPLES * len(ex) or norm(N0) < 1e-9 * len(nrm):
         return None
-    N0 = N0 / np.linalg.norm(N0)
-    if np.any(nrm @ N0 < MIN_COS):
+    N0 = N0 / norm(N0)
+    if (nrm @ N0 < MIN_COS).any():
         return None
     X0, Y0, N0 = frame(N0)
-    c = pts.mean(axis=0)
-    q = (pts - c) @ np.stack([X0, Y0, N0], axis=1)
-    rho = max(float(np.linalg.norm(q[:, :2], axis=1).max()), 1e-300)
+    c = np.add.reduce(pts, axis=0) / len(pts)             # pts.mean(axis=0), bit for bit
+    frame3 = np.empty((3, 3))
+    frame3[:, 0], frame3[:, 1], frame3[:, 2] = X0, Y0, N0
+    q = (pts - c) @ frame3
+    rho = max(float(row_norms(q[:, :2]).max()), 1e-300)
     x, y, z = (q / rho).T
     nz = nrm @ N0
     sx, sy = -(nrm @ X0) / nz, -(nrm @ Y0) / nz
@@ -312,14 +317,14 @@ def fit_height(pts, nrm, size, deg=DEGREE, second=None):
     rows = [_design(Xp, Yp, ex), _design(Xp, Yp, ex, 1), _design(Xp, Yp, ex, 0, 1)]
     rhs = [z, sx, sy]
     if second is not None:
-        more = _second_rows(second, np.stack([X0, Y0, N0], axis=1), rho, Xp, Yp, ex,
+        more = _second_rows(second, frame3, rho, Xp, Yp, ex,
                             np.sqrt(1 + sx * sx + sy * sy))
         rows, rhs = rows + [more[0]], rhs + [more[1]]
-    A, b = np.vstack(rows), np.concatenate(rhs)
+    A, b = np.concatenate(rows), np.concatenate(rhs)           # np.vstack of 2-D rows
     coef = _lstsq(A, b)
     r = (A[:3 * len(z)] @ coef - b[:3 * len(z)]).reshape(3, -1)
-    hres = float(np.sqrt(np.mean(r[0] ** 2))) * rho / size
-    sres = float(np.sqrt(np.mean(r[1:] ** 2)))
+    hres = float(np.sqrt(np.add.reduce(r[0] ** 2, axis=None) / r[0].size)) * rho / size
+    sres = float(np.sqrt(np.add.reduce(r[1:] ** 2, axis=None) / r[1:].size))   # np.mean's sums
     if hres > HEIGHT_RTOL or sres > SLOPE_RTOL:
         return None
     return HeightField(c, X0, Y0, N0, rho, coef, (hres, sres), size)
@@ -348,7 +353,7 @@ def _lstsq(A, b):
     """
     G = A.T @ A
     try:
-        L = np.linalg.cholesky(G)
+        L = cholesky(G)
     except np.linalg.LinAlgError:
         return np.linalg.lstsq(A, b, rcond=None)[0]
     if _cond_estimate(L, G) > LSTSQ_COND:
@@ -358,7 +363,7 @@ def _lstsq(A, b):
         return _back(L.T, _forward(L, r))
     x = solve(A.T @ b)
     dx = solve(A.T @ (b - A @ x))
-    if not np.all(np.isfinite(dx)) or np.abs(dx).max() > LSTSQ_STEP * max(np.abs(x).max(), 1e-300):
+    if not np.isfinite(dx).all() or np.abs(dx).max() > LSTSQ_STEP * max(np.abs(x).max(), 1e-300):
         return np.linalg.lstsq(A, b, rcond=None)[0]
     return x + dx
 
@@ -379,14 +384,44 @@ def _cond_estimate(L, G):
 
 def _forward(L, r):
     """``L^-1 r`` for lower-triangular L (n, n), r (n,)."""
-    from scipy.linalg import solve_triangular
-    return solve_triangular(L, r, lower=True, check_finite=False)
+    return _triangular(L, r, True)
 
 
 def _back(U, r):
     """``U^-1 r`` for upper-triangular U (n, n), r (n,)."""
-    from scipy.linalg import solve_triangular
-    return solve_triangular(U, r, lower=False, check_finite=False)
+    return _triangular(U, r, False)
+
+
+def _triangular(a, r, lower):
+    """``scipy.linalg.solve_triangular(a, r, lower, check_finite=False)`` for float64 a
+    (n, n), r (n,): its own LAPACK ``dtrtrs`` call (a C-ordered a as the transposed
+    system), without the wrapper's checks."""
+    from scipy.linalg.lapack import dtrtrs
+    if a.flags.f_contiguous:
+        x, info = dtrtrs(a, r, overwrite_b=False, lower=lower, trans=0, unitdiag=False)
+    else:
+        x, info = dtrtrs(a.T, r, overwrite_b=False, lower=not lower, trans=1, unitdiag=False)
+    if info:
+        raise np.linalg.LinAlgError(f"triangular solve failed (LAPACK dtrtrs info {info})")
+    return x
+
+
+def _stack0(arrs):
+    """``np.stack(arrs)`` (len(arrs), ...) of equal-shaped arrays, filled in place."""
+    out = np.empty((len(arrs),) + arrs[0].shape)
+    for i, a in enumerate(arrs):
+        out[i] = a
+    return out
+
+
+def _last_first(a):
+    """``np.moveaxis(a, -1, 0)``: the same view, by one transpose."""
+    return a.transpose((a.ndim - 1,) + tuple(range(a.ndim - 1)))
+
+
+def _dot0(A, p):
+    """``np.tensordot(A, p, axes=(0, 0))`` (j, ...) for A (i, j), p (i, ...): its own product."""
+    return np.dot(A.T, p.reshape(p.shape[0], -1)).reshape(A.shape[1:] + p.shape[1:])
 
 
 def fit_pole(pts, nrm, size, second):
@@ -463,12 +498,12 @@ def _mul(a, b):
     axis of K).
     """
     K = a.shape[-1]
-    A = np.ascontiguousarray(np.moveaxis(a, -1, 0))
-    B = np.ascontiguousarray(np.moveaxis(b, -1, 0))
-    c = np.zeros((K,) + np.broadcast_shapes(a.shape[:-1], b.shape[:-1]))
+    A = np.ascontiguousarray(_last_first(a))
+    B = np.ascontiguousarray(_last_first(b))
+    c = np.zeros((K,) + np.broadcast(A[0], B[0]).shape)        # np.broadcast_shapes of a, b's
     for i in range(K):
         c[i:] += A[i] * B[:K - i]
-    return np.ascontiguousarray(np.moveaxis(c, 0, -1))
+    return np.ascontiguousarray(c.transpose(tuple(range(1, c.ndim)) + (0,)))
 
 
 def _series_powers(xy, deg):
@@ -501,8 +536,8 @@ def _series_factors(field, taylor):
 def _power_factors(field, q):
     """``G_j`` and ``y^j`` (deg + 1, m, K) of :func:`_series_factors` for frame series q."""
     deg = int(field.ex.max())
-    p = _series_powers(np.moveaxis(q[..., :2], -1, 0), deg)                # (deg+1, 2, m, K)
-    return np.tensordot(_coefficient_matrix(field), p[:, 0], axes=(0, 0)), p[:, 1]
+    p = _series_powers(_last_first(q[..., :2]), deg)                       # (deg+1, 2, m, K)
+    return _dot0(_coefficient_matrix(field), p[:, 0]), p[:, 1]
 
 
 def _implicit_series(field, taylor):
@@ -530,19 +565,20 @@ def _implicit_top(field, taylor):
     if _common_start(q):
         return _implicit_top_at_pole(field, q)
     G, Y = _power_factors(field, q)
-    return q[:, -1, 2] - np.einsum("jma,jma->m", G, Y[..., ::-1])
+    return q[:, -1, 2] - einsum("jma,jma->m", G, Y[..., ::-1])
 
 
 def _common_start(q):
     """Whether frame series q (m, K, 3), K > 1, all start at one (x, y) (a cap's pole)."""
-    return q.shape[1] > 1 and bool(np.all(q[:, 0, :2] == q[0, 0, :2]))
+    return q.shape[1] > 1 and bool((q[:, 0, :2] == q[0, 0, :2]).all())
 
 
 def _frame_series(field, taylor):
     """Scaled frame coordinates (m, K, 3) of radial Taylor series (m, K, 3) (model units)."""
     q = taylor.copy()
     q[:, 0] -= field.c
-    M = np.stack([field.X0, field.Y0, field.N0], axis=1)
+    M = np.empty((3, 3))
+    M[:, 0], M[:, 1], M[:, 2] = field.X0, field.Y0, field.N0
     return (q.reshape(-1, 3) @ M).reshape(q.shape) / field.rho        # one 2-D product
 
 
@@ -592,15 +628,15 @@ def _implicit_top_at_pole(field, q, both=False):
     Ap0 = (_shift_matrix(x0, deg).T @ _coefficient_matrix(field) @ _shift_matrix(y0, deg))
     a = np.arange(min(k, deg) + 1)
     Ap = np.where(a[:, None] + a[None, :] <= k, Ap0[:a.size, :a.size], 0.0)
-    d = np.moveaxis(q[..., :2], -1, 0).copy()                                # (2, m, K)
+    d = _last_first(q[..., :2]).copy()                                       # (2, m, K)
     d[..., 0] = 0.0
     p = _series_powers(d, a.size - 1)                                        # (k' + 1, 2, m, K)
-    G = np.tensordot(Ap, p[:, 0], axes=(0, 0))                               # (k' + 1, m, K)
-    top = q[:, -1, 2] - np.einsum("jma,jma->m", G, p[:, 1, ..., ::-1])
+    G = _dot0(Ap, p[:, 0])                                                   # (k' + 1, m, K)
+    top = q[:, -1, 2] - einsum("jma,jma->m", G, p[:, 1, ..., ::-1])
     if not both:
         return top
-    below = q[:, -2, 2] - np.einsum("jma,jma->m", G[..., :-1], p[:, 1, ..., -2::-1])
-    return np.stack([below, top]), Ap0
+    below = q[:, -2, 2] - einsum("jma,jma->m", G[..., :-1], p[:, 1, ..., -2::-1])
+    return _stack0([below, top]), Ap0
 
 
 def match_pole(rows, field, N, orders=MATCH_ORDERS):
@@ -643,7 +679,7 @@ def _match_each(rows, field, N, orders, gn):
     q = rows.shape[1] - 1
     for k in orders:
         phi = _implicit_top(field, _taylor(rows[..., :3], k))
-        rows[:, k, :3] -= np.outer(phi / (comb(q, k) * gn), N)
+        rows[:, k, :3] -= (phi / (comb(q, k) * gn))[:, None] * N
     return rows
 
 
@@ -671,12 +707,13 @@ def _match_pair(rows, field, N, k, gn):
         return _match_each(rows, field, N, (k, k + 1), gn)
     (phi_k, phi_k1), Ap = _implicit_top_at_pole(field, fq, both=True)
     delta = phi_k / (comb(q, k) * gn)                                       # (m,)
-    M = np.stack([field.X0, field.Y0, field.N0], axis=1)
+    M = np.empty((3, 3))
+    M[:, 0], M[:, 1], M[:, 2] = field.X0, field.Y0, field.N0
     nf = N @ M / field.rho                                                  # N in the frame, scaled
     hess = -np.array([[2.0 * Ap[2, 0], Ap[1, 1]], [Ap[1, 1], 2.0 * Ap[0, 2]]])
     grad = np.array([-Ap[1, 0], -Ap[0, 1], 1.0])
     s1h = fq[:, 1, :2] @ hess @ nf[:2]                                      # (m,)
     phi_k1 = phi_k1 + delta * ((k + 1) * comb(q, k + 1) * (grad @ nf) - comb(q, k) * s1h)
-    rows[:, k, :3] -= np.outer(delta, N)
-    rows[:, k + 1, :3] -= np.outer(phi_k1 / (comb(q, k + 1) * gn), N)
+    rows[:, k, :3] -= delta[:, None] * N
+    rows[:, k + 1, :3] -= (phi_k1 / (comb(q, k + 1) * gn))[:, None] * N
     return rows

@@ -58,6 +58,7 @@ import numpy as np
 
 from . import space
 from .conditions import fit_lmr
+from .construct import einsum, norm, row_norms
 
 #: Largest move of a coordinate of the first ring off its projection, in units in the last place.
 REACH = 2
@@ -157,7 +158,8 @@ def representable_normal(N):
     residual 5e-16 -> 0, pole spread at 1e-4 3.3e-7 -> 9e-8 on the setback
     vertex).
     """
-    N = np.array(N, float) / np.linalg.norm(N)
+    N = np.array(N, float)
+    N = N / norm(N)
     v = N.tolist()                                     # three floats: no array overhead
     a = [abs(x) for x in v]
     top = a.index(max(a))                              # the axis the plane faces stays
@@ -178,7 +180,7 @@ def representable_normal(N):
             for i in idx:
                 v[i] = math.copysign(mean, v[i])
     N = np.array(v)
-    return N / np.linalg.norm(N)
+    return N / norm(N)
 
 
 def _slide(R1, h, O, N, radius):
@@ -188,12 +190,12 @@ def _slide(R1, h, O, N, radius):
     exactly (before rounding); clipped to ``SLIDE_RTOL * radius``.
     """
     t = N.copy()
-    t[int(np.argmax(np.abs(N)))] = 0.0
+    t[int(np.abs(N).argmax())] = 0.0
     tt = float(t @ t)
     if tt == 0.0:
         return R1
     lim = SLIDE_RTOL * radius / np.sqrt(tt)
-    return R1 + np.outer(np.clip(-h / tt, -lim, lim), t)
+    return R1 + np.minimum(np.maximum(-h / tt, -lim), lim)[:, None] * t
 
 
 def _grid_search(R1, h, O, N, reach):
@@ -204,7 +206,7 @@ def _grid_search(R1, h, O, N, reach):
     # plane, linear in the steps (exact base height; the choice is re-measured by the caller)
     est = (ulp * N) @ steps_t                                     # (m, K)
     est += h[:, None]
-    best = np.argmin(np.abs(est), axis=1)                          # ties keep the smallest move
+    best = np.abs(est).argmin(axis=1)                          # ties keep the smallest move
     return R1 + steps[best] * ulp
 
 
@@ -224,17 +226,17 @@ def _snap(rows, normal, reach, slide):
     N = representable_normal(ring_normal(out)) if normal is None else normal
     d = out[:, 1, :3] - O
     before = float(np.abs(exact_heights(out[:, 1, :3], O, N)).max())
-    R1 = O + (d - np.outer(d @ N, N))                             # projected, then rounded
+    R1 = O + (d - (d @ N)[:, None] * N)                             # projected, then rounded
     h = exact_heights(R1, O, N)
-    a = int(np.argmax(np.abs(N)))
+    a = int(np.abs(N).argmax())
     ulp = np.spacing(np.abs(R1[:, a]))
     k = np.rint(-h / (ulp * N[a]))                                # step 1, in ulps of x_a
-    _keep_lower(R1, h, np.flatnonzero(k), O, N, lambda R, i: _axis_move(R, a, k[i] * ulp[i]))
-    radius = float(np.linalg.norm(d, axis=1).max())
+    _keep_lower(R1, h, k.nonzero()[0], O, N, lambda R, i: _axis_move(R, a, k[i] * ulp[i]))
+    radius = float(row_norms(d).max())
     if slide:
-        _keep_lower(R1, h, np.flatnonzero(h), O, N,
+        _keep_lower(R1, h, h.nonzero()[0], O, N,
                     lambda R, i: _slide(R, h[i], O, N, radius))
-    _keep_lower(R1, h, np.flatnonzero(np.abs(h) > GRID_FLOOR_RTOL * radius), O, N,
+    _keep_lower(R1, h, (np.abs(h) > GRID_FLOOR_RTOL * radius).nonzero()[0], O, N,
                 lambda R, i: _grid_search(R, h[i], O, N, reach))
     out[:, 1, :3] = R1
     return out, before, float(np.abs(h).max())
@@ -284,16 +286,16 @@ def planar_first_ring(rows, normal=None, reach=REACH):
     largest exact ``|(R_1 - O) . N|`` before and after (model units, N the cleaned normal).
     """
     N = None if normal is None else \
-        representable_normal(np.asarray(normal, float) / np.linalg.norm(normal))
+        representable_normal(_unit(normal))
     return _snap(rows, N, reach, slide=False)
 
 
 def _frame(N):
     """Orthonormal X, Y (3,) spanning the plane of the unit normal N."""
-    i = int(np.argmin(np.abs(N)))
+    i = int(np.abs(N).argmin())
     X = -N[i] * N                                      # e_i - (e_i . N) N, e_i . N = N_i
     X[i] += 1.0
-    X /= np.linalg.norm(X)
+    X /= norm(X)
     (n0, n1, n2), (x0, x1, x2) = N.tolist(), X.tolist()
     return X, np.array([n1 * x2 - n2 * x1, n2 * x0 - n0 * x2, n0 * x1 - n1 * x0])   # N x X
 
@@ -350,10 +352,15 @@ def _projected_differences(old, new, O, X, Y, N):
     """Pole columns (m, 6) of :func:`second_ring_moves`: ``(R_1 - O) . X``, ``. Y`` of the
     old and the new rows (m, q + 1, >= 3), then ``(R_2 - 2 R_1 + O) . N`` of both
     (D_v / q and D_vv / (q (q - 1)) of Bezier rows, projected on the frame X, Y, N (3,))."""
-    R1 = np.stack([old[:, 1, :3], new[:, 1, :3]], axis=1)            # (m, 2, 3)
-    R2 = np.stack([old[:, 2, :3], new[:, 2, :3]], axis=1)
-    tan = np.matmul(R1 - O, np.column_stack([X, Y]))                 # (m, 2, 2)
-    return np.concatenate([tan.reshape(-1, 4), (R2 - 2 * R1 + O) @ N], axis=1)
+    m = old.shape[0]
+    R1, R2, XY = np.empty((m, 2, 3)), np.empty((m, 2, 3)), np.empty((3, 2))
+    R1[:, 0], R1[:, 1] = old[:, 1, :3], new[:, 1, :3]                # (m, 2, 3)
+    R2[:, 0], R2[:, 1] = old[:, 2, :3], new[:, 2, :3]
+    XY[:, 0], XY[:, 1] = X, Y
+    out = np.empty((m, 6))
+    out[:, :4] = np.matmul(R1 - O, XY).reshape(-1, 4)                 # (m, 2, 2)
+    out[:, 4:] = (R2 - 2 * R1 + O) @ N
+    return out
 
 
 def g2_first_ring(rows, normal, knots, degree, reach=REACH):
@@ -384,19 +391,25 @@ def g2_first_ring(rows, normal, knots, degree, reach=REACH):
     largest exact height of the first ring over the plane before and after.
     """
     old = np.asarray(rows, float)
-    N = representable_normal(np.asarray(normal, float) / np.linalg.norm(normal))
+    N = representable_normal(_unit(normal))
     out, before, after = _snap(old, N, reach, slide=True)
-    if np.array_equal(out, old):
+    if out.shape == old.shape and (out == old).all():      # np.array_equal
         return out, before, after
     move = out[:, 1, :3] - old[:, 1, :3]
     out[:, 2, :3] += 2.0 * move
     if _tangential_move(move, N, old) > SECOND_RING_RTOL:
-        out[:, 2, :3] += np.outer(second_ring_moves(old, out, N, knots, degree), N)
+        out[:, 2, :3] += second_ring_moves(old, out, N, knots, degree)[:, None] * N
     return out, before, after
 
 
 def _tangential_move(move, N, rows):
     """Largest tangential part of the first ring's moves (m, 3), relative to the ring radius."""
-    tan = move - np.outer(move @ N, N)
+    tan = move - (move @ N)[:, None] * N
     d = rows[:, 1, :3] - rows[0, 0, :3]
-    return float(np.sqrt(np.einsum("ij,ij->i", tan, tan).max() / np.einsum("ij,ij->i", d, d).max()))
+    return float(np.sqrt(einsum("ij,ij->i", tan, tan).max() / einsum("ij,ij->i", d, d).max()))
+
+
+def _unit(v):
+    """``v / np.linalg.norm(v)`` of a three-vector (float64 array)."""
+    v = np.asarray(v, float)
+    return v / norm(v)

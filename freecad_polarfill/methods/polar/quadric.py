@@ -29,9 +29,8 @@ from functools import lru_cache
 import numpy as np
 
 from ...nurbs.basis import bernstein
-from ...nurbs.differential import cross
 from . import pole_height, space
-from .construct import frame
+from .construct import cross, einsum, frame, norm, row_norms, svd_thin
 from .hermite import elevate_v
 
 #: Largest relative residual (smallest / largest singular value) of a usable quadric.
@@ -65,6 +64,10 @@ FOLLOW_RTOL = 1e-4
 FOLLOW_FAIR = 1e-6
 
 
+_EYE3 = np.eye(3)
+_EYE3.flags.writeable = False
+
+
 def _rows(q, nrm):
     """Linear conditions on the ten quadric coefficients, shape (3 k, 10).
 
@@ -75,8 +78,8 @@ def _rows(q, nrm):
     k = x.size
     out = np.empty((10, 3, k))          # coefficient-major, written in place, transposed once
     out[:, 0] = x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, x, y, z, np.ones(k)
-    t1 = cross(nrm, np.eye(3)[np.argmin(np.abs(nrm), axis=1)])
-    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t1 = cross(nrm, _EYE3[np.abs(nrm).argmin(axis=1)])
+    t1 /= row_norms(t1)[:, None]
     t2 = cross(nrm, t1)
     x2, y2, z2 = 2 * x, 2 * y, 2 * z
     for r, t in ((1, t1), (2, t2)):     # t . grad of every coefficient's term
@@ -128,8 +131,8 @@ def _fit_quadric(pts, nrm, O, N, size):
     ``O`` may be a function returning the first estimate ``(O, N)``: it is called only
     once the quadric passes ``QUADRIC_RTOL`` and ``QUADRIC_GAP``.
     """
-    c = pts.mean(axis=0)
-    sv, vt = np.linalg.svd(_rows((pts - c) / size, nrm), full_matrices=False)[1:]
+    c = np.add.reduce(pts, axis=0) / len(pts)           # pts.mean(axis=0), bit for bit
+    sv, vt = svd_thin(_rows((pts - c) / size, nrm))[1:]
     if not (sv[-1] <= QUADRIC_RTOL * sv[0] and sv[-1] <= QUADRIC_GAP * sv[-2]):
         return None
     a = vt[-1]
@@ -138,7 +141,7 @@ def _fit_quadric(pts, nrm, O, N, size):
     foot = None
     if O is None or callable(O):
         n0 = nrm.sum(axis=0)
-        foot = _foot_point(A, b, cc, n0 / max(np.linalg.norm(n0), 1e-300))
+        foot = _foot_point(A, b, cc, n0 / max(norm(n0), 1e-300))
         if foot is None and O is None:
             return None
         if foot is None:
@@ -152,12 +155,13 @@ def _fit_quadric(pts, nrm, O, N, size):
     else:
         p, N = foot
     grad = 2 * A @ p + b
-    gn = np.linalg.norm(grad)
+    gn = norm(grad)
     if gn == 0:
         return None
     Nq = grad / gn * np.sign(grad @ N)
     X, Y, Nq = frame(Nq)
-    P = np.stack([X, Y], axis=1)
+    P = np.empty((3, 2))
+    P[:, 0], P[:, 1] = X, Y
     II = -2 * P.T @ A @ P / (grad @ Nq) / size           # back to model units
     return (c + size * p, Nq, (float(II[0, 0]), float(II[0, 1]), float(II[1, 1])),
             float(sv[-1] / sv[0]), (A, b, cc, c, size))
@@ -228,7 +232,7 @@ def _foot_point(A, b, cc, n0):
             return None
         sg = 1.0 if G[0] * m0[0] + G[1] * m0[1] + G[2] * m0[2] >= 0 else -1.0
         n1 = [sg * g / gn for g in G]
-        if max(abs(n1[i] - n[i]) for i in range(3)) <= FOOT_NTOL:
+        if max(abs(n1[0] - n[0]), abs(n1[1] - n[1]), abs(n1[2] - n[2])) <= FOOT_NTOL:
             return h * np.array(n), np.array(n)
         n = n1
     return None
@@ -248,8 +252,8 @@ def _distance_function(quad):
         shp = P.shape[:-1]
         g = (P.reshape(-1, 3) - c) / size          # (k, 3): one 2-D product, not a stack of them
         G = g @ A2 + b
-        Q = 0.5 * np.einsum("ij,ij->i", g, G + b) + cc                 # g A g + b g + c
-        gn = np.sqrt(np.einsum("ij,ij->i", G, G))
+        Q = 0.5 * einsum("ij,ij->i", g, G + b) + cc                 # g A g + b g + c
+        gn = np.sqrt(einsum("ij,ij->i", G, G))
         return (size * Q / gn).reshape(shp), \
             ((G / gn[:, None]).reshape(shp + (3,)) if normals else None)
     return dist, size
@@ -301,8 +305,9 @@ def follow(rows, quad, knots):
     nr = FOLLOW_V.size
 
     def surface(rows, Bv):                         # (s, r, 3) points at samples x rings
-        cols_v = np.tensordot(Bv, rows[:, :, :3], axes=(1, 1))    # (r, m, 3): rings of poles
-        cols_v = cols_v.transpose(1, 0, 2).reshape(m, -1)         # (m, r * 3)
+        # rings of poles (r, m, 3): np.tensordot(Bv, rows[:, :, :3], axes=(1, 1))'s own dot
+        cols_v = np.dot(Bv, rows[:, :, :3].transpose(1, 0, 2).reshape(Bv.shape[1], -1))
+        cols_v = cols_v.reshape(nr, m, 3).transpose(1, 0, 2).reshape(m, -1)   # (m, r * 3)
         return np.matmul(Bs, cols_v[cs]).reshape(len(Bu), nr, 3)
 
     dist, size = _distance_function(quad)

@@ -34,8 +34,8 @@ import functools
 import numpy as np
 
 from ...nurbs.basis import bernstein
-from ...nurbs.differential import cross
 from . import space
+from .construct import cross, einsum, lstsq, row_norms, svd_values
 
 #: Gauss points per u-span of the fit.
 POINTS = 4
@@ -108,7 +108,7 @@ def _pair_products(B, cols, a, g, grp=False):
     ``grp``: their :func:`space._grouped_rows`, when the caller has it."""
     grp = space._grouped_rows(B, cols) if grp is False else grp
     if grp is None:
-        return np.einsum("kd,kjd->kj", a, g[cols])
+        return einsum("kd,kjd->kj", a, g[cols])
     Bs, cs = grp
     return np.matmul(a.reshape(Bs.shape[0], Bs.shape[1], -1),
                      g[cs].transpose(0, 2, 1)).reshape(B.shape)
@@ -118,12 +118,15 @@ def _form_basis(q1):
     """Quartic monomials ``a^4, a^3 b, a^2 b^2, a b^3, b^4`` of q1 = (a, b), shape (k, 5)."""
     a, b = q1[:, 0], q1[:, 1]
     a2, b2 = a * a, b * b
-    return np.stack([a2 * a2, a2 * a * b, a2 * b2, a * b2 * b, b2 * b2], axis=1)
+    out = np.empty((len(a), 5))
+    out[:, 0], out[:, 1], out[:, 2] = a2 * a2, a2 * a * b, a2 * b2
+    out[:, 3], out[:, 4] = a * b2 * b, b2 * b2
+    return out
 
 
 def _broken(cr, cc, need, lam, limit):
     """Rows (r,) whose ``cr . lambda`` falls below ``limit`` and that lambda can move."""
-    have = np.einsum("rj,rj->r", cr, lam[cc])
+    have = einsum("rj,rj->r", cr, lam[cc])
     reach = np.abs(cr).max(axis=1)      # H q1 = 0: the correction cannot move this row
     return (have < limit - 1e-9 * np.abs(need)) & (reach > 1e-9 * max(reach.max(), 1e-300))
 
@@ -177,7 +180,7 @@ def _check_params(knots, per_span, spans=None):
     brk, mult = space.sorted_unique(knots, return_counts=True)    # multiplicities across the seam
     inside = (brk >= knots[6]) & (brk <= knots[-7])
     brk, mult = brk[inside], mult[inside]
-    w = np.diff(brk)
+    w = brk[1:] - brk[:-1]
     g = np.concatenate([[0.0], space._gauss(per_span)])
     sel = np.arange(w.size) if spans is None else np.flatnonzero(spans)
     t = (brk[sel, None] + w[sel, None] * g[None, :]).ravel()
@@ -275,7 +278,7 @@ def _turn(grid, dr, dr1, parts=False):
     quadratic terms (k, nv) instead, ``J / J0 = 1 + lin + quad``.
     """
     su, sv, b3, c5 = grid["su"], grid["sv"], grid["b3"], grid["c5"]
-    uu, vv, uv = (np.einsum("kdv,kdv->kv", a, b) for a, b in ((su, su), (sv, sv), (su, sv)))
+    uu, vv, uv = (einsum("kdv,kdv->kv", a, b) for a, b in ((su, su), (sv, sv), (su, sv)))
     u1, v1 = np.matmul(dr1[:, None], su)[:, 0], np.matmul(dr1[:, None], sv)[:, 0]    # (k, nv)
     u0, v0 = np.matmul(dr[:, None], su)[:, 0], np.matmul(dr[:, None], sv)[:, 0]
     J2 = np.maximum(uu * vv - uv * uv, 1e-300)
@@ -322,13 +325,13 @@ def _jacobian_rows(grid, dr, dr1, gT, knots, idx):
     b3, c5 = grid["b3"][iv, None], grid["c5"][iv, None]
     su0, sv0 = grid["su"][i, :, iv], grid["sv"][i, :, iv]                       # (n, 3)
     n0 = cross(su0, sv0)
-    nu = n0 / np.einsum("nd,nd->n", n0, n0)[:, None]                           # nu / J0
+    nu = n0 / einsum("nd,nd->n", n0, n0)[:, None]                           # nu / J0
     su, sv = su0 + b3 * dr1[i], sv0 + c5 * dr[i]
     cols, ders = space.basis_rows(knots, 6, grid["t"][i], 1)
     g = gT[cols]                                                                # (n, 7, 3)
-    c = (b3 * ders[:, 1] * np.einsum("njd,nd->nj", g, cross(sv, nu))
-         + c5 * ders[:, 0] * np.einsum("njd,nd->nj", g, cross(nu, su)))
-    return c / 120, cols, np.einsum("nd,nd->n", cross(su, sv), nu)
+    c = (b3 * ders[:, 1] * einsum("njd,nd->nj", g, cross(sv, nu))
+         + c5 * ders[:, 0] * einsum("njd,nd->nj", g, cross(nu, su)))
+    return c / 120, cols, einsum("nd,nd->n", cross(su, sv), nu)
 
 
 def _guard(rows, knots, gT, sol, fit, extra, coarse, rel):
@@ -393,7 +396,7 @@ def _guard(rows, knots, gT, sol, fit, extra, coarse, rel):
     if lam is x0:
         return sol
     Mv, cols = fit[:2]
-    return lam, np.einsum("kj,kj->k", Mv, lam[cols]), sol[2]
+    return lam, einsum("kj,kj->k", Mv, lam[cols]), sol[2]
 
 
 def _whole_check(rows, knots, t, lam, gT):
@@ -447,8 +450,8 @@ def _programme(grid, gT, x0, fit, knots, extra):
         At = np.zeros((m, len(A)))
         np.add.at(At, (gc, np.arange(len(A))[:, None]), A)                     # A^T
         W = solve(At)                                                           # (m, n)
-        Q = np.einsum("nj,njk->nk", A, W[gc])
-        r = CORNER_SPEED - J - np.einsum("nj,nj->n", A, (x0 - lam)[gc])       # b - A x0
+        Q = einsum("nj,njk->nk", A, W[gc])
+        r = CORNER_SPEED - J - einsum("nj,nj->n", A, (x0 - lam)[gc])       # b - A x0
         mu = nnls(*_half_system((Q + Q.T) / 2, r), maxiter=20 * len(r))[0]
         lam = x0 + W @ mu
     return lam, (parts[1:] if parts is not None and parts[0] is lam else None)
@@ -484,7 +487,7 @@ def _normal_solver(Mv, cols, m, knots, extra):
     :func:`_programme` costs one banded solve.
     """
     from scipy.linalg import cho_solve_banded, cholesky_banded
-    mu = FAIR * np.einsum("kj,kj->", Mv, Mv) / m
+    mu = FAIR * einsum("kj,kj->", Mv, Mv) / m
     fc = space.fairing_rows(knots, 6, 1)[1][::6]                 # each span's 7 columns
     grams, gc = [mu * space.fairing_gram(knots, 6, 1)], [fc]
     parts = [(Mv, cols, POINTS)] + ([(extra[0], extra[1], 1)] if extra is not None else [])
@@ -526,16 +529,16 @@ def _corner_rows(rows, knots, corners, gT, basis_rows=None):
     cols, ders = basis_rows or space.basis_at(knots, 6, np.asarray(corners, float), 1)
     d1 = ders[:, 1]                                                # (r, 7)
     R = rows[:, :, :3]
-    r2 = np.einsum("rj,rjd->rd", d1, R[cols, 2])
-    r3 = np.einsum("rj,rjd->rd", d1, R[cols, 3])
-    bv = np.einsum("rj,rjd->rd", ders[:, 0], 6 * (R[cols, 6] - R[cols, 5]))
+    r2 = einsum("rj,rjd->rd", d1, R[cols, 2])
+    r3 = einsum("rj,rjd->rd", d1, R[cols, 3])
+    bv = einsum("rj,rjd->rd", ders[:, 0], 6 * (R[cols, 6] - R[cols, 5]))
     n2 = cross(r2, bv)
-    j2 = np.linalg.norm(n2, axis=1)
-    ok = j2 > 1e-12 * np.maximum(np.linalg.norm(r2, axis=1) * np.linalg.norm(bv, axis=1),
+    j2 = row_norms(n2)
+    ok = j2 > 1e-12 * np.maximum(row_norms(r2) * row_norms(bv),
                                  1e-300)
     nu = n2[ok] / j2[ok, None]
-    j3 = np.einsum("rd,rd->r", cross(r3[ok], bv[ok]), nu)
-    dirs = np.einsum("rjd,rd->rj", cross(gT[cols[ok]], bv[ok, None, :]), nu)
+    j3 = einsum("rd,rd->r", cross(r3[ok], bv[ok]), nu)
+    dirs = einsum("rjd,rd->rj", cross(gT[cols[ok]], bv[ok, None, :]), nu)
     return d1[ok] * dirs / 120, cols[ok], CORNER_SPEED * j2[ok] - j3, j2[ok]
 
 
@@ -586,10 +589,14 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     the poles of tiny spans (between two close breaks) from jumping.
     """
     m = rows.shape[0]
-    T = np.stack([X, Y], axis=1)                            # (3, 2)
+    T = np.empty((3, 2))                                    # (3, 2)
+    T[:, 0], T[:, 1] = X, Y
     d1, d2, d3, d4 = _derivatives(rows)
-    g = (d1 @ T) @ H                                        # (m, 2): H q1 at each pole
-    per_pole = np.column_stack([d1 @ T, d2 @ T, d3 @ T, d4 @ N])        # (m, 7)
+    per_pole = np.empty((m, 7))                             # (m, 7)
+    q1p = d1 @ T
+    per_pole[:, 0:2], per_pole[:, 2:4], per_pole[:, 4:6] = q1p, d2 @ T, d3 @ T
+    per_pole[:, 6] = d4 @ N
+    g = q1p @ H                                             # (m, 2): H q1 at each pole
     t = space.sample_params(knots, 6, POINTS)
     B, cols = space.design_rows(knots, 6, t)                # (k, 7) each
     grp = space._grouped_rows(B, cols)                      # runs of POINTS a span
@@ -597,15 +604,16 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
         np.matmul(grp[0], per_pole[grp[1]]).reshape(len(t), -1)
     q1, q2, q3, z4 = vals[:, 0:2], vals[:, 2:4], vals[:, 4:6], vals[:, 6]
     q1H = q1 @ H
-    f4 = z4 / 24 - np.einsum("ij,ij->i", q1H, q3) / 6 - np.einsum("ij,jk,ik->i", q2, H, q2) / 8
+    f4 = z4 / 24 - einsum("ij,ij->i", q1H, q3) / 6 - einsum("ij,jk,ik->i", q2, H, q2) / 8
     form = _form_basis(q1)
     scale = max(np.abs(f4).max(), 1e-300)
-    c0 = np.linalg.lstsq(form, f4, rcond=None)[0]          # the form fitted alone
+    c0 = lstsq(form, f4)                                    # the form fitted alone
     res = f4 - form @ c0
     # rows of the correction's collocation: M[k, cols[k, j]] = Mv[k, j] / 6
     Mv = B * _pair_products(B, cols, q1H, g, grp) / 6
-    rhs = np.column_stack([f4, form])
-    fit = (Mv, cols, rhs, form, m, c0, FORM_REGULAR * np.linalg.norm(form.T @ form, 2))
+    rhs = np.empty((len(f4), 6))
+    rhs[:, 0], rhs[:, 1:] = f4, form
+    fit = (Mv, cols, rhs, form, m, c0, FORM_REGULAR * svd_values(form.T @ form).max())
     lam, fitted, c = _joint_fit(*fit, knots)
     gT = g @ T.T                                            # (m, 3): the correction's directions
     (lam, fitted, c), extra = _hold_corners(rows, knots, corners, gT, (lam, fitted, c), fit)
@@ -643,6 +651,7 @@ def _joint_fit(Mv, cols, rhs, form, m, c0, reg, knots, extra=None):
     # where lambda can absorb a form (a sphere: H q1 never 0) A is nearly singular
     # and c would be rounding noise; c0 is then kept, as by the sequential fit
     A, b = form.T @ R[:, 1:], form.T @ R[:, 0]
-    c = c0 + np.linalg.lstsq(np.vstack([A, reg * np.eye(5)]),
-                             np.concatenate([b - A @ c0, np.zeros(5)]), rcond=None)[0]
+    Ar, br = np.zeros((10, 5)), np.zeros(10)           # [A; reg I] and [b - A c0; 0]
+    Ar[:5], Ar.reshape(-1)[25::6], br[:5] = A, reg, b - A @ c0
+    c = c0 + lstsq(Ar, br)
     return lam_all[:, 0] - lam_all[:, 1:] @ c, fit_all[:, 0] - fit_all[:, 1:] @ c, c

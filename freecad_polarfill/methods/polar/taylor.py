@@ -9,10 +9,16 @@ by k!): exact, since each span is a polynomial of degree p.  Evaluation is
 then a Horner scheme over all parameters at once, and the Cartesian
 derivatives follow from the quotient rule (NURBS Book eq. 4.8).
 """
+import functools
+import itertools
 import math
 
 import numpy as np
 from scipy.interpolate import BSpline
+try:                                    # the compiled de Boor (:func:`_spline_derivatives`)
+    from scipy.interpolate import _bspl
+except ImportError:
+    _bspl = None
 
 from ...nurbs import basis
 
@@ -102,17 +108,35 @@ def _shared_knot_tables(curves):
     c0 = curves[0]
     p = c0.degree
     a, b = c0.domain
-    brk = breaks_and_mults(c0.knots, KNOT_TOL)[0]
-    brk = brk[(brk >= a - KNOT_TOL) & (brk < b - KNOT_TOL)]
-    q = np.stack([c.unwrapped_cpw() for c in curves], axis=2)      # (n, d + 1, g)
-    coef = _spline_derivatives(c0.knots, q.reshape(q.shape[0], -1), p, c0.wrap(brk))
+    brk = _span_starts(c0.knots, a, b)
+    q0 = c0.unwrapped_cpw()
+    q = np.empty(q0.shape + (len(curves),))                        # (n, d + 1, g)
+    q[:, :, 0] = q0
+    for j in range(1, len(curves)):
+        q[:, :, j] = curves[j].unwrapped_cpw()
+    t = a + np.mod(brk - a, b - a) if c0.periodic else brk          # c0.wrap(brk)
+    coef = _spline_derivatives(c0.knots, q.reshape(q.shape[0], -1), p, t)
     coef /= _factorials(p)[None, :, None]
     return brk, coef.reshape(brk.size, p + 1, q.shape[1], q.shape[2])   # (r, p + 1, d + 1, g)
 
 
+def _span_starts(knots, a, b):
+    """The breaks of ``knots`` (:func:`nurbs.knots.breaks_and_mults` with ``KNOT_TOL``: the
+    first knot of every run closer than it) that start a span of [a, b), shape (r,)."""
+    k = np.asarray(knots, float)
+    first = np.empty(k.size, bool)
+    first[:1] = True
+    np.greater(k[1:] - k[:-1], KNOT_TOL, out=first[1:])
+    brk = k[first]
+    return brk[(brk >= a - KNOT_TOL) & (brk < b - KNOT_TOL)]
+
+
+@functools.lru_cache(maxsize=None)
 def _factorials(p):
-    """0!, 1!, ..., p! as floats, shape (p + 1,)."""
-    return np.array([math.factorial(k) for k in range(p + 1)], float)
+    """0!, 1!, ..., p! as floats, shape (p + 1,) (cached, read-only)."""
+    out = np.array([math.factorial(k) for k in range(p + 1)], float)
+    out.flags.writeable = False
+    return out
 
 
 def _spline_derivatives(knots, c, p, t):
@@ -129,7 +153,8 @@ def _spline_derivatives(knots, c, p, t):
     t = np.ascontiguousarray(t, float)
     out = np.empty((t.size, p + 1, c.shape[1]))
     try:
-        from scipy.interpolate import _bspl
+        if _bspl is None:
+            raise ImportError("scipy.interpolate._bspl")
         buf = np.empty((t.size, c.shape[1]))
         for k in range(p + 1):
             _bspl.evaluate_spline(knots, c, p, t, k, True, buf)
@@ -176,10 +201,10 @@ class TaylorSet:
         for i, c in enumerate(curves):
             groups.setdefault((c.degree, c.periodic, c.knots.tobytes()), []).append(i)
         for idx in groups.values():
-            st, coef = _shared_knot_tables([curves[i] for i in idx])
-            for g, i in enumerate(idx):
-                parts[i] = (st, coef[..., g], curves[i].degree) + curves[i].domain \
-                    + (curves[i].periodic,)
+            group = [curves[i] for i in idx]
+            st, coef = _shared_knot_tables(group)
+            for g, (i, c) in enumerate(zip(idx, group)):
+                parts[i] = (st, coef[..., g], c.degree) + c.domain + (c.periodic,)
         self._build(parts, derivatives=False)
         self.tays = None
         self.rational = any(c.rational for c in curves)
@@ -194,7 +219,7 @@ class TaylorSet:
         P = max(x[2] for x in parts)
         d = parts[0][1].shape[-1]
         self.degree = P
-        self.offset = np.cumsum([0] + [x[0].size for x in parts])
+        self.offset = np.array(list(itertools.accumulate([0] + [x[0].size for x in parts])))
         coef = np.zeros((self.offset[-1], P + 1, d))
         for x, o in zip(parts, self.offset):
             coef[o:o + x[0].size, :x[2] + 1] = x[1][:, 0] if derivatives else x[1]
@@ -205,9 +230,10 @@ class TaylorSet:
         self.span = np.array([x[4] - x[3] for x in parts])
         self.starts = np.concatenate([x[0] for x in parts])
         self.periodic = np.array([x[5] for x in parts])
+        self.any_periodic = any([x[5] for x in parts])
         #: keys curve index * 4 + local start (local parameters mapped to [0, 1]), all
         #: curves' spans in one expression (the same operations span by span)
-        sizes = np.diff(self.offset)
+        sizes = self.offset[1:] - self.offset[:-1]
         curve = np.repeat(np.arange(len(parts)), sizes)
         self.keys = 4.0 * curve + (self.starts - self.a[curve]) / self.span[curve]
 
@@ -219,7 +245,7 @@ class TaylorSet:
         """
         k = np.asarray(k, int)
         loc = np.asarray(t, float)
-        if self.periodic.any():
+        if self.any_periodic:
             loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
         i = np.searchsorted(self.keys, 4.0 * k + loc, side="right") - 1
         i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
@@ -300,9 +326,9 @@ class TaylorSet:
     def _locate(self, k, t):
         """Piece index i (m,) and offset x (m,) of curve k[i] at local t[i] in [0, 1]."""
         loc = np.asarray(t, float)
-        if self.periodic.any():
+        if self.any_periodic:
             loc = np.where(self.periodic[k], np.mod(loc, 1.0), loc)
-        i = np.searchsorted(self.keys, 4.0 * k + loc, side="right") - 1
+        i = self.keys.searchsorted(4.0 * k + loc, side="right") - 1
         i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
         return i, self.a[k] + self.span[k] * loc - self.starts[i]
 
