@@ -63,6 +63,9 @@ def dv_fractions():
     return np.arange(DV_SPANS) / DV_SPANS
 
 
+#: ``np.finfo(float).tiny``, looked up once.
+_TINY = np.finfo(float).tiny
+
 _S_TABLE = np.linspace(0.0, 1.0, 257)
 _H_TABLE = smoothstep(_S_TABLE)[0]
 
@@ -74,9 +77,11 @@ def smoothstep_inverse(y):
     """
     y = np.minimum(np.maximum(np.asarray(y, float), 0.0), 1.0)        # clip to [0, 1]
     s = np.interp(y, _H_TABLE, _S_TABLE)
-    for _ in range(3):
-        h = smoothstep(s, 1)
-        s = np.where(h[1] > 1e-8, s - (h[0] - y) / np.maximum(h[1], 1e-8), s)
+    for _ in range(3):      # join.smoothstep(s, 1)'s h and h' (its products), unstacked
+        c = np.minimum(np.maximum(s, 0.0), 1.0)
+        c2 = c * c
+        h0, h1 = c2 * c * (10 - 15 * c + 6 * c2), 30 * c2 * (1 - c) ** 2
+        s = np.where(h1 > 1e-8, s - (h0 - y) / np.maximum(h1, 1e-8), s)
     return np.minimum(np.maximum(s, 0.0), 1.0)
 
 
@@ -183,7 +188,7 @@ def jet_knot_table(bnd):
                     curves[key] = (curve, loss)
     keys, vals = list(curves), list(curves.values())
     kn = [np.asarray(c.knots, float) for c, _ in vals]
-    cid = np.repeat(np.arange(len(kn)), [x.size for x in kn])
+    cid = np.arange(len(kn)).repeat([x.size for x in kn])
     K = np.concatenate(kn)
     new = np.empty(K.size, bool)                          # a distinct knot starts here
     new[:1] = True
@@ -202,7 +207,9 @@ def jet_knot_table(bnd):
     side = np.array([x[0] for x in keys])[c]
     order = np.lexsort((cont, t, side))                   # smallest continuity first
     side, t, cont = side[order], t[order], cont[order]
-    first = np.concatenate(([True], (side[1:] != side[:-1]) | (t[1:] != t[:-1])))[:side.size]
+    first = np.empty(side.size, bool)
+    first[:1] = True
+    np.logical_or(side[1:] != side[:-1], t[1:] != t[:-1], out=first[1:])
     bnd._jet_knot_table = tab = (side[first], t[first], cont[first])
     return tab
 
@@ -236,6 +243,14 @@ def all_jet_breaks(bnd):
         soft[soft] = knot_jumps(bnd, side[soft], t[soft]) <= JUMP_RTOL
         keep &= ~soft
     return t[keep], mult[keep], side[keep]
+
+
+@functools.lru_cache(maxsize=None)
+def _factorials(p):
+    """0!, 1!, ..., p! as floats (np.cumprod of 1, 1, 2, ..., p), shape (p + 1,), cached."""
+    fact = np.cumprod(np.concatenate(([1.0], np.arange(1.0, p + 1))))
+    fact.flags.writeable = False
+    return fact
 
 
 def knot_jumps(bnd, side, t):
@@ -272,9 +287,9 @@ def knot_jumps(bnd, side, t):
     loss = 2 - np.arange(ncur) // n                                # C: 2, D: 1, E: 0
     p, l = deg[cur], loss[cur]
     coef = ts.coef[..., :3]                                        # (S, P + 1, 3)
-    fact = np.cumprod(np.concatenate(([1.0], np.arange(1.0, ts.degree + 1))))
+    fact = _factorials(ts.degree)
     # C'', D', E at the span starts: together the scale of B_vv
-    ref = float((_norms(coef[np.arange(cur.size), l]) * fact[l]).max())
+    ref = float(np.maximum.reduce(_norms(coef[np.arange(cur.size), l]) * fact[l]))
     ends = np.empty(ts.starts.size)
     ends[:-1], ends[-1:] = ts.starts[1:], 0.0
     ends[ts.offset[1:] - 1] = (ts.a + ts.span)
@@ -284,14 +299,17 @@ def knot_jumps(bnd, side, t):
     J = _norms(top[inner] - top[inner - 1]) * fact[p[inner]]
     w = 0.5 * (width[inner] + width[inner - 1])
     c = np.maximum(p[inner] - l[inner], 0)
-    r = J * w ** c / fact[c] / max(ref, np.finfo(float).tiny)
+    r = J * w ** c / fact[c] / max(ref, _TINY)
     key = (cur[inner] % n) * 4.0 + (ts.starts[inner] - ts.a[cur[inner]]) / ts.span[cur[inner]]
-    order = np.argsort(key, kind="stable")
+    order = key.argsort(kind="stable")
     key, r = key[order], r[order]
     out = np.full(np.size(t), np.inf)
     if not key.size:
         return out
-    first = np.concatenate(([True], key[1:] - key[:-1] > 1e-9)).nonzero()[0]
+    first = np.empty(key.size, bool)
+    first[:1] = True
+    np.greater(key[1:] - key[:-1], 1e-9, out=first[1:])
+    first = first.nonzero()[0]
     key, r = key[first], np.maximum.reduceat(r, first)            # the side's C, D, E together
     q = side * 4.0 + t
     i = np.minimum(key.searchsorted(q - 1e-9), key.size - 1)
@@ -357,9 +375,11 @@ def merge(u, mult):
     """Sorted unique breaks (closer than MERGE_TOL merged, largest multiplicity kept)."""
     u = np.mod(np.asarray(u, float), 1.0)
     u[u > 1 - MERGE_TOL] = 0.0
-    order = np.argsort(u, kind="stable")
+    order = u.argsort(kind="stable")
     u, mult = u[order], np.asarray(mult, int)[order]
-    new = np.concatenate(([True], u[1:] - u[:-1] > MERGE_TOL))
+    new = np.empty(u.size, bool)
+    new[:1] = True
+    np.greater(u[1:] - u[:-1], MERGE_TOL, out=new[1:])
     # sorted: every group is a run, its largest multiplicity one reduceat
     return u[new], np.maximum.reduceat(mult, new.nonzero()[0])
 
@@ -380,9 +400,9 @@ def knots_from_pieces(u, mult, pieces):
     pieces = np.asarray(pieces, int)
     ends = np.empty(u.size)
     ends[:-1], ends[-1:] = u[1:], 1.0
-    first = np.repeat(np.cumsum(pieces) - pieces, pieces)
+    first = (pieces.cumsum() - pieces).repeat(pieces)         # (methods: no dispatch)
     local = np.arange(first.size) - first                      # 0..k-1 inside each piece
-    i = np.repeat(np.arange(u.size), pieces)
+    i = np.arange(u.size).repeat(pieces)
     brk = u[i] + (ends - u)[i] * local / pieces[i]
     mlt = np.where(local == 0, np.asarray(mult, int)[i], 1)
     return periodic_knots(brk, mlt, DEGREE)

@@ -95,6 +95,18 @@ STALL = 0.25
 JUMP_DT, JUMP_SLACK, RING = 1e-11, 4.0, 0.5
 
 
+def _once(f):
+    """``f()`` computed at the first call of the returned function and kept
+    (``functools.lru_cache`` of a function without arguments, without building one)."""
+    kept = []
+
+    def once():
+        if not kept:
+            kept.append(f())
+        return kept[0]
+    return once
+
+
 def _samples(hole, m=33, jets=None):
     """Boundary points and neighbour normals, each (n m, 3).
 
@@ -327,8 +339,9 @@ def _coarse_knots(bnd):
     else:
         lo, hi = bnd.breaks[:-1], bnd.breaks[1:]
         f = breaks.dv_fractions()
-        brk = _thin(np.sort((lo[:, None] + (hi - lo)[:, None] * f[None]).ravel()),
-                    DV_MIN_GAP / (bnd.hole.n * breaks.dv_fractions().size))
+        brk = (lo[:, None] + (hi - lo)[:, None] * f[None]).ravel()
+        brk.sort()                                       # a fresh array: np.sort in place
+        brk = _thin(brk, DV_MIN_GAP / (bnd.hole.n * f.size))
     return space.periodic_knots(brk, np.ones(brk.size, int), 3)
 
 
@@ -388,7 +401,8 @@ def _tolerances(bnd, scale):
     Fitting the boundary data much closer than the neighbours' jets were
     fitted (``Side.fit_error``, model units) only reproduces the jets' noise.
     """
-    err = np.array([s.fit_error for s in bnd.hole.sides], float).max(axis=0)  # C, D, E
+    err = np.maximum.reduce(np.array([s.fit_error for s in bnd.hole.sides], float),
+                            axis=0)                                 # C, D, E
     if not err.any():
         return np.array(FIT_TOL)
     n, jets = bnd.hole.n, bnd.jets
@@ -400,8 +414,9 @@ def _tolerances(bnd, scale):
     else:
         kk = np.repeat(np.arange(sets * n), 9)
         vals = jets.set.columns(kk, np.tile(np.linspace(0, 1, 9), sets * n))[0].T  # (k, 3)
-    mag = np.abs(vals).reshape(sets, n, -1).max(axis=2).min(axis=1)   # C, D, E over the sides
-    mag = np.concatenate((mag, [np.inf] * (3 - sets)))
+    mag = np.full(3, np.inf)        # C, D, E over the sides (np.inf for a missing E)
+    mag[:sets] = np.minimum.reduce(np.maximum.reduce(np.abs(vals).reshape(sets, n, -1),
+                                                     axis=2), axis=1)
     rel = JET_FRACTION * err / np.maximum(mag, 1e-300) * np.array([mag[0] / scale[0], 1, 1])
     return np.maximum(np.array(FIT_TOL), rel)
 
@@ -423,8 +438,9 @@ def _corner_fixed(knots, cu, ders):
     # basis derivatives 0..2 at the corners (NURBS Book A2.3; C2 there: either side's span)
     cols, loc = space.basis_at(knots, 6, cu, 2)                    # (r, 7), (r, 3, 7)
     # the poles whose basis functions do not vanish there (space.corner_poles)
-    q = int((np.abs(loc[:, 0]) > 1e-13).sum(axis=1).max())
-    order = np.argsort(-np.abs(loc[:, 0]), axis=1, kind="stable")[:, :q]
+    a0 = np.abs(loc[:, 0])
+    q = int(np.maximum.reduce(np.add.reduce(a0 > 1e-13, axis=1)))
+    order = (-a0).argsort(axis=1, kind="stable")[:, :q]
     r = np.arange(order.shape[0])[:, None]                         # take_along_axis
     idx = cols[r, order]
     loc = loc[r[:, :, None], np.arange(3)[None, :, None], order[:, None, :]]
@@ -485,7 +501,8 @@ def _first_pieces(bnd, u, spans0):
     pieces = np.maximum(1, np.ceil(spans0 * PIECE_U * length * (1 if n > 1 else 1 / 16)
                                    - 1e-6)).astype(int)
     tol = _tolerances(bnd, [bnd.size, 1.0, 1.0]) * (1.0 if n > 1 else ROUND_RELAX)
-    tolp = np.repeat(tol[:, None], u.size, axis=1)
+    tolp = np.empty((tol.size, u.size))
+    tolp[:] = tol[:, None]                                     # np.repeat along the pieces
     if n == 1:
         return pieces, np.ones(u.size), tolp
     # corner j at u = cu[j] is corner (n - j) % n; pieces starting / ending there
@@ -589,10 +606,12 @@ def _reach(seed, step):
     before p comes after the last blocked step before p (prefix maxima).
     """
     r = seed.size
-    idx = np.arange(2 * r)
-    last_seed = np.maximum.accumulate(np.where(np.concatenate((seed, seed)), idx, -1))
-    blocked = np.maximum.accumulate(np.where(np.concatenate((step, step)), -1, idx))
-    return (last_seed[r:] > blocked[r - 1:-1])
+    # rows: the seeds and the blocked steps, each laid out twice; one where, one scan
+    mark = np.empty((2, 2 * r), bool)
+    mark[0, :r] = mark[0, r:] = seed
+    mark[1, :r] = mark[1, r:] = ~step
+    last = np.maximum.accumulate(np.where(mark, np.arange(2 * r), -1), axis=1)
+    return last[0, r:] > last[1, r - 1:-1]     # last seed, last blocked step
 
 
 def _pass_needless(bnd, u, bad, piece_ratio, tolp, scale):
@@ -676,11 +695,14 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
             A = space.collocation(knots, 6, t)[0]
             poles = space.fit_fixed(knots, 6, t, rhs, *fixed, A=A)
             got = A @ poles
-        scale = [bnd.size, np.abs(vals[1]).max(), max(np.abs(vals[2]).max(), 1e-300)]
-        err = (np.abs(got[:, :9] - rhs[:, :9]).reshape(-1, 3, 3).max(axis=2)
+        # ndarray.max as the ufunc's reduce (the same numbers, fewer Python calls)
+        mx = np.maximum.reduce
+        scale = [bnd.size, mx(np.abs(vals[1]), axis=None),
+                 max(mx(np.abs(vals[2]), axis=None), 1e-300)]
+        err = (mx(np.abs(got[:, :9] - rhs[:, :9]).reshape(-1, 3, 3), axis=2)
                / np.array(scale)).T                             # (3, k)
         # t and the pieces are sorted: the largest error ratio of every piece by reduceat
-        ratio = np.maximum.reduceat((err / tolp[:, piece]).max(axis=0),
+        ratio = np.maximum.reduceat(mx(err / tolp[:, piece], axis=0),
                                     piece.searchsorted(np.arange(u.size)))
         bnd.fit_trace.append((pieces.copy(), ratio))
         # a piece whose error stopped falling has hit the noise of the jets
@@ -699,7 +721,7 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         pieces[bad] = np.minimum(np.ceil(pieces[bad] * grow), MAX_SPANS).astype(int)
     if ne:      # the extra functions lie in the space: their fit is exact to rounding
         e = np.abs(got[:, 9:] - rhs[:, 9:]).max()
-        if e > 1e-9 * max(np.abs(rhs[:, 9:]).max(), np.finfo(float).tiny):
+        if e > 1e-9 * max(np.abs(rhs[:, 9:]).max(), space.TINY):
             raise FillError(f"internal: D_v products do not lie in the boundary spline"
                             f" space (error {e:.1e})")
     side = np.minimum(np.maximum(bnd.breaks.searchsorted(u, side="right") - 1, 0), n - 1)
@@ -761,20 +783,24 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if continuity not in (1, 2):
         raise FillError(f"continuity must be 1 or 2, got {continuity!r}")
     jets = HoleJets(hole)
+    multi = hole.n > 1                  # (Hole.n is a property: read once)
     # n > 1: one evaluation of the jets at the samples: points and normals, the pole
     # fit's second-order data, the corners' end jets, the fit tolerances' magnitudes
     # (a round hole needs its points and normals only)
-    sampled = _SampledJets(jets, hole) if hole.n > 1 else None
-    smp = sampled.samples if hole.n > 1 else _samples(hole, jets=jets)
+    sampled = _SampledJets(jets, hole) if multi else None
+    smp = sampled.samples if multi else _samples(hole, jets=jets)
     # n > 1: the samples are HoleJets.size()'s points (33 a side, ends included)
-    size = jets.size() if hole.n == 1 else \
-        float(np.linalg.norm(smp[0].max(axis=0) - smp[0].min(axis=0)))
+    if not multi:
+        size = jets.size()
+    else:       # np.linalg.norm of the box diagonal: sqrt(d . d), without its dispatch
+        box = np.maximum.reduce(smp[0], axis=0) - np.minimum.reduce(smp[0], axis=0)
+        size = float(np.sqrt(box.dot(box)))
     # the first estimate only where it is used (a quadric's pole, no model, or its L, M, R)
-    est = functools.lru_cache(maxsize=None)(lambda: estimate_pole(hole, smp, size))
+    est = _once(lambda: estimate_pole(hole, smp, size))
     # second-order boundary data only when no quadric fits (pole_height's fallback)
     quad = quadric.fit_pole(*smp, lambda: est()[:2], None, size,
                             second=lambda: pole_height.second_order(sampled, *sampled.kt)) \
-        if implicit_quadric and hole.n > 1 else None
+        if implicit_quadric and multi else None
     O, N = (quad[0], quad[1]) if quad is not None else est()[:2]
     if pole is not None:
         O = np.asarray(pole, float)
@@ -782,7 +808,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
         N = np.asarray(normal, float) / np.linalg.norm(normal)
     X, Y, N = frame(N)
     bnd = Boundary(hole, O, continuity, corner_blend, jets, size,
-                   *((smp[0], sampled.cm) if hole.n > 1 else (None, None)))
+                   *((smp[0], sampled.cm) if multi else (None, None)))
     # D_v: eq. (10) as a least-squares cubic periodic fit on the coarse breaks
     brk = data_breaks(bnd)
     k3 = _coarse_knots(bnd)
@@ -808,7 +834,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
                                / np.sum(den ** 2, axis=1))
     # alpha^2, alpha beta, beta^2 (degree 6, C2 at the cubic breaks) and D_v lie in
     # the boundary space: represented exactly in the boundary fit's own solve
-    extra = _dv_products(k3, ab3, X, Y, bnd.breaks[:-1] if hole.n > 1 else np.zeros(0))
+    extra = _dv_products(k3, ab3, X, Y, bnd.breaks[:-1] if multi else np.zeros(0))
     knots, (bo, bv, bvv), sp, fit_err, cpw = fit_boundary(bnd, spans, extra, brk)
     aa, ab, bb, dv = cpw[:, 0], cpw[:, 1], cpw[:, 2], cpw[:, 3:]
     # homogeneous rows (m, 4) of the pole's and the boundary's O, D_v, D_vv / B_o, B_v, B_vv
@@ -830,7 +856,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if third is not None and pole_quartic and not matched:
         rows, quartic_res = quartic.smooth_pole_quartic(
             hermite.bezier_rows(start, end, 6, third), knots, X, Y, N,
-            np.array([[L, M], [M, R]]), bnd.breaks[:-1] if hole.n > 1 else ())
+            np.array([[L, M], [M, R]]), bnd.breaks[:-1] if multi else ())
         rows = hermite.elevate_v(rows, radial_degree)
     else:
         rows = hermite.bezier_rows(start, end, radial_degree, third)
@@ -856,6 +882,6 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
               "corners": bnd.corners,
               "corner_mismatch_max": max([c["curvature_mismatch_rel"] for c in bnd.corners],
                                          default=0.0),
-              "min_weight": float(surf.weights.min()),
+              "min_weight": float(np.minimum.reduce(surf.weights, axis=None)),
               "seconds": time.perf_counter() - t0}
     return [surf], report

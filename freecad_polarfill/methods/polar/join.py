@@ -271,8 +271,11 @@ class Boundary:
         pts = self.jets.points(np.repeat(np.arange(n), m), np.tile(np.linspace(0, 1, m), n))[0] \
             if points is None else points
         pts3 = pts.reshape(n, m, 3)
-        length = _norms(pts3[:, 1:] - pts3[:, :-1]).sum(axis=1)
-        self.breaks = np.concatenate([[0.0], np.cumsum(length[::-1]) / length.sum()])
+        # ndarray.sum / np.cumsum as the ufunc's reduce / the method: the same numbers
+        length = np.add.reduce(_norms(pts3[:, 1:] - pts3[:, :-1]), axis=1)
+        self.breaks = np.empty(n + 1)
+        self.breaks[0] = 0.0
+        self.breaks[1:] = length[::-1].cumsum() / np.add.reduce(length)
         self.size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) \
             if size is None else size
         self.ends = [dict() for _ in range(n)]
@@ -352,11 +355,11 @@ class Boundary:
                          _COARSE[-1])                               # clip
         th = np.empty((n, _COARSE.size + 1))
         th[:, :-1], th[:, -1] = _COARSE, th0
-        best = th[rows, np.argmin(mismatch(th)[0], axis=1)]
+        best = th[rows, mismatch(th)[0].argmin(axis=1)]
         th = np.empty((n, _FINE.size + 1))
         th[:, :-1], th[:, -1] = best[:, None] + _FINE[None], th0
         cost, mis, ka, kb = mismatch(th)
-        i = np.argmin(cost, axis=1)
+        i = cost.argmin(axis=1)
         thi = th[rows, i][:, None]
         wi, mi = np.cos(thi) * bis + np.sin(thi) * e2, mis[rows, i]
         V = _norms(arc_scale(g, nc))[:, None] * wi          # (n, 3)
@@ -479,8 +482,11 @@ class Boundary:
         u = np.mod(u, 1.0)
         j = np.minimum(np.maximum(self.breaks.searchsorted(u, side="right") - 1, 0), n - 1)
         s = (u - self.breaks[j]) / (self.breaks[1:] - self.breaks[:-1])[j]
-        t = 1 - s if n == 1 else 1 - smoothstep(s)[0]
-        return n - 1 - j, t
+        if n == 1:
+            return n - 1 - j, 1 - s
+        c = np.minimum(np.maximum(s, 0.0), 1.0)        # smoothstep(s)[0], unstacked
+        c2 = c * c
+        return n - 1 - j, 1 - c2 * c * (10 - 15 * c + 6 * c2)
 
     def at_corners(self):
         """B_o, B_v, B_vv at the corners u = breaks[:-1], shape (3, n, 3) (n > 1).

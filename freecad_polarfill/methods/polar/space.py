@@ -27,6 +27,10 @@ except ImportError:  # pragma: no cover - every scipy of the platform has it
     _bspl = None
 
 
+#: ``np.finfo(float).tiny``, looked up once.
+TINY = np.finfo(float).tiny
+
+
 def periodic_knots(breaks, mults, degree):
     """Unwrapped periodic knot vector on [0, 1].
 
@@ -42,7 +46,7 @@ def periodic_knots(breaks, mults, degree):
     -------
     ndarray, shape (m + 2 degree + 1,) with m = sum(mults)
     """
-    base = np.repeat(np.asarray(breaks, float), np.asarray(mults, int))
+    base = np.asarray(breaks, float).repeat(np.asarray(mults, int))
     m, p = base.size, degree
     if m < p + 1:
         raise FillError(f"periodic space of degree {p} needs at least {p + 1} knots"
@@ -92,6 +96,14 @@ def _gauss(k):
     return (np.polynomial.legendre.leggauss(k)[0] + 1) / 2
 
 
+@functools.lru_cache(maxsize=None)
+def _wrap_index(m, degree):
+    """Pole index of the m + degree unwrapped poles of a periodic space, (m + degree,), cached."""
+    idx = np.arange(m + degree) % m
+    idx.flags.writeable = False
+    return idx
+
+
 def values(knots, degree, poles, t, nu=0):
     """Derivative ``nu`` at t of the periodic spline with poles (m, d): compiled de Boor.
 
@@ -102,17 +114,16 @@ def values(knots, degree, poles, t, nu=0):
 
     Returns ndarray (len(t), d).
     """
-    m = n_ctrl(knots, degree)
-    c = np.asarray(poles, float)[np.arange(m + degree) % m]
+    c = np.asarray(poles, float)[_wrap_index(knots.size - 2 * degree - 1, degree)]
     t = np.ascontiguousarray(t, dtype=float).reshape(-1)
     if nu > degree:
         return np.zeros((t.size,) + c.shape[1:])
-    try:
-        c2 = np.ascontiguousarray(c.reshape(c.shape[0], -1))
+    try:        # c: a fresh (fancy-indexed) array, so its 2-D view is contiguous
+        c2 = c.reshape(c.shape[0], -1)
         out = np.empty((t.size, c2.shape[1]))
         _bspl.evaluate_spline(np.ascontiguousarray(knots, dtype=float), c2, degree, t, nu,
                               False, out)
-        return out.reshape((t.size,) + c.shape[1:])
+        return out if c.ndim == 2 else out.reshape((t.size,) + c.shape[1:])
     except (ImportError, AttributeError, TypeError, ValueError):
         return BSpline(knots, c, degree, extrapolate=False)(t, nu)
 
@@ -173,7 +184,7 @@ def basis_at(knots, degree, t, nder):
     """
     p, m = degree, n_ctrl(knots, degree)
     t = np.asarray(t, float)
-    span = np.searchsorted(knots, t, side="right") - 1          # knots[span] <= t < next
+    span = knots.searchsorted(t, side="right") - 1             # knots[span] <= t < next
     cols = (span[:, None] - p + np.arange(p + 1)) % m
     try:
         evaluate_all_bspl = _bspl.evaluate_all_bspl
@@ -319,7 +330,7 @@ def _cyclic_free_order(m, fixed):
     isfree[fixed] = False
     after = (~isfree[:-1] & isfree[1:]).nonzero()[0]             # fixed, next one free
     start = after[0] + 1 if after.size else 0          # else the last pole is fixed: 0
-    order = np.concatenate((np.arange(start, m), np.arange(start)))
+    order = (np.arange(m) + start) % m             # start .. m - 1, then 0 .. start - 1
     return order[isfree[order]]
 
 
@@ -331,15 +342,15 @@ def design_rows(knots, degree, t):
     sparse matrix around it), the public function otherwise (same numbers).
     t must lie in the domain.
     """
-    p, m = degree, n_ctrl(knots, degree)
+    p, m = degree, knots.size - 2 * degree - 1                     # n_ctrl
     t = np.ascontiguousarray(t, dtype=float)
-    try:
+    try:        # both ndarrays (as D.data and D.indices below)
         data, idx = _bspl._make_design_matrix(t, np.ascontiguousarray(knots, float), p, True,
                                               np.empty(t.size * (p + 1), dtype=np.int32))
     except (ImportError, AttributeError, TypeError, ValueError):
         D = BSpline.design_matrix(t, knots, p, extrapolate=True)
         data, idx = D.data, D.indices
-    return np.asarray(data).reshape(-1, p + 1), np.asarray(idx).reshape(-1, p + 1) % m
+    return data.reshape(-1, p + 1), idx.reshape(-1, p + 1) % m
 
 
 def _grouped_rows(B, cols):
@@ -352,10 +363,14 @@ def _grouped_rows(B, cols):
     instead of k x (p + 1)^2 scattered ones).
     """
     k = cols.shape[0]
-    S = int((cols[1:] != cols[:-1]).any(axis=1).sum()) + 1 if k else 0   # runs
-    q = k // max(S, 1)
+    if not k:
+        return None
+    # runs (np.any / np.sum / np.all as the ufuncs' reduce: the same counts)
+    S = int(np.add.reduce(np.logical_or.reduce(cols[1:] != cols[:-1], axis=1))) + 1
+    q = k // S
     # S runs and S blocks of q rows that each repeat their first row: the runs are the blocks
-    if not k or q * S != k or not (cols.reshape(S, q, -1) == cols[::q, None]).all():
+    if q * S != k or not np.logical_and.reduce(cols.reshape(S, q, -1) == cols[::q, None],
+                                               axis=None):
         return None
     return B.reshape(S, q, -1), cols[::q]
 
@@ -386,11 +401,14 @@ def _padded_rows(B, cols):
     """
     c0 = cols[:, 0]
     # a span = its first pole
-    first = np.concatenate(([True], c0[1:] != c0[:-1])).nonzero()[0]
+    first = np.empty(c0.size, bool)
+    first[:1] = True
+    np.not_equal(c0[1:], c0[:-1], out=first[1:])
+    first = first.nonzero()[0]
     counts = np.empty(first.size, int)
     counts[:-1], counts[-1:] = first[1:] - first[:-1], cols.shape[0] - first[-1:]
-    q = int(counts.max())
-    if (counts == q).all():
+    q = int(np.maximum.reduce(counts))           # ndarray.max / .all as the ufuncs' reduce
+    if np.logical_and.reduce(counts == q):
         return B.reshape(first.size, q, -1), cols[first], None
     valid = np.arange(q)[None, :] < counts[:, None]
     Bp = np.zeros((first.size, q, B.shape[1]))
@@ -440,14 +458,14 @@ class BandedFit:
         pi, pj = P[:, iu], P[:, ju]
         pair = (pi >= 0) & (pj >= 0)
         band = (pj - pi)[pair]
-        if band.size and (band.max() > p or band.min() < 0):
+        if band.size and (np.maximum.reduce(band) > p or np.minimum.reduce(band) < 0):
             return
         G = np.matmul(B.transpose(0, 2, 1), B)                      # (S, p+1, p+1)
         ab = np.bincount((p - band) * nf + pj[pair], weights=G[:, iu, ju][pair],
                          minlength=(p + 1) * nf).reshape(p + 1, nf)
         self.ab, self.chol = ab, None                # factored by the first solve
         self.B, self.cols, self.P, self.m = B, cols, P, m
-        self.touch = (P < 0).any(axis=1).nonzero()[0]           # spans seeing a fixed pole
+        self.touch = np.logical_or.reduce(P < 0, axis=1).nonzero()[0]   # spans seeing a fixed pole
         self.fixed, self.free, self.ok = fixed, free, True
 
     def solve(self, values, fixed_values):
@@ -531,7 +549,7 @@ def represent_samples(knots, degree, t, vals):
     A = collocation(knots, degree, t)[0]
     cpw = _solve_lsq(A, vals)
     err = np.abs(A @ cpw - vals).max()
-    if err > 1e-9 * max(np.abs(vals).max(), np.finfo(float).tiny):
+    if err > 1e-9 * max(np.abs(vals).max(), TINY):
         raise FillError(f"internal: curve does not lie in the target spline space"
                         f" (error {err:.1e})")
     return cpw
@@ -648,15 +666,17 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None, gram=None
     return x.reshape((m,) + r.shape[1:])
 
 
+@functools.lru_cache(maxsize=64)
 def interleaved(m):
     """The unknowns' order ``0, m-1, 1, m-2, ...`` (m,) and its inverse ``pos`` (m,)
     (``pos[order] = arange(m)``): a cyclic band of half-width h becomes an ordinary
-    one of half-width 2 h + 1 (:func:`cyclic_lsq`)."""
+    one of half-width 2 h + 1 (:func:`cyclic_lsq`).  Cached: read-only arrays."""
     order = np.empty(m, int)
     order[0::2] = np.arange((m + 1) // 2)
     order[1::2] = m - 1 - np.arange(m // 2)
     pos = np.empty(m, int)
     pos[order] = np.arange(m)
+    order.flags.writeable = pos.flags.writeable = False
     return order, pos
 
 
@@ -677,7 +697,7 @@ def banded_normal(G, P, m, half, regular=0.0):
         w = np.where((lo == hi) & (iu != ju), 2 * w, w)
     ab = np.bincount(((half + lo - hi) * m + hi).ravel(), weights=w.ravel(),
                      minlength=(half + 1) * m).reshape(half + 1, m)
-    ab[half] += regular * max(ab[half].max(), 1e-300)
+    ab[half] += regular * max(np.maximum.reduce(ab[half]), 1e-300)     # ndarray.max
     return ab
 
 
@@ -756,7 +776,8 @@ def faired_lsq(rows, cols, r, m, knots, degree, fair, regular=0.0, order=1, scal
     d = r2.shape[1]
     grp = _grouped_rows(rows, cols)
     fcs = fc[::degree]
-    if grp is not None and grp[1].shape == fcs.shape and (grp[1] == fcs).all():
+    if grp is not None and grp[1].shape == fcs.shape and \
+            np.logical_and.reduce(grp[1] == fcs, axis=None):
         # the fit's points come per span (sample_params): the span's roughness rows
         # share its columns and have a zero right-hand side, so they add mu F_s^T F_s
         # (formed once per space, fairing_gram) to its local Gram matrix
