@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+import FreeCAD
 import Part  # noqa: F401  (FreeCAD adapter module)
 
 from ..errors import HoleError
@@ -84,9 +85,25 @@ class HolePair(tuple):
             pcd = self._pcd = pcurve(self.edge, self.face, self.name)
         return pcd
 
+    def edge_box(self):
+        """The edge's bounding box (a Base.BoundBox), read once per pair and shared with the
+        pairs made from it: not to be modified (:func:`_union_box` copies it)."""
+        box = getattr(self, "_box", None)
+        if box is None:
+            box = self._box = self.edge.BoundBox
+        return box
+
+    def vertex_tolerance(self):
+        """The largest tolerance of the edge's vertices (0.0 without any), read once."""
+        vtol = getattr(self, "_vtol", None)
+        if vtol is None:
+            vtol = self._vtol = max((v.Tolerance for v in self.edge.Vertexes), default=0.0)
+        return vtol
+
     def _keep(self, other):
-        """Share the cached end points and pcurve of ``other`` (same edge and face)."""
-        for key in ("_ends", "_pcd", "_sense", "hole_size"):
+        """Share the cached end points, pcurve, edge box and vertex tolerance of ``other``
+        (same edge and face)."""
+        for key in ("_ends", "_pcd", "_sense", "hole_size", "_box", "_vtol"):
             if getattr(other, key, None) is not None:
                 setattr(self, key, getattr(other, key))
         return self
@@ -251,10 +268,11 @@ def edge_sense(edge, face, name="edge", cache=None, pcd=None):
 
 # -- ordering --------------------------------------------------------------------
 def _union_box(pairs):
-    """The bounding box of the pairs' edges (a new Base.BoundBox)."""
-    box = pairs[0].edge.BoundBox
+    """The bounding box of the pairs' edges (a new Base.BoundBox, from the pairs' cached
+    :meth:`HolePair.edge_box`: the same boxes as ``edge.BoundBox``)."""
+    box = FreeCAD.BoundBox(pairs[0].edge_box())
     for p in pairs[1:]:
-        box.add(p.edge.BoundBox)
+        box.add(p.edge_box())
     return box
 
 
@@ -263,8 +281,7 @@ def _tolerance(pairs, box=None):
     diagonal of their edges' box (``box`` if the caller has it), at least twice the
     largest vertex tolerance."""
     box = _union_box(pairs) if box is None else box
-    vertices = [v for p in pairs for v in p.edge.Vertexes]
-    vtol = max(v.Tolerance for v in vertices) if vertices else 0.0
+    vtol = max(p.vertex_tolerance() for p in pairs)     # (tolerances are >= 0: the same max)
     return max(VERTEX_RTOL * box.DiagonalLength, 2.0 * vtol)
 
 
@@ -322,16 +339,16 @@ def _majority(loop, box=None):
 
 
 def _oriented(pairs):
-    """The pairs with their :func:`edge_sense` (known from an earlier ordering, or computed)."""
+    """The pairs with their :func:`edge_sense` (known from an earlier ordering, or
+    computed), set in place: ``pairs`` are fresh HolePairs of :func:`_as_pairs` or
+    :func:`_named_pairs` (sense None, not the caller's objects), so no copy is made."""
     cache = {}
-    out = []
     for p in pairs:
         sense = getattr(p, "_sense", None)
         if sense is None:
             sense = edge_sense(p.edge, p.face, p.name, cache, p.pcurve())
-        out.append(HolePair(p.edge, p.face, p.edge_name, p.face_name, sense)._keep(p))
-        out[-1]._sense = sense
-    return out
+        p.sense = p._sense = sense
+    return pairs
 
 
 def order_hole(pairs):

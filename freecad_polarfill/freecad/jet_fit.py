@@ -8,6 +8,9 @@ the tolerance has its failing knot intervals cut into equal parts, the new
 grid nested in the old one (:func:`_refine_nested`: the old samples are
 reused, the module jets evaluates only the new ones).
 """
+import functools
+import itertools
+
 import numpy as np
 from scipy.interpolate import BSpline
 
@@ -232,8 +235,9 @@ class _Batch:
 
     def __init__(self, knots):
         self.knots = knots
-        self.n = np.array([kn.size - FIT_DEGREE - 1 for kn in knots])
-        self.off = np.concatenate([[0], np.cumsum(self.n)])
+        n = [kn.size - FIT_DEGREE - 1 for kn in knots]
+        self.n = np.array(n)
+        self.off = np.array([0] + list(itertools.accumulate(n)))
 
     def _rows(self, zs):
         """Basis values (m, k + 1) and global index of the first (m,) at the
@@ -282,17 +286,11 @@ class _Batch:
         the fitting rows.
         """
         k, size = FIT_DEGREE, int(self.off[-1])
-        sizes = np.array([x.size for x in xs])
-        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        sizes, starts, odd, fitting = _row_masks(tuple(x.size for x in xs))
         y = np.concatenate(ys)
         if columns != 9:
             y = y[:, :columns]
         data, base = self._rows(xs)
-        pos = np.arange(y.shape[0]) - np.repeat(starts, sizes)
-        odd = (pos & 1).astype(bool)
-        fitting = ~odd
-        fitting[starts] = False
-        fitting[starts + sizes - 1] = False
         df, bf, yf = (a.compress(fitting, axis=0) for a in (data, base, y))   # = a[fitting]
         first, last = self.off[:-1], self.off[1:] - 1
         c_first, c_last = y[starts], y[starts + sizes - 1]
@@ -356,6 +354,24 @@ _RHS_COLS = {n: (n * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(n)[None, :])
              for n in (6, 9)}
 
 
+@functools.lru_cache(maxsize=256)
+def _row_masks(sizes):
+    """The row layout of :meth:`_Batch.fit` for sides of ``sizes`` (tuple of odd m_i)
+    samples stacked: sizes (sides,), the sides' first rows (sides,), the check rows
+    (odd positions in a side) and the fitting rows (even positions but the two ends),
+    each (sum m_i,) bool; read-only, cached (the same sizes recur round after round)."""
+    n = np.array(sizes)
+    starts = np.array([0] + list(itertools.accumulate(sizes))[:-1])
+    pos = np.arange(int(n.sum())) - np.repeat(starts, n)
+    odd = (pos & 1).astype(bool)
+    fitting = ~odd
+    fitting[starts] = False
+    fitting[starts + n - 1] = False
+    for a in (n, starts, odd, fitting):
+        a.flags.writeable = False
+    return n, starts, odd, fitting
+
+
 def _pieces(a, offsets):
     """Views a[offsets[i]:offsets[i + 1]] (``np.split`` without its per-piece overhead)."""
     return [a[i:j] for i, j in zip(offsets[:-1], offsets[1:])]
@@ -365,14 +381,17 @@ def _batch_tolerances(ys, fit_rtol):
     """Fit tolerances of C, D, E per side, shape (sides, 3): ``fit_rtol`` times C's
     bounding-box diagonal, max |D| and max |E| + max |D|^2 / size."""
     y = np.concatenate(ys)
-    starts = np.concatenate([[0], np.cumsum([v.shape[0] for v in ys])[:-1]])
+    starts = np.array([0] + list(itertools.accumulate(v.shape[0] for v in ys))[:-1])
     box = np.maximum.reduceat(y[:, 0:3], starts) - np.minimum.reduceat(y[:, 0:3], starts)
-    size = np.maximum(np.linalg.norm(box, axis=1), 1e-300)
+    size = np.maximum(np.sqrt(np.add.reduce(box * box, axis=1)), 1e-300)   # np.linalg.norm's
     r = y.reshape(-1, 3, 3)
     top = np.sqrt(np.maximum.reduceat(np.einsum("mij,mij->mi", r, r),
                                       starts))
     dmax, emax = top[:, 1], top[:, 2]
-    return fit_rtol * np.column_stack([size, dmax, emax + dmax ** 2 / size])
+    out = np.empty((size.size, 3))                  # np.column_stack's columns, in place
+    out[:, 0], out[:, 1], out[:, 2] = size, dmax, emax + dmax ** 2 / size
+    out *= fit_rtol
+    return out
 
 
 def _fit_curve(knots, points):

@@ -26,6 +26,8 @@ knots and the refinement rounds.  Closed edges keep the uniform first grid.
 :func:`coarse_knots` goes the other way (fewer knots for a side that met the
 tolerance by a wide margin; off by default, see COARSEN).
 """
+import itertools
+
 import numpy as np
 
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, REFINE_MAX_FACTOR, _distinct, _fit_knots
@@ -139,7 +141,7 @@ def predicted_ratios(samplers, knots, rtol, below=0.0):
     nn, counts = _NODES.size, [len(b) - 1 for b in spans]
     total = sum(counts)
     speed = np.sqrt((f * f).sum(axis=1)).reshape(total, nn).max(axis=1)
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    first = np.array(list(itertools.accumulate(counts[:-1], initial=0)))
     fmax = np.maximum(np.maximum.reduceat(speed, first), 1e-300).repeat(counts)
     f = f.reshape(total, nn, 3)
     ff = (f[:, :, :, None] * f[:, :, None, :]).reshape(total, nn, 9)

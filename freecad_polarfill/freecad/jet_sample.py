@@ -11,6 +11,8 @@ foot points of Gamma on the surface (:mod:`.jet_project`, from the pcurve's
 uv), so that C lies on the surface and on the edge; the side's breaks are
 then Gamma's knots.
 """
+import itertools
+
 import numpy as np
 
 from ..nurbs.tolerances import EDGE_FOLLOW_RTOL, KINK_RTOL
@@ -711,7 +713,7 @@ def _surface_samples(samplers, xs):
     (:func:`_face_groups`, split per sampler)."""
     out = [None] * len(samplers)
     for idx, uv, duv, jets in _face_groups(samplers, xs):
-        offs = [0] + np.cumsum([xs[i].size for i in idx]).tolist()
+        offs = list(itertools.accumulate((xs[i].size for i in idx), initial=0))
         for i, a, b, c in zip(idx, _pieces(uv, offs), _pieces(duv, offs), _pieces(jets, offs)):
             out[i] = (a, b, c)
     return out
@@ -721,9 +723,9 @@ def sample_stacked(samplers, xs):
     """The samplers' jets C, D (unsigned), E at their parameters xs, stacked in the
     samplers' order: (sum m_i, 9) (:func:`_face_groups`, then :func:`_combine` once
     per face)."""
-    sizes = np.array([x.size for x in xs])
-    offs = np.concatenate([[0], np.cumsum(sizes)])
-    out = np.empty((int(offs[-1]), 9))
+    sizes = [x.size for x in xs]
+    offs = list(itertools.accumulate(sizes, initial=0))       # plain ints
+    out = np.empty((offs[-1], 9))
     for idx, uv, duv, jets in _face_groups(samplers, xs, pcurve_derivative=False):
         continuity = {samplers[i].continuity for i in idx}
         flags = {samplers[i].geodesic for i in idx}
@@ -747,4 +749,5 @@ def sample_stacked(samplers, xs):
 
 def _sample_sides(samplers, xs):
     """The samplers' jets at their parameters xs: list of (m_i, 9) (:func:`sample_stacked`)."""
-    return _pieces(sample_stacked(samplers, xs), [0] + np.cumsum([x.size for x in xs]).tolist())
+    return _pieces(sample_stacked(samplers, xs),
+                   list(itertools.accumulate((x.size for x in xs), initial=0)))
