@@ -13,10 +13,15 @@ def cross(a, b):
     """``a x b`` over the last axis (3,) of broadcasting arrays (``np.cross``
     without its generic axis handling: the same products and differences,
     ``a1 b2 - a2 b1``, ...)."""
-    a, b = np.asarray(a), np.asarray(b)
+    if type(a) is np.ndarray and type(b) is np.ndarray and a.dtype == b.dtype == np.float64:
+        dtype = np.float64                  # the common case: no conversion, no type resolution
+    else:
+        a, b = np.asarray(a), np.asarray(b)
+        dtype = np.result_type(a, b)
+    shape = a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape)
+    out = np.empty(shape, dtype)
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape), np.result_type(a, b))
     out[..., 0] = a1 * b2 - a2 * b1
     out[..., 1] = a2 * b0 - a0 * b2
     out[..., 2] = a0 * b1 - a1 * b0

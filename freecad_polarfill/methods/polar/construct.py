@@ -14,6 +14,7 @@ import numpy as np
 
 from ...errors import PolarFillError
 from ...nurbs.curve import Curve
+from ...nurbs.differential import cross  # noqa: F401 (construct.cross: used by the pole modules)
 from ...nurbs.product import product
 from ...nurbs.surface import Surface
 from . import hermite, space
@@ -74,19 +75,6 @@ def inv(a):
     if _umath_linalg is None:
         return np.linalg.inv(a)
     return _umath_linalg.inv(a, signature="d->d", extobj=_EXT["singular"])
-
-
-def cross(a, b):
-    """``a x b`` (..., 3) of float64 arrays a, b (..., 3) that broadcast: the products and
-    differences of :func:`nurbs.differential.cross` (``a1 b2 - a2 b1``, ...), without its
-    conversions and type resolution."""
-    out = np.empty(a.shape if a.shape == b.shape else np.broadcast(a, b).shape)
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out[..., 0] = a1 * b2 - a2 * b1
-    out[..., 1] = a2 * b0 - a0 * b2
-    out[..., 2] = a0 * b1 - a1 * b0
-    return out
 
 
 def row_norms(a):
