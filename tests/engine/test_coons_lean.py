@@ -46,6 +46,18 @@ def _kinked(hole, amount=1e-4, seed=5):
 REFINED = [0.3, 0.55, 0.8]
 
 
+def assert_ends_and_planes(h, got, exact, s, e, t=T):
+    """One half's field ``got`` (spline, ratio) against the exact-space ``exact``: the same
+    ratio, §7.1's end vectors s, e exactly, tangent planes within TOL at the samples t."""
+    (dg, rg), (de, re) = got, exact
+    assert rg == re
+    scale = np.abs(de.points).max()
+    for x, want in ((0, s), (1, e)):                     # §7.1's end conditions, exact
+        assert np.abs(dg(float(x))[0] - want).max() <= 1e-12 * scale
+    na, nb = plane_normals(h.edge, dg, t), plane_normals(h.edge, de, t)
+    assert angle_deg(na, nb).max() <= TOL
+
+
 @pytest.mark.parametrize("make", [lambda: _halves(sphere_hole(4, refine=REFINED)),
                                   lambda: _kinked(sphere_hole(4, refine=REFINED)),
                                   lambda: _kinked(sphere_hole(5, jitter=0.3, refine=REFINED))])
@@ -59,12 +71,7 @@ def test_lean_fields_are_smaller_keep_ends_and_planes(make):
         # the leaner space (bcross._lean_spaces) is one degree below the exact one
         assert de.degree - 1 <= dl.degree <= de.degree and dl.n_ctrl <= de.n_ctrl
         saved += de.n_ctrl - dl.n_ctrl
-        assert rl == re
-        scale = np.abs(de.points).max()
-        for t, want in ((0, s), (1, e)):                 # §7.1's end conditions, exact
-            assert np.abs(dl(float(t))[0] - want).max() <= 1e-12 * scale
-        na, nb = plane_normals(h.edge, dl, T), plane_normals(h.edge, de, T)
-        assert angle_deg(na, nb).max() <= TOL
+        assert_ends_and_planes(h, (dl, rl), (de, re), s, e)
     assert saved >= len(halves)                          # at least one pole per half
 
 

@@ -18,7 +18,7 @@ from freecad_polarfill.methods.coons.spline4 import Spline, insert_times, spline
 from freecad_polarfill.methods.coons.splines import angle_deg, plane_normals
 
 from coons_cases import sphere_hole
-from test_coons_lean import TOL, _halves
+from test_coons_lean import TOL, _halves, assert_ends_and_planes
 
 T = np.linspace(0.0, 1.0, 2001)
 #: Knots inserted into the sphere arcs: every half has several breaks.
@@ -89,13 +89,8 @@ def _fields(halves, starts, ends, monkeypatch=None, thin=True):
 
 
 def _check_planes_and_ends(halves, got, exact, starts, ends):
-    for h, (dg, rg), (de, re), s, e in zip(halves, got, exact, starts, ends):
-        assert rg == re
-        scale = np.abs(de.points).max()
-        for t, want in ((0, s), (1, e)):                 # §7.1's end conditions, exact
-            assert np.abs(dg(float(t))[0] - want).max() <= 1e-12 * scale
-        na, nb = plane_normals(h.edge, dg, T), plane_normals(h.edge, de, T)
-        assert angle_deg(na, nb).max() <= TOL
+    for h, g, x, s, e in zip(halves, got, exact, starts, ends):
+        assert_ends_and_planes(h, g, x, s, e, T)
 
 
 def test_field_knots_of_high_multiplicity_leave_the_space(monkeypatch):
