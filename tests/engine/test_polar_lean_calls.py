@@ -6,7 +6,7 @@ numpy expression it stands for, on seeded random data.
 """
 import numpy as np
 
-from freecad_polarfill.methods.polar import fill, join, predict, space
+from freecad_polarfill.methods.polar import construct, fill, join, predict, space
 
 
 def _old_grouped_rows(B, cols):
@@ -20,8 +20,8 @@ def _old_grouped_rows(B, cols):
 def test_norms_and_row_dots_are_numpys_bit_for_bit():
     rng = np.random.default_rng(11)
     a, b = rng.normal(size=(57, 3)), rng.normal(size=(57, 3))
-    assert np.array_equal(join._norms(a), np.linalg.norm(a, axis=1))
-    assert np.array_equal(join._norms(a, keepdims=True), np.linalg.norm(a, axis=1, keepdims=True))
+    assert np.array_equal(construct.row_norms(a), np.linalg.norm(a, axis=1))
+    assert np.array_equal(construct.row_norms(a, keepdims=True), np.linalg.norm(a, axis=1, keepdims=True))
     assert np.array_equal(join._rdot(a, b), (a * b).sum(1))
     assert np.array_equal(join._unit(a), a / np.linalg.norm(a, axis=-1, keepdims=True))
 

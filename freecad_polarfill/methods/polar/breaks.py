@@ -31,7 +31,8 @@ import numpy as np
 
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import KNOT_TOL
-from .join import _norms, smoothstep
+from .construct import row_norms
+from .join import smoothstep
 from .space import periodic_knots
 
 #: Degree of the boundary fit in u.
@@ -289,14 +290,14 @@ def knot_jumps(bnd, side, t):
     coef = ts.coef[..., :3]                                        # (S, P + 1, 3)
     fact = _factorials(ts.degree)
     # C'', D', E at the span starts: together the scale of B_vv
-    ref = float(np.maximum.reduce(_norms(coef[np.arange(cur.size), l]) * fact[l]))
+    ref = float(np.maximum.reduce(row_norms(coef[np.arange(cur.size), l]) * fact[l]))
     ends = np.empty(ts.starts.size)
     ends[:-1], ends[-1:] = ts.starts[1:], 0.0
     ends[ts.offset[1:] - 1] = (ts.a + ts.span)
     width = ends - ts.starts
     inner = (cur[1:] == cur[:-1]).nonzero()[0] + 1                # spans with a left neighbour
     top = coef[np.arange(cur.size), p]
-    J = _norms(top[inner] - top[inner - 1]) * fact[p[inner]]
+    J = row_norms(top[inner] - top[inner - 1]) * fact[p[inner]]
     w = 0.5 * (width[inner] + width[inner - 1])
     c = np.maximum(p[inner] - l[inner], 0)
     r = J * w ** c / fact[c] / max(ref, _TINY)

@@ -77,9 +77,10 @@ def inv(a):
     return _umath_linalg.inv(a, signature="d->d", extobj=_EXT["singular"])
 
 
-def row_norms(a):
-    """``np.linalg.norm(a, axis=1)`` (k,) for real a (k, d): ``sqrt(add.reduce(a a, 1))``."""
-    return np.sqrt(np.add.reduce(a * a, axis=1))
+def row_norms(a, keepdims=False):
+    """``np.linalg.norm(a, axis=-1)`` of real a (..., d): shape (...,), or (..., 1) with
+    ``keepdims``; ``sqrt(add.reduce(a a, -1))``, the same sums in the same order."""
+    return np.sqrt(np.add.reduce(a * a, axis=-1, keepdims=keepdims))
 
 
 def norm(x):

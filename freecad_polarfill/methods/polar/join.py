@@ -27,6 +27,7 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs.differential import cross
+from .construct import row_norms
 from .taylor import PiecewiseTaylor, TaylorSet
 
 #: Directions searched at a corner (radians from the bisector): coarse, then fine around the best.
@@ -142,7 +143,7 @@ def arc_scale(g, n):
     """
     gn = np.add.reduce(g * n, axis=1, keepdims=True)
     gp = g - gn * n
-    psi = np.arctan2(np.abs(gn), _norms(gp, keepdims=True))
+    psi = np.arctan2(np.abs(gn), row_norms(gp, keepdims=True))
     return gp * np.where(psi > 1e-8, 2 * psi / np.sin(2 * np.maximum(psi, 1e-8)), 1.0)
 
 
@@ -160,19 +161,13 @@ def _cross_cm(a, b):
     return out
 
 
-def _norms(a, keepdims=False):
-    """Euclidean norms of the rows of a (k, d), shape (k,) (or (k, 1) with keepdims): the
-    sums of ``np.linalg.norm(a, axis=-1)`` in the same order, without its dispatch."""
-    return np.sqrt(np.add.reduce(a * a, axis=-1, keepdims=keepdims))
-
-
 def _rdot(a, b):
     """Row-wise dot products of (k, d) arrays, shape (k,): ``(a * b).sum(1)``."""
     return np.add.reduce(a * b, 1)
 
 
 def _unit(a):
-    return a / _norms(a, keepdims=True)
+    return a / row_norms(a, keepdims=True)
 
 
 class _Jet:
@@ -272,7 +267,7 @@ class Boundary:
             if points is None else points
         pts3 = pts.reshape(n, m, 3)
         # ndarray.sum / np.cumsum as the ufunc's reduce / the method: the same numbers
-        length = np.add.reduce(_norms(pts3[:, 1:] - pts3[:, :-1]), axis=1)
+        length = np.add.reduce(row_norms(pts3[:, 1:] - pts3[:, :-1]), axis=1)
         self.breaks = np.empty(n + 1)
         self.breaks[0] = 0.0
         self.breaks[1:] = length[::-1].cumsum() / np.add.reduce(length)
@@ -326,7 +321,7 @@ class Boundary:
         nc = _unit(jet.n[:n] + jet.n[n:])
         t1, t2 = T[:n], T[n:]
         bis = -cross(nc, t1 + t2)
-        small = _norms(bis) < 1e-6
+        small = row_norms(bis) < 1e-6
         bis[small] = (t1 - t2)[small]
         bis = _unit(bis - _rdot(bis, nc)[:, None] * nc)
         e2 = cross(nc, bis)
@@ -362,7 +357,7 @@ class Boundary:
         i = cost.argmin(axis=1)
         thi = th[rows, i][:, None]
         wi, mi = np.cos(thi) * bis + np.sin(thi) * e2, mis[rows, i]
-        V = _norms(arc_scale(g, nc))[:, None] * wi          # (n, 3)
+        V = row_norms(arc_scale(g, nc))[:, None] * wi          # (n, 3)
         ml = jet.coeffs(np.concatenate([V, V]))
         bv, bvv = jet.bv(ml), jet.second(ml)[:, None] * jet.n
         ml_a, ml_b, bv_a, bv_b, bvv_a, bvv_b = ml[:n], ml[n:], bv[:n], bv[n:], bvv[:n], bvv[n:]
@@ -370,7 +365,7 @@ class Boundary:
         #: corner k: boundary point (side k-1's end), common B_v and B_vv, each (n, 3)
         self.corner_values = (jet.C[:n], V, W)
         #: corner k: distance between the two sides' boundary points (the jets' gap), (n,)
-        self.corner_gap = _norms(jet.C[:n] - jet.C[n:])
+        self.corner_gap = row_norms(jet.C[:n] - jet.C[n:])
         a_n, b_n = jet.n[:n], jet.n[n:]
         kscale = np.maximum(np.maximum(np.abs(ka[rows, i]), np.abs(kb[rows, i])), 1.0 / size)
         cos_n = _rdot(a_n, b_n)

@@ -123,11 +123,7 @@ def _shared_knot_tables(curves):
 def _span_starts(knots, a, b):
     """The breaks of ``knots`` (:func:`nurbs.knots.breaks_and_mults` with ``KNOT_TOL``: the
     first knot of every run closer than it) that start a span of [a, b), shape (r,)."""
-    k = np.asarray(knots, float)
-    first = np.empty(k.size, bool)
-    first[:1] = True
-    np.greater(k[1:] - k[:-1], KNOT_TOL, out=first[1:])
-    brk = k[first]
+    brk = breaks_and_mults(knots, KNOT_TOL)[0]
     return brk[(brk >= a - KNOT_TOL) & (brk < b - KNOT_TOL)]
 
 
