@@ -12,6 +12,7 @@ import pytest
 from scipy.linalg import solve_triangular
 
 from freecad_polarfill.methods.polar import construct, hermite, pole_height, quartic, taylor
+from freecad_polarfill.nurbs import lean
 from freecad_polarfill.nurbs.knots import breaks_and_mults
 from freecad_polarfill.nurbs.tolerances import KNOT_TOL
 
@@ -121,7 +122,7 @@ def test_public_fallback_gives_the_same(monkeypatch):
     a = rng.normal(size=(12, 5))
     g, b = a.T @ a, rng.normal(size=12)
     fast = (construct.lstsq(a, b), construct.svd_values(a), construct.cholesky(g), construct.inv(g))
-    monkeypatch.setattr(construct, "_umath_linalg", None)
+    monkeypatch.setattr(lean, "_umath_linalg", None)
     slow = (construct.lstsq(a, b), construct.svd_values(a), construct.cholesky(g), construct.inv(g))
     for x, y in zip(fast, slow):
         _same(x, y)

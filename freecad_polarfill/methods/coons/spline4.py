@@ -16,6 +16,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ...nurbs import Curve
+from ...nurbs.lean import einsum  # noqa: F401 (spline4.einsum: used by the coons modules)
 
 try:  # scipy's compiled de Boor (private; the fallback is the public BSpline call)
     from scipy.interpolate import _bspl
@@ -41,10 +42,6 @@ def _check_evaluate():
 if _EVALUATE is not None:
     _check_evaluate()
 
-try:  # numpy's compiled einsum: what ``np.einsum`` (optimize=False) calls, without two dispatches
-    from numpy.core._multiarray_umath import c_einsum as einsum
-except ImportError:  # pragma: no cover - numpy 2 (numpy._core) or another layout
-    einsum = np.einsum
 
 
 def evaluate_raw(knots, coef, degree, x, nu=0, out=None):
