@@ -20,6 +20,7 @@ except ImportError:  # pragma: no cover - other scipy versions
     _bspl = None
 
 from ..nurbs.banded import solve_spd_banded
+from ..nurbs.lean import row_norms
 from .analytic import trusted_curve
 
 #: Degree of the least-squares jet fits.
@@ -383,7 +384,7 @@ def _batch_tolerances(ys, fit_rtol):
     y = np.concatenate(ys)
     starts = np.array([0] + list(itertools.accumulate(v.shape[0] for v in ys))[:-1])
     box = np.maximum.reduceat(y[:, 0:3], starts) - np.minimum.reduceat(y[:, 0:3], starts)
-    size = np.maximum(np.sqrt(np.add.reduce(box * box, axis=1)), 1e-300)   # np.linalg.norm's
+    size = np.maximum(row_norms(box), 1e-300)
     r = y.reshape(-1, 3, 3)
     top = np.sqrt(np.maximum.reduceat(np.einsum("mij,mij->mi", r, r),
                                       starts))

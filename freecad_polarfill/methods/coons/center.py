@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import FillError
+from ...nurbs.lean import row_norms
 from .spline4 import Spline, evaluate_many
 from .splines import at, cross3, to3
 
@@ -148,10 +149,10 @@ def centre(sides, project=True):
     w = cw[:, 0, 3]
     mids = cw[:, 0, :3] / w[:, None]
     v = to3(cw[:, 0], fw)
-    tang = v / np.sqrt(np.add.reduce(v * v, axis=1, keepdims=True))    # np.linalg.norm's
+    tang = v / row_norms(v, keepdims=True)
     if isinstance(pts, np.ndarray):
         d = pts[:, 1:] - pts[:, :-1]                                  # np.diff
-        arcs = np.sqrt(np.add.reduce(d * d, axis=2)).sum(axis=1)
+        arcs = row_norms(d).sum(axis=1)
     else:
         arcs = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in pts])
     n = arcs.size

@@ -24,6 +24,7 @@ from ...errors import FillError, HoleError, KernelError
 from ...nurbs import Curve
 from ...nurbs import reparam
 from ...nurbs.knots import breaks_and_mults
+from ...nurbs.lean import row_norms
 from ...nurbs.tolerances import MIN_WEIGHT
 from . import tangential
 from .space import _collocation
@@ -330,10 +331,10 @@ def _smooth_orders(left, right, rtol):
 
 def _jumps(left, right):
     """Jumps ``|left - right|`` (m, p) of the derivatives at each knot and their scales (m, p)."""
-    nl, nr = (np.sqrt(np.add.reduce(x * x, axis=2)) for x in (left, right))  # np.linalg.norm's
+    nl, nr = row_norms(left), row_norms(right)
     scale = np.maximum(np.maximum(nl, nr), 1e-12 * nl[:, 1:2])
     d = left - right
-    return np.sqrt(np.add.reduce(d * d, axis=2)), scale
+    return row_norms(d), scale
 
 
 def _orders_within(jumps, rtol):

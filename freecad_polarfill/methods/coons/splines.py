@@ -17,6 +17,7 @@ from scipy.interpolate import BSpline
 from ...nurbs import Curve
 from ...nurbs.differential import cross as cross3  # also for center.py, cross.py, merge.py
 from ...nurbs.knots import breaks_and_mults
+from ...nurbs.lean import row_norms
 from . import space as _space
 from .spline4 import Spline, spline
 
@@ -327,5 +328,5 @@ def plane_normals(edge, cross, t):
 def angle_deg(a, b):
     """Angles in degrees between rows of two vector arrays, shape (m,) (atan2: accurate near 0)."""
     c = cross3(a, b)          # np.linalg.norm / np.sum's own reductions, without dispatch
-    return np.degrees(np.arctan2(np.sqrt(np.add.reduce(c * c, axis=-1)),
+    return np.degrees(np.arctan2(row_norms(c),
                                  np.add.reduce(a * b, axis=-1)))

@@ -268,7 +268,7 @@ def _second_rows(second, frame3, rho, Xp, Yp, ex, slope):
     pairs = [(C1, C1, iicc), (C1, D, iicd)] + ([(D, D, iidd)] if iidd is not None else [])
     a, b = _stack0([p[0] for p in pairs]), _stack0([p[1] for p in pairs])     # (p, s, 3)
     ii = _stack0([p[2] for p in pairs])                                       # (p, s)
-    la, lb = np.sqrt(np.add.reduce(a * a, axis=2)), np.sqrt(np.add.reduce(b * b, axis=2))
+    la, lb = row_norms(a), row_norms(b)
     ah, bh = (a @ frame3)[..., :2] / la[..., None], (b @ frame3)[..., :2] / lb[..., None]
     hxx, hxy, hyy = (_design(Xp, Yp, ex, 2, 0), _design(Xp, Yp, ex, 1, 1),
                      _design(Xp, Yp, ex, 0, 2))
