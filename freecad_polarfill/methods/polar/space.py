@@ -361,16 +361,21 @@ def _grouped_rows(B, cols):
     q that share their p + 1 columns (as :func:`sample_params` gives them), so
     the normal equations can be assembled per span (S x (p + 1)^2 products
     instead of k x (p + 1)^2 scattered ones).
+
+    A row of periodic design rows is ``q`` consecutive poles modulo m (its span's),
+    so its first column determines it: runs and blocks are found on that column
+    alone (a reduction along the rows' short axis cost 3-4 x the rest: 33 -> 8 us at
+    560 rows), with the same grouping.
     """
     k = cols.shape[0]
     if not k:
         return None
-    # runs (np.any / np.sum / np.all as the ufuncs' reduce: the same counts)
-    S = int(np.add.reduce(np.logical_or.reduce(cols[1:] != cols[:-1], axis=1))) + 1
+    c0 = cols[:, 0]
+    # runs (np.count_nonzero / np.all as the ufunc's reduce: the same counts)
+    S = int(np.count_nonzero(c0[1:] != c0[:-1])) + 1
     q = k // S
     # S runs and S blocks of q rows that each repeat their first row: the runs are the blocks
-    if q * S != k or not np.logical_and.reduce(cols.reshape(S, q, -1) == cols[::q, None],
-                                               axis=None):
+    if q * S != k or not np.logical_and.reduce(c0.reshape(S, q) == c0[::q, None], axis=None):
         return None
     return B.reshape(S, q, -1), cols[::q]
 

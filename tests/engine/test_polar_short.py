@@ -1,0 +1,72 @@
+"""The short-axis reductions of methods.polar.short give numpy's reduce numbers bit for bit,
+and the span grouping found on the first column is the full-row one."""
+import numpy as np
+
+from freecad_polarfill.methods.polar import short, space
+
+
+def _data(rng, k, d):
+    # magnitudes over 10 decades: the order of the additions shows in the last bits
+    return rng.normal(size=(k, d)) * 10.0 ** rng.integers(-5, 6, size=(k, d))
+
+
+def test_sums_and_norms_are_numpys_reduce_bit_for_bit():
+    rng = np.random.default_rng(7)
+    for d in range(1, 8):
+        for k in (1, 6, 57, 901):
+            a, b = _data(rng, k, d), _data(rng, k, d)
+            assert np.array_equal(short.rdot(a, b), np.add.reduce(a * b, -1))
+            assert np.array_equal(short.row_norms(a), np.linalg.norm(a, axis=-1))
+            assert np.array_equal(short.sum_last(a), np.add.reduce(a, -1))
+    a = _data(rng, 40, 9)                     # d >= 8: numpy's own (pairwise) reduce
+    assert np.array_equal(short.sum_last(a), np.add.reduce(a, -1))
+
+
+def test_maxima_are_numpys_reduce_and_propagate_nan():
+    rng = np.random.default_rng(8)
+    for d in (1, 2, 3, 5):
+        a = _data(rng, 300, d)
+        a3 = rng.normal(size=(d, 17, 3))
+        assert np.array_equal(short.max_last(a), np.maximum.reduce(a, axis=1))
+        assert np.array_equal(short.max_first(a.T), np.maximum.reduce(a.T, axis=0))
+        assert np.array_equal(short.max_first(a3), np.maximum.reduce(a3, axis=0))
+        assert np.array_equal(short.max_last(a3.transpose(1, 2, 0)),
+                              np.maximum.reduce(a3.transpose(1, 2, 0), axis=2))
+    a = rng.normal(size=(5, 3))
+    a[2, 1] = np.nan
+    got, want = short.max_last(a), np.maximum.reduce(a, axis=1)
+    assert np.isnan(got[2]) and np.array_equal(got, want, equal_nan=True)
+    # new arrays: writing to the result leaves the input alone
+    out = short.max_first(a)
+    out[:] = 0.0
+    assert not (a == 0.0).all(axis=0).any()
+
+
+def _full_row_grouping(B, cols):
+    """The full-row run search (the rows compared in every column)."""
+    k = cols.shape[0]
+    S = int((cols[1:] != cols[:-1]).any(axis=1).sum()) + 1
+    q = k // S
+    if q * S != k or not (cols.reshape(S, q, -1) == cols[::q, None]).all():
+        return None
+    return B.reshape(S, q, -1), cols[::q]
+
+
+def test_grouped_rows_on_the_first_column_match_the_full_rows():
+    rng = np.random.default_rng(9)
+    for trial in range(12):
+        r = int(rng.integers(3, 12))
+        brk = np.sort(rng.uniform(0.0, 1.0, r))
+        brk[0] = 0.0
+        mult = rng.integers(1, 7, r)
+        knots = space.periodic_knots(brk, mult, 6)
+        per = int(rng.integers(1, 9))
+        t = space.sample_params(knots, 6, per)
+        if trial % 3 == 2:                      # uneven runs: one point moved
+            t = np.sort(np.append(t[1:], 0.5 * (t[-1] + 1.0)))
+        B, cols = space.design_rows(knots, 6, t)
+        got, want = space._grouped_rows(B, cols), _full_row_grouping(B, cols)
+        assert (got is None) == (want is None)
+        if got is not None:
+            assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+            assert got[0].shape == (t.size // per, per, 7)
