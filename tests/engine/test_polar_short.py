@@ -70,3 +70,27 @@ def test_grouped_rows_on_the_first_column_match_the_full_rows():
         if got is not None:
             assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
             assert got[0].shape == (t.size // per, per, 7)
+
+
+def _elevate_reference(rows, q):
+    """Farin's eq. 6.3 on the (m, k + 1, d) layout, step by step (the former loop)."""
+    while rows.shape[1] - 1 < q:
+        n = rows.shape[1]
+        i = (np.arange(1, n) / n)[None, :, None]
+        out = np.empty((rows.shape[0], n + 1) + rows.shape[2:])
+        out[:, 0], out[:, n] = rows[:, 0], rows[:, n - 1]
+        out[:, 1:n] = i * rows[:, :-1] + (1 - i) * rows[:, 1:]
+        rows = out
+    return rows
+
+
+def test_elevate_v_on_flat_rows_is_the_stepwise_elevation_bit_for_bit():
+    from freecad_polarfill.methods.polar import hermite
+    rng = np.random.default_rng(10)
+    for m, k, d, q in ((393, 6, 4, 8), (140, 5, 4, 6), (7, 6, 3, 7), (1, 2, 4, 9), (30, 6, 4, 6)):
+        rows = _data(rng, m * (k + 1), d).reshape(m, k + 1, d)
+        got, want = hermite.elevate_v(rows, q), _elevate_reference(rows, q)
+        assert got.shape == (m, q + 1, d) and np.array_equal(got, want)
+    rows = rng.normal(size=(20, 7, 4))[:, :, :3]                   # a strided view
+    assert np.array_equal(hermite.elevate_v(rows, 8), _elevate_reference(rows, 8))
+    assert hermite.elevate_v(rows, 6) is rows                      # nothing to raise
