@@ -94,3 +94,39 @@ def test_elevate_v_on_flat_rows_is_the_stepwise_elevation_bit_for_bit():
     rows = rng.normal(size=(20, 7, 4))[:, :, :3]                   # a strided view
     assert np.array_equal(hermite.elevate_v(rows, 8), _elevate_reference(rows, 8))
     assert hermite.elevate_v(rows, 6) is rows                      # nothing to raise
+
+
+def test_solve_and_eigvalsh_entry_points_are_numpys_bit_for_bit():
+    from freecad_polarfill.methods.polar import construct
+    rng = np.random.default_rng(12)
+    for r, k in ((4, 16), (1, 3), (6, 9)):
+        a, b = rng.normal(size=(r, 3, 3)), rng.normal(size=(r, 3, k))
+        assert np.array_equal(construct.solve(a, b), np.linalg.solve(a, b))
+    a = rng.normal(size=(3, 3))
+    assert np.array_equal(construct.solve(a, a[:, :1]), np.linalg.solve(a, a[:, :1]))
+    b1 = rng.normal(size=3)                    # a vector right-hand side: numpy's own path
+    assert np.array_equal(construct.solve(a, b1), np.linalg.solve(a, b1))
+    sing = np.zeros((2, 3, 3))
+    sing[0] = np.eye(3)
+    try:
+        construct.solve(sing, np.ones((2, 3, 1)))
+    except np.linalg.LinAlgError:
+        pass
+    else:
+        raise AssertionError("a singular system must raise LinAlgError, as np.linalg.solve")
+    for _ in range(20):
+        L, M, R = rng.normal(size=3) * 10.0 ** rng.integers(-4, 3)
+        H = np.array([[L, M], [M, R]])
+        assert np.array_equal(construct.eigvalsh(H), np.linalg.eigvalsh([[L, M], [M, R]]))
+
+
+def test_lsq_dense_is_the_dense_lstsq_bit_for_bit():
+    rng = np.random.default_rng(13)
+    knots = space.periodic_knots(np.arange(6) / 6, np.full(6, 2), 3)
+    t = space.sample_params(knots, 3, 12)
+    vals = rng.normal(size=(t.size, 3))
+    rows, cols = space.design_rows(knots, 3, t)
+    m = space.n_ctrl(knots, 3)
+    A = np.zeros((t.size, m))
+    np.add.at(A, (np.arange(t.size)[:, None], cols), rows)
+    assert np.array_equal(space.lsq_dense(knots, 3, t, vals), np.linalg.lstsq(A, vals, rcond=None)[0])

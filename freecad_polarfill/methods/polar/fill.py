@@ -26,7 +26,7 @@ from ...errors import FillError
 from ...nurbs.surface import Surface
 from . import breaks, hermite, pole_height, pole_ring, predict, quadric, quartic, short, space, star
 from .conditions import fit_lmr
-from .construct import frame
+from .construct import eigvalsh, frame, solve
 from .join import Boundary, HoleJets, _cross_cm, _dot, arc_scale
 
 #: Relative fit tolerances of B_o (x hole size), B_v (x max |B_v|), B_vv (x max |B_vv|).
@@ -444,7 +444,7 @@ def _corner_fixed(knots, cu, ders):
     r = np.arange(order.shape[0])[:, None]                         # take_along_axis
     idx = cols[r, order]
     loc = loc[r[:, :, None], np.arange(3)[None, :, None], order[:, None, :]]
-    return idx.ravel(), np.linalg.solve(loc, ders).reshape(-1, ders.shape[2])
+    return idx.ravel(), solve(loc, ders).reshape(-1, ders.shape[2])   # np.linalg.solve's gesv
 
 
 def fit_params(knots):
@@ -868,7 +868,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     rows = pole_ring.g2_first_ring(rows, N, knots, 6)[0]   # rings 1, 2: on the plane, eq. 8 kept
     surf = Surface.from_homogeneous(6, radial_degree, knots, hermite.bezier_knots(radial_degree),
                                     rows, rational=False, periodic_u=True)
-    k1, k2 = np.linalg.eigvalsh([[L, M], [M, R]])[::-1]
+    k1, k2 = eigvalsh(np.array([[L, M], [M, R]], float))[::-1]       # np.linalg.eigvalsh's syevd
     report = {"method": "polar", "degrees": (6, radial_degree),
               "control_points": tuple(int(x) for x in surf.shape), "pole": O, "normal": N,
               "L": L, "M": M, "R": R, "principal_curvatures": (float(k1), float(k2)),

@@ -20,6 +20,7 @@ from ...errors import FillError
 from ...nurbs import basis
 from ...nurbs.banded import solve_spd_banded  # noqa: F401  (also used as space.solve_spd_banded)
 from ...nurbs.curve import Curve
+from ...nurbs.lean import lstsq
 
 try:        # scipy's compiled de Boor routines (private: the public API is the fallback)
     from scipy.interpolate import _bspl
@@ -139,7 +140,7 @@ def lsq_dense(knots, degree, t, vals):
     # wrapped columns add up (bincount: the order of np.add.at, without its per-item cost)
     A = np.bincount((np.arange(k)[:, None] * m + cols).ravel(), weights=rows.ravel(),
                     minlength=k * m).reshape(k, m)
-    return np.linalg.lstsq(A, np.asarray(vals, float).reshape(len(t), -1), rcond=None)[0]
+    return lstsq(A, np.asarray(vals, float).reshape(len(t), -1))     # np.linalg.lstsq's gelsd
 
 
 def sorted_unique(x, return_counts=False):
