@@ -49,8 +49,12 @@ FOOT_STEPS, FOOT_NTOL = 40, 1e-14
 #: Radial degree of a cap that follows its quadric, its free row and the sample rings.
 FOLLOW_DEGREE, FOLLOW_ROW = 8, 5
 FOLLOW_V = np.linspace(0.1, 0.9, 9)
-#: u-samples per span of the follow fit (Gauss points).
-FOLLOW_PER_SPAN = 3
+#: u-samples per span of the follow fit (Gauss points).  Two, with the nine rings and the
+#: roughness term, fit row 5 as well as three did (bench: truth, G0-G2, pole spread and
+#: control points unchanged to 3 digits, the ellipsoid's truth 0.00111546 either way; 5
+#: rings instead of 9 raised its truth to 0.00111962) at two thirds of the samples: the
+#: ellipsoid cap's follow 1.92 -> 1.19 ms.
+FOLLOW_PER_SPAN = 2
 #: Gauss-Newton steps of :func:`follow` (the distance is nearly linear in the row: one is enough).
 FOLLOW_STEPS = 1
 #: A cap whose radial rows stay within this fraction of the hole size of its quadric
