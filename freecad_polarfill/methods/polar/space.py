@@ -372,8 +372,8 @@ def _grouped_rows(B, cols):
     if not k:
         return None
     c0 = cols[:, 0]
-    # runs (np.count_nonzero / np.all as the ufunc's reduce: the same counts)
-    S = int(np.count_nonzero(c0[1:] != c0[:-1])) + 1
+    # runs (np.sum / np.all as the ufuncs' reduce: the same counts)
+    S = int(np.add.reduce(c0[1:] != c0[:-1])) + 1
     q = k // S
     # S runs and S blocks of q rows that each repeat their first row: the runs are the blocks
     if q * S != k or not np.logical_and.reduce(c0.reshape(S, q) == c0[::q, None], axis=None):
