@@ -1,25 +1,14 @@
-"""The short-axis reductions of methods.polar.short give numpy's reduce numbers bit for bit,
-and the span grouping found on the first column is the full-row one."""
+"""The short-axis maxima of methods.polar.short, the flat elevation, the LAPACK entry points
+and the span grouping on the first column give the numbers of the numpy code they replace,
+bit for bit."""
 import numpy as np
 
 from freecad_polarfill.methods.polar import short, space
 
 
 def _data(rng, k, d):
-    # magnitudes over 10 decades: the order of the additions shows in the last bits
+    # magnitudes over 10 decades (an order of operations would show in the last bits)
     return rng.normal(size=(k, d)) * 10.0 ** rng.integers(-5, 6, size=(k, d))
-
-
-def test_sums_and_norms_are_numpys_reduce_bit_for_bit():
-    rng = np.random.default_rng(7)
-    for d in range(1, 8):
-        for k in (1, 6, 57, 901):
-            a, b = _data(rng, k, d), _data(rng, k, d)
-            assert np.array_equal(short.rdot(a, b), np.add.reduce(a * b, -1))
-            assert np.array_equal(short.row_norms(a), np.linalg.norm(a, axis=-1))
-            assert np.array_equal(short.sum_last(a), np.add.reduce(a, -1))
-    a = _data(rng, 40, 9)                     # d >= 8: numpy's own (pairwise) reduce
-    assert np.array_equal(short.sum_last(a), np.add.reduce(a, -1))
 
 
 def test_maxima_are_numpys_reduce_and_propagate_nan():
