@@ -467,12 +467,16 @@ def _pass_data(bnd, t, new, kept, extra):
     """
     ne = 0 if extra is None else extra[1].shape[2]
     out = np.empty((t.size, 9 + ne))
+    if kept is None:          # the first pass: every point, slices (no boolean-mask copies)
+        out[:, :9] = bnd.rows(t)
+        if ne:
+            out[:, 9:] = extra[0](t)
+        return out
     tn = t[new]
     out[new, :9] = bnd.rows(tn)
     if ne:
         out[new, 9:] = extra[0](tn)
-    if kept is not None:
-        out[~new] = kept
+    out[~new] = kept
     return out
 
 
