@@ -46,7 +46,7 @@ import numpy as np
 from ...errors import FillError
 from ...nurbs.tolerances import PLANE_DEGENERATE_SINE
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
-from .spline4 import Spline, einsum, evaluate_bs, evaluate_raw, insert, spline
+from .spline4 import Spline, evaluate_bs, evaluate_raw, insert, spline
 from .splines import hodograph
 from .twist import spread_end, whole_field_points
 
@@ -292,12 +292,33 @@ def angles(e0, e1, f):
     f : ndarray (m, 8)
         New and exact fields (4D each).
     """
-    x = e0[:, :3] / e0[:, 3:]
-    T, B, A = ((v[:, :3] - v[:, 3:] * x).T for v in (e1, f[:, :4], f[:, 4:]))
+    G = np.empty((16, e0.shape[0]))
+    G[:4], G[4:8], G[8:] = e0.T, e1.T, f.T
+    return plane_angles(G)
+
+
+_LEFT, _RIGHT = np.array([0, 0, 0, 2, 2]), np.array([0, 2, 1, 1, 2])   # TT, TA, TB, AB, AA
+
+
+def plane_angles(G):
+    """:func:`angles` of samples stored component by component, shape (m,).
+
+    ``G`` (16, m): rows ``e0`` (4), ``e1`` (4), new field (4), exact field
+    (4), i.e. ``[e0, e1, f].T``.  Every row operation runs over all m samples
+    at once (no broadcasting of short rows); the numbers are those of the
+    row-wise formulas: ``x = e0[:3] / w``, ``v[:3] - v_w x``, the triple
+    product term by term, and each dot product as ``(a0 b0 + a2 b2) + a1 b1``,
+    the order in which numpy's ``einsum("mk,mk->m")`` sums three products.
+    """
+    m = G.shape[1]
+    x = G[:3] / G[3]
+    Y = G[4:].reshape(3, 4, m)
+    Y = Y[:, :3] - Y[:, 3:] * x                    # (3 vectors T, B, A; 3 components; m)
+    T, B, A = Y
     det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
            + (T[0] * A[1] - T[1] * A[0]) * B[2])
-    tt, ta, tb, ab, aa = (einsum("km,km->m", *uv)
-                          for uv in ((T, T), (T, A), (T, B), (A, B), (A, A)))
+    P = Y[_LEFT] * Y[_RIGHT]                       # (5, 3, m) products
+    tt, ta, tb, ab, aa = (P[:, 0] + P[:, 2]) + P[:, 1]
     out = np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb))
     out[tt * aa - ta * ta <= PLANE_DEGENERATE_SINE ** 2 * tt * aa] = 0.0
     return out
