@@ -199,21 +199,26 @@ def merged_knots_many(groups, degree, extras, caps=None):
     list of (int, ndarray)
     """
     G = len(groups)
-    P = np.array([max([c.degree + e for c, e in zip(cs, ex)] + [degree or 0])
-                  for cs, ex in zip(groups, extras)])
+    Pl = [max([c.degree + e for c, e in zip(cs, ex)] + [degree or 0])
+          for cs, ex in zip(groups, extras)]
+    P = np.array(Pl)
     ends = np.array([(c[0].knots[c[0].degree], c[0].knots[-c[0].degree - 1]) for c in groups],
                     dtype=float).reshape(G, 2)
     tol = KNOT_TOL * np.maximum(np.maximum(1.0, np.abs(ends).max(axis=1)),
                                 ends[:, 1] - ends[:, 0])
-    rows = [(c.knots[c.degree + 1:c.knots.size - c.degree - 1], c.knots.size - 2 * c.degree - 2,
-             g, P[g] - c.degree)
-            for g, curves in enumerate(groups) for c in curves
-            if c.knots.size > 2 * c.degree + 2]
-    inner, lens, gids, offs = ([r[j] for r in rows] for j in range(4))
-    if caps is not None:                            # per curve with breaks, as ``offs``
-        top = [P[g] if cg is None or cg[i] is None else cg[i]
-               for g, (curves, cg) in enumerate(zip(groups, caps))
-               for i, c in enumerate(curves) if c.knots.size > 2 * c.degree + 2]
+    # per curve with interior knots: the knots, their count, its list, P - p, its cap
+    inner, lens, gids, offs, top = [], [], [], [], []
+    for g, curves in enumerate(groups):
+        Pg, cg = Pl[g], None if caps is None else caps[g]
+        for i, c in enumerate(curves):
+            p, U = c.degree, c.knots
+            m = U.size - 2 * p - 2
+            if m > 0:
+                inner.append(U[p + 1:p + 1 + m])
+                lens.append(m)
+                gids.append(g)
+                offs.append(Pg - p)
+                top.append(Pg if cg is None or cg[i] is None else cg[i])
     counts = np.zeros(G, int)
     if inner:
         v = np.concatenate(inner)
@@ -255,7 +260,7 @@ def merged_knots_many(groups, degree, extras, caps=None):
     if not G:
         return []
     stops = np.add.reduceat(M, at_a).cumsum().tolist()
-    return [(int(p), U[a:b]) for p, a, b in zip(P, [0] + stops[:-1], stops)]
+    return [(int(p), U[a:b]) for p, a, b in zip(Pl, [0] + stops[:-1], stops)]
 
 
 def compatible(curves, degree=None):
