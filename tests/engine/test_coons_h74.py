@@ -1,0 +1,88 @@
+"""Faster forms of Coons steps (issue #5): compat.angles computed component by component
+(plane_angles), space.merged_knots_many's per-curve rows in one Python loop; each gives
+the very numbers of the form it replaces (written out here)."""
+import numpy as np
+import pytest
+from numpy.core._multiarray_umath import c_einsum
+
+from freecad_polarfill.methods.coons import compat, space
+from freecad_polarfill.methods.coons.spline4 import Spline
+from freecad_polarfill.nurbs.tolerances import KNOT_TOL, PLANE_DEGENERATE_SINE
+
+
+def _angles_rowwise(e0, e1, f):
+    """compat.angles before (main 2b25113): row-major arrays, einsum dot products."""
+    x = e0[:, :3] / e0[:, 3:]
+    T, B, A = ((v[:, :3] - v[:, 3:] * x).T for v in (e1, f[:, :4], f[:, 4:]))
+    det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
+           + (T[0] * A[1] - T[1] * A[0]) * B[2])
+    tt, ta, tb, ab, aa = (c_einsum("km,km->m", *uv)
+                          for uv in ((T, T), (T, A), (T, B), (A, B), (A, A)))
+    out = np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb))
+    out[tt * aa - ta * ta <= PLANE_DEGENERATE_SINE ** 2 * tt * aa] = 0.0
+    return out
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_plane_angles_are_the_rowwise_angles_bit_for_bit(seed):
+    rng = np.random.default_rng(seed)
+    for m in (1, 24, 768, 5000):
+        e0 = rng.normal(size=(m, 4))
+        e0[:, 3] = rng.uniform(0.2, 3.0, m)
+        e1, f = rng.normal(size=(m, 4)), rng.normal(size=(m, 8))
+        k = m // 4
+        f[:k, :4] = f[:k, 4:] * rng.uniform(0.5, 2.0, (k, 1))      # the same plane: 0
+        f[k:2 * k, 4:] = e1[k:2 * k]                                # degenerate exact plane
+        f[2 * k:3 * k, :4] = f[2 * k:3 * k, 4:] + 1e-9 * rng.normal(size=(k, 4))   # tiny
+        got = compat.angles(e0, e1, f)
+        want = _angles_rowwise(e0, e1, f)
+        np.testing.assert_array_equal(got, want)
+        assert (got[k:2 * k] == 0.0).all() and got.max() > 10.0     # not vacuous
+
+
+def _merged_capped(curves, degree, extra, caps):
+    """merged_knots_many's rule one curve at a time, with per-curve caps (None: P)."""
+    P = max([c.degree + e for c, e in zip(curves, extra)] + [degree or 0])
+    pairs = []
+    for c, cap in zip(curves, caps):
+        groups = []
+        for u in c.knots[c.degree + 1:c.knots.size - c.degree - 1]:
+            if groups and u - groups[-1][-1] <= KNOT_TOL:
+                groups[-1].append(u)
+            else:
+                groups.append([u])
+        pairs += [(g[0], min(len(g) + P - c.degree, P if cap is None else cap)) for g in groups]
+    pairs.sort(key=lambda vm: vm[0])
+    merged = []
+    for v, m in pairs:
+        if merged and v - merged[-1][2] <= KNOT_TOL:
+            merged[-1][1], merged[-1][2] = max(merged[-1][1], m), v
+        else:
+            merged.append([v, m, v])
+    inner = [v for v, m, _ in merged for _ in range(min(m, P))]
+    return P, np.array([0.0] * (P + 1) + inner + [1.0] * (P + 1))
+
+
+def test_merged_knots_many_with_caps_follows_the_rule():
+    rng = np.random.default_rng(11)
+    values = (0.1, 0.2, 0.3, 0.3 + 3e-13, 0.5, 0.7, 0.9)
+    for trial in range(300):
+        groups, caps = [], []
+        for _ in range(int(rng.integers(1, 6))):
+            g = []
+            for _ in range(int(rng.integers(1, 4))):
+                p = int(rng.integers(1, 7))
+                br = np.sort(rng.choice(values, int(rng.integers(0, 8))))
+                U = np.r_[np.zeros(p + 1), np.repeat(br, rng.integers(1, p + 1, br.size)),
+                          np.ones(p + 1)]
+                g.append(Spline(p, U, rng.standard_normal((U.size - p - 1, 4))))
+            groups.append(g)
+            caps.append(None if trial % 3 == 0 else
+                        [None if rng.random() < 0.5 else int(rng.integers(1, 4)) for _ in g])
+        extras = [list(rng.integers(0, 2, len(g))) for g in groups]
+        got = space.merged_knots_many(groups, (None, 3)[trial % 2], extras,
+                                      None if trial % 3 == 0 else caps)
+        for g, e, c, (P, U) in zip(groups, extras, caps, got):
+            P0, U0 = _merged_capped(g, (None, 3)[trial % 2], e, c or [None] * len(g))
+            assert P == P0
+            np.testing.assert_array_equal(U, U0)
