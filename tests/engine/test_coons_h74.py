@@ -1,11 +1,13 @@
-"""Faster forms of Coons steps (issue #5): compat.angles computed component by component
-(plane_angles), space.merged_knots_many's per-curve rows in one Python loop; each gives
-the very numbers of the form it replaces (written out here)."""
+"""Faster forms of three Coons steps (issue #5): compat.angles computed component by
+component (plane_angles), space.merged_knots_many's per-curve rows in one Python loop,
+prepare's refit by banded normal equations (_banded_fit).  The first two give the very
+numbers of the forms they replace (written out here); the fit gives the least-squares
+poles (gelsy's to round-off)."""
 import numpy as np
 import pytest
 from numpy.core._multiarray_umath import c_einsum
 
-from freecad_polarfill.methods.coons import compat, space
+from freecad_polarfill.methods.coons import compat, prepare as prep, space
 from freecad_polarfill.methods.coons.spline4 import Spline
 from freecad_polarfill.nurbs.tolerances import KNOT_TOL, PLANE_DEGENERATE_SINE
 
@@ -86,3 +88,52 @@ def test_merged_knots_many_with_caps_follows_the_rule():
             P0, U0 = _merged_capped(g, (None, 3)[trial % 2], e, c or [None] * len(g))
             assert P == P0
             np.testing.assert_array_equal(U, U0)
+
+
+def _refit_problem(rng, p, spans):
+    """A refit's collocation (p + 2 samples per span and the end, as _refit_samples) in a
+    space with multiple knots, and data near that space."""
+    vals = np.sort(rng.uniform(0.02, 0.98, spans - 1))
+    mult = rng.integers(1, p, vals.size)
+    U = np.r_[np.zeros(p + 1), np.repeat(vals, mult), np.ones(p + 1)]
+    brk = np.r_[0.0, vals, 1.0]
+    f = np.arange(p + 2) / (p + 2.0)
+    t = np.r_[(brk[:-1, None] + (brk[1:] - brk[:-1])[:, None] * f).ravel(), 1.0]
+    B = space._collocation(t, U, p)
+    X = B @ rng.normal(size=(B.shape[1], 8)) + 1e-6 * rng.normal(size=(t.size, 8))
+    return B, X
+
+
+@pytest.mark.parametrize("p", [2, 3, 5, 6])
+def test_banded_fit_is_the_least_squares_fit(p):
+    rng = np.random.default_rng(p)
+    for spans in (1, 3, 12, 30):
+        B, X = _refit_problem(rng, p, spans)
+        got, ref = prep._banded_fit(B, X, p), prep._gelsy(B, X)
+        assert got.shape == ref.shape
+        assert np.abs(got - ref).max() <= 1e-11 * np.abs(ref).max()
+        # normal equations hold: the residual is orthogonal to the space
+        assert np.abs(B.T @ (B @ got - X)).max() <= 1e-12 * np.abs(B.T @ X).max()
+
+
+def test_banded_fit_falls_back_where_the_band_is_singular():
+    rng = np.random.default_rng(5)
+    B, X = _refit_problem(rng, 3, 6)
+    B[:, 4] = 0.0                                     # a basis function never sampled
+    np.testing.assert_array_equal(prep._banded_fit(B, X, 3), prep._gelsy(B, X))
+
+
+@pytest.mark.parametrize("p", [2, 3, 5])
+def test_normal_band_is_the_band_of_the_normal_matrix(p, monkeypatch):
+    rng = np.random.default_rng(20 + p)
+    for spans in (1, 4, 40, 90):
+        B, _ = _refit_problem(rng, p, spans)
+        N = B.T @ B
+        n = N.shape[0]
+        for direct in (0, 10 ** 6):                   # the window sums, the dense product
+            monkeypatch.setattr(prep, "BAND_DIRECT_MIN", direct)
+            ab = prep._normal_band(B, p)
+            for k in range(p + 1):
+                want = N.diagonal(k) if k < n else np.zeros(0)
+                np.testing.assert_allclose(ab[p - k, k:], want, rtol=1e-13,
+                                           atol=1e-15 * N.max())

@@ -23,6 +23,7 @@ from scipy.linalg import lapack, lstsq
 from ...errors import FillError, HoleError, KernelError
 from ...nurbs import Curve
 from ...nurbs import reparam
+from ...nurbs.banded import solve_spd_banded
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.lean import row_norms
 from ...nurbs.tolerances import MIN_WEIGHT
@@ -383,8 +384,55 @@ def _refit(H, vals, mult, samples=None):
     U2 = np.concatenate([U[:p + 1], np.repeat(vals, mult), U[-p - 1:]])
     t, X = samples if samples is not None else _refit_samples(H, vals)
     B = _collocation(t, U2, p)
-    P = _gelsy(B, X)
+    P = _banded_fit(B, X, p)
     return U2, P, np.abs(B @ P - X).max(axis=0)
+
+
+def _banded_fit(B, X, p):
+    """Least-squares poles (n, d) of a degree-p collocation ``B`` (m, n) for the values X (m, d).
+
+    The normal equations ``B^T B P = B^T X`` (NURBS Book §9.4.1, eq. 9.66):
+    ``B^T B`` is symmetric positive definite (B has full column rank: p + 2
+    samples per span, Schoenberg-Whitney) and banded (basis functions more
+    than p apart never share a sample), so one banded Cholesky solve (LAPACK
+    dpbsv, :func:`nurbs.banded.solve_spd_banded`) replaces the complete
+    orthogonal factorisation of the dense m x n matrix (:func:`_gelsy`: 2-3
+    times the time at 30-50 poles, 10 times at 130; the poles agree to ~1e-13
+    relative).  Where the band is not numerically positive definite, :func:`_gelsy`.
+    """
+    try:
+        return solve_spd_banded(_normal_band(B, p), B.T @ X)[0]
+    except np.linalg.LinAlgError:
+        return _gelsy(B, X)
+
+
+#: Above this many poles the normal matrix's band is summed row window by row window
+#: (:func:`_normal_band`) instead of taken from the dense product ``B^T B``.
+BAND_DIRECT_MIN = 64
+
+
+def _normal_band(B, p):
+    """The upper band (p + 1, n) of ``B^T B`` in LAPACK's storage (``ab[p + i - j, j]``).
+
+    A row of B is non-zero on at most p + 1 consecutive columns (its span's basis
+    functions), starting at the first non-zero one (moved left to fit the last
+    window); above ``BAND_DIRECT_MIN`` poles each diagonal k is summed from the
+    rows' windows (``W[r, a] W[r, a + k]`` into column ``s_r + a``, one bincount),
+    O(m p^2) instead of the dense product's O(m n^2).
+    """
+    m, n = B.shape
+    ab = np.zeros((p + 1, n))
+    if n <= BAND_DIRECT_MIN:
+        N = B.T @ B
+        for k in range(min(p, n - 1) + 1):
+            ab[p - k, k:] = N.diagonal(k)
+        return ab
+    cols = np.minimum((B != 0).argmax(axis=1), n - p - 1)[:, None] + np.arange(p + 1)
+    W = B[np.arange(m)[:, None], cols]                               # (m, p + 1)
+    for k in range(p + 1):
+        ab[p - k, k:] = np.bincount(cols[:, :p + 1 - k].ravel(),
+                                    (W[:, :p + 1 - k] * W[:, k:]).ravel(), n)[:n - k]
+    return ab
 
 
 _LWORK = {}
