@@ -137,3 +137,14 @@ def test_normal_band_is_the_band_of_the_normal_matrix(p, monkeypatch):
                 want = N.diagonal(k) if k < n else np.zeros(0)
                 np.testing.assert_allclose(ab[p - k, k:], want, rtol=1e-13,
                                            atol=1e-15 * N.max())
+
+
+@pytest.mark.parametrize("shape", [(4, 3), (3, 4), (8, 2, 4, 3), (6, 4, 3), (5, 3, 3)])
+def test_pinv_is_numpys_bit_for_bit(shape):
+    from freecad_polarfill.methods.coons.spline4 import pinv
+    rng = np.random.default_rng(len(shape))
+    for i in range(100):
+        a = rng.normal(size=shape)
+        if i % 3 == 0:
+            a[..., -1] = 2.0 * a[..., 0]                      # rank deficient: s dropped
+        np.testing.assert_array_equal(pinv(a), np.linalg.pinv(a))

@@ -51,7 +51,7 @@ import numpy as np
 
 from ...errors import FillError
 from . import space
-from .spline4 import Spline, einsum, evaluate_bs, spline
+from .spline4 import Spline, einsum, evaluate_bs, pinv, spline
 from .splines import bezier, c0_knots, combine, corner_term, hodograph, tangent_field
 
 #: Relative |mu_0| below which a corner is flat (as :data:`compat.FLAT_RTOL`).
@@ -103,7 +103,7 @@ def _fit_ends(halves, starts, ends):
     ef = np.array([end_data(spline(h.field)) for h in halves])
     M = np.stack([ef[:, :, 0], eh[:, :, 1], eh[:, :, 0]], axis=3)       # (m, 2, 4, 3)
     T = np.stack([np.asarray(starts, float), np.asarray(ends, float)], axis=1)   # (m, 2, 4)
-    c = einsum("mekj,mej->mek", np.linalg.pinv(M), T)
+    c = einsum("mekj,mej->mek", pinv(M), T)
     return c, T - einsum("mejk,mek->mej", M, c), M
 
 

@@ -67,7 +67,7 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs.tolerances import INNER_END_RTOL
-from .spline4 import Spline, spline
+from .spline4 import Spline, pinv, spline
 from .splines import at, cross3, to3
 
 #: Coefficients below this (relative) are dropped (keeps degree 3 when r = 0).
@@ -116,7 +116,7 @@ def _fits(M, B, names):
 
     Raises FillError where a residual exceeds INNER_END_RTOL relative.
     """
-    c = np.linalg.pinv(M) @ B
+    c = pinv(M) @ B
     res = B - M @ c
     off = np.linalg.norm(res, axis=1) / np.maximum(np.linalg.norm(B, axis=1), 1e-300)
     bad = np.argwhere(off > INNER_END_RTOL)
