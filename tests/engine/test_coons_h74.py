@@ -148,3 +148,32 @@ def test_pinv_is_numpys_bit_for_bit(shape):
         if i % 3 == 0:
             a[..., -1] = 2.0 * a[..., 0]                      # rank deficient: s dropped
         np.testing.assert_array_equal(pinv(a), np.linalg.pinv(a))
+
+
+@pytest.mark.parametrize("eps", [0.1, 0.01])
+def test_guessing_end_1_less_often_gives_the_same_fill_in_fewer_trials(eps, monkeypatch):
+    """compat.GUESS_AFTER_LINEAR only decides which end-1 trials are evaluated early: the
+    patches are the same bit for bit; without the guesses after a linear-model knot no
+    more (on this hole fewer: 115 -> 110 at 0.1, 121 -> 119 at 0.01) trials are evaluated."""
+    from coons_cases import sphere_hole
+    from freecad_polarfill.methods.coons import fill as cf
+    hole = sphere_hole(5, jitter=0.3, seed=2)
+    orig = compat._round_samples
+    out = {}
+    for flag in (True, False):
+        count = []
+
+        def spy(pending, trials=None):
+            count.append(len(pending))
+            return orig(pending, trials)
+        monkeypatch.setattr(compat, "_round_samples", spy)
+        monkeypatch.setattr(compat, "GUESS_AFTER_LINEAR", flag)
+        surfs, rep = cf.fill(hole, angular_tolerance=eps)
+        out[flag] = surfs, rep, sum(count)
+    (a, ra, na), (b, rb, nb) = out[True], out[False]
+    assert ra["knots_inserted_total"] == rb["knots_inserted_total"] > 0
+    for S, T in zip(a, b):
+        np.testing.assert_array_equal(S.cpw, T.cpw)
+        np.testing.assert_array_equal(S.knots_u, T.knots_u)
+        np.testing.assert_array_equal(S.knots_v, T.knots_v)
+    assert nb < na

@@ -60,6 +60,10 @@ MAX_TWIST_KNOTS = 40
 #: at 4x denser samples (0.7, sphere5 at 0.1; 0.8, sphere6 at 0.01;
 #: test_coons_samples), boundary G1 / epsilon 1.016 at 0.4.  Kept at 0.9.
 KNOT_SAFETY = 0.9
+#: Also guess end 1 in the round of an end-0 retry after a knot set by the linear model
+#: (:func:`_rounds_both`; such a retry passes about half of the time).  False: end 1 is
+#: guessed only beside an end-0 trial with no knot yet or after a halving step.
+GUESS_AFTER_LINEAR = False
 #: Squared twist size under which a twist counts as zero (weights of the average).
 TINY = 1e-300
 #: Samples per changed interval for the angular deviation (the trial abscissae of
@@ -330,6 +334,7 @@ class _End:
     def __init__(self, planes, p, U, PR, T, end, stretch=None):
         self.planes, self.p, self.U, self.PR, self.T, self.end = planes, p, U, PR, T, end
         self.inserted, self.angle, self.refined, self.stretch = [], None, 0, stretch
+        self.halved = True      # no knot yet, or the last one halved the span (:meth:`step`)
         if stretch is not None:
             self._confine(stretch)
 
@@ -375,7 +380,9 @@ class _End:
             raise FillError(f"twist compatibility: {MAX_TWIST_KNOTS} knots did not bring the"
                             f" angular deviation under {budget:.3g} deg; raise"
                             " angular_tolerance")
-        d = self.delta * min(0.5, KNOT_SAFETY * budget / angle)
+        f = KNOT_SAFETY * budget / angle
+        self.halved = f >= 0.5
+        d = self.delta * min(0.5, f)
         self.U, self.PR = insert(self.p, self.U, self.PR,
                                  self.U[0] + d if self.end == 0 else self.U[-1] - d)
         self.inserted.append(d)
@@ -492,13 +499,18 @@ def _rounds_both(first, twists, budget):
     it passes.  So each round also evaluates, for every pending end 0, the
     end-1 trial built on its current trial: where end 0 passes, that is the
     very first end-1 round (the same poles and abscissae, so the same numbers)
-    and it is taken; where end 0 inserts a knot it is dropped.  Every end 0 gets
-    its guess, at every round (not only first trials and retries after a halving
-    step): a retry after a knot set by the linear model passed 141 times of 269
-    on the bench holes at epsilon 1, 0.1, 0.01, and each pass saves a round of
-    the whole fill, while a failed guess costs one more trial in a round that
-    runs anyway (54 rounds instead of 64 summed over the bench holes at
-    epsilon 0.01, 33 instead of 36 at 0.1).  A fill whose twists need no knot
+    and it is taken; where end 0 inserts a knot it is dropped.  The guess is
+    made beside an end 0 with no knot yet and after a halving step (span / 2),
+    not after a knot set by the linear model (``GUESS_AFTER_LINEAR``): such a
+    retry passed 141 times of 269 on the bench holes at epsilon 1, 0.1, 0.01,
+    and a pass saves a round only where that end is the last to finish, while
+    every failed guess is one more trial (evaluations, planes, a trial copy of
+    the poles).  Against guessing at every round: trials 80 -> 72 on the
+    ellipsoid (4 rounds both), 162 -> 144 cylinders_setback (5), 121 -> 112
+    bumpy_hole (5 -> 6 rounds), box_corner 60 both (3 -> 4 rounds); instructions
+    per Coons fill (callgrind) -1.5 % ellipsoid, -3.2 % cylinders, -0.9 % bumpy,
+    +0.7 % box_corner at epsilon 0.1 (-0.9, -1.2, +0.7 % at 0.01 for ellipsoid,
+    bumpy, box_corner).  A fill whose twists need no knot
     then takes one round instead of two, and no round is spent on end 1 alone
     while some end 0 is still inserting.  The fields and
     knots are those of :func:`_rounds` on ``first`` and then on the seconds.
@@ -521,23 +533,29 @@ def _rounds_both(first, twists, budget):
     open1 = []                                   # fields on their end 1
     while open0 or open1:
         trials = [first[i].trial_poles() for i in open0]
-        guess = [_End(first[i].planes, first[i].p, first[i].U, q, twists[i], 1)
-                 for i, (q, _) in zip(open0, trials)]
-        later = guess + [second[i] for i in open1]
+        guess = {i: _End(first[i].planes, first[i].p, first[i].U, q, twists[i], 1)
+                 for i, (q, _) in zip(open0, trials) if GUESS_AFTER_LINEAR or first[i].halved}
+        later = list(guess.values()) + [second[i] for i in open1]
         pending = [first[i] for i in open0] + later
         ang = angles(*_round_samples(pending, trials + [e.trial_poles() for e in later]))
-        worst = ang.reshape(len(pending), -1).max(axis=1)
-        n0 = len(open0)
+        worst = ang.reshape(len(pending), -1).max(axis=1).tolist()
+        at = dict(zip(guess, range(len(open0), len(open0) + len(guess))))  # guess rows
         still0, still1 = [], []
         for j, i in enumerate(open0):
-            if not first[i].step(float(worst[j]), budget):
+            if not first[i].step(worst[j], budget):
                 still0.append(i)
                 continue
-            second[i] = guess[j]                 # the guess was the first end-1 round
-            if not second[i].step(float(worst[n0 + j]), budget):
+            g = at.get(i)
+            if g is None:                        # no guess: end 1 starts next round
+                second[i] = _End(first[i].planes, first[i].p, first[i].U, first[i].PR,
+                                 twists[i], 1)
                 still1.append(i)
-        for j, i in enumerate(open1):
-            if not second[i].step(float(worst[2 * n0 + j]), budget):
+            else:                                # the guess was the first end-1 round
+                second[i] = guess[i]
+                if not second[i].step(worst[g], budget):
+                    still1.append(i)
+        for j, i in enumerate(open1, len(open0) + len(guess)):
+            if not second[i].step(worst[j], budget):
                 still1.append(i)
         open0, open1 = still0, still1
     return second
