@@ -16,8 +16,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ...nurbs import Curve
-from ...nurbs import lean as _lean
-from ...nurbs.lean import einsum  # noqa: F401 (spline4.einsum: used by the coons modules)
+from ...nurbs.lean import einsum, pinv  # noqa: F401 (spline4.*: used by the coons modules)
 
 try:  # scipy's compiled de Boor (private; the fallback is the public BSpline call)
     from scipy.interpolate import _bspl
@@ -74,30 +73,6 @@ def evaluate_raw(knots, coef, degree, x, nu=0, out=None):
     else:
         _EVALUATE(knots, coef, degree, x, nu, True, out)
     return out
-
-
-def pinv(a):
-    """``np.linalg.pinv(a)`` (rcond 1e-15) of real float64 ``a`` (..., m, n), bit for bit.
-
-    The steps of numpy's pinv (thin SVD gufunc, singular values below
-    ``1e-15 max(s)`` dropped, ``V diag(1/s) U^T``) with the compiled SVD called
-    directly (:mod:`nurbs.lean`'s entry point, here for stacked matrices): no
-    conjugate copy of the real input, no wrapper checks or dispatch.  (Belongs
-    in ``nurbs/lean.py`` beside ``svd_thin``.)
-    """
-    ufl = _lean._umath_linalg
-    if ufl is None:  # pragma: no cover - numpy >= 2
-        return np.linalg.pinv(a)
-    m, n = a.shape[-2:]
-    gufunc = ufl.svd_m_s if m < n else ufl.svd_n_s
-    u, s, vt = gufunc(a, signature="d->ddd", extobj=_lean._EXT["svd_nonconvergence"])
-    large = s > _RCOND * s.max(axis=-1, keepdims=True)
-    s = np.divide(1, s, where=large, out=s)
-    s[~large] = 0
-    return np.matmul(vt.swapaxes(-1, -2), np.multiply(s[..., None], u.swapaxes(-1, -2)))
-
-
-_RCOND = np.asarray(1e-15)[..., None]      # np.linalg.pinv's default rcond, as it broadcasts it
 
 
 def vnorm(v):

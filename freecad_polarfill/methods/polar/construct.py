@@ -15,39 +15,11 @@ import numpy as np
 from ...errors import PolarFillError
 from ...nurbs.curve import Curve
 from ...nurbs.differential import cross  # noqa: F401 (construct.cross: used by the pole modules)
-from ...nurbs.lean import (cholesky, einsum, inv, lstsq, norm, row_norms,  # noqa: F401
-                           svd_thin, svd_values)  # (construct.*: used by the pole modules)
-from ...nurbs.lean import _EXT, _umath_linalg
+from ...nurbs.lean import (cholesky, eigvalsh, einsum, inv, lstsq, norm,  # noqa: F401
+                           row_norms, solve, svd_thin, svd_values)  # (construct.*: used by the pole modules)
 from ...nurbs.product import product
 from ...nurbs.surface import Surface
 from . import hermite, space
-
-try:        # numpy 1.x: the error handling np.linalg.eigvalsh passes its gufunc
-    from numpy.linalg import linalg as _linalg
-    _EIG_EXT = _linalg.get_linalg_error_extobj(_linalg._raise_linalgerror_eigenvalues_nonconvergence)
-except (ImportError, AttributeError):             # pragma: no cover - numpy >= 2
-    _EIG_EXT = None
-
-
-def solve(a, b):
-    """``np.linalg.solve(a, b)`` for float64 a (..., n, n), b (..., n, k): the same LAPACK
-    gesv gufunc (LinAlgError if singular), without the wrapper's checks and dispatch.
-
-    A kernel entry point (it belongs in :mod:`freecad_polarfill.nurbs.lean` beside
-    ``lstsq``); here until that module takes it.
-    """
-    if _umath_linalg is None or a.shape[-1] != a.shape[-2] or b.ndim != a.ndim:
-        return np.linalg.solve(a, b)             # (its checks and messages where they bite)
-    return _umath_linalg.solve(a, b, signature="dd->d", extobj=_EXT["singular"])
-
-
-def eigvalsh(a):
-    """``np.linalg.eigvalsh(a)`` (n,) ascending for a symmetric float64 a (n, n) (lower
-    triangle read): the same LAPACK syevd gufunc, without the wrapper (kernel entry point,
-    as :func:`solve`)."""
-    if _umath_linalg is None or _EIG_EXT is None:   # pragma: no cover - numpy >= 2
-        return np.linalg.eigvalsh(a)
-    return _umath_linalg.eigvalsh_lo(a, signature="d->d", extobj=_EIG_EXT)
 
 
 def cubic_alpha_beta(n=4):

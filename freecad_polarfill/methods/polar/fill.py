@@ -23,8 +23,9 @@ import time
 import numpy as np
 
 from ...errors import FillError
+from ...nurbs import lean
 from ...nurbs.surface import Surface
-from . import breaks, hermite, pole_height, pole_ring, predict, quadric, quartic, short, space, star
+from . import breaks, hermite, pole_height, pole_ring, predict, quadric, quartic, space, star
 from .conditions import fit_lmr
 from .construct import eigvalsh, frame, solve
 from .join import Boundary, HoleJets, _cross_cm, _dot, arc_scale
@@ -703,11 +704,11 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         mx = np.maximum.reduce
         scale = [bnd.size, mx(np.abs(vals[1]), axis=None),
                  max(mx(np.abs(vals[2]), axis=None), 1e-300)]
-        # the largest of 3 coordinates / fields by chained maxima (short.py: the same numbers)
-        err = (short.max_last(np.abs(got[:, :9] - rhs[:, :9]).reshape(-1, 3, 3))
+        # the largest of 3 coordinates / fields by chained maxima (nurbs.lean.max_last: the same numbers)
+        err = (lean.max_last(np.abs(got[:, :9] - rhs[:, :9]).reshape(-1, 3, 3))
                / np.array(scale)).T                             # (3, k)
         # t and the pieces are sorted: the largest error ratio of every piece by reduceat
-        ratio = np.maximum.reduceat(short.max_first(err / tolp[:, piece]),
+        ratio = np.maximum.reduceat(lean.max_first(err / tolp[:, piece]),
                                     piece.searchsorted(np.arange(u.size)))
         bnd.fit_trace.append((pieces.copy(), ratio))
         # a piece whose error stopped falling has hit the noise of the jets

@@ -1,9 +1,10 @@
-"""The short-axis maxima of methods.polar.short, the flat elevation, the LAPACK entry points
+"""The short-axis maxima of nurbs.lean, the flat elevation, the LAPACK entry points
 and the span grouping on the first column give the numbers of the numpy code they replace,
 bit for bit."""
 import numpy as np
 
-from freecad_polarfill.methods.polar import short, space
+from freecad_polarfill.methods.polar import space
+from freecad_polarfill.nurbs import lean
 
 
 def _data(rng, k, d):
@@ -16,17 +17,17 @@ def test_maxima_are_numpys_reduce_and_propagate_nan():
     for d in (1, 2, 3, 5):
         a = _data(rng, 300, d)
         a3 = rng.normal(size=(d, 17, 3))
-        assert np.array_equal(short.max_last(a), np.maximum.reduce(a, axis=1))
-        assert np.array_equal(short.max_first(a.T), np.maximum.reduce(a.T, axis=0))
-        assert np.array_equal(short.max_first(a3), np.maximum.reduce(a3, axis=0))
-        assert np.array_equal(short.max_last(a3.transpose(1, 2, 0)),
+        assert np.array_equal(lean.max_last(a), np.maximum.reduce(a, axis=1))
+        assert np.array_equal(lean.max_first(a.T), np.maximum.reduce(a.T, axis=0))
+        assert np.array_equal(lean.max_first(a3), np.maximum.reduce(a3, axis=0))
+        assert np.array_equal(lean.max_last(a3.transpose(1, 2, 0)),
                               np.maximum.reduce(a3.transpose(1, 2, 0), axis=2))
     a = rng.normal(size=(5, 3))
     a[2, 1] = np.nan
-    got, want = short.max_last(a), np.maximum.reduce(a, axis=1)
+    got, want = lean.max_last(a), np.maximum.reduce(a, axis=1)
     assert np.isnan(got[2]) and np.array_equal(got, want, equal_nan=True)
     # new arrays: writing to the result leaves the input alone
-    out = short.max_first(a)
+    out = lean.max_first(a)
     out[:] = 0.0
     assert not (a == 0.0).all(axis=0).any()
 
