@@ -15,6 +15,7 @@ from scipy.interpolate import BSpline
 import Part  # noqa: F401
 
 from ..nurbs.differential import cross
+from ..nurbs.lean import einsum
 from .analytic import JET_K, JET_L, JET_ORDERS, Analytic
 from .jet_offset import offset_partials
 from .jet_project import row_norms
@@ -151,7 +152,7 @@ class _NetEvaluator:
         au = [self.rows_u(u, k).reshape(m, self.nv, self.width) for k in range(n)]   # A_k(u)
         hom = np.empty((m, jets, self.width))                           # FastSpline: zeros
         for i in range(jets):                                           # above the degree
-            np.einsum("mj,mjc->mc", rv[JET_L[i]], au[JET_K[i]], out=hom[:, i])
+            einsum("mj,mjc->mc", rv[JET_L[i]], au[JET_K[i]], out=hom[:, i])
         if not self.rational:                                  # weights 1: no quotient
             return hom
         return _quotient2(hom)
@@ -195,7 +196,7 @@ def _normal_part(e, su, sv):
     """
     n = cross(su, sv)                        # np.cross's products and differences
     n /= row_norms(n)[:, None]               # np.linalg.norm's sums, in order of the axis
-    return np.einsum("md,md->m", e, n)[:, None] * n
+    return einsum("md,md->m", e, n)[:, None] * n
 
 
 def _surface_breaks(face, surface=None):

@@ -17,6 +17,7 @@ D' . n = II(C', D) holds for the jets taken at uv*(t) whatever it is).
 """
 import numpy as np
 
+from ..nurbs.lean import einsum
 from ..nurbs.tolerances import PROJECT_RTOL
 
 #: Gauss-Newton steps at most (each one surface evaluation); the first is taken
@@ -34,15 +35,19 @@ def row_norms(a):
 def _solve_tangent(su, sv, rhs):
     """(J^T J)^-1 J^T rhs for J = [su sv] (each (m, 3)), shape (m, 2); Cramer's rule,
     with the determinant (m,) (0 where J is singular: the solution is 0 there)."""
-    g11, g12, g22 = (np.einsum("md,md->m", a, b) for a, b in ((su, su), (su, sv), (sv, sv)))
-    b1, b2 = np.einsum("md,md->m", su, rhs), np.einsum("md,md->m", sv, rhs)
+    g11, g12, g22 = (einsum("md,md->m", su, su), einsum("md,md->m", su, sv),
+                     einsum("md,md->m", sv, sv))
+    b1, b2 = einsum("md,md->m", su, rhs), einsum("md,md->m", sv, rhs)
     det = g11 * g22 - g12 * g12
     ok = det > 1e-24 * g11 * g22
     inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    return np.column_stack([(g22 * b1 - g12 * b2) * inv, (g11 * b2 - g12 * b1) * inv]), det
+    out = np.empty((det.shape[0], 2))
+    out[:, 0] = (g22 * b1 - g12 * b2) * inv
+    out[:, 1] = (g11 * b2 - g12 * b1) * inv
+    return out, det
 
 
-def foot_points(evaluate, uv0, target, scale, order=2):
+def foot_points(evaluate, uv0, target, scale, order=2, extra=None):
     """Foot points of ``target`` on S from ``uv0``, with the surface jets there.
 
     Parameters
@@ -60,6 +65,10 @@ def foot_points(evaluate, uv0, target, scale, order=2):
         The jets evaluated at the iterates (the steps use S, S_u, S_v only, so the
         foot points are the same bit for bit; 1 where the second derivatives are
         not needed).
+    extra : (k, 2) or None
+        Further face parameters (not iterated) whose jets of ``order`` are evaluated
+        in the same surface call as the first iterates' (pointwise, so the same
+        numbers as a call of their own; one call fewer per face).
 
     Returns
     -------
@@ -71,12 +80,18 @@ def foot_points(evaluate, uv0, target, scale, order=2):
         iteration converged, else the size of the remaining correction.
     start : (m,)
         |S(uv0) - target|, the distance of the start from the target.
+    extra_jets : (k, 6 or 3, 3)
+        Only where ``extra`` is given: the jets at ``extra``.
     """
     d1 = evaluate(uv0, 1)
     start = row_norms(d1[:, 0] - target)
     step, _ = _solve_tangent(d1[:, 1], d1[:, 2], target - d1[:, 0])
     uv = uv0 + step
-    jets = evaluate(uv, order)
+    if extra is None:
+        jets = evaluate(uv, order)
+    else:
+        both = evaluate(np.concatenate([uv, extra]), order)
+        jets, extra_jets = both[:uv.shape[0]], both[uv.shape[0]:]
     todo = None                                   # all points (no gather in the first pass)
     last = np.zeros(uv.shape[0])
     for _ in range(MAX_STEPS - 1):
@@ -97,6 +112,8 @@ def foot_points(evaluate, uv0, target, scale, order=2):
         last[done] = 0.0
     else:
         last[:] = 0.0
+    if extra is not None:
+        return uv, jets, last, start, extra_jets
     return uv, jets, last, start
 
 

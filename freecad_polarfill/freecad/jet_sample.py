@@ -695,9 +695,11 @@ def _face_groups(samplers, xs, pcurve_derivative=True):
             pts = np.concatenate([starts[i][2] for i in feet])
             scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
                                     for i in feet])
-            uv[foot], jets[foot], _, _ = foot_points(surface, uv[foot], pts, scale, order)
-            if len(feet) < len(idx):
-                jets[~foot] = surface(uv[~foot], order)
+            if len(feet) < len(idx):              # the others' jets in the same call
+                uv[foot], jets[foot], _, _, jets[~foot] = foot_points(
+                    surface, uv[foot], pts, scale, order, extra=uv[~foot])
+            else:
+                uv[foot], jets[foot], _, _ = foot_points(surface, uv[foot], pts, scale, order)
             if TRANSVERSAL_FROM_EDGE:
                 duv[foot] = foot_velocity(jets[foot], np.concatenate([starts[i][3]
                                                                        for i in feet]))
