@@ -16,7 +16,7 @@ import Part  # noqa: F401
 
 from ..nurbs.differential import cross
 from ..nurbs.lean import einsum
-from .analytic import JET_K, JET_L, JET_ORDERS, Analytic
+from .analytic import JET_ORDERS, Analytic
 from .jet_offset import offset_partials
 from .jet_project import row_norms
 from .jet_spline import FastSpline
@@ -91,13 +91,19 @@ def _quotient2(hom):
 
     hom : (m, 6, 4), the homogeneous S, S_u, S_v, S_uu, S_uv, S_vv, or (m, 3, 4)
     (S, S_u, S_v only), or (m, 1, 4) (S only).
-    Returns (m, 6, 3), (m, 3, 3) or (m, 1, 3): the same for the rational surface.
-
-    Computed on a (jets, 4, m) copy, where every component is a contiguous row (the
-    same operations per element in the same order, twice as fast as on the strided
-    (m, jets) columns for a few hundred points).
+    Returns (m, 6, 3), (m, 3, 3) or (m, 1, 3): the same for the rational surface
+    (:func:`_quotient2_cm` on a (jets, 4, m) copy).
     """
-    h = np.ascontiguousarray(hom.transpose(1, 2, 0))
+    out = _quotient2_cm(np.ascontiguousarray(hom.transpose(1, 2, 0)))
+    return np.ascontiguousarray(out.transpose(2, 0, 1))
+
+
+def _quotient2_cm(h):
+    """:func:`_quotient2` in component-major layout: h (jets, 4, m) -> (jets, 3, m).
+
+    Every component is a contiguous row (the same operations per element in the same
+    order, twice as fast as on the strided (m, jets) columns for a few hundred points).
+    """
     a, w = h[:, :3], h[:, 3]
     iw = 1.0 / w[0]
     out = np.empty(a.shape)
@@ -109,19 +115,37 @@ def _quotient2(hom):
         out[3] = (a[3] - 2 * w[1] * su - w[3] * s) * iw
         out[4] = (a[4] - w[1] * sv - w[2] * su - w[4] * s) * iw
         out[5] = (a[5] - 2 * w[2] * sv - w[5] * s) * iw
-    return np.ascontiguousarray(out.transpose(2, 0, 1))
+    return out
+
+
+def _jet_groups(jets):
+    """For the first ``jets`` partials of JET_ORDERS: [(k, l_count, rows)], one per
+    u-order k: the partials d^(k+l) S / du^k dv^l for l < l_count are rows ``rows``
+    (a list) of the jets array."""
+    out = []
+    for k in range(3):
+        rows = [i for i, (kk, _) in enumerate(JET_ORDERS[:jets]) if kk == k]
+        if rows:
+            out.append((k, len(rows), rows))
+    return out
+
+
+#: jets (1, 3 or 6) -> :func:`_jet_groups` (constant).
+_JET_GROUPS = {j: _jet_groups(j) for j in (1, 3, 6)}
 
 
 class _NetEvaluator:
     """S and its derivatives to order 2 on a Part.BSplineSurface, vectorised.
 
-    uv (m, 2) -> (m, 6, 3) (S, S_u, S_v, S_uu, S_uv, S_vv).  The homogeneous
+    uv (m, 2) -> (m, 6, 3) (S, S_u, S_v, S_uu, S_uv, S_vv); :meth:`cm` gives them in
+    component-major layout (6, 3, m).  The homogeneous
     net is a spline in u whose coefficients are its rows (nv * 4 numbers; nv * 3, the
     points, where every weight is 1), so
     scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i] (m, nv, 4 or 3)
     for k <= 2 in one call each; these are contracted with the v-basis rows
-    (:func:`_basis_rows`, NURBS Book eq. 3.17 / A3.6, one einsum per partial), then the
-    quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
+    (NURBS Book eq. 3.17 / A3.6: the sum over the v-poles j in their order, from 0,
+    as ``einsum("mj,mjc->mc")`` adds them, for all partials of one u-order k at once),
+    then the quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
     copy's domain.  The scipy splines are built once.
     """
 
@@ -140,22 +164,38 @@ class _NetEvaluator:
     def __call__(self, uv, order=2):
         """S and its partial derivatives at uv (m, 2): (m, 6, 3) in the order of
         JET_ORDERS, or (m, 3, 3) (S, S_u, S_v) for ``order`` 1, (m, 1, 3) for 0."""
+        return np.ascontiguousarray(self.cm(uv, order).transpose(2, 0, 1))
+
+    def _uv_rows(self, uv):
+        """u and v (m,) each, contiguous, periodic directions wrapped into the domain."""
         uv = np.array(uv, dtype=float)
         for axis in (0, 1):
             if self.periodic[axis]:
                 lo, hi = self.bounds[2 * axis], self.bounds[2 * axis + 1]
                 uv[:, axis] = lo + np.mod(uv[:, axis] - lo, hi - lo)
-        m, n = uv.shape[0], order + 1
+        return np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1])
+
+    def cm(self, uv, order=2):
+        """:meth:`__call__` in component-major layout: (6, 3, m), (3, 3, m) or (1, 3, m)
+        (each component of each partial a contiguous row; the same numbers)."""
+        u, v = self._uv_rows(uv)
+        m, n, nv, width = u.size, order + 1, self.nv, self.width
         jets = (1, 3, 6)[min(order, 2)]
-        u, v = np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1])    # once
-        rv = [self.basis_v(v, k) for k in range(n)]                     # (m, nv) each
-        au = [self.rows_u(u, k).reshape(m, self.nv, self.width) for k in range(n)]   # A_k(u)
-        hom = np.empty((m, jets, self.width))                           # FastSpline: zeros
-        for i in range(jets):                                           # above the degree
-            einsum("mj,mjc->mc", rv[JET_L[i]], au[JET_K[i]], out=hom[:, i])
+        rv = np.empty((n, nv, 1, m))                    # N_j^(l)(v), row j contiguous
+        for k in range(n):
+            rv[k, :, 0] = self.basis_v(v, k).T
+        hom = np.empty((jets, width, m))
+        for k, count, rows in _JET_GROUPS[jets]:        # FastSpline: zeros above the degree
+            au = np.ascontiguousarray(self.rows_u(u, k).T).reshape(nv, width, m)   # A_k(u)
+            r = rv[:count]                              # (count, nv, 1, m): l < count
+            acc = r[:, 0] * au[0]
+            acc += 0.0                                   # einsum's sum starts at +0
+            for j in range(1, nv):
+                acc += r[:, j] * au[j]
+            hom[rows] = acc
         if not self.rational:                                  # weights 1: no quotient
             return hom
-        return _quotient2(hom)
+        return _quotient2_cm(hom)
 
 
 def _surface_evaluator(face, surface=None):

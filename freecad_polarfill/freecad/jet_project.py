@@ -40,11 +40,49 @@ def _solve_tangent(su, sv, rhs):
     b1, b2 = einsum("md,md->m", su, rhs), einsum("md,md->m", sv, rhs)
     det = g11 * g22 - g12 * g12
     ok = det > 1e-24 * g11 * g22
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    inv = 1.0 / det if ok.all() else np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
     out = np.empty((det.shape[0], 2))
     out[:, 0] = (g22 * b1 - g12 * b2) * inv
     out[:, 1] = (g11 * b2 - g12 * b1) * inv
     return out, det
+
+
+def _dot3(a, b):
+    """a . b of the columns of a, b (3, ...): shape (...), the sum in the order
+    einsum("md,md->m") adds a contiguous row of three, (a_0 b_0 + a_2 b_2) + a_1 b_1
+    (its two-lane loop), so the same numbers as :func:`_solve_tangent`'s."""
+    p = a * b
+    return (p[0] + p[2]) + p[1]
+
+
+def _solve_tangent_cm(su, sv, rhs):
+    """:func:`_solve_tangent` in component-major layout: su, sv, rhs (3, m) -> (2, m),
+    and the determinant (m,) (the same numbers)."""
+    g11, g12, g22 = _dot3(su, su), _dot3(su, sv), _dot3(sv, sv)
+    b1, b2 = _dot3(su, rhs), _dot3(sv, rhs)
+    det = g11 * g22 - g12 * g12
+    ok = det > 1e-24 * g11 * g22
+    inv = 1.0 / det if ok.all() else np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    out = np.empty((2, det.shape[0]))
+    out[0] = (g22 * b1 - g12 * b2) * inv
+    out[1] = (g11 * b2 - g12 * b1) * inv
+    return out, det
+
+
+def _norms_cm(a):
+    """|a_j| of the columns of a (3, m): :func:`row_norms`' sums in its order."""
+    sq = a * a
+    return np.sqrt(sq[0] + sq[1] + sq[2])
+
+
+def cm_evaluator(evaluate):
+    """The component-major form (uv (m, 2), order) -> (jets, 3, m) of a face's evaluator:
+    its ``cm`` method (:class:`.jet_eval._NetEvaluator`), else its (m, jets, 3) result
+    transposed (the same numbers)."""
+    got = getattr(evaluate, "cm", None)
+    if got is not None:
+        return got
+    return lambda uv, order=2: np.ascontiguousarray(evaluate(uv, order).transpose(1, 2, 0))
 
 
 def foot_points(evaluate, uv0, target, scale, order=2, extra=None):
@@ -82,32 +120,46 @@ def foot_points(evaluate, uv0, target, scale, order=2, extra=None):
         |S(uv0) - target|, the distance of the start from the target.
     extra_jets : (k, 6 or 3, 3)
         Only where ``extra`` is given: the jets at ``extra``.
+
+    (:func:`foot_points_cm` on the transposed arrays.)
     """
+    got = foot_points_cm(cm_evaluator(evaluate), uv0, np.ascontiguousarray(target.T), scale,
+                         order, extra)
+    rows = [np.ascontiguousarray(j.transpose(2, 0, 1)) for j in got[1::3]]
+    return (got[0], rows[0], got[2], got[3]) + tuple(rows[1:])
+
+
+def foot_points_cm(evaluate, uv0, target, scale, order=2, extra=None):
+    """:func:`foot_points` in component-major layout: ``evaluate`` (uv, order) -> (jets,
+    3, m) (:func:`cm_evaluator`), ``target`` (3, m); returns uv (m, 2), jets (jets, 3,
+    m), moved, start (m,) and, with ``extra``, the extra jets (jets, 3, k): the same
+    numbers (the same operations per element, on contiguous rows)."""
     d1 = evaluate(uv0, 1)
-    start = row_norms(d1[:, 0] - target)
-    step, _ = _solve_tangent(d1[:, 1], d1[:, 2], target - d1[:, 0])
-    uv = uv0 + step
+    start = _norms_cm(d1[0] - target)
+    step, _ = _solve_tangent_cm(d1[1], d1[2], target - d1[0])
+    uv = uv0 + step.T
+    m = uv.shape[0]
     if extra is None:
         jets = evaluate(uv, order)
     else:
         both = evaluate(np.concatenate([uv, extra]), order)
-        jets, extra_jets = both[:uv.shape[0]], both[uv.shape[0]:]
+        jets, extra_jets = both[:, :, :m], both[:, :, m:]
     todo = None                                   # all points (no gather in the first pass)
-    last = np.zeros(uv.shape[0])
+    last = np.zeros(m)
     for _ in range(MAX_STEPS - 1):
         d, tg, sc = (jets, target, scale) if todo is None else \
-            (jets[todo], target[todo], scale[todo])
-        step, _ = _solve_tangent(d[:, 1], d[:, 2], tg - d[:, 0])
-        moved = row_norms(step[:, :1] * d[:, 1] + step[:, 1:] * d[:, 2])
+            (jets[:, :, todo], target[:, todo], scale[todo])
+        step, _ = _solve_tangent_cm(d[1], d[2], tg - d[0])
+        moved = _norms_cm(step[0] * d[1] + step[1] * d[2])
         big = ~(moved <= PROJECT_RTOL * sc)                   # NaN counts as not converged
         todo = np.flatnonzero(big) if todo is None else todo[big]
         if todo.size == 0:
             break
         last[todo] = moved[big]
-        uv[todo] += step[big]
-        jets[todo] = evaluate(uv[todo], order)
+        uv[todo] += step[:, big].T
+        jets[:, :, todo] = evaluate(uv[todo], order)
     if todo is not None and todo.size:
-        done = np.ones(uv.shape[0], dtype=bool)
+        done = np.ones(m, dtype=bool)
         done[todo] = False
         last[done] = 0.0
     else:
@@ -120,3 +172,9 @@ def foot_points(evaluate, uv0, target, scale, order=2, extra=None):
 def foot_velocity(jets, tangent):
     """uv*' = (J^T J)^-1 J^T Gamma' at the foot points, shape (m, 2) (module docstring)."""
     return _solve_tangent(jets[:, 1], jets[:, 2], tangent)[0]
+
+
+def foot_velocity_cm(jets, tangent):
+    """:func:`foot_velocity` in component-major layout: jets (jets, 3, m), tangent (3, m)
+    -> (2, m)."""
+    return _solve_tangent_cm(jets[1], jets[2], tangent)[0]

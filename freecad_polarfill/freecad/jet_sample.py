@@ -19,10 +19,11 @@ from ..nurbs.tolerances import EDGE_FOLLOW_RTOL, KINK_RTOL
 from .holes import pcurve
 from .jet_arclength import ArcLengthMap
 from .jet_edge import EdgeCurve
-from .jet_eval import _normal_part, _surface_breaks, _surface_evaluator
+from .jet_eval import _surface_breaks, _surface_evaluator
 from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
-from .jet_project import foot_points, foot_velocity, row_norms
+from .jet_project import (_dot3, _norms_cm, cm_evaluator, foot_points, foot_points_cm,
+                          foot_velocity, foot_velocity_cm, row_norms)
 from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
@@ -220,7 +221,7 @@ class _Sampler:
         # A knot line where S is only C^1 (E in C^(k - 2), k - 2 < 0) makes the
         # chain-rule E jump; the jump is tangential where the surface is curvature
         # continuous (OCC's rational sphere / ellipsoid: C^1 arcs at the equator),
-        # so such sides take the geodesic E (:func:`_normal_part`), continuous there.
+        # so such sides take the geodesic E (:func:`.jet_eval._normal_part`), continuous there.
         self.geodesic = self.continuity >= 2 and any(k < 0 for _, k in crossings)
         if self.continuity < 2 and G1_BREAKS_OF_D:
             crossings = [(x, k + 1) for x, k in crossings]
@@ -470,21 +471,39 @@ def _combine(d, duv, continuity, geodesic):
     by the chain rule along the transversal (d_u, d_v) = (-v', u') (module docstring
     of :mod:`.jets`); ``geodesic`` (bool, or (m,) bool per sample): E's normal part
     only (:func:`.jet_eval._normal_part`).  Row by row, so the samples of several
-    sides can be combined in one call."""
+    sides can be combined in one call (:func:`_combine_cm` on the transposed jets)."""
+    return _combine_cm(np.ascontiguousarray(d.transpose(1, 2, 0)), duv, continuity,
+                       geodesic).T
+
+
+def _combine_cm(d, duv, continuity, geodesic):
+    """:func:`_combine` in component-major layout: d (jets, 3, m) -> (9, m), the same
+    operations per element (on contiguous rows)."""
     du, dv = -duv[:, 1], duv[:, 0]
-    out = np.zeros((d.shape[0], 9))
-    out[:, 0:3] = d[:, 0]
-    out[:, 3:6] = d[:, 1] * du[:, None] + d[:, 2] * dv[:, None]
+    out = np.zeros((9, d.shape[2]))
+    out[0:3] = d[0]
+    out[3:6] = d[1] * du + d[2] * dv
     if continuity >= 2:
-        e = (d[:, 3] * (du ** 2)[:, None] + 2 * d[:, 4] * (du * dv)[:, None]
-             + d[:, 5] * (dv ** 2)[:, None])
+        e = d[3] * (du ** 2) + 2 * d[4] * (du * dv) + d[5] * (dv ** 2)
         if np.all(geodesic):
-            e = _normal_part(e, d[:, 1], d[:, 2])
+            e = _normal_part_cm(e, d[1], d[2])
         elif np.any(geodesic):
-            g = d[geodesic]
-            e[geodesic] = _normal_part(e[geodesic], g[:, 1], g[:, 2])
-        out[:, 6:9] = e
+            g = d[:, :, geodesic]
+            e[:, geodesic] = _normal_part_cm(e[:, geodesic], g[1], g[2])
+        out[6:9] = e
     return out
+
+
+def _normal_part_cm(e, su, sv):
+    """:func:`.jet_eval._normal_part` in component-major layout, all (3, m): the same
+    products, sums and quotients (the normal's norm in :func:`.jet_project.row_norms`'
+    order, the dot product in einsum's, :func:`.jet_project._dot3`)."""
+    n = np.empty(su.shape)
+    n[0] = su[1] * sv[2] - su[2] * sv[1]
+    n[1] = su[2] * sv[0] - su[0] * sv[2]
+    n[2] = su[0] * sv[1] - su[1] * sv[0]
+    n /= _norms_cm(n)
+    return _dot3(e, n) * n
 
 
 def _newton_step(x, uv, duv, rows, axes, values):
@@ -664,12 +683,13 @@ def sample_jets(pair, x, continuity=2):
 def _face_groups(samplers, xs, pcurve_derivative=True):
     """The samplers' face parameters, their x-derivatives and the surface jets at
     their parameters xs, stacked per face: list of (indices of the samplers, uv (k, 2),
-    duv (k, 2), jets (k, 6, 3); (k, 3, 3) where all are continuity 1), the rows in the
-    order of those samplers.
+    duv (k, 2), jets (6, 3, k) in component-major layout; (3, 3, k) where all are
+    continuity 1), the samples in the order of those samplers.
 
     One vectorised surface call per face, two where sides follow their 3D curve
-    (:func:`.jet_project.foot_points`: a first step on S, S_u, S_v, then the jets,
-    more steps only where needed); the foot points' velocities from the 3D curve's
+    (:func:`.jet_project.foot_points_cm`: a first step on S, S_u, S_v, then the jets,
+    with those of the face's other sides in the same call, more steps only where
+    needed); the foot points' velocities from the 3D curve's
     tangents in one call per face (TRANSVERSAL_FROM_EDGE), where the pcurve's
     derivative is then not evaluated (``pcurve_derivative`` False)."""
     skip = not pcurve_derivative and TRANSVERSAL_FROM_EDGE
@@ -677,36 +697,40 @@ def _face_groups(samplers, xs, pcurve_derivative=True):
     groups = {}
     for i, sm in enumerate(samplers):
         groups.setdefault(id(sm.surface), []).append(i)
-    out = []
-    for idx in groups.values():
-        surface = samplers[idx[0]].surface
-        uv = np.concatenate([starts[i][0] for i in idx])
-        feet = [i for i in idx if starts[i][2] is not None]
-        if len(feet) < len(idx) or not skip:
-            duv = np.concatenate([starts[i][1] if starts[i][1] is not None
-                                  else np.empty((starts[i][0].shape[0], 2)) for i in idx])
-        else:
-            duv = np.empty(uv.shape)
-        order = 2 if any(samplers[i].continuity >= 2 for i in idx) else 1   # G1: no E
-        jets = np.empty((uv.shape[0], 6 if order >= 2 else 3, 3))
-        if feet:
-            foot = np.concatenate([np.full(starts[i][0].shape[0], starts[i][2] is not None)
-                                   for i in idx])
-            pts = np.concatenate([starts[i][2] for i in feet])
-            scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
-                                    for i in feet])
-            if len(feet) < len(idx):              # the others' jets in the same call
-                uv[foot], jets[foot], _, _, jets[~foot] = foot_points(
-                    surface, uv[foot], pts, scale, order, extra=uv[~foot])
-            else:
-                uv[foot], jets[foot], _, _ = foot_points(surface, uv[foot], pts, scale, order)
-            if TRANSVERSAL_FROM_EDGE:
-                duv[foot] = foot_velocity(jets[foot], np.concatenate([starts[i][3]
-                                                                       for i in feet]))
-        else:
-            jets = surface(uv, order)
-        out.append((idx, uv, duv, jets))
-    return out
+    return [_face_group(samplers, starts, idx, skip) for idx in groups.values()]
+
+
+def _face_group(samplers, starts, idx, skip):
+    """One face's entry of :func:`_face_groups`: the samplers ``idx`` on it, ``starts``
+    (:meth:`_Sampler.start` of every sampler), ``skip``: no pcurve derivative where
+    the transversal comes from the 3D curve."""
+    surface = cm_evaluator(samplers[idx[0]].surface)
+    uv = np.concatenate([starts[i][0] for i in idx])
+    feet = [i for i in idx if starts[i][2] is not None]
+    if len(feet) < len(idx) or not skip:
+        duv = np.concatenate([starts[i][1] if starts[i][1] is not None
+                              else np.empty((starts[i][0].shape[0], 2)) for i in idx])
+    else:
+        duv = np.empty(uv.shape)
+    order = 2 if any(samplers[i].continuity >= 2 for i in idx) else 1   # G1: no E
+    if not feet:
+        return idx, uv, duv, surface(uv, order)
+    jets = np.empty((6 if order >= 2 else 3, 3, uv.shape[0]))
+    foot = np.concatenate([np.full(starts[i][0].shape[0], starts[i][2] is not None)
+                           for i in idx])
+    pts = np.concatenate([starts[i][2] for i in feet]).T.copy()
+    scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
+                            for i in feet])
+    if len(feet) < len(idx):              # the others' jets in the same call
+        uv[foot], jets[:, :, foot], _, _, jets[:, :, ~foot] = foot_points_cm(
+            surface, uv[foot], pts, scale, order, extra=uv[~foot])
+    else:
+        uv[foot], jets[:, :, foot], _, _ = foot_points_cm(surface, uv[foot], pts, scale,
+                                                          order)
+    if TRANSVERSAL_FROM_EDGE:
+        tangent = np.concatenate([starts[i][3] for i in feet]).T.copy()
+        duv[foot] = foot_velocity_cm(jets[:, :, foot], tangent).T
+    return idx, uv, duv, jets
 
 
 def _surface_samples(samplers, xs):
@@ -716,7 +740,8 @@ def _surface_samples(samplers, xs):
     out = [None] * len(samplers)
     for idx, uv, duv, jets in _face_groups(samplers, xs):
         offs = list(itertools.accumulate((xs[i].size for i in idx), initial=0))
-        for i, a, b, c in zip(idx, _pieces(uv, offs), _pieces(duv, offs), _pieces(jets, offs)):
+        rows = np.ascontiguousarray(jets.transpose(2, 0, 1))
+        for i, a, b, c in zip(idx, _pieces(uv, offs), _pieces(duv, offs), _pieces(rows, offs)):
             out[i] = (a, b, c)
     return out
 
@@ -741,11 +766,12 @@ def sample_stacked(samplers, xs):
             done = 0
             for i in idx:
                 sl = slice(done, done + sizes[i])
-                out[offs[i]:offs[i + 1]] = _combine(jets[sl], duv[sl], samplers[i].continuity,
-                                                    samplers[i].geodesic)
+                out[offs[i]:offs[i + 1]] = _combine_cm(jets[:, :, sl], duv[sl],
+                                                       samplers[i].continuity,
+                                                       samplers[i].geodesic).T
                 done += sizes[i]
             continue
-        out[rows] = _combine(jets, duv, continuity.pop(), geo)
+        out[rows] = _combine_cm(jets, duv, continuity.pop(), geo).T
     return out
 
 
