@@ -143,8 +143,9 @@ class _NetEvaluator:
     points, where every weight is 1), so
     scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i] (m, nv, 4 or 3)
     for k <= 2 in one call each; these are contracted with the v-basis rows
-    (NURBS Book eq. 3.17 / A3.6: the sum over the v-poles j in their order, from 0,
-    as ``einsum("mj,mjc->mc")`` adds them, for all partials of one u-order k at once),
+    (NURBS Book eq. 3.17 / A3.6: the sum over the v-poles j in their order, from +0,
+    as ``einsum("mj,mjc->mc")`` adds them, for all partials of one u-order k in one
+    einsum over contiguous rows, tests/freecad/test_jets_cm.py),
     then the quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
     copy's domain.  The scipy splines are built once.
     """
@@ -181,18 +182,14 @@ class _NetEvaluator:
         u, v = self._uv_rows(uv)
         m, n, nv, width = u.size, order + 1, self.nv, self.width
         jets = (1, 3, 6)[min(order, 2)]
-        rv = np.empty((n, nv, 1, m))                    # N_j^(l)(v), row j contiguous
+        rv = np.empty((n, nv, m))                       # N_j^(l)(v), row j contiguous
         for k in range(n):
-            rv[k, :, 0] = self.basis_v(v, k).T
+            rv[k] = self.basis_v(v, k).T
         hom = np.empty((jets, width, m))
         for k, count, rows in _JET_GROUPS[jets]:        # FastSpline: zeros above the degree
             au = np.ascontiguousarray(self.rows_u(u, k).T).reshape(nv, width, m)   # A_k(u)
-            r = rv[:count]                              # (count, nv, 1, m): l < count
-            acc = r[:, 0] * au[0]
-            acc += 0.0                                   # einsum's sum starts at +0
-            for j in range(1, nv):
-                acc += r[:, j] * au[j]
-            hom[rows] = acc
+            # l < count; m the inner loop, the sum over j outside it: j = 0, 1, .. from +0
+            hom[rows] = einsum("ljm,jcm->lcm", rv[:count], au)
         if not self.rational:                                  # weights 1: no quotient
             return hom
         return _quotient2_cm(hom)

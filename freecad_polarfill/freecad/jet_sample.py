@@ -22,8 +22,7 @@ from .jet_edge import EdgeCurve
 from .jet_eval import _surface_breaks, _surface_evaluator
 from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
-from .jet_project import (_dot3, _norms_cm, cm_evaluator, foot_points, foot_points_cm,
-                          foot_velocity, foot_velocity_cm, row_norms)
+from .jet_project import _dot3, _norms_cm, cm_evaluator, foot_points_cm, foot_velocity_cm
 from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
@@ -559,8 +558,8 @@ def _decide_follow(samplers):
         ts = [sm._param_speed(x)[0] for sm in group]
         uv0 = np.concatenate([sm.pcurve.points(t) for sm, t in zip(group, ts)])
         pts = EdgeCurve.points_stacked([sm.edge3d for sm in group], ts)
-        surface = group[0].surface
-        gap0 = row_norms(surface(uv0, 0)[:, 0] - pts).reshape(len(group), -1)
+        surface = cm_evaluator(group[0].surface)
+        gap0 = _norms_cm(surface(uv0, 0)[0] - pts.T).reshape(len(group), -1)
         worst = gap0.max(axis=1).tolist()
         # a side whose pcurve misses the 3D curve by more than follow_tol is not followed
         # whatever its foot points do (the last test of ``keep``): none computed for it
@@ -573,18 +572,18 @@ def _decide_follow(samplers):
             rows = (np.array(need)[:, None] * x.size + np.arange(x.size)).ravel()
             scale = np.repeat([group[k].scale for k in need], x.size)
             extra = _crossing_starts([group[k] for k in need])
-            uv_all, jets, moved, _ = foot_points(
-                surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]),
-                np.concatenate([pts[rows]] + [e[2] for e in extra]),
+            target = np.concatenate([pts[rows]] + [e[2] for e in extra]).T.copy()
+            uv_all, jets, moved, _ = foot_points_cm(
+                surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]), target,
                 np.concatenate([scale] + [np.full(e[1].shape[0], e[0].scale) for e in extra]),
                 order=1)                  # positions, and S_u, S_v for the crossings' velocity
             at = rows.size
-            for sm, uv_c, _ in extra:                      # foot points at the crossings
+            for sm, uv_c, _ in extra:         # foot points at the crossings, jets (3, 3, k)
                 sm._crossing_feet = (uv_all[at:at + uv_c.shape[0]],
-                                     jets[at:at + uv_c.shape[0]])
+                                     jets[:, :, at:at + uv_c.shape[0]])
                 at += uv_c.shape[0]
-            jets, moved = jets[:rows.size], moved[:rows.size]
-            gap = row_norms(jets[:, 0] - pts[rows]).reshape(len(need), -1)
+            moved = moved[:rows.size]
+            gap = _norms_cm(jets[0, :, :rows.size] - target[:, :rows.size]).reshape(len(need), -1)
             moved = moved.reshape(len(need), -1)
             for r, k in enumerate(need):
                 sm = group[k]
@@ -648,7 +647,7 @@ def _crossings(samplers):
         x, axes, values, ks = found[i]
         uv, jets = sm._crossing_feet
         t, dt = sm.edge_param(x)
-        duv = foot_velocity(jets, sm.edge3d.evaluate(t)[1] * dt[:, None])
+        duv = foot_velocity_cm(jets, (sm.edge3d.evaluate(t)[1] * dt[:, None]).T).T
         found[i] = (_newton_step(x, uv, duv, np.arange(x.size), axes, values)[0], axes, values, ks)
     feet = [i for i in feet if i not in known]
     if feet:
