@@ -88,21 +88,26 @@ class EdgeCurve:
         ``crv`` is the edge's own copy of its curve, not modified), with its own
         distinct knots and multiplicities."""
         knots, mults = crv.getKnots(), crv.getMultiplicities()
+        distinct = np.array(knots, dtype=float)
         bc = crv
         if crv.isPeriodic():
             bc = crv.copy()
             bc.setNotPeriodic()
-            flat = np.repeat(bc.getKnots(), bc.getMultiplicities())
+            flat = np.array(bc.getKnots(), dtype=float).repeat(bc.getMultiplicities())
         else:
-            flat = np.repeat(knots, mults)
+            flat = distinct.repeat(mults)
         pw = float_rows(bc.getPolesAndWeights(), 4)                        # (x, y, z, w)
-        pts, w = pw[:, :3], pw[:, 3]
+        w = pw[:, 3]
         rational = bool(w.max() > w.min())                 # np.ptp(w) > 0 without its wrapper
-        coef = np.column_stack([pts * w[:, None], w]) if rational else pts
+        if rational:                                       # homogeneous (w x, w y, w z, w)
+            coef = pw
+            coef[:, :3] *= w[:, None]
+        else:
+            coef = pw[:, :3]
         fast = FastSpline(flat, coef, bc.Degree)
         out = cls("bspline", (fast, rational, crv), (flat[0], flat[-1]))
         out.fast, out.rational = fast, rational
-        out.knots = np.asarray(knots, dtype=float)
+        out.knots = distinct
         out.mults = list(mults)
         return out
 

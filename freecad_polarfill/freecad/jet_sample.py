@@ -86,11 +86,15 @@ class _PCurve:
                 knots, mults = bc.getKnots(), bc.getMultiplicities()
             else:
                 mults = self.mults
-            flat = np.repeat(knots, mults)
+            flat = (self.knots if bc is pc else np.array(knots, dtype=float)).repeat(mults)
             pw = poles_weights_2d(bc, cache if bc is pc else None)
-            pts, w = pw[:, :2], pw[:, 2]
+            w = pw[:, 2]
             self.rational = bool(w.max() > w.min())
-            coef = np.column_stack([pts * w[:, None], w]) if self.rational else pts
+            if self.rational:                    # homogeneous (w x, w y, w)
+                coef = pw.copy()
+                coef[:, :2] *= w[:, None]
+            else:
+                coef = pw[:, :2]
             self.degree = bc.Degree
             self.fast = FastSpline(flat, coef, self.degree)
             self.lo, self.hi = flat[0], flat[-1]
