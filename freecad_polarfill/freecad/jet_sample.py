@@ -89,6 +89,7 @@ class _PCurve:
             flat = (self.knots if bc is pc else np.array(knots, dtype=float)).repeat(mults)
             pw = poles_weights_2d(bc, cache if bc is pc else None)
             w = pw[:, 2]
+            self._poles = pw[:, :2] if w.min() > 0 else None      # for :meth:`pole_box`
             self.rational = bool(w.max() > w.min())
             if self.rational:                    # homogeneous (w x, w y, w)
                 coef = pw.copy()
@@ -101,6 +102,21 @@ class _PCurve:
         elif self.kind.startswith("Line2d"):
             self.p0 = np.array(_xy(pc.value(a)))
             self.dp = (np.array(_xy(pc.value(b))) - self.p0) / (b - a)
+
+    def pole_box(self):
+        """(lo, hi) (2,) each: a box holding the pcurve's points on [a, b] (a B-spline's
+        poles' box, convex hull property with positive weights; a line segment's ends),
+        None for other curves; computed once."""
+        box = getattr(self, "_box", False)
+        if box is False:
+            box = None
+            if self.fast is not None and self._poles is not None:
+                box = (self._poles.min(axis=0), self._poles.max(axis=0))
+            elif self.kind.startswith("Line2d"):
+                ends = np.array([self.p0, self.p0 + (self.b - self.a) * self.dp])
+                box = (ends.min(axis=0), ends.max(axis=0))
+            self._box = box
+        return box
 
     @property
     def spline(self):
@@ -402,8 +418,17 @@ class _Sampler:
 
     def _line_gaps(self):
         """pcurve - line at the 257 samples of the crossing search, all lines of the face at
-        once: (257, lines), and the lines' axes, values and continuity (lines,) each."""
+        once: (257, lines), and the lines' axes, values and continuity (lines,) each.  The
+        gaps are None (no sample evaluated) where every line lies outside the box of the
+        pcurve's poles (:meth:`_PCurve.pole_box`, convex hull property) by more than
+        1e-9 of its size: no gap changes sign there."""
         axes, values, ks = (np.array(c) for c in zip(*self.lines))
+        box = self.pcurve.pole_box()
+        if box is not None:
+            lo, hi = box
+            margin = 1e-9 * (float(np.abs(box).max()) + float((hi - lo).max()))
+            if not ((values >= lo[axes] - margin) & (values <= hi[axes] + margin)).any():
+                return None, axes, values, ks
         t = self._param_speed(_CROSSING_GRID)[0]
         return self.pcurve.points(t)[:, axes] - values, axes, values, ks
 
@@ -424,10 +449,11 @@ def _brackets_of(samplers):
     (per sampler) of (x, axes, values, continuity of S), each (k,), or None where a side
     crosses no line."""
     gaps = [sm._line_gaps() for sm in samplers]
-    width = max(g[0].shape[1] for g in gaps)
+    width = max(g[1].size for g in gaps)
     f = np.zeros((len(gaps), _CROSSING_GRID.size, width))
     for k, g in enumerate(gaps):
-        f[k, :, :g[0].shape[1]] = g[0]
+        if g[0] is not None:                     # None: no crossing possible, zeros
+            f[k, :, :g[0].shape[1]] = g[0]
     side, i, j = np.nonzero(f[:, :-1] * f[:, 1:] < 0)
     x = _CROSSING_GRID
     lo = x[i] - f[side, i, j] * (x[i + 1] - x[i]) / (f[side, i + 1, j] - f[side, i, j])
