@@ -10,10 +10,27 @@ of iso-parametric edges (rational quadratic arcs, NURBS Book A7.1).
 import numpy as np
 
 from ..nurbs import Curve
+from ..nurbs.lean import einsum
 
 #: (k, l) of S, S_u, S_v, S_uu, S_uv, S_vv (the order of the evaluators' jets).
 JET_ORDERS = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))
 JET_K, JET_L = (np.array(c) for c in zip(*JET_ORDERS))
+
+
+def _jet_groups(jets):
+    """For the first ``jets`` partials of JET_ORDERS: [(k, l_count, rows)], one per
+    u-order k: the partials d^(k+l) S / du^k dv^l for l < l_count are rows ``rows``
+    (a list) of the jets array."""
+    out = []
+    for k in range(3):
+        rows = [i for i, (kk, _) in enumerate(JET_ORDERS[:jets]) if kk == k]
+        if rows:
+            out.append((k, len(rows), rows))
+    return out
+
+
+#: jets (1, 3 or 6) -> :func:`_jet_groups` (constant).
+JET_GROUPS = {j: _jet_groups(j) for j in (1, 3, 6)}
 
 #: Per direction, "lin" (S affine in that parameter) or "trig" (in span{1, cos, sin}).
 ANALYTIC_KINDS = {"Plane": ("lin", "lin"), "Cylinder": ("trig", "lin"), "Cone": ("trig", "lin"),
@@ -93,6 +110,27 @@ class Analytic:
                 out += g[:, b, None] * r[:, b]
             return out[:, None]
         return np.einsum("mjb,mjbd->mjd", gv[:, JET_L[:n]], rows[:, JET_K[:n]])
+
+    #: the face's evaluator (:func:`.jet_eval._surface_evaluator`): ``analytic(uv, order)``
+    __call__ = jets
+
+    def cm(self, uv, order=2):
+        """:meth:`jets` in component-major layout: (6, 3, m), (3, 3, m) or (1, 3, m), the
+        same numbers: the same matmul, then per u-order k one einsum over contiguous rows
+        (the sum over b in its order, from +0, as ``einsum("mjb,mjbd->mjd")`` adds it;
+        tests/freecad/test_jets_cm.py), without gathering the partials' rows."""
+        if order <= 0:
+            return np.ascontiguousarray(self.jets(uv, order).transpose(1, 2, 0))
+        m, n = uv.shape[0], (6 if order >= 2 else 3)
+        na, nb = self.coef.shape[:2]
+        fu, gv = _basis_stack(self.kinds[0], uv[:, 0]), _basis_stack(self.kinds[1], uv[:, 1])
+        rows = (fu.reshape(m * 3, na) @ self.coef.reshape(na, nb * 3)).reshape(m, 3, nb, 3)
+        r = np.ascontiguousarray(rows.transpose(1, 2, 3, 0))        # (k, b, xyz, m)
+        g = np.ascontiguousarray(gv.transpose(1, 2, 0))              # (l, b, m)
+        out = np.empty((n, 3, m))
+        for k, count, at in JET_GROUPS[n]:
+            out[at] = einsum("lbm,bdm->ldm", g[:count], r[k])
+        return out
 
     def _fixed_basis(self, fix, c0, n_fix):
         """The basis of the fixed direction and its derivatives j < n_fix at c0, (n_fix, a)."""

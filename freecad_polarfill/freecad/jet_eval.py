@@ -16,7 +16,7 @@ import Part  # noqa: F401
 
 from ..nurbs.differential import cross
 from ..nurbs.lean import einsum
-from .analytic import JET_ORDERS, Analytic
+from .analytic import JET_GROUPS, JET_ORDERS, Analytic
 from .jet_offset import offset_partials
 from .jet_project import row_norms
 from .jet_spline import FastSpline
@@ -118,22 +118,6 @@ def _quotient2_cm(h):
     return out
 
 
-def _jet_groups(jets):
-    """For the first ``jets`` partials of JET_ORDERS: [(k, l_count, rows)], one per
-    u-order k: the partials d^(k+l) S / du^k dv^l for l < l_count are rows ``rows``
-    (a list) of the jets array."""
-    out = []
-    for k in range(3):
-        rows = [i for i, (kk, _) in enumerate(JET_ORDERS[:jets]) if kk == k]
-        if rows:
-            out.append((k, len(rows), rows))
-    return out
-
-
-#: jets (1, 3 or 6) -> :func:`_jet_groups` (constant).
-_JET_GROUPS = {j: _jet_groups(j) for j in (1, 3, 6)}
-
-
 class _NetEvaluator:
     """S and its derivatives to order 2 on a Part.BSplineSurface, vectorised.
 
@@ -186,7 +170,7 @@ class _NetEvaluator:
         for k in range(n):
             rv[k] = self.basis_v(v, k).T
         hom = np.empty((jets, width, m))
-        for k, count, rows in _JET_GROUPS[jets]:        # FastSpline: zeros above the degree
+        for k, count, rows in JET_GROUPS[jets]:        # FastSpline: zeros above the degree
             au = np.ascontiguousarray(self.rows_u(u, k).T).reshape(nv, width, m)   # A_k(u)
             # l < count; m the inner loop, the sum over j outside it: j = 0, 1, .. from +0
             hom[rows] = einsum("ljm,jcm->lcm", rv[:count], au)
@@ -210,7 +194,7 @@ def _surface_evaluator(face, surface=None):
         return _NetEvaluator(s)
     analytic = Analytic.of(s)
     if analytic is not None:
-        return analytic.jets
+        return analytic                      # callable: its jets; .cm component-major
     if isinstance(s, Part.OffsetSurface):    # OCC's getDN is wrong in u (jet_offset)
         return lambda uv, order=2: offset_partials(s, uv)[:, :6 if order >= 2 else 3]
 

@@ -142,3 +142,22 @@ def test_combine_in_columns_is_the_row_chain_rule(continuity, geodesic):
     assert np.array_equal(got, ref) and np.array_equal(cm.T, ref)
     if continuity < 2:
         assert np.all(got[:, 6:] == 0.0)
+
+
+@pytest.mark.parametrize("kind", ["Plane", "Cylinder", "Cone", "Sphere", "Toroid"])
+@pytest.mark.parametrize("order", [0, 1, 2])
+def test_analytic_component_major_is_its_jets(kind, order):
+    """Analytic.cm (one einsum per u-order on contiguous rows) against Analytic.jets (the
+    gathered einsum), bit for bit, on a moved and scaled surface of each kind."""
+    from freecad_polarfill.freecad.analytic import Analytic
+    s = getattr(Part, kind)()
+    s.scale(FreeCAD.Vector(), 2.5)
+    s.rotate(FreeCAD.Placement(FreeCAD.Vector(1, -2, 0.5), FreeCAD.Rotation(20, 35, -10)))
+    an = Analytic.of(s)
+    rng = np.random.default_rng(50 + order)
+    uv = rng.uniform(-1.5, 1.5, (389, 2))
+    ref = an.jets(uv, order)
+    got = an.cm(uv, order)
+    assert got.shape == (ref.shape[1], 3, 389) and got.flags.c_contiguous
+    assert np.array_equal(got, ref.transpose(1, 2, 0)) and np.array_equal(an(uv, order), ref)
+    assert np.abs(ref[:, 0]).max() > 0.1
