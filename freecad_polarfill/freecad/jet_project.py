@@ -125,25 +125,29 @@ def foot_points(evaluate, uv0, target, scale, order=2, extra=None):
     """
     got = foot_points_cm(cm_evaluator(evaluate), uv0, np.ascontiguousarray(target.T), scale,
                          order, extra)
-    rows = [np.ascontiguousarray(j.transpose(2, 0, 1)) for j in got[1::3]]
-    return (got[0], rows[0], got[2], got[3]) + tuple(rows[1:])
+    rows = np.ascontiguousarray(got[1].transpose(2, 0, 1))
+    m = uv0.shape[0]
+    if extra is None:
+        return got[0], rows, got[2], got[3]
+    return got[0], rows[:m], got[2], got[3], rows[m:]
 
 
 def foot_points_cm(evaluate, uv0, target, scale, order=2, extra=None):
     """:func:`foot_points` in component-major layout: ``evaluate`` (uv, order) -> (jets,
     3, m) (:func:`cm_evaluator`), ``target`` (3, m); returns uv (m, 2), jets (jets, 3,
-    m), moved, start (m,) and, with ``extra``, the extra jets (jets, 3, k): the same
-    numbers (the same operations per element, on contiguous rows)."""
+    m), or (jets, 3, m + k) with ``extra`` (k, 2): the extra points' jets after the foot
+    points', and moved, start (m,): the same numbers (the same operations per element,
+    on contiguous rows)."""
     d1 = evaluate(uv0, 1)
     start = _norms_cm(d1[0] - target)
     step, _ = _solve_tangent_cm(d1[1], d1[2], target - d1[0])
     uv = uv0 + step.T
     m = uv.shape[0]
     if extra is None:
-        jets = evaluate(uv, order)
+        jets = both = evaluate(uv, order)
     else:
         both = evaluate(np.concatenate([uv, extra]), order)
-        jets, extra_jets = both[:, :, :m], both[:, :, m:]
+        jets = both[:, :, :m]                     # a view: the steps below write into both
     todo = None                                   # all points (no gather in the first pass)
     last = np.zeros(m)
     for _ in range(MAX_STEPS - 1):
@@ -164,9 +168,7 @@ def foot_points_cm(evaluate, uv0, target, scale, order=2, extra=None):
         last[done] = 0.0
     else:
         last[:] = 0.0
-    if extra is not None:
-        return uv, jets, last, start, extra_jets
-    return uv, jets, last, start
+    return uv, both, last, start
 
 
 def foot_velocity(jets, tangent):

@@ -713,7 +713,8 @@ def _face_groups(samplers, xs, pcurve_derivative=True):
     """The samplers' face parameters, their x-derivatives and the surface jets at
     their parameters xs, stacked per face: list of (indices of the samplers, uv (k, 2),
     duv (k, 2), jets (6, 3, k) in component-major layout; (3, 3, k) where all are
-    continuity 1), the samples in the order of those samplers.
+    continuity 1), the samples in the order of those samplers (per face, those that
+    follow their 3D curve first).
 
     One vectorised surface call per face, two where sides follow their 3D curve
     (:func:`.jet_project.foot_points_cm`: a first step on S, S_u, S_v, then the jets,
@@ -726,6 +727,8 @@ def _face_groups(samplers, xs, pcurve_derivative=True):
     groups = {}
     for i, sm in enumerate(samplers):
         groups.setdefault(id(sm.surface), []).append(i)
+    for idx in groups.values():           # per face the sides that follow their 3D curve
+        idx.sort(key=lambda i: samplers[i].edge3d is None)     # first (stable): slices
     return [_face_group(samplers, starts, idx, skip) for idx in groups.values()]
 
 
@@ -744,21 +747,16 @@ def _face_group(samplers, starts, idx, skip):
     order = 2 if any(samplers[i].continuity >= 2 for i in idx) else 1   # G1: no E
     if not feet:
         return idx, uv, duv, surface(uv, order)
-    jets = np.empty((6 if order >= 2 else 3, 3, uv.shape[0]))
-    foot = np.concatenate([np.full(starts[i][0].shape[0], starts[i][2] is not None)
-                           for i in idx])
-    pts = np.concatenate([starts[i][2] for i in feet]).T.copy()
+    pts = np.concatenate([starts[i][2] for i in feet]).T.copy()     # feet: a prefix of idx
+    k = pts.shape[1]
     scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
                             for i in feet])
-    if len(feet) < len(idx):              # the others' jets in the same call
-        uv[foot], jets[:, :, foot], _, _, jets[:, :, ~foot] = foot_points_cm(
-            surface, uv[foot], pts, scale, order, extra=uv[~foot])
-    else:
-        uv[foot], jets[:, :, foot], _, _ = foot_points_cm(surface, uv[foot], pts, scale,
-                                                          order)
+    # the others' jets in the same call as the foot points' (after them)
+    uv[:k], jets, _, _ = foot_points_cm(surface, uv[:k], pts, scale, order,
+                                        extra=uv[k:] if k < uv.shape[0] else None)
     if TRANSVERSAL_FROM_EDGE:
         tangent = np.concatenate([starts[i][3] for i in feet]).T.copy()
-        duv[foot] = foot_velocity_cm(jets[:, :, foot], tangent).T
+        duv[:k] = foot_velocity_cm(jets[:, :, :k], tangent).T
     return idx, uv, duv, jets
 
 
