@@ -23,6 +23,9 @@ except (ImportError, AttributeError):  # pragma: no cover - other scipy versions
     _EVALUATE = None
 
 
+_FLOAT = np.dtype(float)
+
+
 class FastSpline:
     """A non-periodic (extrapolating) B-spline evaluated with one compiled call.
 
@@ -59,7 +62,9 @@ class FastSpline:
 
     def __call__(self, x, nu=0):
         """Values of the nu-th derivative at the points x (m,): shape (m,) + coef tail."""
-        x = np.ascontiguousarray(x, dtype=float).ravel()
+        if type(x) is not np.ndarray or x.ndim != 1 or x.dtype != _FLOAT \
+                or not x.flags.c_contiguous:              # else already what scipy takes
+            x = np.ascontiguousarray(x, dtype=float).ravel()
         if nu > self.k:
             return np.zeros((x.size,) + self.tail)
         if _EVALUATE is None:  # pragma: no cover - other scipy versions
