@@ -17,6 +17,7 @@ D' . n = II(C', D) holds for the jets taken at uv*(t) whatever it is).
 """
 import numpy as np
 
+from ..nurbs.lean import einsum
 from ..nurbs.tolerances import PROJECT_RTOL
 
 #: Gauss-Newton steps at most (each one surface evaluation); the first is taken
@@ -34,15 +35,57 @@ def row_norms(a):
 def _solve_tangent(su, sv, rhs):
     """(J^T J)^-1 J^T rhs for J = [su sv] (each (m, 3)), shape (m, 2); Cramer's rule,
     with the determinant (m,) (0 where J is singular: the solution is 0 there)."""
-    g11, g12, g22 = (np.einsum("md,md->m", a, b) for a, b in ((su, su), (su, sv), (sv, sv)))
-    b1, b2 = np.einsum("md,md->m", su, rhs), np.einsum("md,md->m", sv, rhs)
+    g11, g12, g22 = (einsum("md,md->m", su, su), einsum("md,md->m", su, sv),
+                     einsum("md,md->m", sv, sv))
+    b1, b2 = einsum("md,md->m", su, rhs), einsum("md,md->m", sv, rhs)
     det = g11 * g22 - g12 * g12
     ok = det > 1e-24 * g11 * g22
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    return np.column_stack([(g22 * b1 - g12 * b2) * inv, (g11 * b2 - g12 * b1) * inv]), det
+    inv = 1.0 / det if ok.all() else np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    out = np.empty((det.shape[0], 2))
+    out[:, 0] = (g22 * b1 - g12 * b2) * inv
+    out[:, 1] = (g11 * b2 - g12 * b1) * inv
+    return out, det
 
 
-def foot_points(evaluate, uv0, target, scale, order=2):
+def _dot3(a, b):
+    """a . b of the columns of a, b (3, ...): shape (...), the sum in the order
+    einsum("md,md->m") adds a contiguous row of three, (a_0 b_0 + a_2 b_2) + a_1 b_1
+    (its two-lane loop), so the same numbers as :func:`_solve_tangent`'s."""
+    p = a * b
+    return (p[0] + p[2]) + p[1]
+
+
+def _solve_tangent_cm(su, sv, rhs):
+    """:func:`_solve_tangent` in component-major layout: su, sv, rhs (3, m) -> (2, m),
+    and the determinant (m,) (the same numbers)."""
+    g11, g12, g22 = _dot3(su, su), _dot3(su, sv), _dot3(sv, sv)
+    b1, b2 = _dot3(su, rhs), _dot3(sv, rhs)
+    det = g11 * g22 - g12 * g12
+    ok = det > 1e-24 * g11 * g22
+    inv = 1.0 / det if ok.all() else np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    out = np.empty((2, det.shape[0]))
+    out[0] = (g22 * b1 - g12 * b2) * inv
+    out[1] = (g11 * b2 - g12 * b1) * inv
+    return out, det
+
+
+def _norms_cm(a):
+    """|a_j| of the columns of a (3, m): :func:`row_norms`' sums in its order."""
+    sq = a * a
+    return np.sqrt(sq[0] + sq[1] + sq[2])
+
+
+def cm_evaluator(evaluate):
+    """The component-major form (uv (m, 2), order) -> (jets, 3, m) of a face's evaluator:
+    its ``cm`` method (:class:`.jet_eval._NetEvaluator`), else its (m, jets, 3) result
+    transposed (the same numbers)."""
+    got = getattr(evaluate, "cm", None)
+    if got is not None:
+        return got
+    return lambda uv, order=2: np.ascontiguousarray(evaluate(uv, order).transpose(1, 2, 0))
+
+
+def foot_points(evaluate, uv0, target, scale, order=2, extra=None):
     """Foot points of ``target`` on S from ``uv0``, with the surface jets there.
 
     Parameters
@@ -60,6 +103,10 @@ def foot_points(evaluate, uv0, target, scale, order=2):
         The jets evaluated at the iterates (the steps use S, S_u, S_v only, so the
         foot points are the same bit for bit; 1 where the second derivatives are
         not needed).
+    extra : (k, 2) or None
+        Further face parameters (not iterated) whose jets of ``order`` are evaluated
+        in the same surface call as the first iterates' (pointwise, so the same
+        numbers as a call of their own; one call fewer per face).
 
     Returns
     -------
@@ -71,35 +118,65 @@ def foot_points(evaluate, uv0, target, scale, order=2):
         iteration converged, else the size of the remaining correction.
     start : (m,)
         |S(uv0) - target|, the distance of the start from the target.
+    extra_jets : (k, 6 or 3, 3)
+        Only where ``extra`` is given: the jets at ``extra``.
+
+    (:func:`foot_points_cm` on the transposed arrays.)
     """
+    got = foot_points_cm(cm_evaluator(evaluate), uv0, np.ascontiguousarray(target.T), scale,
+                         order, extra)
+    rows = np.ascontiguousarray(got[1].transpose(2, 0, 1))
+    m = uv0.shape[0]
+    if extra is None:
+        return got[0], rows, got[2], got[3]
+    return got[0], rows[:m], got[2], got[3], rows[m:]
+
+
+def foot_points_cm(evaluate, uv0, target, scale, order=2, extra=None):
+    """:func:`foot_points` in component-major layout: ``evaluate`` (uv, order) -> (jets,
+    3, m) (:func:`cm_evaluator`), ``target`` (3, m); returns uv (m, 2), jets (jets, 3,
+    m), or (jets, 3, m + k) with ``extra`` (k, 2): the extra points' jets after the foot
+    points', and moved, start (m,): the same numbers (the same operations per element,
+    on contiguous rows)."""
     d1 = evaluate(uv0, 1)
-    start = row_norms(d1[:, 0] - target)
-    step, _ = _solve_tangent(d1[:, 1], d1[:, 2], target - d1[:, 0])
-    uv = uv0 + step
-    jets = evaluate(uv, order)
+    start = _norms_cm(d1[0] - target)
+    step, _ = _solve_tangent_cm(d1[1], d1[2], target - d1[0])
+    uv = uv0 + step.T
+    m = uv.shape[0]
+    if extra is None:
+        jets = both = evaluate(uv, order)
+    else:
+        both = evaluate(np.concatenate([uv, extra]), order)
+        jets = both[:, :, :m]                     # a view: the steps below write into both
     todo = None                                   # all points (no gather in the first pass)
-    last = np.zeros(uv.shape[0])
+    last = np.zeros(m)
     for _ in range(MAX_STEPS - 1):
         d, tg, sc = (jets, target, scale) if todo is None else \
-            (jets[todo], target[todo], scale[todo])
-        step, _ = _solve_tangent(d[:, 1], d[:, 2], tg - d[:, 0])
-        moved = row_norms(step[:, :1] * d[:, 1] + step[:, 1:] * d[:, 2])
+            (jets[:, :, todo], target[:, todo], scale[todo])
+        step, _ = _solve_tangent_cm(d[1], d[2], tg - d[0])
+        moved = _norms_cm(step[0] * d[1] + step[1] * d[2])
         big = ~(moved <= PROJECT_RTOL * sc)                   # NaN counts as not converged
         todo = np.flatnonzero(big) if todo is None else todo[big]
         if todo.size == 0:
             break
         last[todo] = moved[big]
-        uv[todo] += step[big]
-        jets[todo] = evaluate(uv[todo], order)
+        uv[todo] += step[:, big].T
+        jets[:, :, todo] = evaluate(uv[todo], order)
     if todo is not None and todo.size:
-        done = np.ones(uv.shape[0], dtype=bool)
+        done = np.ones(m, dtype=bool)
         done[todo] = False
         last[done] = 0.0
     else:
         last[:] = 0.0
-    return uv, jets, last, start
+    return uv, both, last, start
 
 
 def foot_velocity(jets, tangent):
     """uv*' = (J^T J)^-1 J^T Gamma' at the foot points, shape (m, 2) (module docstring)."""
     return _solve_tangent(jets[:, 1], jets[:, 2], tangent)[0]
+
+
+def foot_velocity_cm(jets, tangent):
+    """:func:`foot_velocity` in component-major layout: jets (jets, 3, m), tangent (3, m)
+    -> (2, m)."""
+    return _solve_tangent_cm(jets[1], jets[2], tangent)[0]

@@ -19,10 +19,10 @@ from ..nurbs.tolerances import EDGE_FOLLOW_RTOL, KINK_RTOL
 from .holes import pcurve
 from .jet_arclength import ArcLengthMap
 from .jet_edge import EdgeCurve
-from .jet_eval import _normal_part, _surface_breaks, _surface_evaluator
+from .jet_eval import _surface_breaks, _surface_evaluator
 from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
-from .jet_project import foot_points, foot_velocity, row_norms
+from .jet_project import _dot3, _norms_cm, cm_evaluator, foot_points_cm, foot_velocity_cm
 from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
@@ -86,17 +86,37 @@ class _PCurve:
                 knots, mults = bc.getKnots(), bc.getMultiplicities()
             else:
                 mults = self.mults
-            flat = np.repeat(knots, mults)
+            flat = (self.knots if bc is pc else np.array(knots, dtype=float)).repeat(mults)
             pw = poles_weights_2d(bc, cache if bc is pc else None)
-            pts, w = pw[:, :2], pw[:, 2]
+            w = pw[:, 2]
+            self._poles = pw[:, :2] if w.min() > 0 else None      # for :meth:`pole_box`
             self.rational = bool(w.max() > w.min())
-            coef = np.column_stack([pts * w[:, None], w]) if self.rational else pts
+            if self.rational:                    # homogeneous (w x, w y, w)
+                coef = pw.copy()
+                coef[:, :2] *= w[:, None]
+            else:
+                coef = pw[:, :2]
             self.degree = bc.Degree
             self.fast = FastSpline(flat, coef, self.degree)
             self.lo, self.hi = flat[0], flat[-1]
         elif self.kind.startswith("Line2d"):
             self.p0 = np.array(_xy(pc.value(a)))
             self.dp = (np.array(_xy(pc.value(b))) - self.p0) / (b - a)
+
+    def pole_box(self):
+        """(lo, hi) (2,) each: a box holding the pcurve's points on [a, b] (a B-spline's
+        poles' box, convex hull property with positive weights; a line segment's ends),
+        None for other curves; computed once."""
+        box = getattr(self, "_box", False)
+        if box is False:
+            box = None
+            if self.fast is not None and self._poles is not None:
+                box = (self._poles.min(axis=0), self._poles.max(axis=0))
+            elif self.kind.startswith("Line2d"):
+                ends = np.array([self.p0, self.p0 + (self.b - self.a) * self.dp])
+                box = (ends.min(axis=0), ends.max(axis=0))
+            self._box = box
+        return box
 
     @property
     def spline(self):
@@ -220,7 +240,7 @@ class _Sampler:
         # A knot line where S is only C^1 (E in C^(k - 2), k - 2 < 0) makes the
         # chain-rule E jump; the jump is tangential where the surface is curvature
         # continuous (OCC's rational sphere / ellipsoid: C^1 arcs at the equator),
-        # so such sides take the geodesic E (:func:`_normal_part`), continuous there.
+        # so such sides take the geodesic E (:func:`.jet_eval._normal_part`), continuous there.
         self.geodesic = self.continuity >= 2 and any(k < 0 for _, k in crossings)
         if self.continuity < 2 and G1_BREAKS_OF_D:
             crossings = [(x, k + 1) for x, k in crossings]
@@ -398,8 +418,17 @@ class _Sampler:
 
     def _line_gaps(self):
         """pcurve - line at the 257 samples of the crossing search, all lines of the face at
-        once: (257, lines), and the lines' axes, values and continuity (lines,) each."""
+        once: (257, lines), and the lines' axes, values and continuity (lines,) each.  The
+        gaps are None (no sample evaluated) where every line lies outside the box of the
+        pcurve's poles (:meth:`_PCurve.pole_box`, convex hull property) by more than
+        1e-9 of its size: no gap changes sign there."""
         axes, values, ks = (np.array(c) for c in zip(*self.lines))
+        box = self.pcurve.pole_box()
+        if box is not None:
+            lo, hi = box
+            margin = 1e-9 * (float(np.abs(box).max()) + float((hi - lo).max()))
+            if not ((values >= lo[axes] - margin) & (values <= hi[axes] + margin)).any():
+                return None, axes, values, ks
         t = self._param_speed(_CROSSING_GRID)[0]
         return self.pcurve.points(t)[:, axes] - values, axes, values, ks
 
@@ -420,10 +449,11 @@ def _brackets_of(samplers):
     (per sampler) of (x, axes, values, continuity of S), each (k,), or None where a side
     crosses no line."""
     gaps = [sm._line_gaps() for sm in samplers]
-    width = max(g[0].shape[1] for g in gaps)
+    width = max(g[1].size for g in gaps)
     f = np.zeros((len(gaps), _CROSSING_GRID.size, width))
     for k, g in enumerate(gaps):
-        f[k, :, :g[0].shape[1]] = g[0]
+        if g[0] is not None:                     # None: no crossing possible, zeros
+            f[k, :, :g[0].shape[1]] = g[0]
     side, i, j = np.nonzero(f[:, :-1] * f[:, 1:] < 0)
     x = _CROSSING_GRID
     lo = x[i] - f[side, i, j] * (x[i + 1] - x[i]) / (f[side, i + 1, j] - f[side, i, j])
@@ -470,21 +500,39 @@ def _combine(d, duv, continuity, geodesic):
     by the chain rule along the transversal (d_u, d_v) = (-v', u') (module docstring
     of :mod:`.jets`); ``geodesic`` (bool, or (m,) bool per sample): E's normal part
     only (:func:`.jet_eval._normal_part`).  Row by row, so the samples of several
-    sides can be combined in one call."""
+    sides can be combined in one call (:func:`_combine_cm` on the transposed jets)."""
+    return _combine_cm(np.ascontiguousarray(d.transpose(1, 2, 0)), duv, continuity,
+                       geodesic).T
+
+
+def _combine_cm(d, duv, continuity, geodesic):
+    """:func:`_combine` in component-major layout: d (jets, 3, m) -> (9, m), the same
+    operations per element (on contiguous rows)."""
     du, dv = -duv[:, 1], duv[:, 0]
-    out = np.zeros((d.shape[0], 9))
-    out[:, 0:3] = d[:, 0]
-    out[:, 3:6] = d[:, 1] * du[:, None] + d[:, 2] * dv[:, None]
+    out = np.zeros((9, d.shape[2]))
+    out[0:3] = d[0]
+    out[3:6] = d[1] * du + d[2] * dv
     if continuity >= 2:
-        e = (d[:, 3] * (du ** 2)[:, None] + 2 * d[:, 4] * (du * dv)[:, None]
-             + d[:, 5] * (dv ** 2)[:, None])
+        e = d[3] * (du ** 2) + 2 * d[4] * (du * dv) + d[5] * (dv ** 2)
         if np.all(geodesic):
-            e = _normal_part(e, d[:, 1], d[:, 2])
+            e = _normal_part_cm(e, d[1], d[2])
         elif np.any(geodesic):
-            g = d[geodesic]
-            e[geodesic] = _normal_part(e[geodesic], g[:, 1], g[:, 2])
-        out[:, 6:9] = e
+            g = d[:, :, geodesic]
+            e[:, geodesic] = _normal_part_cm(e[:, geodesic], g[1], g[2])
+        out[6:9] = e
     return out
+
+
+def _normal_part_cm(e, su, sv):
+    """:func:`.jet_eval._normal_part` in component-major layout, all (3, m): the same
+    products, sums and quotients (the normal's norm in :func:`.jet_project.row_norms`'
+    order, the dot product in einsum's, :func:`.jet_project._dot3`)."""
+    n = np.empty(su.shape)
+    n[0] = su[1] * sv[2] - su[2] * sv[1]
+    n[1] = su[2] * sv[0] - su[0] * sv[2]
+    n[2] = su[0] * sv[1] - su[1] * sv[0]
+    n /= _norms_cm(n)
+    return _dot3(e, n) * n
 
 
 def _newton_step(x, uv, duv, rows, axes, values):
@@ -540,8 +588,8 @@ def _decide_follow(samplers):
         ts = [sm._param_speed(x)[0] for sm in group]
         uv0 = np.concatenate([sm.pcurve.points(t) for sm, t in zip(group, ts)])
         pts = EdgeCurve.points_stacked([sm.edge3d for sm in group], ts)
-        surface = group[0].surface
-        gap0 = row_norms(surface(uv0, 0)[:, 0] - pts).reshape(len(group), -1)
+        surface = cm_evaluator(group[0].surface)
+        gap0 = _norms_cm(surface(uv0, 0)[0] - pts.T).reshape(len(group), -1)
         worst = gap0.max(axis=1).tolist()
         # a side whose pcurve misses the 3D curve by more than follow_tol is not followed
         # whatever its foot points do (the last test of ``keep``): none computed for it
@@ -554,18 +602,18 @@ def _decide_follow(samplers):
             rows = (np.array(need)[:, None] * x.size + np.arange(x.size)).ravel()
             scale = np.repeat([group[k].scale for k in need], x.size)
             extra = _crossing_starts([group[k] for k in need])
-            uv_all, jets, moved, _ = foot_points(
-                surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]),
-                np.concatenate([pts[rows]] + [e[2] for e in extra]),
+            target = np.concatenate([pts[rows]] + [e[2] for e in extra]).T.copy()
+            uv_all, jets, moved, _ = foot_points_cm(
+                surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]), target,
                 np.concatenate([scale] + [np.full(e[1].shape[0], e[0].scale) for e in extra]),
                 order=1)                  # positions, and S_u, S_v for the crossings' velocity
             at = rows.size
-            for sm, uv_c, _ in extra:                      # foot points at the crossings
+            for sm, uv_c, _ in extra:         # foot points at the crossings, jets (3, 3, k)
                 sm._crossing_feet = (uv_all[at:at + uv_c.shape[0]],
-                                     jets[at:at + uv_c.shape[0]])
+                                     jets[:, :, at:at + uv_c.shape[0]])
                 at += uv_c.shape[0]
-            jets, moved = jets[:rows.size], moved[:rows.size]
-            gap = row_norms(jets[:, 0] - pts[rows]).reshape(len(need), -1)
+            moved = moved[:rows.size]
+            gap = _norms_cm(jets[0, :, :rows.size] - target[:, :rows.size]).reshape(len(need), -1)
             moved = moved.reshape(len(need), -1)
             for r, k in enumerate(need):
                 sm = group[k]
@@ -629,7 +677,7 @@ def _crossings(samplers):
         x, axes, values, ks = found[i]
         uv, jets = sm._crossing_feet
         t, dt = sm.edge_param(x)
-        duv = foot_velocity(jets, sm.edge3d.evaluate(t)[1] * dt[:, None])
+        duv = foot_velocity_cm(jets, (sm.edge3d.evaluate(t)[1] * dt[:, None]).T).T
         found[i] = (_newton_step(x, uv, duv, np.arange(x.size), axes, values)[0], axes, values, ks)
     feet = [i for i in feet if i not in known]
     if feet:
@@ -664,12 +712,14 @@ def sample_jets(pair, x, continuity=2):
 def _face_groups(samplers, xs, pcurve_derivative=True):
     """The samplers' face parameters, their x-derivatives and the surface jets at
     their parameters xs, stacked per face: list of (indices of the samplers, uv (k, 2),
-    duv (k, 2), jets (k, 6, 3); (k, 3, 3) where all are continuity 1), the rows in the
-    order of those samplers.
+    duv (k, 2), jets (6, 3, k) in component-major layout; (3, 3, k) where all are
+    continuity 1), the samples in the order of those samplers (per face, those that
+    follow their 3D curve first).
 
     One vectorised surface call per face, two where sides follow their 3D curve
-    (:func:`.jet_project.foot_points`: a first step on S, S_u, S_v, then the jets,
-    more steps only where needed); the foot points' velocities from the 3D curve's
+    (:func:`.jet_project.foot_points_cm`: a first step on S, S_u, S_v, then the jets,
+    with those of the face's other sides in the same call, more steps only where
+    needed); the foot points' velocities from the 3D curve's
     tangents in one call per face (TRANSVERSAL_FROM_EDGE), where the pcurve's
     derivative is then not evaluated (``pcurve_derivative`` False)."""
     skip = not pcurve_derivative and TRANSVERSAL_FROM_EDGE
@@ -677,34 +727,37 @@ def _face_groups(samplers, xs, pcurve_derivative=True):
     groups = {}
     for i, sm in enumerate(samplers):
         groups.setdefault(id(sm.surface), []).append(i)
-    out = []
-    for idx in groups.values():
-        surface = samplers[idx[0]].surface
-        uv = np.concatenate([starts[i][0] for i in idx])
-        feet = [i for i in idx if starts[i][2] is not None]
-        if len(feet) < len(idx) or not skip:
-            duv = np.concatenate([starts[i][1] if starts[i][1] is not None
-                                  else np.empty((starts[i][0].shape[0], 2)) for i in idx])
-        else:
-            duv = np.empty(uv.shape)
-        order = 2 if any(samplers[i].continuity >= 2 for i in idx) else 1   # G1: no E
-        jets = np.empty((uv.shape[0], 6 if order >= 2 else 3, 3))
-        if feet:
-            foot = np.concatenate([np.full(starts[i][0].shape[0], starts[i][2] is not None)
-                                   for i in idx])
-            pts = np.concatenate([starts[i][2] for i in feet])
-            scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
-                                    for i in feet])
-            uv[foot], jets[foot], _, _ = foot_points(surface, uv[foot], pts, scale, order)
-            if len(feet) < len(idx):
-                jets[~foot] = surface(uv[~foot], order)
-            if TRANSVERSAL_FROM_EDGE:
-                duv[foot] = foot_velocity(jets[foot], np.concatenate([starts[i][3]
-                                                                       for i in feet]))
-        else:
-            jets = surface(uv, order)
-        out.append((idx, uv, duv, jets))
-    return out
+    for idx in groups.values():           # per face the sides that follow their 3D curve
+        idx.sort(key=lambda i: samplers[i].edge3d is None)     # first (stable): slices
+    return [_face_group(samplers, starts, idx, skip) for idx in groups.values()]
+
+
+def _face_group(samplers, starts, idx, skip):
+    """One face's entry of :func:`_face_groups`: the samplers ``idx`` on it, ``starts``
+    (:meth:`_Sampler.start` of every sampler), ``skip``: no pcurve derivative where
+    the transversal comes from the 3D curve."""
+    surface = cm_evaluator(samplers[idx[0]].surface)
+    uv = np.concatenate([starts[i][0] for i in idx])
+    feet = [i for i in idx if starts[i][2] is not None]
+    if len(feet) < len(idx) or not skip:
+        duv = np.concatenate([starts[i][1] if starts[i][1] is not None
+                              else np.empty((starts[i][0].shape[0], 2)) for i in idx])
+    else:
+        duv = np.empty(uv.shape)
+    order = 2 if any(samplers[i].continuity >= 2 for i in idx) else 1   # G1: no E
+    if not feet:
+        return idx, uv, duv, surface(uv, order)
+    pts = np.concatenate([starts[i][2] for i in feet]).T.copy()     # feet: a prefix of idx
+    k = pts.shape[1]
+    scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
+                            for i in feet])
+    # the others' jets in the same call as the foot points' (after them)
+    uv[:k], jets, _, _ = foot_points_cm(surface, uv[:k], pts, scale, order,
+                                        extra=uv[k:] if k < uv.shape[0] else None)
+    if TRANSVERSAL_FROM_EDGE:
+        tangent = np.concatenate([starts[i][3] for i in feet]).T.copy()
+        duv[:k] = foot_velocity_cm(jets[:, :, :k], tangent).T
+    return idx, uv, duv, jets
 
 
 def _surface_samples(samplers, xs):
@@ -714,7 +767,8 @@ def _surface_samples(samplers, xs):
     out = [None] * len(samplers)
     for idx, uv, duv, jets in _face_groups(samplers, xs):
         offs = list(itertools.accumulate((xs[i].size for i in idx), initial=0))
-        for i, a, b, c in zip(idx, _pieces(uv, offs), _pieces(duv, offs), _pieces(jets, offs)):
+        rows = np.ascontiguousarray(jets.transpose(2, 0, 1))
+        for i, a, b, c in zip(idx, _pieces(uv, offs), _pieces(duv, offs), _pieces(rows, offs)):
             out[i] = (a, b, c)
     return out
 
@@ -739,11 +793,12 @@ def sample_stacked(samplers, xs):
             done = 0
             for i in idx:
                 sl = slice(done, done + sizes[i])
-                out[offs[i]:offs[i + 1]] = _combine(jets[sl], duv[sl], samplers[i].continuity,
-                                                    samplers[i].geodesic)
+                out[offs[i]:offs[i + 1]] = _combine_cm(jets[:, :, sl], duv[sl],
+                                                       samplers[i].continuity,
+                                                       samplers[i].geodesic).T
                 done += sizes[i]
             continue
-        out[rows] = _combine(jets, duv, continuity.pop(), geo)
+        out[rows] = _combine_cm(jets, duv, continuity.pop(), geo).T
     return out
 
 
