@@ -59,6 +59,18 @@ MAX_TWIST_KNOTS = 40
 #: deviations between the TWIST_SAMPLES check points above the budget: 1.03 x budget
 #: at 4x denser samples (0.7, sphere5 at 0.1; 0.8, sphere6 at 0.01;
 #: test_coons_samples), boundary G1 / epsilon 1.016 at 0.4.  Kept at 0.9.
+#: Measured and rejected (h76): an end's first knot by a power model,
+#: ``f = (0.9 budget / angle) ** (1 / a)`` (the first knot's angle falls like span ** 0.55-0.87,
+#: later halvings like span ** 1.1-1.2), with the check samples split at the changed pole's
+#: first knot where it is under half its support (else the dense check misses the peak).
+#: Trials / knots summed over the bench holes at epsilon 0.1: 820 / 227 (a = 1), 808 / 217
+#: (0.9), 772 / 182 (0.8), 741 / 151 (0.7); ellipsoid 72 / 32, 70 / 30, 62 / 22, 62 / 22.
+#: Callgrind instructions per Coons fill on the ellipsoid at 0.1: +1.7 % (0.9, split
+#: checks), -0.3 % (0.9, uniform checks), -2.8 % (0.8, split).  At 0.9 bench G1 up
+#: (ellipsoid 0.023 -> 0.042, conic 0.006 -> 0.042 deg), bumpy 5344 -> 5370 control points;
+#: at 0.8 the kinked square's inner G1 0.004 -> 0.042 deg and the leaning circle's fold
+#: 28.8 -> 33.7 deg (test_coons_singular, test_coons_lean_fold), at 0.75 / 0.7 49 / 55 deg;
+#: with uniform checks 0.7 leaves 1.14 budgets between check points (test_coons_samples).
 KNOT_SAFETY = 0.9
 #: Also guess end 1 in the round of an end-0 retry after a knot set by the linear model
 #: (:func:`_rounds_both`; such a retry passes about half of the time).  False: end 1 is
