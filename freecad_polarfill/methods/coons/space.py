@@ -14,6 +14,8 @@ solve per space, shared by all curves of that space.
 Knots of different curves closer than ``KNOT_TOL`` relative to the domain are
 one knot (round-off of Möbius maps and splits).
 """
+from functools import lru_cache
+
 import numpy as np
 from scipy.interpolate import BSpline
 from scipy.linalg import lapack, lu_factor
@@ -30,9 +32,48 @@ _SPACES, _MERGED = {}, {}
 
 
 def _collocation(t, U, p):
-    """Dense collocation matrix ``N_j,p(t_i)``, shape (len(t), n): the identity's spline at t."""
-    n = U.size - p - 1
-    return evaluate_bs(U, np.eye(n), p, t)
+    """Dense collocation matrix ``N_j,p(t_i)``, shape (len(t), n) (NURBS Book A2.2 per row).
+
+    The values of the identity's spline at t (``evaluate_bs(U, eye(n), p, t)``)
+    bit for bit, at (p + 1) / n of its cost: scipy's de Boor evaluates the
+    spline whose pole j is the unit vector ``e_(j mod (p + 1))``, so row i holds
+    the p + 1 non-zero basis functions of its span, each alone in one column
+    (sums of exact zeros and one product by 1), and they are scattered to the
+    columns ``s_i - p .. s_i`` of the span ``s_i`` de Boor takes (``find_interval``:
+    the last knot <= t_i, kept in ``[p, n - 1]``).
+
+    Parameters
+    ----------
+    t : ndarray (m,), in the domain
+    U : ndarray (n + p + 1,), clamped
+    p : int
+
+    Returns
+    -------
+    ndarray (m, n)
+    """
+    n, m = U.size - p - 1, t.size
+    W = evaluate_bs(U, _unit_cycle(n, p), p, t)                        # (m, p + 1)
+    first = np.minimum(np.maximum(U.searchsorted(t, "right") - 1, p), n - 1) - p
+    cols = first[:, None] + _arange(p + 1)                            # (m, p + 1)
+    rows = _arange(m)[:, None]
+    A = np.zeros((m, n))
+    A[rows, cols] = W[rows, cols % (p + 1)]
+    return A
+
+
+@lru_cache(maxsize=256)
+def _unit_cycle(n, p):
+    """Poles (n, p + 1): pole j is the unit vector ``e_(j mod (p + 1))`` (do not modify)."""
+    E = np.zeros((n, p + 1))
+    E[np.arange(n), np.arange(n) % (p + 1)] = 1.0
+    return E
+
+
+@lru_cache(maxsize=256)
+def _arange(k):
+    """``np.arange(k)``, built once (do not modify)."""
+    return np.arange(k)
 
 
 def _lu(A):
