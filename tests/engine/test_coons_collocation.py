@@ -39,3 +39,18 @@ def test_collocation_of_another_space_at_greville_points():
     g = space.greville(5, V)
     A = space._collocation(g, U, 3)
     assert A.tobytes() == evaluate_bs(U, np.eye(U.size - 4), 3, g).tobytes()
+
+
+@pytest.mark.parametrize("threshold", [0, 10 ** 9])
+def test_both_collocation_paths_give_the_same_matrix(monkeypatch, threshold):
+    """The span scatter (above COLLOCATION_SPAN_MIN entries) and the dense de Boor (below)
+    are the same numbers: forced to one path, every size gives the identity spline's."""
+    monkeypatch.setattr(space, "COLLOCATION_SPAN_MIN", threshold)
+    rng = np.random.default_rng(11)
+    for p in (2, 5):
+        for inner in (0, 3, 30):
+            U = _knots(rng, p, inner, p)
+            n = U.size - p - 1
+            t = np.sort(np.concatenate([U, rng.uniform(0, 1, 41)]))
+            assert space._collocation(t, U, p).tobytes() == \
+                evaluate_bs(U, np.eye(n), p, t).tobytes()

@@ -26,6 +26,9 @@ from .spline4 import Spline, evaluate_bs, spline
 
 #: Above this many poles the collocation system is solved as a sparse (banded) one.
 DENSE_MAX = 160
+#: From this many entries (rows x columns) on :func:`_collocation` evaluates only each
+#: row's span (timed crossover 4000-6000 at degree 5; bit-identical either way).
+COLLOCATION_SPAN_MIN = 4096
 #: Spaces (and merged spaces) kept for reuse; the caches are cleared when full.
 CACHE_MAX = 512
 _SPACES, _MERGED = {}, {}
@@ -34,13 +37,17 @@ _SPACES, _MERGED = {}, {}
 def _collocation(t, U, p):
     """Dense collocation matrix ``N_j,p(t_i)``, shape (len(t), n) (NURBS Book A2.2 per row).
 
-    The values of the identity's spline at t (``evaluate_bs(U, eye(n), p, t)``)
-    bit for bit, at (p + 1) / n of its cost: scipy's de Boor evaluates the
-    spline whose pole j is the unit vector ``e_(j mod (p + 1))``, so row i holds
-    the p + 1 non-zero basis functions of its span, each alone in one column
-    (sums of exact zeros and one product by 1), and they are scattered to the
-    columns ``s_i - p .. s_i`` of the span ``s_i`` de Boor takes (``find_interval``:
-    the last knot <= t_i, kept in ``[p, n - 1]``).
+    The values of the identity's spline at t, ``evaluate_bs(U, eye(n), p, t)``
+    (scipy's de Boor: each row the sum over its span's p + 1 basis functions
+    of the poles' rows, exact for unit poles).  From ``COLLOCATION_SPAN_MIN``
+    entries on, the same numbers bit for bit at (p + 1) / n of de Boor's work:
+    the spline whose pole j is the unit vector ``e_(j mod (p + 1))`` holds in
+    row i the p + 1 basis functions of its span, each alone in one column, and
+    they are put into the columns ``s_i - p .. s_i`` of the span ``s_i`` de Boor
+    takes (``find_interval``: the last knot <= t_i, kept in ``[p, n - 1]``).
+    Below it the index work costs more than the columns it saves (callgrind,
+    per Coons fill, scatter everywhere: ellipsoid -1.3 %, sphere_4gon +0.4 %, bumpy +0.7 %;
+    with this threshold -1.6 %, 0.0 %, -0.9 %).
 
     Parameters
     ----------
@@ -53,12 +60,14 @@ def _collocation(t, U, p):
     ndarray (m, n)
     """
     n, m = U.size - p - 1, t.size
+    if n * m < COLLOCATION_SPAN_MIN:
+        return evaluate_bs(U, np.eye(n), p, t)
     W = evaluate_bs(U, _unit_cycle(n, p), p, t)                        # (m, p + 1)
-    first = np.minimum(np.maximum(U.searchsorted(t, "right") - 1, p), n - 1) - p
+    first = U[p + 1:n].searchsorted(t, "right")       # s_i - p: interior knots <= t_i
+    src, dst = _offsets(m, n, p)
     cols = first[:, None] + _arange(p + 1)                            # (m, p + 1)
-    rows = _arange(m)[:, None]
     A = np.zeros((m, n))
-    A[rows, cols] = W[rows, cols % (p + 1)]
+    A.put(cols + dst, W.take(cols % (p + 1) + src))
     return A
 
 
@@ -68,6 +77,13 @@ def _unit_cycle(n, p):
     E = np.zeros((n, p + 1))
     E[np.arange(n), np.arange(n) % (p + 1)] = 1.0
     return E
+
+
+@lru_cache(maxsize=256)
+def _offsets(m, n, p):
+    """Flat offsets (m, 1) of the rows of an (m, p + 1) and an (m, n) array (do not modify)."""
+    r = np.arange(m)[:, None]
+    return r * (p + 1), r * n
 
 
 @lru_cache(maxsize=256)
