@@ -708,7 +708,7 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         err = (lean.max_last(np.abs(got[:, :9] - rhs[:, :9]).reshape(-1, 3, 3))
                / np.array(scale)).T                             # (3, k)
         # t and the pieces are sorted: the largest error ratio of every piece by reduceat
-        ratio = np.maximum.reduceat(lean.max_first(err / tolp[:, piece]),
+        ratio = np.maximum.reduceat(lean.max_first(err / tolp.take(piece, axis=1)),
                                     piece.searchsorted(np.arange(u.size)))
         bnd.fit_trace.append((pieces.copy(), ratio))
         # a piece whose error stopped falling has hit the noise of the jets

@@ -439,7 +439,8 @@ class Boundary:
         if self.hole.n > 1:
             e = self._end_tables()
             # the corrections (2, len(t)) of (mu, lambda), linear in t
-            ml = (1 - t) * e["d_ml0"][k].T + t * e["d_ml1"][k].T
+            # ndarray.take: fancy indexing's rows without its per-row memcpy (~10x here)
+            ml = (1 - t) * e["d_ml0"].take(k, axis=0).T + t * e["d_ml1"].take(k, axis=0).T
             mu += ml[0]
             lam += ml[1]
         bad = mu <= 0
@@ -463,7 +464,7 @@ class Boundary:
             pse = 1 - bump_step(np.concatenate([x0[i], x1[i]]))     # start, end weights
             ps, pe = pse[:i.size], pse[i.size:]
             # B_v and B_vv rows together: the corner moves (n, 6) at both ends
-            out[3:9, i] += ps * e["dw0"][ki].T + pe * e["dw1"][ki].T
+            out[3:9, i] += ps * e["dw0"].take(ki, axis=0).T + pe * e["dw1"].take(ki, axis=0).T
         return out
 
     def side_data(self, k, t):

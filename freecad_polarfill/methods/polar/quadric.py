@@ -312,7 +312,7 @@ def follow(rows, quad, knots):
         # rings of poles (r, m, 3): np.tensordot(Bv, rows[:, :, :3], axes=(1, 1))'s own dot
         cols_v = np.dot(Bv, rows[:, :, :3].transpose(1, 0, 2).reshape(Bv.shape[1], -1))
         cols_v = cols_v.reshape(nr, m, 3).transpose(1, 0, 2).reshape(m, -1)   # (m, r * 3)
-        return np.matmul(Bs, cols_v[cs]).reshape(len(Bu), nr, 3)
+        return np.matmul(Bs, cols_v.take(cs, axis=0)).reshape(len(Bu), nr, 3)
 
     dist, size = _distance_function(quad)
     if isinstance(quad, pole_height.HeightField):
@@ -336,7 +336,7 @@ def follow(rows, quad, knots):
         y = space.faired_lsq(Bu * w, cols, x / w, m, knots, 6, FOLLOW_FAIR, 1e-12)
         rows[:, k, :3] -= y
         # the samples move with row k alone: by B_k(v_r) times the spline of -y at u_s
-        P = P - bk[None, :, None] * np.matmul(Bs, y[cs]).reshape(len(Bu), 1, 3)
+        P = P - bk[None, :, None] * np.matmul(Bs, y.take(cs, axis=0)).reshape(len(Bu), 1, 3)
     after = float(np.abs(dist(P, False)[0]).max())
     return rows, before, after
 

@@ -108,10 +108,10 @@ def _pair_products(B, cols, a, g, grp=False):
     ``grp``: their :func:`space._grouped_rows`, when the caller has it."""
     grp = space._grouped_rows(B, cols) if grp is False else grp
     if grp is None:
-        return einsum("kd,kjd->kj", a, g[cols])
+        return einsum("kd,kjd->kj", a, g.take(cols, axis=0))
     Bs, cs = grp
     return np.matmul(a.reshape(Bs.shape[0], Bs.shape[1], -1),
-                     g[cs].transpose(0, 2, 1)).reshape(B.shape)
+                     g.take(cs, axis=0).transpose(0, 2, 1)).reshape(B.shape)
 
 
 def _form_basis(q1):
@@ -328,7 +328,7 @@ def _jacobian_rows(grid, dr, dr1, gT, knots, idx):
     nu = n0 / einsum("nd,nd->n", n0, n0)[:, None]                           # nu / J0
     su, sv = su0 + b3 * dr1[i], sv0 + c5 * dr[i]
     cols, ders = space.basis_rows(knots, 6, grid["t"][i], 1)
-    g = gT[cols]                                                                # (n, 7, 3)
+    g = gT.take(cols, axis=0)                                                   # (n, 7, 3)
     c = (b3 * ders[:, 1] * einsum("njd,nd->nj", g, cross(sv, nu))
          + c5 * ders[:, 0] * einsum("njd,nd->nj", g, cross(nu, su)))
     return c / 120, cols, einsum("nd,nd->n", cross(su, sv), nu)
@@ -450,7 +450,7 @@ def _programme(grid, gT, x0, fit, knots, extra):
         At = np.zeros((m, len(A)))
         np.add.at(At, (gc, np.arange(len(A))[:, None]), A)                     # A^T
         W = solve(At)                                                           # (m, n)
-        Q = einsum("nj,njk->nk", A, W[gc])
+        Q = einsum("nj,njk->nk", A, W.take(gc, axis=0))
         r = CORNER_SPEED - J - einsum("nj,nj->n", A, (x0 - lam)[gc])       # b - A x0
         mu = nnls(*_half_system((Q + Q.T) / 2, r), maxiter=20 * len(r))[0]
         lam = x0 + W @ mu
@@ -500,7 +500,7 @@ def _normal_solver(Mv, cols, m, knots, extra):
     G, C = np.concatenate(grams), np.concatenate(gc)
     order, pos = space.interleaved(m)
     chol = cholesky_banded(space.banded_normal(G, pos[C], m, min(13, m - 1), REGULAR))
-    return lambda y: cho_solve_banded((chol, False), y[order])[pos]
+    return lambda y: cho_solve_banded((chol, False), y.take(order, axis=0)).take(pos, axis=0)
 
 
 def _corner_rows(rows, knots, corners, gT, basis_rows=None):
@@ -528,17 +528,17 @@ def _corner_rows(rows, knots, corners, gT, basis_rows=None):
     """
     cols, ders = basis_rows or space.basis_at(knots, 6, np.asarray(corners, float), 1)
     d1 = ders[:, 1]                                                # (r, 7)
-    R = rows[:, :, :3]
-    r2 = einsum("rj,rjd->rd", d1, R[cols, 2])
-    r3 = einsum("rj,rjd->rd", d1, R[cols, 3])
-    bv = einsum("rj,rjd->rd", ders[:, 0], 6 * (R[cols, 6] - R[cols, 5]))
+    R = rows.take(cols, axis=0)[..., :3]                           # (r, 7, 7, 3): one gather
+    r2 = einsum("rj,rjd->rd", d1, R[:, :, 2])
+    r3 = einsum("rj,rjd->rd", d1, R[:, :, 3])
+    bv = einsum("rj,rjd->rd", ders[:, 0], 6 * (R[:, :, 6] - R[:, :, 5]))
     n2 = cross(r2, bv)
     j2 = row_norms(n2)
     ok = j2 > 1e-12 * np.maximum(row_norms(r2) * row_norms(bv),
                                  1e-300)
     nu = n2[ok] / j2[ok, None]
     j3 = einsum("rd,rd->r", cross(r3[ok], bv[ok]), nu)
-    dirs = einsum("rjd,rd->rj", cross(gT[cols[ok]], bv[ok, None, :]), nu)
+    dirs = einsum("rjd,rd->rj", cross(gT.take(cols[ok], axis=0), bv[ok, None, :]), nu)
     return d1[ok] * dirs / 120, cols[ok], CORNER_SPEED * j2[ok] - j3, j2[ok]
 
 
@@ -601,7 +601,7 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     B, cols = space.design_rows(knots, 6, t)                # (k, 7) each
     grp = space._grouped_rows(B, cols)                      # runs of POINTS a span
     vals = space.spline_values(B, cols, per_pole) if grp is None else \
-        np.matmul(grp[0], per_pole[grp[1]]).reshape(len(t), -1)
+        np.matmul(grp[0], per_pole.take(grp[1], axis=0)).reshape(len(t), -1)
     q1, q2, q3, z4 = vals[:, 0:2], vals[:, 2:4], vals[:, 4:6], vals[:, 6]
     q1H = q1 @ H
     f4 = z4 / 24 - einsum("ij,ij->i", q1H, q3) / 6 - einsum("ij,jk,ik->i", q2, H, q2) / 8

@@ -115,7 +115,7 @@ def values(knots, degree, poles, t, nu=0):
 
     Returns ndarray (len(t), d).
     """
-    c = np.asarray(poles, float)[_wrap_index(knots.size - 2 * degree - 1, degree)]
+    c = np.asarray(poles, float).take(_wrap_index(knots.size - 2 * degree - 1, degree), axis=0)
     t = np.ascontiguousarray(t, dtype=float).reshape(-1)
     if nu > degree:
         return np.zeros((t.size,) + c.shape[1:])
@@ -392,9 +392,10 @@ def spline_values(B, cols, poles):
     """
     grp = _grouped_rows(B, cols)
     if grp is None:
-        return np.einsum("kj,kjd->kd", B, poles[cols])
+        return np.einsum("kj,kjd->kd", B, poles.take(cols, axis=0))
     Bs, cs = grp                                                  # (S, r, p + 1), (S, p + 1)
-    return np.matmul(Bs, poles[cs]).reshape(B.shape[0], -1)
+    # ndarray.take: the rows fancy indexing gathers, without its per-row memcpy (3-15x)
+    return np.matmul(Bs, poles.take(cs, axis=0)).reshape(B.shape[0], -1)
 
 
 def _padded_rows(B, cols):
@@ -415,17 +416,33 @@ def _padded_rows(B, cols):
     counts[:-1], counts[-1:] = first[1:] - first[:-1], cols.shape[0] - first[-1:]
     q = int(np.maximum.reduce(counts))           # ndarray.max / .all as the ufuncs' reduce
     if np.logical_and.reduce(counts == q):
-        return B.reshape(first.size, q, -1), cols[first], None
+        return B.reshape(first.size, q, -1), cols.take(first, axis=0), None
     valid = np.arange(q)[None, :] < counts[:, None]
     Bp = np.zeros((first.size, q, B.shape[1]))
     Bp[valid] = B
-    return Bp, cols[first], valid
+    return Bp, cols.take(first, axis=0), valid
 
 
 @functools.lru_cache(maxsize=None)
 def _triu(q):
     """``np.triu_indices(q)``, cached."""
     return np.triu_indices(q)
+
+
+@functools.lru_cache(maxsize=None)
+def _triu_flat(q):
+    """Flat indices ``i q + j`` (q (q + 1) / 2,) of :func:`_triu`'s pairs, cached, read-only."""
+    iu, ju = np.triu_indices(q)
+    flat = iu * q + ju
+    flat.flags.writeable = False
+    return flat
+
+
+def _upper(G):
+    """``G[:, iu, ju]`` (S, q (q + 1) / 2) for local Gram matrices G (S, q, q), pairs i <= j
+    of :func:`_triu`: one ``take`` on the flattened matrices (the same entries, a copy)."""
+    S, q = G.shape[0], G.shape[1]
+    return G.reshape(S, q * q).take(_triu_flat(q), axis=1)
 
 
 class BandedFit:
@@ -459,15 +476,15 @@ class BandedFit:
         nf = free.size
         pos = np.full(m, -1)
         pos[free] = np.arange(nf)
-        P = pos[cols]                                               # (S, p + 1)
+        P = pos.take(cols)                                          # (S, p + 1)
         iu, ju = _triu(p + 1)                                       # local pairs i <= j
-        pi, pj = P[:, iu], P[:, ju]
+        pi, pj = P.take(iu, axis=1), P.take(ju, axis=1)
         pair = (pi >= 0) & (pj >= 0)
         band = (pj - pi)[pair]
         if band.size and (np.maximum.reduce(band) > p or np.minimum.reduce(band) < 0):
             return
         G = np.matmul(B.transpose(0, 2, 1), B)                      # (S, p+1, p+1)
-        ab = np.bincount((p - band) * nf + pj[pair], weights=G[:, iu, ju][pair],
+        ab = np.bincount((p - band) * nf + pj[pair], weights=_upper(G)[pair],
                          minlength=(p + 1) * nf).reshape(p + 1, nf)
         self.ab, self.chol = ab, None                # factored by the first solve
         self.B, self.cols, self.P, self.m = B, cols, P, m
@@ -489,7 +506,7 @@ class BandedFit:
         # the fixed poles' part of the data (x is 0 elsewhere: other spans keep their values)
         r = vals.copy()
         t = self.touch
-        r[t] -= np.matmul(B[t], x[cols[t]])
+        r[t] -= np.matmul(B[t], x.take(cols[t], axis=0))
         g_loc = np.matmul(B.transpose(0, 2, 1), r)                  # (S, p+1, d)
         ok = P >= 0
         g = np.bincount((P[ok][:, None] * d + np.arange(d)).ravel(), weights=g_loc[ok].ravel(),
@@ -498,7 +515,7 @@ class BandedFit:
             x[self.free], self.chol = solve_spd_banded(self.ab, g)
         else:
             x[self.free] = cho_solve_banded((self.chol, False), g)
-        got = np.matmul(B, x[cols])
+        got = np.matmul(B, x.take(cols, axis=0))
         return x, got.reshape(-1, d) if self.valid is None else got[self.valid]
 
 
@@ -662,7 +679,7 @@ def cyclic_lsq(rows, cols, r, m, regular=0.0, extra=None, groups=None, gram=None
     else:
         Bt = Bs.transpose(0, 2, 1)
         G, gl = np.matmul(Bt, Bs), np.matmul(Bt, rs)                # (S, q, q), (S, q, d)
-        P = pos[cs]
+        P = pos.take(cs)
     if gram is not None:
         G[:gram.shape[0]] += gram
     ab = banded_normal(G, P, m, half, regular)
@@ -696,9 +713,9 @@ def banded_normal(G, P, m, half, regular=0.0):
     """
     q = G.shape[1]
     iu, ju = _triu(q)
-    pi, pj = P[:, iu], P[:, ju]
+    pi, pj = P.take(iu, axis=1), P.take(ju, axis=1)
     lo, hi = np.minimum(pi, pj), np.maximum(pi, pj)
-    w = G[:, iu, ju]
+    w = _upper(G)
     if m < q:
         w = np.where((lo == hi) & (iu != ju), 2 * w, w)
     ab = np.bincount(((half + lo - hi) * m + hi).ravel(), weights=w.ravel(),

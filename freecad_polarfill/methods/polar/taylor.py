@@ -222,6 +222,9 @@ class TaylorSet:
         #: Taylor coefficients of every span, (spans, P + 1, d), and component-major
         self.coef = coef
         self.coef_cm = np.ascontiguousarray(coef.transpose(1, 2, 0))    # (P + 1, d, spans)
+        #: the Cartesian rows alone (no weight row), ((P + 1) (d - 1), spans): what
+        #: :meth:`columns_prefix` gathers for a non-rational set (3/4 of the gather)
+        self._coef_cart = np.ascontiguousarray(self.coef_cm[:, :-1]).reshape(-1, coef.shape[0])
         self.a = np.array([x[3] for x in parts])
         self.span = np.array([x[4] - x[3] for x in parts])
         self.starts = np.concatenate([x[0] for x in parts])
@@ -275,7 +278,7 @@ class TaylorSet:
         i, x = self._locate(k, t)
         d = self.coef.shape[2]
         nd = d if self.rational else d - 1
-        c = self.coef_cm[:, :, i][:, :nd]              # (P + 1, nd, m); the full gather is faster
+        c = self._gather(i, nd)                                     # (P + 1, nd, m)
         out = _synthetic_division(c, x, n)
         if n >= 2:
             out[2] *= 2.0
@@ -303,7 +306,7 @@ class TaylorSet:
         i, x = self._locate(k, t)
         d = self.coef.shape[2]
         nd = d if self.rational else d - 1
-        out = _synthetic_division_prefix(self.coef_cm[:, :, i][:, :nd], x, sizes)
+        out = _synthetic_division_prefix(self._gather(i, nd), x, sizes)
         if len(sizes) > 2:
             out[2] *= 2.0
         if not self.rational:
@@ -318,6 +321,14 @@ class TaylorSet:
             res.append((out[2][:-1] - 2 * w[1][:s2] * res[1][:, :s2] - w[2] * res[0][:, :s2])
                        / w[0][:s2])
         return res
+
+    def _gather(self, i, nd):
+        """``coef_cm[:, :nd, i]`` (P + 1, nd, m) for spans i (m,): a non-rational set's
+        Cartesian rows from their own contiguous table (one 2-D gather of 3/4 the data; a
+        gather of a row slice, or of all rows then sliced, costs more), the same values."""
+        if nd == self.coef_cm.shape[1]:
+            return self.coef_cm[:, :, i]
+        return self._coef_cart[:, i].reshape(self.coef_cm.shape[0], nd, -1)
 
     def _locate(self, k, t):
         """Piece index i (m,) and offset x (m,) of curve k[i] at local t[i] in [0, 1]."""
