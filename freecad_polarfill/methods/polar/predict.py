@@ -99,14 +99,12 @@ def bo_top(bnd, u):
     L = (bnd.breaks[1:] - bnd.breaks[:-1])[j]
     s = (u - bnd.breaks[j]) / L
     ts = bnd.jets.set
-    tc = np.zeros((ORDER + 1, 4, u.size))                       # homogeneous; 0 above the degree
-    tc[:min(ORDER, ts.degree) + 1] = ts.taylor(k, t, min(ORDER, ts.degree))
-    if bnd.jets.set.rational:
-        F = series_quotient(tc[:, :3], tc[:, 3])
-    else:
-        F = tc[:, :3]
+    # homogeneous (a non-rational set: the Cartesian rows alone); 0 above the degree
+    tc = np.zeros((ORDER + 1, 4 if ts.rational else 3, u.size))
+    tc[:min(ORDER, ts.degree) + 1] = ts.taylor(k, t, min(ORDER, ts.degree), cartesian=True)
+    F = series_quotient(tc[:, :3], tc[:, 3]) if ts.rational else tc
     top = compose_top(F, smoothstep_series(s, L))               # (3, k)
-    return np.sqrt(np.sum(top * top, axis=0))
+    return np.sqrt(np.add.reduce(top * top, axis=0))            # np.sum's reduce
 
 
 def spans_needed(bnd, u, tol, pieces, samples=8, const=1.0, corners_only=False):

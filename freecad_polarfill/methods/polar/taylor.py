@@ -339,17 +339,19 @@ class TaylorSet:
         i = np.minimum(np.maximum(i, self.offset[k]), self.offset[k + 1] - 1)
         return i, self.a[k] + self.span[k] * loc - self.starts[i]
 
-    def taylor(self, k, t, n):
+    def taylor(self, k, t, n, cartesian=False):
         """Homogeneous Taylor coefficients 0..n of curve k[i] at local t[i] in [0, 1].
 
         ``f^(r)(t) / r!`` with respect to the local parameter (the curve's
         domain mapped to [0, 1]; zero above the degree), by the synthetic
-        division of :meth:`columns`.  Shape (n + 1, d + 1, m).
+        division of :meth:`columns`.  Shape (n + 1, d + 1, m); with ``cartesian``
+        and a non-rational set the d Cartesian rows only, (n + 1, d, m), the same
+        values (the weight row, 1, 0, ... up to the tables' rounding, is not formed).
         """
         k = np.asarray(k, int)
         i, x = self._locate(k, t)
-        c = self.coef_cm[:, :, i]                                       # (P + 1, d + 1, m)
-        out = _synthetic_division(c, x, n)
+        nd = self.coef_cm.shape[1] - (1 if cartesian and not self.rational else 0)
+        out = _synthetic_division(self._gather(i, nd), x, n)            # (n + 1, nd, m)
         return out * (self.span[k] ** np.arange(n + 1)[:, None])[:, None, :]
 
 
