@@ -464,7 +464,11 @@ class Boundary:
             pse = 1 - bump_step(np.concatenate([x0[i], x1[i]]))     # start, end weights
             ps, pe = pse[:i.size], pse[i.size:]
             # B_v and B_vv rows together: the corner moves (n, 6) at both ends
-            out[3:9, i] += ps * e["dw0"].take(ki, axis=0).T + pe * e["dw1"].take(ki, axis=0).T
+            # (gathered by take, added, put back: fancy indexing's += reads and writes
+            # column by column; i is unique, so the same sums)
+            blend = out[3:9].take(i, axis=1)
+            blend += ps * e["dw0"].take(ki, axis=0).T + pe * e["dw1"].take(ki, axis=0).T
+            out[3:9, i] = blend
         return out
 
     def side_data(self, k, t):
