@@ -43,6 +43,16 @@ def _floats(values, what):
     return out
 
 
+def _max_run(a):
+    """Length of the longest run of equal values in a sorted non-empty array (m,): the
+    largest count of ``np.unique(a, return_counts=True)``, without its sort."""
+    edges = np.empty(a.size + 1, dtype=bool)
+    edges[0] = edges[-1] = True
+    np.not_equal(a[1:], a[:-1], out=edges[1:-1])
+    starts = edges.nonzero()[0]
+    return int((starts[1:] - starts[:-1]).max())
+
+
 def _check_knots(knots, degree, n_ctrl, periodic):
     knots = _floats(knots, "knot vector").ravel()
     expected = n_ctrl + 2 * degree + 1 if periodic else n_ctrl + degree + 1
@@ -50,24 +60,25 @@ def _check_knots(knots, degree, n_ctrl, periodic):
         raise KernelError(
             f"knot vector has {knots.size} knots; a {'periodic ' if periodic else ''}"
             f"curve of degree {degree} with {n_ctrl} control points needs {expected}")
-    if not np.all(np.isfinite(knots)):
+    if not np.isfinite(knots).all():
         raise KernelError("knot vector contains NaN or infinity; give finite knots")
-    if np.any(np.diff(knots) < 0):
+    if (knots[1:] < knots[:-1]).any():
         raise KernelError("knot vector is decreasing somewhere; sort the knots")
     lo, hi = knots[degree], knots[-degree - 1]
     if hi - lo <= KNOT_TOL:
         raise KernelError("the curve's domain [t_p, t_n] is empty; spread the knots")
     inner = knots[degree + 1:-degree - 1]
     if inner.size:
-        _, counts = np.unique(inner, return_counts=True)
-        if counts.max() > degree + (0 if periodic else 1):
+        most = _max_run(inner)
+        if most > degree + (0 if periodic else 1):
             raise KernelError(
-                f"an interior knot has multiplicity {counts.max()} > degree {degree}"
+                f"an interior knot has multiplicity {most} > degree {degree}"
                 " (+1); lower its multiplicity")
     if periodic:
         period = knots[degree + n_ctrl] - knots[degree]
-        if not np.allclose(knots[n_ctrl:] - knots[:-n_ctrl], period,
-                           rtol=0, atol=1e-12 * max(1.0, abs(period))):
+        # np.allclose(a, period, rtol=0, atol) on finite knots, without its dispatch
+        if not (abs(knots[n_ctrl:] - knots[:-n_ctrl] - period)
+                <= 1e-12 * max(1.0, abs(period))).all():
             raise KernelError("periodic knot vector is not periodic: t[i+m] - t[i]"
                               " must be the same for every i")
     return knots
