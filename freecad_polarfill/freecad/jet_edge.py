@@ -104,7 +104,7 @@ class EdgeCurve:
             coef[:, :3] *= w[:, None]
         else:
             coef = pw[:, :3]
-        fast = FastSpline(flat, coef, bc.Degree)
+        fast = FastSpline(flat, coef, bc.Degree, checked=False)       # OCC's knots
         out = cls("bspline", (fast, rational, crv), (flat[0], flat[-1]))
         out.fast, out.rational = fast, rational
         out.knots = distinct

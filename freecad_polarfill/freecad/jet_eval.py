@@ -143,8 +143,8 @@ class _NetEvaluator:
         if not self.rational:                       # weights 1: the points only
             pw = np.ascontiguousarray(pw[..., :3])
         self.width = pw.shape[2]
-        self.rows_u = FastSpline(ku, pw.reshape(pw.shape[0], -1), pu)
-        self.basis_v = FastSpline(self.kv, np.eye(self.nv), self.pv)
+        self.rows_u = FastSpline(ku, pw.reshape(pw.shape[0], -1), pu, checked=False)  # OCC
+        self.basis_v = FastSpline(self.kv, np.eye(self.nv), self.pv, checked=False)
 
     def __call__(self, uv, order=2):
         """S and its partial derivatives at uv (m, 2): (m, 6, 3) in the order of

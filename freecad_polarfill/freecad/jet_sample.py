@@ -97,7 +97,7 @@ class _PCurve:
             else:
                 coef = pw[:, :2]
             self.degree = bc.Degree
-            self.fast = FastSpline(flat, coef, self.degree)
+            self.fast = FastSpline(flat, coef, self.degree, checked=False)   # OCC's knots
             self.lo, self.hi = flat[0], flat[-1]
         elif self.kind.startswith("Line2d"):
             self.p0 = np.array(_xy(pc.value(a)))

@@ -35,16 +35,23 @@ class FastSpline:
     coef : (n, ...) array
         Coefficients; the trailing shape is kept in the output.
     degree : int
+    checked : bool
+        Check that the knots are sorted and finite and the domain not empty (scipy's
+        compiled routine does not, and reads out of bounds on bad knots).  False only
+        for the flat knots of an OCC B-spline (Geom_BSplineCurve / Geom2d's invariants:
+        increasing finite knots, interior multiplicities <= degree, more poles than the
+        degree), where the three array checks cost a few percent of a side's setup.
     """
 
-    def __init__(self, knots, coef, degree):
+    def __init__(self, knots, coef, degree, checked=True):
         coef = np.asarray(coef, dtype=float)
         t = self.t = np.ascontiguousarray(knots, dtype=float)
         self.k = k = int(degree)
         n = t.size - k - 1
         # sorted (a NaN fails the comparison) with finite ends: all knots finite
-        if t.ndim != 1 or n < k + 1 or coef.shape[0] < n or not t[k] < t[n] \
-                or not (t[1:] >= t[:-1]).all() or not np.isfinite(t[0] + t[-1]):
+        if t.ndim != 1 or n < k + 1 or coef.shape[0] < n or checked and (
+                not t[k] < t[n] or not (t[1:] >= t[:-1]).all()
+                or not np.isfinite(t[0] + t[-1])):
             BSpline(t, coef, k)                  # raises scipy's ValueError, naming the fault
         self.c = coef
         self.tail = coef.shape[1:]
