@@ -199,6 +199,11 @@ class _Sampler:
             cache[key] = (_surface_evaluator(pair.face, surface),
                           _surface_breaks(pair.face, surface))
         self.surface, self.lines = cache[key]
+        if self.lines:                       # axes, values, continuity (lines,): per face
+            lkey = ("line arrays", key[1])
+            if lkey not in cache:
+                cache[lkey] = tuple(np.array(c) for c in zip(*self.lines))
+            self._line_arrays = cache[lkey]
         self.face, self.continuity = pair.face, continuity
         self.edge, self._scale = pair.edge, None
         self.size = pair.hole_size if getattr(pair, "hole_size", None) else \
@@ -422,12 +427,14 @@ class _Sampler:
         gaps are None (no sample evaluated) where every line lies outside the box of the
         pcurve's poles (:meth:`_PCurve.pole_box`, convex hull property) by more than
         1e-9 of its size: no gap changes sign there."""
-        axes, values, ks = (np.array(c) for c in zip(*self.lines))
+        axes, values, ks = self._line_arrays
         box = self.pcurve.pole_box()
-        if box is not None:
-            lo, hi = box
-            margin = 1e-9 * (float(np.abs(box).max()) + float((hi - lo).max()))
-            if not ((values >= lo[axes] - margin) & (values <= hi[axes] + margin)).any():
+        if box is not None:                  # in Python floats: the same numbers, no arrays
+            (lo0, lo1), (hi0, hi1) = box[0].tolist(), box[1].tolist()
+            margin = 1e-9 * (max(abs(lo0), abs(lo1), abs(hi0), abs(hi1))
+                             + max(hi0 - lo0, hi1 - lo1))
+            lo, hi = (lo0 - margin, lo1 - margin), (hi0 + margin, hi1 + margin)
+            if not any(lo[a] <= v <= hi[a] for a, v, _ in self.lines):
                 return None, axes, values, ks
         t = self._param_speed(_CROSSING_GRID)[0]
         return self.pcurve.points(t)[:, axes] - values, axes, values, ks
