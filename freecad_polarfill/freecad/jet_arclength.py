@@ -34,6 +34,9 @@ _END = np.array([[np.prod(range(j - k + 1, j + 1)) for j in range(4, 8)] for k i
 _HEAD = np.array([[np.prod(range(j - k + 1, j + 1)) if j >= k else 0.0 for j in range(4)]
                   for k in range(4)])
 _END_INV = np.linalg.inv(_END)
+#: Gauss-Legendre nodes and weights on [-1, 1], (GAUSS_NODES,) each (``leggauss`` solves an
+#: eigenproblem: computed once, not per map).
+_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(GAUSS_NODES)
 
 
 def _inverse_derivatives(g1, g2, g3):
@@ -74,7 +77,7 @@ class ArcLengthMap:
         self.spline, self.t0, self.delta = spline, float(t0), float(t1) - float(t0)
         uk = np.sort((np.asarray(knots, dtype=float) - t0) / self.delta)
         nodes = np.concatenate([[0.0], uk, [1.0]])                   # u at span ends, (n + 1,)
-        gx, gw = np.polynomial.legendre.leggauss(GAUSS_NODES)
+        gx, gw = _GAUSS_X, _GAUSS_W
         h = np.diff(nodes)
         ug = (nodes[:-1, None] + 0.5 * (gx + 1.0)[None, :] * h[:, None]).ravel()
         speed = np.linalg.norm(self._g(ug, 1), axis=1).reshape(h.size, GAUSS_NODES)
