@@ -74,9 +74,13 @@ def _with_breaks(simple, breaks):
 
     A break where the fitted columns are C^k (E on a G2 side, D on a G1 side:
     :meth:`.jet_sample._Sampler.breaks`) gets multiplicity FIT_DEGREE - max(k, 0)
-    (C^k fit); simple knots closer to a break than a quarter of their spacing are dropped."""
+    (C^k fit); simple knots closer to a break than a quarter of their spacing are dropped.
+    With breaks the few knots are sorted as Python floats (:func:`_merge_breaks`: the same
+    numbers as numpy's)."""
     k = FIT_DEGREE
-    if breaks:
+    if breaks and all(b == b for b, _ in breaks):
+        return np.array(_ENDS0 + _merge_breaks(simple.tolist(), breaks) + _ENDS1)
+    if breaks:                                  # a NaN break: numpy's comparisons
         bx = np.array([b for b, _ in breaks])
         ext = np.empty(simple.size + 2)
         ext[0], ext[1:-1], ext[-1] = 0.0, simple, 1.0
@@ -90,6 +94,24 @@ def _with_breaks(simple, breaks):
     return out
 
 
+#: The clamped ends of the fit's knot vectors, as lists (:func:`_with_breaks`).
+_ENDS0, _ENDS1 = [0.0] * (FIT_DEGREE + 1), [1.0] * (FIT_DEGREE + 1)
+
+
+def _merge_breaks(simple, breaks):
+    """:func:`_with_breaks`' interior knots as a sorted list of floats: the simple knots
+    ``simple`` (sorted list) farther from every break (x, c) than a quarter of the smaller
+    spacing beside them, plus each break FIT_DEGREE - max(c, 0) times (no NaN among them)."""
+    ext = [0.0] + simple + [1.0]
+    bx = [b for b, _ in breaks]
+    kept = [v for v, a, b, c in zip(simple, ext, ext[1:], ext[2:])
+            if min([abs(v - x) for x in bx]) > 0.25 * min(b - a, c - b)]
+    for x, c in breaks:
+        kept += [x] * (FIT_DEGREE - max(c, 0))
+    kept.sort()
+    return kept
+
+
 def _fit_knots(spans, breaks):
     """First knots: ``spans`` uniform spans plus the breaks (:func:`_with_breaks`); a
     new array each call (the uniform ones computed once per ``spans``)."""
@@ -97,11 +119,16 @@ def _fit_knots(spans, breaks):
     if simple is None:
         simple = _UNIFORM[spans] = np.linspace(0.0, 1.0, spans + 1)[1:-1]
         simple.flags.writeable = False
+        _UNIFORM_KNOTS[spans] = _with_breaks(simple, ())
+    if not breaks:
+        return _UNIFORM_KNOTS[spans].copy()
     return _with_breaks(simple, breaks)
 
 
 #: spans -> the interior knots of ``spans`` uniform spans on [0, 1] (:func:`_fit_knots`).
 _UNIFORM = {}
+#: spans -> the clamped knot vector of those spans, no breaks (copied by :func:`_fit_knots`).
+_UNIFORM_KNOTS = {}
 
 
 def _refine_knots(knots, xc, ratio, breaks=()):
@@ -237,6 +264,7 @@ class _Batch:
     def __init__(self, knots):
         self.knots = knots
         n = [kn.size - FIT_DEGREE - 1 for kn in knots]
+        self.sizes = tuple(n)
         self.n = np.array(n)
         self.off = np.array([0] + list(itertools.accumulate(n)))
 
@@ -293,23 +321,19 @@ class _Batch:
             y = y[:, :columns]
         data, base = self._rows(xs)
         df, bf, yf = (a.compress(fitting, axis=0) for a in (data, base, y))   # = a[fitting]
-        first, last = self.off[:-1], self.off[1:] - 1
-        c_first, c_last = y[starts], y[starts + sizes - 1]
+        ends = _end_layout(self.sizes, tuple(sizes.tolist()))
+        c_ends = y.take(ends.rows, axis=0)                  # C, D, E at both ends of each side
+        c_first, c_last = c_ends[:len(xs)], c_ends[len(xs):]
         ab = self._normal_band(df, bf)
         cols = ((columns * bf)[:, None] + _RHS_COLS[columns][None, :]).ravel()  # (row, basis, col)
         rhs = np.bincount(cols, (df[:, :, None] * yf[:, None, :]).ravel(),
                           columns * size).reshape(size, columns)
         # the end coefficients are known: move their columns to the right-hand side
-        d = np.arange(1, k + 1)
-        after, before = first[:, None] + d, last[:, None] - d                   # (sides, k)
-        rhs[after] -= ab[k - d, after][:, :, None] * c_first[:, None, :]      # rows distinct
-        rhs[before] -= ab[k - d, last[:, None]][:, :, None] * c_last[:, None, :]
-        ends = np.concatenate([first, last])[:, None]
-        ab[k - d, ends] = 0.0                                   # couplings (end - d, end)
-        inside = ends + d < size
-        ab[np.broadcast_to(k - d, inside.shape)[inside], (ends + d)[inside]] = 0.0
-        ab[k, ends[:, 0]] = 1.0
-        rhs[first], rhs[last] = c_first, c_last
+        a_first, a_last = ab.take(ends.band)            # A[first, first + d], A[last - d, last]
+        rhs[ends.after] -= a_first[:, :, None] * c_first[:, None, :]       # rows distinct
+        rhs[ends.before] -= a_last[:, :, None] * c_last[:, None, :]
+        ab.put(ends.put, ends.values)                   # their couplings 0, diagonal 1
+        rhs[ends.coef] = c_ends
         coef = solve_spd_banded(ab, rhs)[0]
         self._check = self._split(coef, *(a.compress(odd, axis=0) for a in (data, base, y)),
                                   sizes)
@@ -371,6 +395,49 @@ def _row_masks(sizes):
     for a in (n, starts, odd, fitting):
         a.flags.writeable = False
     return n, starts, odd, fitting
+
+
+class _Ends:
+    """Index arrays of the end conditions of :meth:`_Batch.fit` for sides of n_i coefficients.
+
+    Attributes (d = 1 .. FIT_DEGREE, first_i / last_i side i's first / last unknown)
+    ----------
+    after, before : (sides, k) the rows first_i + d and last_i - d
+    band : (2, sides, k) flat indices into the (k + 1, N) band of A[first_i, first_i + d]
+        and A[last_i - d, last_i]
+    coef : (2 sides,) the rows first_i, then last_i
+    rows : (2 sides,) the sample rows of the sides' first and last samples
+    put, values : flat band indices and values that make the end rows and columns those
+        of the identity (the couplings (end - d, end) and (end, end + d) 0, the diagonal 1)
+    """
+
+
+@functools.lru_cache(maxsize=256)
+def _end_layout(n, sizes):
+    """:class:`_Ends` for sides of ``n`` (tuple) coefficients and ``sizes`` (tuple) samples;
+    read-only, cached (the same layouts recur round after round)."""
+    k, size = FIT_DEGREE, sum(n)
+    off = np.array([0] + list(itertools.accumulate(n)))
+    first, last = off[:-1], off[1:] - 1
+    d = np.arange(1, k + 1)
+    e = _Ends()
+    e.after, e.before = first[:, None] + d, last[:, None] - d
+    e.band = np.stack([(k - d) * size + e.after, (k - d) * size + last[:, None]])
+    e.coef = np.concatenate([first, last])
+    m = np.array(sizes)
+    starts = np.array([0] + list(itertools.accumulate(sizes))[:-1])
+    e.rows = np.concatenate([starts, starts + m - 1])
+    ends = e.coef[:, None]
+    zero = [((k - d) * size + ends).ravel()]
+    inside = ends + d < size
+    zero.append(((k - d)[None, :] * size + ends + d)[inside])
+    one = k * size + e.coef
+    e.put = np.concatenate(zero + [one])
+    e.values = np.zeros(e.put.size)
+    e.values[-one.size:] = 1.0
+    for a in (e.after, e.before, e.band, e.coef, e.rows, e.put, e.values):
+        a.flags.writeable = False
+    return e
 
 
 def _pieces(a, offsets):
