@@ -97,3 +97,36 @@ def test_nan_break_keeps_numpy_comparisons():
     breaks = [(float("nan"), 2), (0.4, 0)]
     got = jet_fit._with_breaks(simple, breaks)
     assert np.array_equal(got, _plain_with_breaks(simple, breaks), equal_nan=True)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_grid_rows_are_the_design_rows(seed):
+    """The lean design rows of a grid are :func:`jet_fit._design_rows`' (values and first
+    indices), and a strided parameter array falls back to it."""
+    rng = np.random.default_rng(seed)
+    knots = jet_fit._fit_knots(int(rng.integers(3, 20)), [(float(rng.uniform(0.1, 0.9)), 1)])
+    z = jet_fit._grid(knots)
+    want = jet_fit._design_rows(z, knots)
+    got = jet_fit._grid_rows(z, knots)
+    assert all(np.array_equal(a, b) for a, b in zip(got, want))
+    strided = np.repeat(z, 2)[::2]
+    assert all(np.array_equal(a, b) for a, b in zip(jet_fit._grid_rows(strided, knots), want))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_check_errors_are_the_per_offset_sums(seed):
+    """The fit's check errors and coefficients on random samples: the residuals summed
+    offset by offset (j = 0 .. k, one gather each, as before), bit for bit."""
+    rng = np.random.default_rng(seed)
+    knots = [jet_fit._fit_knots(int(rng.integers(4, 16)), []) for _ in range(3)]
+    xs = [jet_fit._grid(kn) for kn in knots]
+    ys = [rng.normal(size=(x.size, 9)) for x in xs]
+    batch = jet_fit._Batch(knots)
+    coefs, errs = batch.fit(xs, ys)
+    for kn, x, y, c, e in zip(knots, xs, ys, coefs, errs):
+        data, base = jet_fit._design_rows(x[1::2], kn)
+        res = -y[1::2]
+        for j in range(K + 1):
+            res += data[:, j:j + 1] * c.take(base + j, axis=0)
+        r = res.reshape(-1, 3, 3)
+        assert np.array_equal(e, np.sqrt(np.einsum("mij,mij->mi", r, r)))
