@@ -468,8 +468,10 @@ def _batch_tolerances(ys, fit_rtol):
     """Fit tolerances of C, D, E per side, shape (sides, 3): ``fit_rtol`` times C's
     bounding-box diagonal, max |D| and max |E| + max |D|^2 / size."""
     y = np.concatenate(ys)
-    starts = np.array([0] + list(itertools.accumulate(v.shape[0] for v in ys))[:-1])
-    box = np.maximum.reduceat(y[:, 0:3], starts) - np.minimum.reduceat(y[:, 0:3], starts)
+    starts = _row_masks(tuple(v.shape[0] for v in ys))[1]      # the fit's cached layout
+    c = y[:, 0:3]
+    box = np.maximum.reduceat(c, starts)
+    box -= np.minimum.reduceat(c, starts)
     size = np.maximum(row_norms(box), 1e-300)
     r = y.reshape(-1, 3, 3)
     top = np.sqrt(np.maximum.reduceat(np.einsum("mij,mij->mi", r, r),
