@@ -74,9 +74,13 @@ def _with_breaks(simple, breaks):
 
     A break where the fitted columns are C^k (E on a G2 side, D on a G1 side:
     :meth:`.jet_sample._Sampler.breaks`) gets multiplicity FIT_DEGREE - max(k, 0)
-    (C^k fit); simple knots closer to a break than a quarter of their spacing are dropped."""
+    (C^k fit); simple knots closer to a break than a quarter of their spacing are dropped.
+    With breaks the few knots are sorted as Python floats (:func:`_merge_breaks`: the same
+    numbers as numpy's)."""
     k = FIT_DEGREE
-    if breaks:
+    if breaks and all(b == b for b, _ in breaks):
+        return np.array(_ENDS0 + _merge_breaks(simple.tolist(), breaks) + _ENDS1)
+    if breaks:                                  # a NaN break: numpy's comparisons
         bx = np.array([b for b, _ in breaks])
         ext = np.empty(simple.size + 2)
         ext[0], ext[1:-1], ext[-1] = 0.0, simple, 1.0
@@ -90,6 +94,24 @@ def _with_breaks(simple, breaks):
     return out
 
 
+#: The clamped ends of the fit's knot vectors, as lists (:func:`_with_breaks`).
+_ENDS0, _ENDS1 = [0.0] * (FIT_DEGREE + 1), [1.0] * (FIT_DEGREE + 1)
+
+
+def _merge_breaks(simple, breaks):
+    """:func:`_with_breaks`' interior knots as a sorted list of floats: the simple knots
+    ``simple`` (sorted list) farther from every break (x, c) than a quarter of the smaller
+    spacing beside them, plus each break FIT_DEGREE - max(c, 0) times (no NaN among them)."""
+    ext = [0.0] + simple + [1.0]
+    bx = [b for b, _ in breaks]
+    kept = [v for v, a, b, c in zip(simple, ext, ext[1:], ext[2:])
+            if min([abs(v - x) for x in bx]) > 0.25 * min(b - a, c - b)]
+    for x, c in breaks:
+        kept += [x] * (FIT_DEGREE - max(c, 0))
+    kept.sort()
+    return kept
+
+
 def _fit_knots(spans, breaks):
     """First knots: ``spans`` uniform spans plus the breaks (:func:`_with_breaks`); a
     new array each call (the uniform ones computed once per ``spans``)."""
@@ -97,11 +119,16 @@ def _fit_knots(spans, breaks):
     if simple is None:
         simple = _UNIFORM[spans] = np.linspace(0.0, 1.0, spans + 1)[1:-1]
         simple.flags.writeable = False
+        _UNIFORM_KNOTS[spans] = _with_breaks(simple, ())
+    if not breaks:
+        return _UNIFORM_KNOTS[spans].copy()
     return _with_breaks(simple, breaks)
 
 
 #: spans -> the interior knots of ``spans`` uniform spans on [0, 1] (:func:`_fit_knots`).
 _UNIFORM = {}
+#: spans -> the clamped knot vector of those spans, no breaks (copied by :func:`_fit_knots`).
+_UNIFORM_KNOTS = {}
 
 
 def _refine_knots(knots, xc, ratio, breaks=()):
@@ -223,6 +250,19 @@ def _design_rows(z, knots):
     return np.asarray(data).reshape(-1, k + 1), np.asarray(idx).reshape(-1, k + 1)[:, 0]
 
 
+def _grid_rows(z, knots):
+    """:func:`_design_rows` for a contiguous float64 grid (z from :func:`_grid` or
+    :func:`_refine_nested`): scipy's compiled routine without the conversions (the same
+    numbers); anything else goes through :func:`_design_rows`."""
+    k = FIT_DEGREE
+    try:
+        data, idx = _bspl._make_design_matrix(z, knots, k, False,
+                                              np.empty(z.size * (k + 1), dtype=np.int32))
+    except (AttributeError, TypeError, ValueError):
+        return _design_rows(z, knots)
+    return data.reshape(-1, k + 1), idx[::k + 1]
+
+
 class _Batch:
     """The fits of several sides as one least-squares problem.
 
@@ -237,20 +277,22 @@ class _Batch:
     def __init__(self, knots):
         self.knots = knots
         n = [kn.size - FIT_DEGREE - 1 for kn in knots]
+        self.sizes = tuple(n)
         self.n = np.array(n)
         self.off = np.array([0] + list(itertools.accumulate(n)))
 
     def _rows(self, zs):
         """Basis values (m, k + 1) and global index of the first (m,) at the
         parameters zs (one array per side), stacked (:func:`_design_rows`)."""
-        memo, rows = {}, []
-        for z, kn in zip(zs, self.knots):        # sides sharing knots and grid: one call
-            key = (id(z), id(kn))
-            if key not in memo:
-                memo[key] = _design_rows(z, kn)
-            rows.append(memo[key])
-        return (np.concatenate([r[0] for r in rows]),
-                np.concatenate([r[1] + o for r, o in zip(rows, self.off)]))
+        memo, data, base = {}, [], []
+        for z, kn, o in zip(zs, self.knots, self.off.tolist()):
+            key = (id(z), id(kn))                # sides sharing knots and grid: one call
+            got = memo.get(key)
+            if got is None:
+                got = memo[key] = _grid_rows(z, kn)
+            data.append(got[0])
+            base.append(got[1] + o)
+        return np.concatenate(data), np.concatenate(base)
 
     def _normal_band(self, data, base):
         """Upper band (k + 1, N) of A^T A from the rows' basis values, in LAPACK's
@@ -293,23 +335,19 @@ class _Batch:
             y = y[:, :columns]
         data, base = self._rows(xs)
         df, bf, yf = (a.compress(fitting, axis=0) for a in (data, base, y))   # = a[fitting]
-        first, last = self.off[:-1], self.off[1:] - 1
-        c_first, c_last = y[starts], y[starts + sizes - 1]
+        ends = _end_layout(self.sizes, tuple(sizes.tolist()))
+        c_ends = y.take(ends.rows, axis=0)                  # C, D, E at both ends of each side
+        c_first, c_last = c_ends[:len(xs)], c_ends[len(xs):]
         ab = self._normal_band(df, bf)
         cols = ((columns * bf)[:, None] + _RHS_COLS[columns][None, :]).ravel()  # (row, basis, col)
         rhs = np.bincount(cols, (df[:, :, None] * yf[:, None, :]).ravel(),
                           columns * size).reshape(size, columns)
         # the end coefficients are known: move their columns to the right-hand side
-        d = np.arange(1, k + 1)
-        after, before = first[:, None] + d, last[:, None] - d                   # (sides, k)
-        rhs[after] -= ab[k - d, after][:, :, None] * c_first[:, None, :]      # rows distinct
-        rhs[before] -= ab[k - d, last[:, None]][:, :, None] * c_last[:, None, :]
-        ends = np.concatenate([first, last])[:, None]
-        ab[k - d, ends] = 0.0                                   # couplings (end - d, end)
-        inside = ends + d < size
-        ab[np.broadcast_to(k - d, inside.shape)[inside], (ends + d)[inside]] = 0.0
-        ab[k, ends[:, 0]] = 1.0
-        rhs[first], rhs[last] = c_first, c_last
+        a_first, a_last = ab.take(ends.band)            # A[first, first + d], A[last - d, last]
+        rhs[ends.after] -= a_first[:, :, None] * c_first[:, None, :]       # rows distinct
+        rhs[ends.before] -= a_last[:, :, None] * c_last[:, None, :]
+        ab.put(ends.put, ends.values)                   # their couplings 0, diagonal 1
+        rhs[ends.coef] = c_ends
         coef = solve_spd_banded(ab, rhs)[0]
         self._check = self._split(coef, *(a.compress(odd, axis=0) for a in (data, base, y)),
                                   sizes)
@@ -333,16 +371,21 @@ class _Batch:
         """Per-side coefficients (list), the check errors of all sides stacked and the
         offsets of the sides' rows there (:meth:`fit`), from the check rows' basis values
         (m, k + 1), first indices (m,) and samples (m, 9)."""
-        k = FIT_DEGREE
+        terms = coef.take(base[None, :] + _BASIS_J, axis=0)       # (k + 1, m, 9): j-major
+        terms *= data.T[:, :, None]
         res = -yc
-        for j in range(k + 1):              # one row gather per j (a 3D fancy gather is slower)
-            res += data[:, j:j + 1] * coef.take(base + j, axis=0)
+        for t in terms:                     # the terms in the order j = 0 .. k, as before
+            res += t
         r = res.reshape(res.shape[0], -1, 3)
         err = self._padded(np.sqrt(np.einsum("mij,mij->mi", r, r)), 3)
         return (_pieces(self._padded(coef, 9), self.off.tolist()), err,
                 [0] + np.cumsum(sizes // 2).tolist())
 
 
+#: The basis offsets j = 0 .. FIT_DEGREE as a column (k + 1, 1) (:meth:`_Batch._split`: one
+#: gather of the coefficients c[base + j], j-major so that each j's rows are contiguous;
+#: callgrind: -25 % instructions on 216 check rows, -10 % on 700, against a gather per j).
+_BASIS_J = np.arange(FIT_DEGREE + 1)[:, None]
 #: The pairs (j1, j2), j1 <= j2 <= FIT_DEGREE, of one row's basis values, and the band
 #: row k - (j2 - j1) of their product (:meth:`_Batch._normal_band`).
 _PAIR_J1, _PAIR_J2 = (np.array(v) for v in zip(*[(a, b) for a in range(FIT_DEGREE + 1)
@@ -373,6 +416,49 @@ def _row_masks(sizes):
     return n, starts, odd, fitting
 
 
+class _Ends:
+    """Index arrays of the end conditions of :meth:`_Batch.fit` for sides of n_i coefficients.
+
+    Attributes (d = 1 .. FIT_DEGREE, first_i / last_i side i's first / last unknown)
+    ----------
+    after, before : (sides, k) the rows first_i + d and last_i - d
+    band : (2, sides, k) flat indices into the (k + 1, N) band of A[first_i, first_i + d]
+        and A[last_i - d, last_i]
+    coef : (2 sides,) the rows first_i, then last_i
+    rows : (2 sides,) the sample rows of the sides' first and last samples
+    put, values : flat band indices and values that make the end rows and columns those
+        of the identity (the couplings (end - d, end) and (end, end + d) 0, the diagonal 1)
+    """
+
+
+@functools.lru_cache(maxsize=256)
+def _end_layout(n, sizes):
+    """:class:`_Ends` for sides of ``n`` (tuple) coefficients and ``sizes`` (tuple) samples;
+    read-only, cached (the same layouts recur round after round)."""
+    k, size = FIT_DEGREE, sum(n)
+    off = np.array([0] + list(itertools.accumulate(n)))
+    first, last = off[:-1], off[1:] - 1
+    d = np.arange(1, k + 1)
+    e = _Ends()
+    e.after, e.before = first[:, None] + d, last[:, None] - d
+    e.band = np.stack([(k - d) * size + e.after, (k - d) * size + last[:, None]])
+    e.coef = np.concatenate([first, last])
+    m = np.array(sizes)
+    starts = np.array([0] + list(itertools.accumulate(sizes))[:-1])
+    e.rows = np.concatenate([starts, starts + m - 1])
+    ends = e.coef[:, None]
+    zero = [((k - d) * size + ends).ravel()]
+    inside = ends + d < size
+    zero.append(((k - d)[None, :] * size + ends + d)[inside])
+    one = k * size + e.coef
+    e.put = np.concatenate(zero + [one])
+    e.values = np.zeros(e.put.size)
+    e.values[-one.size:] = 1.0
+    for a in (e.after, e.before, e.band, e.coef, e.rows, e.put, e.values):
+        a.flags.writeable = False
+    return e
+
+
 def _pieces(a, offsets):
     """Views a[offsets[i]:offsets[i + 1]] (``np.split`` without its per-piece overhead)."""
     return [a[i:j] for i, j in zip(offsets[:-1], offsets[1:])]
@@ -382,8 +468,10 @@ def _batch_tolerances(ys, fit_rtol):
     """Fit tolerances of C, D, E per side, shape (sides, 3): ``fit_rtol`` times C's
     bounding-box diagonal, max |D| and max |E| + max |D|^2 / size."""
     y = np.concatenate(ys)
-    starts = np.array([0] + list(itertools.accumulate(v.shape[0] for v in ys))[:-1])
-    box = np.maximum.reduceat(y[:, 0:3], starts) - np.minimum.reduceat(y[:, 0:3], starts)
+    starts = _row_masks(tuple(v.shape[0] for v in ys))[1]      # the fit's cached layout
+    c = y[:, 0:3]
+    box = np.maximum.reduceat(c, starts)
+    box -= np.minimum.reduceat(c, starts)
     size = np.maximum(row_norms(box), 1e-300)
     r = y.reshape(-1, 3, 3)
     top = np.sqrt(np.maximum.reduceat(np.einsum("mij,mij->mi", r, r),
