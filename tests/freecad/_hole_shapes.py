@@ -107,3 +107,17 @@ def bspline_ngon_shell(n, seed=3):
     prism = polygon_prism(n, 1.6, -10.0, 20.0)
     prism.translate(V(4, 3, 0))
     return Part.Shell(face.cut(prism).Faces)
+
+
+def bspline_hexagon_hole():
+    """The 6-sided hole of ``bspline_ngon_shell(6)`` as (edge, face) pairs (the shell's
+    other free-edge loops are smaller)."""
+    from freecad_polarfill.freecad import holes
+    return [p for p in holes.find_holes(bspline_ngon_shell(6)) if len(p) >= 6][0]
+
+
+def bench_hole(name):
+    """The hole of bench/cases.py's case ``name`` (e.g. "ellipsoid_hole") as (edge, face) pairs."""
+    from bench import cases
+    from freecad_polarfill.freecad import holes
+    return holes.find_holes(getattr(cases, name)().shape)[0]

@@ -12,15 +12,14 @@ import pytest  # noqa: E402
 import FreeCAD  # noqa: E402,F401
 import Part  # noqa: E402,F401
 
-from bench import cases  # noqa: E402
 from freecad_polarfill.freecad import holes, jet_fit, jet_sample, jets  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
 
 HOLES = {
     "sphere": lambda: holes.find_holes(hs.sphere_ngon_shell(5))[0],
-    "bspline": lambda: [p for p in holes.find_holes(hs.bspline_ngon_shell(6)) if len(p) >= 6][0],
-    "ellipsoid": lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0],
+    "bspline": hs.bspline_hexagon_hole,
+    "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
 }
 
 

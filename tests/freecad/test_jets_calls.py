@@ -19,7 +19,7 @@ import _hole_shapes as hs  # noqa: E402
 
 HOLES = {
     "sphere": lambda: holes.find_holes(hs.sphere_ngon_shell(6))[0],
-    "bspline": lambda: [p for p in holes.find_holes(hs.bspline_ngon_shell(6)) if len(p) >= 6][0],
+    "bspline": hs.bspline_hexagon_hole,
     "fillet": lambda: holes.find_holes(hs.fillet_corner_shell())[0],
 }
 

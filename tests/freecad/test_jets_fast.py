@@ -14,7 +14,6 @@ import Part  # noqa: E402
 from FreeCAD import Vector as V  # noqa: E402
 from scipy.interpolate import BSpline  # noqa: E402
 
-from bench import cases  # noqa: E402
 from freecad_polarfill.freecad import (holes, jet_eval, jet_fit, jet_prior,  # noqa: E402
                                       jet_sample, jets)
 from freecad_polarfill.freecad.jet_edge import EdgeCurve  # noqa: E402
@@ -36,7 +35,7 @@ def _samplers(pairs):
 HOLES = {
     "sphere": lambda: holes.find_holes(hs.sphere_ngon_shell(5))[0],
     "bspline": lambda: rc.inner_hole(hs.bspline_ngon_shell(5)),
-    "ellipsoid": lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0],
+    "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
 }
 
 

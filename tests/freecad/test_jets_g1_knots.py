@@ -15,7 +15,6 @@ import pytest  # noqa: E402
 import FreeCAD  # noqa: E402,F401
 import Part  # noqa: E402,F401
 
-from bench import cases  # noqa: E402
 from freecad_polarfill import api  # noqa: E402
 from freecad_polarfill.freecad import holes, jet_fit, jet_sample, jets  # noqa: E402
 from freecad_polarfill.nurbs.tolerances import FIT_RTOL, KINK_RTOL  # noqa: E402
@@ -23,8 +22,8 @@ from freecad_polarfill.nurbs.tolerances import FIT_RTOL, KINK_RTOL  # noqa: E402
 import _hole_shapes as hs  # noqa: E402
 
 HOLES = {
-    "saddle": lambda: holes.find_holes(cases.saddle_hole().shape)[0],
-    "bspline": lambda: [p for p in holes.find_holes(hs.bspline_ngon_shell(6)) if len(p) >= 6][0],
+    "saddle": lambda: hs.bench_hole("saddle_hole"),
+    "bspline": hs.bspline_hexagon_hole,
 }
 
 

@@ -14,7 +14,6 @@ import Part  # noqa: E402
 from FreeCAD import Vector as V  # noqa: E402
 from scipy.linalg import solveh_banded  # noqa: E402
 
-from bench import cases  # noqa: E402
 from freecad_polarfill.freecad import holes, jet_fit, jet_project, jet_sample  # noqa: E402
 from freecad_polarfill.freecad.jet_edge import EdgeCurve  # noqa: E402
 from freecad_polarfill.nurbs.banded import solve_spd_banded  # noqa: E402
@@ -22,8 +21,8 @@ from freecad_polarfill.nurbs.banded import solve_spd_banded  # noqa: E402
 import _hole_shapes as hs  # noqa: E402
 
 HOLES = {
-    "bspline": lambda: [p for p in holes.find_holes(hs.bspline_ngon_shell(6)) if len(p) >= 6][0],
-    "ellipsoid": lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0],
+    "bspline": hs.bspline_hexagon_hole,
+    "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
 }
 
 

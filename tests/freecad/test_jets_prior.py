@@ -18,8 +18,8 @@ from freecad_polarfill.nurbs.tolerances import FIT_RTOL  # noqa: E402
 import _hole_shapes as hs  # noqa: E402
 
 HOLES = {
-    "bspline": lambda: [p for p in holes.find_holes(hs.bspline_ngon_shell(6)) if len(p) >= 6][0],
-    "ellipsoid": lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0],
+    "bspline": hs.bspline_hexagon_hole,
+    "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
     "sphere": lambda: holes.find_holes(hs.sphere_ngon_shell(6))[0],
 }
 X = np.linspace(0.0, 1.0, 401)

@@ -14,17 +14,16 @@ import pytest  # noqa: E402
 import FreeCAD  # noqa: E402,F401
 import Part  # noqa: E402,F401
 
-from bench import cases  # noqa: E402
 from freecad_polarfill.freecad import holes, jet_sample  # noqa: E402
 from freecad_polarfill.freecad.jet_spline import FastSpline  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
 
 HOLES = {
-    "bspline": lambda: [p for p in holes.find_holes(hs.bspline_ngon_shell(6)) if len(p) >= 6][0],
-    "ellipsoid": lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0],
-    "saddle": lambda: holes.find_holes(cases.saddle_hole().shape)[0],
-    "bumpy": lambda: holes.find_holes(cases.bumpy_hole().shape)[0],
+    "bspline": hs.bspline_hexagon_hole,
+    "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
+    "saddle": lambda: hs.bench_hole("saddle_hole"),
+    "bumpy": lambda: hs.bench_hole("bumpy_hole"),
 }
 
 

@@ -12,7 +12,6 @@ import FreeCAD  # noqa: E402,F401
 import Part  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
-from bench import cases  # noqa: E402
 from freecad_polarfill.freecad import (analytic, holes, jet_fit, jet_prior,  # noqa: E402
                                       jet_sample, jets)
 from freecad_polarfill.nurbs.tolerances import FIT_RTOL  # noqa: E402
@@ -93,7 +92,7 @@ def _unshared_first_grids(samplers, fit_rtol=FIT_RTOL):
 
 @pytest.mark.parametrize("make, shared", [
     (lambda: holes.find_holes(hs.sphere_ngon_shell(6))[0], True),
-    (lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0], False)])
+    (lambda: hs.bench_hole("ellipsoid_hole"), False)])
 def test_shared_first_grids_change_no_bit(make, shared, monkeypatch):
     """Sides with the same breaks share their first knots and grid (jets._first_grids: one
     design-row call for them), yet the hole's jets are bit for bit those with a fresh

@@ -42,7 +42,7 @@ def _always_candidate(self):
 
 HOLES = {"sphere_hexagon": lambda: holes.find_holes(hs.sphere_ngon_shell(6))[0],
          "sphere_3gon": lambda: holes.find_holes(cases.sphere_ngon(3).shape)[0],
-         "ellipsoid": lambda: holes.find_holes(cases.ellipsoid_hole().shape)[0],
+         "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
          "bspline_hexagon": lambda: [p for p in holes.find_holes(hs.bspline_ngon_shell(6))
                                      if len(p) >= 6][0]}
 
