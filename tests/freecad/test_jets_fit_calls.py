@@ -1,4 +1,4 @@
-"""Fewer numpy calls in the jets' fit (issue #3, helper h78), each path against its plain
+"""Fewer numpy calls in the jets' fit (issue #3), each path against its plain
 reference: the cached end-condition indices of the batched fit, the knots with breaks
 merged as Python floats."""
 import random

@@ -1,6 +1,8 @@
 """Leaner paths of the jet extraction against their plain definitions, bit for bit: the
 follow check's foot points with first-order jets, the knot-line crossings of all sides in
-one Newton iteration, LAPACK's banded solver called directly, the edge's length shared."""
+one Newton iteration, LAPACK's banded solver called directly, the edge's length shared; the
+crossing search skipping a side's 257 samples where no knot line of its face meets the box of its
+pcurve's poles (convex hull property: the same crossings, bit for bit; the box holds the pcurve)."""
 import sys
 
 if "/usr/lib/freecad-python3/lib" not in sys.path:
@@ -260,3 +262,33 @@ def test_nested_refinement_is_its_definition(seed):
         assert all(np.array_equal(a, b) for a, b in zip(got, ref))
         assert np.array_equal(got[1][~got[2]], x)               # the old grid, bit for bit
         knots, x = got[0], got[1]
+
+
+@pytest.mark.parametrize("name", sorted(HOLES))
+def test_skipped_sides_find_the_crossings_of_the_full_search(name, monkeypatch):
+    sms = [sm for sm in _samplers(name)[1] if sm.lines]
+    got = jet_sample._pcurve_crossings_of(sms)
+    skipped = [sm._line_gaps()[0] is None for sm in sms]
+    monkeypatch.setattr(jet_sample._PCurve, "pole_box", lambda self: None)
+    assert not any(sm._line_gaps()[0] is None for sm in sms)
+    ref = jet_sample._pcurve_crossings_of(sms)
+    assert len(got) == len(ref) == len(sms)
+    for a, b, skip in zip(got, ref, skipped):
+        assert (a is None) == (b is None)
+        if skip:
+            assert a is None
+        if a is not None:
+            assert all(np.array_equal(p, q) for p, q in zip(a, b))
+    assert sum(skipped) == {"ellipsoid": 2, "bspline": 0}[name]     # every hexagon side crosses
+    assert any(f is not None for f in got)
+
+
+@pytest.mark.parametrize("name", sorted(HOLES))
+def test_pole_box_holds_the_pcurve(name):
+    for sm in _samplers(name)[1]:
+        lo, hi = sm.pcurve.pole_box()
+        t = np.linspace(sm.pcurve.a, sm.pcurve.b, 401)
+        pts = sm.pcurve.points(t)
+        size = float((hi - lo).max())
+        assert size > 0.0
+        assert np.all(pts >= lo - 1e-12 * size) and np.all(pts <= hi + 1e-12 * size)

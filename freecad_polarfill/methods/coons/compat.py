@@ -59,7 +59,7 @@ MAX_TWIST_KNOTS = 40
 #: deviations between the TWIST_SAMPLES check points above the budget: 1.03 x budget
 #: at 4x denser samples (0.7, sphere5 at 0.1; 0.8, sphere6 at 0.01;
 #: test_coons_samples), boundary G1 / epsilon 1.016 at 0.4.  Kept at 0.9.
-#: Measured and rejected (h76): an end's first knot by a power model,
+#: Measured and rejected: an end's first knot by a power model,
 #: ``f = (0.9 budget / angle) ** (1 / a)`` (the first knot's angle falls like span ** 0.55-0.87,
 #: later halvings like span ** 1.1-1.2), with the check samples split at the changed pole's
 #: first knot where it is under half its support (else the dense check misses the peak).
