@@ -171,12 +171,7 @@ def foot_points_cm(evaluate, uv0, target, scale, order=2, extra=None):
     return uv, both, last, start
 
 
-def foot_velocity(jets, tangent):
-    """uv*' = (J^T J)^-1 J^T Gamma' at the foot points, shape (m, 2) (module docstring)."""
-    return _solve_tangent(jets[:, 1], jets[:, 2], tangent)[0]
-
-
 def foot_velocity_cm(jets, tangent):
-    """:func:`foot_velocity` in component-major layout: jets (jets, 3, m), tangent (3, m)
-    -> (2, m)."""
+    """uv*' = (J^T J)^-1 J^T Gamma' at the foot points (module docstring), in
+    component-major layout: jets (jets, 3, m), tangent (3, m) -> (2, m)."""
     return _solve_tangent_cm(jets[1], jets[2], tangent)[0]

@@ -51,11 +51,6 @@ class Centre:
     fields: np.ndarray = None
 
 
-def arc_length(curve4, m=ARC_SAMPLES):
-    """Arc length of the projection of a 4D homogeneous curve (polygon of m samples)."""
-    return float(np.linalg.norm(np.diff(_samples(curve4, m), axis=0), axis=1).sum())
-
-
 def _samples(curve4, m=ARC_SAMPLES):
     """3D points (m, 3) of a 4D homogeneous curve at m uniform parameters."""
     a, b = curve4.domain

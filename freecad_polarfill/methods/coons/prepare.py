@@ -347,18 +347,6 @@ def _orders_within(jumps, rtol):
     return shifted.argmin(axis=1)
 
 
-def _true_multiplicities(H, vals, mult, rtol, pieces=None):
-    """Multiplicities the homogeneous curve H needs at its knots (derivative jumps).
-
-    Both polynomial pieces meeting at each knot are evaluated exactly there
-    (``pieces`` = :func:`_pieces_at_knots`, computed if not given); the
-    continuity is the number of leading derivative orders that agree to
-    ``rtol``.
-    """
-    left, right = _pieces_at_knots(H, vals) if pieces is None else pieces
-    return np.minimum(mult, np.maximum(H.degree - _smooth_orders(left, right, rtol), 1))
-
-
 def _refit_samples(H, vals):
     """Parameters of :func:`_refit` (p + 2 per span of H's breaks ``vals``, and the end)
     and H's values there."""

@@ -471,11 +471,6 @@ class Boundary:
             out[3:9, i] = blend
         return out
 
-    def side_data(self, k, t):
-        """B_o, B_v, B_vv of side k at side parameters t, each shape (len(t), 3)."""
-        t = np.asarray(t, float)
-        return self.data(np.full(t.size, k), t)
-
     def side_of(self, u):
         """Side index and side parameter t of every u in [0, 1], shapes (k,)."""
         n = self.hole.n
