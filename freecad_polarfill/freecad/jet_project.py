@@ -17,7 +17,7 @@ D' . n = II(C', D) holds for the jets taken at uv*(t) whatever it is).
 """
 import numpy as np
 
-from ..nurbs.lean import einsum
+from ..nurbs.lean import dot3_cm, einsum
 from ..nurbs.tolerances import PROJECT_RTOL
 
 #: Gauss-Newton steps at most (each one surface evaluation); the first is taken
@@ -47,19 +47,11 @@ def _solve_tangent(su, sv, rhs):
     return out, det
 
 
-def _dot3(a, b):
-    """a . b of the columns of a, b (3, ...): shape (...), the sum in the order
-    einsum("md,md->m") adds a contiguous row of three, (a_0 b_0 + a_2 b_2) + a_1 b_1
-    (its two-lane loop), so the same numbers as :func:`_solve_tangent`'s."""
-    p = a * b
-    return (p[0] + p[2]) + p[1]
-
-
 def _solve_tangent_cm(su, sv, rhs):
     """:func:`_solve_tangent` in component-major layout: su, sv, rhs (3, m) -> (2, m),
     and the determinant (m,) (the same numbers)."""
-    g11, g12, g22 = _dot3(su, su), _dot3(su, sv), _dot3(sv, sv)
-    b1, b2 = _dot3(su, rhs), _dot3(sv, rhs)
+    g11, g12, g22 = dot3_cm(su, su), dot3_cm(su, sv), dot3_cm(sv, sv)
+    b1, b2 = dot3_cm(su, rhs), dot3_cm(sv, rhs)
     det = g11 * g22 - g12 * g12
     ok = det > 1e-24 * g11 * g22
     inv = 1.0 / det if ok.all() else np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)

@@ -15,6 +15,7 @@ import itertools
 
 import numpy as np
 
+from ..nurbs.lean import dot3_cm
 from ..nurbs.tolerances import EDGE_FOLLOW_RTOL, KINK_RTOL
 from .holes import pcurve
 from .jet_arclength import ArcLengthMap
@@ -22,7 +23,7 @@ from .jet_edge import EdgeCurve
 from .jet_eval import _surface_breaks, _surface_evaluator
 from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
-from .jet_project import _dot3, _norms_cm, cm_evaluator, foot_points_cm, foot_velocity_cm
+from .jet_project import _norms_cm, cm_evaluator, foot_points_cm, foot_velocity_cm
 from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
@@ -533,13 +534,13 @@ def _combine_cm(d, duv, continuity, geodesic):
 def _normal_part_cm(e, su, sv):
     """:func:`.jet_eval._normal_part` in component-major layout, all (3, m): the same
     products, sums and quotients (the normal's norm in :func:`.jet_project.row_norms`'
-    order, the dot product in einsum's, :func:`.jet_project._dot3`)."""
+    order, the dot product in einsum's, :func:`.nurbs.lean.dot3_cm`)."""
     n = np.empty(su.shape)
     n[0] = su[1] * sv[2] - su[2] * sv[1]
     n[1] = su[2] * sv[0] - su[0] * sv[2]
     n[2] = su[0] * sv[1] - su[1] * sv[0]
     n /= _norms_cm(n)
-    return _dot3(e, n) * n
+    return dot3_cm(e, n) * n
 
 
 def _newton_step(x, uv, duv, rows, axes, values):

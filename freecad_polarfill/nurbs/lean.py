@@ -69,6 +69,14 @@ def row_norms(a, keepdims=False):
     return np.sqrt(np.add.reduce(a * a, axis=-1, keepdims=keepdims))
 
 
+
+def dot3_cm(a, b):
+    """a . b over the first axis of a, b (3, ...): shape (...), summed in the order
+    ``einsum("md,md->m")`` adds a contiguous row of three, ``(a_0 b_0 + a_2 b_2) + a_1 b_1``
+    (its two-lane loop): the numbers of the row-major einsum on component-major data."""
+    p = a * b
+    return (p[0] + p[2]) + p[1]
+
 def norm(x):
     """``np.linalg.norm(x)`` of a real vector x (d,): ``sqrt(x . x)``."""
     return math.sqrt(x.dot(x))

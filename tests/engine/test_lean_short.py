@@ -120,3 +120,14 @@ def test_lsq_dense_is_the_dense_lstsq_bit_for_bit():
     A = np.zeros((t.size, m))
     np.add.at(A, (np.arange(t.size)[:, None], cols), rows)
     assert np.array_equal(space.lsq_dense(knots, 3, t, vals), np.linalg.lstsq(A, vals, rcond=None)[0])
+
+
+def test_dot3_cm_is_the_row_major_einsum_bit_for_bit():
+    from freecad_polarfill.nurbs.lean import dot3_cm
+    rng = np.random.default_rng(17)
+    a, b = _data(rng, 500, 3), _data(rng, 500, 3)
+    assert np.array_equal(dot3_cm(np.ascontiguousarray(a.T), np.ascontiguousarray(b.T)),
+                          np.einsum("md,md->m", a, b))
+    a3, b3 = a.reshape(5, 100, 3), b.reshape(5, 100, 3)
+    assert np.array_equal(dot3_cm(a3.transpose(2, 0, 1), b3.transpose(2, 0, 1)),
+                          np.einsum("kmd,kmd->km", a3, b3))

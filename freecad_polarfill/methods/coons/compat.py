@@ -44,6 +44,7 @@ coordinate is set so that it is the mean of its two neighbours' weights
 import numpy as np
 
 from ...errors import FillError
+from ...nurbs.lean import dot3_cm
 from ...nurbs.tolerances import PLANE_DEGENERATE_SINE
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
 from .spline4 import Spline, evaluate_bs, evaluate_raw, insert, spline
@@ -324,7 +325,8 @@ def plane_angles(G):
     at once (no broadcasting of short rows); the numbers are those of the
     row-wise formulas: ``x = e0[:3] / w``, ``v[:3] - v_w x``, the triple
     product term by term, and each dot product as ``(a0 b0 + a2 b2) + a1 b1``,
-    the order in which numpy's ``einsum("mk,mk->m")`` sums three products.
+    the order in which numpy's ``einsum("mk,mk->m")`` sums three products
+    (:func:`...nurbs.lean.dot3_cm`).
     """
     m = G.shape[1]
     x = G[:3] / G[3]
@@ -333,8 +335,7 @@ def plane_angles(G):
     T, B, A = Y
     det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
            + (T[0] * A[1] - T[1] * A[0]) * B[2])
-    P = Y[_LEFT] * Y[_RIGHT]                       # (5, 3, m) products
-    tt, ta, tb, ab, aa = (P[:, 0] + P[:, 2]) + P[:, 1]
+    tt, ta, tb, ab, aa = dot3_cm(Y[_LEFT].swapaxes(0, 1), Y[_RIGHT].swapaxes(0, 1))  # (5, m)
     out = np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb))
     out[tt * aa - ta * ta <= PLANE_DEGENERATE_SINE ** 2 * tt * aa] = 0.0
     return out
