@@ -9,7 +9,8 @@ from numpy.core._multiarray_umath import c_einsum
 
 from freecad_polarfill.methods.coons import compat, prepare as prep, space
 from freecad_polarfill.methods.coons.spline4 import Spline
-from freecad_polarfill.nurbs.tolerances import KNOT_TOL, PLANE_DEGENERATE_SINE
+from test_coons_onepass import _merged_by_definition
+from freecad_polarfill.nurbs.tolerances import PLANE_DEGENERATE_SINE
 
 
 def _angles_rowwise(e0, e1, f):
@@ -42,29 +43,6 @@ def test_plane_angles_are_the_rowwise_angles_bit_for_bit(seed):
         assert (got[k:2 * k] == 0.0).all() and got.max() > 10.0     # not vacuous
 
 
-def _merged_capped(curves, degree, extra, caps):
-    """merged_knots_many's rule one curve at a time, with per-curve caps (None: P)."""
-    P = max([c.degree + e for c, e in zip(curves, extra)] + [degree or 0])
-    pairs = []
-    for c, cap in zip(curves, caps):
-        groups = []
-        for u in c.knots[c.degree + 1:c.knots.size - c.degree - 1]:
-            if groups and u - groups[-1][-1] <= KNOT_TOL:
-                groups[-1].append(u)
-            else:
-                groups.append([u])
-        pairs += [(g[0], min(len(g) + P - c.degree, P if cap is None else cap)) for g in groups]
-    pairs.sort(key=lambda vm: vm[0])
-    merged = []
-    for v, m in pairs:
-        if merged and v - merged[-1][2] <= KNOT_TOL:
-            merged[-1][1], merged[-1][2] = max(merged[-1][1], m), v
-        else:
-            merged.append([v, m, v])
-    inner = [v for v, m, _ in merged for _ in range(min(m, P))]
-    return P, np.array([0.0] * (P + 1) + inner + [1.0] * (P + 1))
-
-
 def test_merged_knots_many_with_caps_follows_the_rule():
     rng = np.random.default_rng(11)
     values = (0.1, 0.2, 0.3, 0.3 + 3e-13, 0.5, 0.7, 0.9)
@@ -85,7 +63,7 @@ def test_merged_knots_many_with_caps_follows_the_rule():
         got = space.merged_knots_many(groups, (None, 3)[trial % 2], extras,
                                       None if trial % 3 == 0 else caps)
         for g, e, c, (P, U) in zip(groups, extras, caps, got):
-            P0, U0 = _merged_capped(g, (None, 3)[trial % 2], e, c or [None] * len(g))
+            P0, U0 = _merged_by_definition(g, (None, 3)[trial % 2], e, c)
             assert P == P0
             np.testing.assert_array_equal(U, U0)
 

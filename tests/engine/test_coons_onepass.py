@@ -24,13 +24,14 @@ def _random_spline(rng, dim=4, values=(0.1, 0.2, 0.25, 0.3, 0.3 + 3e-13, 0.5, 0.
     return Spline(p, U, rng.standard_normal((U.size - p - 1, dim)))
 
 
-def _merged_by_definition(curves, degree, extra):
+def _merged_by_definition(curves, degree, extra, caps=None):
     """merged_space's rule one curve at a time: breaks within KNOT_TOL are one (first value),
-    raised multiplicity m + P - p; merged over the curves (stable), largest, capped at P."""
+    raised multiplicity m + P - p, capped per curve by ``caps`` (None, or None entries: P);
+    merged over the curves (stable), largest, capped at P."""
     P = max([c.degree + e for c, e in zip(curves, extra)] + [degree or 0])
     tol = KNOT_TOL                                         # every domain here is [0, 1]
     pairs = []
-    for c in curves:
+    for c, cap in zip(curves, caps or [None] * len(curves)):
         inner = list(c.knots[c.degree + 1:c.knots.size - c.degree - 1])
         groups = []
         for u in inner:
@@ -38,7 +39,7 @@ def _merged_by_definition(curves, degree, extra):
                 groups[-1].append(u)
             else:
                 groups.append([u])
-        pairs += [(g[0], len(g) + P - c.degree) for g in groups]
+        pairs += [(g[0], min(len(g) + P - c.degree, P if cap is None else cap)) for g in groups]
     pairs.sort(key=lambda vm: vm[0])                       # Python's sort is stable
     merged = []
     for v, m in pairs:
