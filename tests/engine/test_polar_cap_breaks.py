@@ -2,8 +2,8 @@
 
 A fitted side's jet knots used to be C2 breaks of the degree-6 boundary space
 (multiplicity 4: three poles more each), then simple breaks; where the jets'
-top derivative barely jumps (:func:`breaks.knot_jumps`) and the side has no
-kink they are now no breaks at all.  Checked: the jump estimate against its
+top derivative barely jumps (:func:`breaks.knot_jumps`) and no ringing kink
+is next to them they are now no breaks at all.  Checked: the jump estimate against its
 definition, which knots are dropped, that the per-side and all-sides break
 lists still agree, and that the fill keeps its figures with fewer poles.  Also the banded solver
 of the cyclic least squares (:func:`space.solve_spd_banded`) against a dense one.
@@ -101,17 +101,20 @@ def test_fitted_smooth_sides_get_no_breaks_exact_ones_keep_c2():
     assert np.all(exact[1] == breaks.C2_MULT)      # C'' of a degree-5 jet: C2 at a simple knot
 
 
-def test_a_side_with_a_kink_keeps_its_multiple_breaks():
-    """The kink: C0 (multiplicity 6); the side's other knots: C2 breaks (near a kink the
-    fit meets the jets' noise and the multiple knots localise it; simple breaks there let
-    the kink's ringing reach further: the 1e-3 kink of test_polar_jump_pieces then takes
-    3 passes); the smooth sides: no breaks."""
-    t, mult, side = breaks.all_jet_breaks(_boundary(_fitted_hole(kink_side=2)))
-    kinked = side == 2
-    at_kink = kinked & np.isclose(t, 0.37)
-    assert at_kink.sum() == 1 and mult[at_kink][0] == breaks.DEGREE
-    assert np.all(mult[kinked & ~at_kink] == breaks.C2_MULT) and kinked.sum() == 12
-    assert np.all(kinked)                          # the smooth sides: no breaks
+def test_a_kink_that_does_not_ring_keeps_only_its_own_break():
+    """A C0 knot of smooth curves (the same curves, knot inserted: its top derivative does
+    not jump, under ``RING_RTOL``): the kink keeps its C0 break (multiplicity 6) and the
+    side its first and last knot as C2 breaks; its other smooth knots go like those of
+    the smooth sides (a ringing kink keeps its neighbours: test_polar_jump_pieces)."""
+    bnd = _boundary(_fitted_hole(kink_side=2))
+    side, t, cont = breaks.jet_knot_table(bnd)
+    kink = cont <= breaks.KINK_CONT
+    assert kink.sum() == 1 and breaks.knot_jumps(bnd, side[kink], t[kink])[0] < 1e-9
+    ends = t[side == 2][[0, -1]]
+    got_t, mult, got_side = breaks.all_jet_breaks(bnd)
+    assert got_side.tolist() == [2, 2, 2]
+    assert got_t == pytest.approx([ends[0], 0.37, ends[1]], abs=1e-12)
+    assert mult.tolist() == [breaks.C2_MULT, breaks.DEGREE, breaks.C2_MULT]
 
 
 @pytest.mark.parametrize("kink_side", [None, 1])

@@ -95,8 +95,9 @@ def test_pieces_at_the_jump_and_its_ringing_are_marked_and_the_rest_not():
     i = int(np.argmin(np.abs(u - ju[0])))
     assert abs(u[i] - ju[0]) < 1e-9 and out[i] and out[i - 1]      # both pieces at the break
     assert ratio[i] > 1e3 and np.all(out[ratio > 1])                 # every bad piece explained
-    # a neighbourhood, not all: under a third of the period (here the kinked side, 0.25)
-    assert np.diff(np.append(u, 1.0))[out].sum() < 1 / 3
+    # a neighbourhood, not all: under 40 % of the period (the kinked side is 0.25; its
+    # smooth knots away from the kink are no breaks, so its pieces are long: 0.37)
+    assert np.diff(np.append(u, 1.0))[out].sum() < 0.4
 
 
 @pytest.mark.parametrize("move", [0.0, 1e-9])
@@ -139,3 +140,30 @@ def test_ringing_grows_monotonically_with_its_seeds(seed):
     for k in np.flatnonzero(new):
         nb = [(k - 1) % 60, (k + 1) % 60]
         assert any(b[j] and ratio[k] <= fill.RING * ratio[j] for j in nb), k
+
+
+@pytest.mark.parametrize("move", [1e-5, 1e-3])
+def test_a_ringing_kink_keeps_the_breaks_next_to_it(move):
+    """A tangent kink (its top derivative jumps: above ``RING_RTOL``) keeps its C0 break
+    and the smooth knots either side of it as C2 breaks (they localise its ringing), and
+    the side keeps its first and last knot; its other smooth knots, whose jets join
+    smoothly, are no breaks."""
+    bnd = Boundary(_kinked_hole(move), fill.estimate_pole(_kinked_hole(move))[0])
+    side, t, cont = breaks.jet_knot_table(bnd)
+    kink = cont <= breaks.KINK_CONT
+    assert kink.sum() == 1 and breaks.knot_jumps(bnd, side[kink], t[kink])[0] > breaks.RING_RTOL
+    i = int(kink.nonzero()[0][0])
+    tk, mult, sk = breaks.all_jet_breaks(bnd)
+    assert np.all(sk == KINK_SIDE) and 3 <= tk.size < (side == KINK_SIDE).sum()
+    j = int(np.searchsorted(tk, t[i] - 1e-12))
+    assert tk[j - 1:j + 2] == pytest.approx(t[i - 1:i + 2], abs=1e-12)
+    assert mult[j - 1:j + 2].tolist() == [breaks.C2_MULT, breaks.DEGREE, breaks.C2_MULT]
+    # the others kept: the side's ends, and knots whose own jumps are not small (the moved
+    # pole's neighbourhood)
+    own = t[side == KINK_SIDE]
+    assert tk[0] == own[0] and tk[-1] == own[-1]
+    rest = np.ones(tk.size, bool)
+    rest[j - 1:j + 2] = rest[0] = rest[-1] = False
+    assert np.all(breaks.knot_jumps(bnd, sk[rest], tk[rest]) > breaks.JUMP_RTOL)
+    # the per-side rule agrees (its jet breaks come after the corner, D_v and blend ones)
+    assert breaks.side_breaks(bnd, KINK_SIDE)[1][-tk.size:].tolist() == mult.tolist()

@@ -10,12 +10,14 @@ u except at known points:
   ``B_vv`` contains ``C''``, ``D'``, ``E``), only for sides with few knots:
   every break costs poles and pole-evaluation accuracy, and the many knots
   of a long fitted side join smooth data almost smoothly; on a fitted side
-  without kinks a knot where the jets' top derivative barely jumps
+  a smooth knot where the jets' top derivative barely jumps
   (:func:`knot_jumps`) is no break at all: the data are as smooth there as
   between knots, and the pieces' spans follow the data, not the jets' knot
   density (a C2 break costs 3 poles, a simple one still splits the side into
   pieces of at least one span each: the sphere holes' caps, 4 sides,
-  312 -> 180 -> 140 poles);
+  312 -> 180 -> 140 poles); on a side with kinks the smooth knots next to a
+  kink that rings (``RING_RTOL``) and the side's end knots stay breaks
+  (:func:`_soft_knots`; ellipsoid 393 -> 330 u-poles, saddle 466 -> 414);
 * the breaks of the cubic D_v space (corners and thirds of the sides), multiplicity 4 so
   that the cubic space and its products nest in the degree-6 one.
 
@@ -51,12 +53,19 @@ KINK_CONT = 0
 BLEND_MULT = 2
 #: Two breaks closer than this (in u) are merged.
 MERGE_TOL = 1e-9
-#: Relative effect of a jet knot (:func:`knot_jumps`) under which a knot of a fitted side
-#: without kinks is no break (the fit's residual check still sees what it leaves).  The
+#: Relative effect of a jet knot (:func:`knot_jumps`) under which a smooth knot of a fitted
+#: side is no break (the fit's residual check still sees what it leaves).  The
 #: bench's fitted sphere and conic sides: <= 1e-5; the sides near kinks of B-spline
-#: neighbours (saddle, bumpy, the 12-gon sheet): 1e-3 to 1e-1 (they keep their C2 breaks
-#: by the kink rule anyway).  0 turns the rule off.
+#: neighbours (saddle, bumpy, the 12-gon sheet): 1e-3 to 1e-1 (most of them keep their
+#: C2 breaks next to a ringing kink anyway, ``RING_RTOL``).  0 turns the rule off.
 JUMP_RTOL = 1e-4
+#: Relative top-derivative jump (:func:`knot_jumps`) above which a kink's error rings into
+#: the next pieces, so that the smooth knots either side of it stay breaks
+#: (:func:`_soft_knots`).  The ellipsoid's kinks (C1 knots of its intersection curves):
+#: 3e-5 to 0.11; the saddle's (B-spline neighbours' kinks) up to 5e5: without the rule
+#: (and without the side-end rule) the saddle takes a second fit pass.  1e-3 and 0.1 give
+#: the same passes and figures on the bench holes (ellipsoid 333 / 326 u-poles, 330 here).
+RING_RTOL = 1e-2
 
 
 def dv_fractions():
@@ -140,17 +149,17 @@ def side_breaks(bnd, k):
     a, b = bnd.breaks[j], bnd.breaks[j + 1]
     side = bnd.hole.sides[k]
     t, cont = _jet_knots(side, bnd.need_e)
-    smooth = not side.exact and not np.any(cont <= KINK_CONT)      # all_jet_breaks' rule
+    kink = cont <= KINK_CONT
+    soft = np.zeros(t.size, bool)             # all_jet_breaks' rule
+    if not side.exact and t.size and JUMP_RTOL > 0:
+        soft = _soft_knots(kink, knot_jumps(bnd, np.full(t.size, k), t), np.zeros(t.size, int))
     if t.size > MAX_JET_BREAKS:
         # many knots: keep only the kinks (data at most C0 there), where uniform spans
         # converge slowest; the many knots of a long fitted side join almost smoothly
-        kink = cont <= KINK_CONT
-        t, cont = (t[kink], cont[kink]) if kink.sum() <= MAX_JET_BREAKS else \
-            (np.zeros(0), np.zeros(0, int))
-    mult = np.clip(DEGREE - np.maximum(cont, 0), 1, DEGREE)
-    if smooth and t.size and JUMP_RTOL > 0:
-        keep = knot_jumps(bnd, np.full(t.size, k), t) > JUMP_RTOL
-        t, mult = t[keep], mult[keep]
+        keep = kink if kink.sum() <= MAX_JET_BREAKS else np.zeros(t.size, bool)
+    else:
+        keep = ~soft
+    t, mult = t[keep], np.clip(DEGREE - np.maximum(cont[keep], 0), 1, DEGREE)
     if n == 1:                                # t = 1 - u, no corners
         s = 1 - t
         s0 = np.arange(8) / 8                  # coarse breaks of the cubic D_v
@@ -220,7 +229,8 @@ def all_jet_breaks(bnd):
 
     The distinct knots of all the sides' jet curves and the smallest
     continuity there (:func:`jet_knot_table`), then the ``MAX_JET_BREAKS`` rule
-    per side, and no break where :func:`knot_jumps` finds the jets joining smoothly.
+    per side, and no break where :func:`knot_jumps` finds the jets joining smoothly
+    (:func:`_soft_knots`).
 
     Returns
     -------
@@ -235,15 +245,46 @@ def all_jet_breaks(bnd):
     kinks = np.bincount(side, weights=cont <= KINK_CONT, minlength=n)
     keep = ~many[side] | ((cont <= KINK_CONT) & (kinks[side] <= MAX_JET_BREAKS))
     mult = np.minimum(np.maximum(DEGREE - np.maximum(cont, 0), 1), DEGREE)   # clip
-    # a fitted side without kinks whose jets join almost smoothly at a knot: no break
-    # there (4 poles fewer than the C2 break; near a kink the fit meets the jets' noise
-    # and keeps the multiple knots that localise it)
+    # a knot of a fitted side where the jets join almost smoothly: no break there (4 poles
+    # fewer than the C2 break; :func:`_soft_knots`)
     fitted = np.array([not s.exact for s in bnd.hole.sides])
-    soft = fitted[side] & (kinks[side] == 0)
-    if soft.any() and JUMP_RTOL > 0:
-        soft[soft] = knot_jumps(bnd, side[soft], t[soft]) <= JUMP_RTOL
+    cand = fitted[side]
+    if cand.any() and JUMP_RTOL > 0:
+        soft = np.zeros(t.size, bool)
+        soft[cand] = _soft_knots(cont[cand] <= KINK_CONT,
+                                 knot_jumps(bnd, side[cand], t[cand]), side[cand])
         keep &= ~soft
     return t[keep], mult[keep], side[keep]
+
+
+def _soft_knots(kink, jump, side):
+    """The smooth jet knots that are no breaks, (r,) bool.
+
+    A knot (not a kink) whose jets join almost smoothly (``jump``, :func:`knot_jumps`,
+    at most ``JUMP_RTOL``), except, on a side with kinks, the knots next to a kink
+    that rings (its own jump above ``RING_RTOL``: the fit meets the jets' noise there
+    and the multiple knots localise it) and the side's first and last knot (next to
+    the corners: without them two sides of the cylinder-revolution-cone hole of the
+    robustness table refine to 115 and 109 spans instead of 78 and 72, and its G2 on
+    the middle 80 % triples, 7.3e-4 -> 2.3e-3).
+
+    Parameters
+    ----------
+    kink : ndarray (r,) bool, the knots where the data are at most C0 (``KINK_CONT``)
+    jump : ndarray (r,), :func:`knot_jumps` at the knots
+    side : ndarray of int (r,), the knots' sides, sorted
+    """
+    r = side.size
+    same = side[1:] == side[:-1]
+    ring = kink & (jump > RING_RTOL)
+    near = np.zeros(r, bool)                           # next to a ringing kink
+    near[1:] |= ring[:-1] & same
+    near[:-1] |= ring[1:] & same
+    ends = np.ones(r, bool)                            # first or last knot of its side
+    ends[1:-1] = ~same[:-1] | ~same[1:]
+    kinked = np.zeros(int(side.max()) + 1 if r else 0, bool)
+    kinked[side[kink]] = True
+    return ~kink & (jump <= JUMP_RTOL) & ~((near | ends) & kinked[side])
 
 
 @functools.lru_cache(maxsize=None)
