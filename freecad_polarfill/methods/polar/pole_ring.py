@@ -224,10 +224,13 @@ def _snap(rows, normal, reach, slide):
     out = np.array(rows, float)
     O = out[0, 0, :3]
     N = representable_normal(ring_normal(out)) if normal is None else normal
+    m = out.shape[0]
     d = out[:, 1, :3] - O
-    before = float(np.abs(exact_heights(out[:, 1, :3], O, N)).max())
-    R1 = O + (d - (d @ N)[:, None] * N)                             # projected, then rounded
-    h = exact_heights(R1, O, N)
+    # the ring as given and projected (then rounded), their exact heights in one call
+    both = np.empty((2 * m, 3))
+    both[:m], both[m:] = out[:, 1, :3], O + (d - (d @ N)[:, None] * N)
+    hh = exact_heights(both, O, N)
+    before, R1, h = float(np.abs(hh[:m]).max()), both[m:], hh[m:]
     a = int(np.abs(N).argmax())
     ulp = np.spacing(np.abs(R1[:, a]))
     k = np.rint(-h / (ulp * N[a]))                                # step 1, in ulps of x_a
@@ -351,15 +354,21 @@ def second_ring_moves(old, new, normal, knots, degree):
 def _projected_differences(old, new, O, X, Y, N):
     """Pole columns (m, 6) of :func:`second_ring_moves`: ``(R_1 - O) . X``, ``. Y`` of the
     old and the new rows (m, q + 1, >= 3), then ``(R_2 - 2 R_1 + O) . N`` of both
-    (D_v / q and D_vv / (q (q - 1)) of Bezier rows, projected on the frame X, Y, N (3,))."""
+    (D_v / q and D_vv / (q (q - 1)) of Bezier rows, projected on the frame X, Y, N (3,)).
+
+    Old and new rows stacked (2 m, 3): one 2-D product each for X, Y and N (the batched
+    (m, 2, 3) x (3, 2) product ran one tiny product per pole: 81 -> 42 us on the
+    ellipsoid hole's 393 poles), the same sums."""
     m = old.shape[0]
-    R1, R2, XY = np.empty((m, 2, 3)), np.empty((m, 2, 3)), np.empty((3, 2))
-    R1[:, 0], R1[:, 1] = old[:, 1, :3], new[:, 1, :3]                # (m, 2, 3)
-    R2[:, 0], R2[:, 1] = old[:, 2, :3], new[:, 2, :3]
+    R1, R2, XY = np.empty((2, m, 3)), np.empty((2, m, 3)), np.empty((3, 2))
+    R1[0], R1[1] = old[:, 1, :3], new[:, 1, :3]                      # (2, m, 3)
+    R2[0], R2[1] = old[:, 2, :3], new[:, 2, :3]
     XY[:, 0], XY[:, 1] = X, Y
     out = np.empty((m, 6))
-    out[:, :4] = np.matmul(R1 - O, XY).reshape(-1, 4)                 # (m, 2, 2)
-    out[:, 4:] = (R2 - 2 * R1 + O) @ N
+    ab = (R1 - O).reshape(2 * m, 3) @ XY                              # (2 m, 2)
+    out[:, 0:2], out[:, 2:4] = ab[:m], ab[m:]
+    s = (R2 - 2 * R1 + O).reshape(2 * m, 3) @ N                      # (2 m,)
+    out[:, 4], out[:, 5] = s[:m], s[m:]
     return out
 
 
