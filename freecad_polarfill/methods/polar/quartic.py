@@ -92,12 +92,17 @@ GUARD_ROUNDS = 3
 
 
 def _derivatives(rows):
-    """Cartesian v-derivatives 1..4 at v = 0 of degree-6 radial Bezier rows (m, 7, 4)."""
-    R = rows[:, :5, :3]
-    d1 = 6 * (R[:, 1] - R[:, 0])
-    d2 = 30 * (R[:, 2] - 2 * R[:, 1] + R[:, 0])
-    d3 = 120 * (R[:, 3] - 3 * R[:, 2] + 3 * R[:, 1] - R[:, 0])
-    d4 = 360 * (R[:, 4] - 4 * R[:, 3] + 6 * R[:, 2] - 4 * R[:, 1] + R[:, 0])
+    """Cartesian v-derivatives 1..4 at v = 0 of degree-6 radial Bezier rows (m, 7, 4),
+    (m, 3) each (NURBS Book eq. 3.8: forward differences of the first five rows).
+
+    The rows are copied row-major first ((5, m, 3)): the differences then run on
+    contiguous (m, 3) arrays instead of views strided by the row length (the same
+    operations: 75 -> 52 us on the ellipsoid hole's 393 poles)."""
+    R = np.ascontiguousarray(rows[:, :5, :3].transpose(1, 0, 2))              # (5, m, 3)
+    d1 = 6 * (R[1] - R[0])
+    d2 = 30 * (R[2] - 2 * R[1] + R[0])
+    d3 = 120 * (R[3] - 3 * R[2] + 3 * R[1] - R[0])
+    d4 = 360 * (R[4] - 4 * R[3] + 6 * R[2] - 4 * R[1] + R[0])
     return d1, d2, d3, d4
 
 
@@ -242,7 +247,10 @@ def _grid_poles(rows, v, more=None):
     v = tuple(float(x) for x in v)
     b6, b5 = _bernstein(v)
     m, nv = rows.shape[0], b6.shape[1]
-    P = np.matmul(rows[:, :, :3].transpose(0, 2, 1), _radial_weights(v))       # (m, 3, 2 nv)
+    # (m, 3, 7) x (7, 2 nv) as one 2-D product of the (3 m, 7) rows (the batched product
+    # ran one tiny product per pole; the same sums, bit for bit on the bench caps)
+    P = np.dot(rows[:, :, :3].transpose(0, 2, 1).reshape(3 * m, -1),
+               _radial_weights(v)).reshape(m, 3, 2 * nv)                          # (m, 3, 2 nv)
     pv, pu = P[:, :, :nv].reshape(m, 3 * nv), P[:, :, nv:].reshape(m, 3 * nv)
     if more is not None:
         pv, pu = np.concatenate([pv, more], axis=1), np.concatenate([pu, more], axis=1)
@@ -279,8 +287,10 @@ def _turn(grid, dr, dr1, parts=False):
     """
     su, sv, b3, c5 = grid["su"], grid["sv"], grid["b3"], grid["c5"]
     uu, vv, uv = (einsum("kdv,kdv->kv", a, b) for a, b in ((su, su), (sv, sv), (su, sv)))
-    u1, v1 = np.matmul(dr1[:, None], su)[:, 0], np.matmul(dr1[:, None], sv)[:, 0]    # (k, nv)
-    u0, v0 = np.matmul(dr[:, None], su)[:, 0], np.matmul(dr[:, None], sv)[:, 0]
+    # dR_3' . S_u, dR_3' . S_v, dR_3 . S_u, dR_3 . S_v (k, nv): einsum, not k (1, 3) x (3, nv)
+    # matmuls (the same sums)
+    u1, v1, u0, v0 = (einsum("kd,kdv->kv", a, b) for a, b in ((dr1, su), (dr1, sv), (dr, su),
+                                                                (dr, sv)))
     J2 = np.maximum(uu * vv - uv * uv, 1e-300)
     lin = (b3 * (vv * u1 - uv * v1) + c5 * (uu * v0 - uv * u0)) / J2
     quad = b3 * c5 * (u1 * v0 - u0 * v1) / J2
