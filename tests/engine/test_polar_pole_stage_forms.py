@@ -98,3 +98,28 @@ def test_derivatives_equal_the_strided_differences():
     got = quartic._derivatives(rows)
     assert all(g.shape == (137, 3) and g.flags.c_contiguous and np.array_equal(g, r)
                for g, r in zip(got, ref))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_moved_quadric_distance_equals_a_fresh_evaluation(seed):
+    """quadric._moved_distance (the step's move put into Q's exact quadratic expansion)
+    against the distance evaluated at the moved samples (what follow did before)."""
+    from freecad_polarfill.methods.polar import quadric
+    rng = np.random.default_rng(80 + seed)
+    A = np.diag(rng.uniform(0.2, 2.0, 3))
+    Rq = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    A = Rq @ A @ Rq.T
+    b, cc = rng.normal(size=3) * 0.1, -1.0
+    c, size = rng.uniform(-20, 20, 3), float(rng.uniform(2, 30))
+    quad = (A, b, cc, c, size)
+    dist, _ = quadric._distance_function(quad)
+    s, r = int(rng.integers(20, 400)), 9
+    P = c + size * rng.normal(size=(s, r, 3))
+    bk = quadric._bernstein(quadric.FOLLOW_DEGREE)[:, quadric.FOLLOW_ROW]
+    Y = rng.normal(scale=1e-2 * size, size=(s, 3))
+    d, n, Q, G = dist(P, gradient=True)
+    d0, n0 = dist(P)
+    assert np.array_equal(d, d0) and np.array_equal(n, n0)      # the extra outputs change nothing
+    ref = np.abs(dist(P - bk[None, :, None] * Y[:, None, :], False)[0]).max()
+    got = quadric._moved_distance(quad, Q, G, bk, Y)
+    assert abs(got - ref) <= 1e-12 * ref

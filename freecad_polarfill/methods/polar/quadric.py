@@ -252,14 +252,16 @@ def _distance_function(quad):
     A, b, cc, c, size = quad
     A2 = 2.0 * A
 
-    def dist(P, normals=True):                     # signed distance and unit gradient
+    def dist(P, normals=True, gradient=False):     # signed distance and unit gradient
         shp = P.shape[:-1]
         g = (P.reshape(-1, 3) - c) / size          # (k, 3): one 2-D product, not a stack of them
         G = g @ A2 + b
         Q = 0.5 * einsum("ij,ij->i", g, G + b) + cc                 # g A g + b g + c
         gn = np.sqrt(einsum("ij,ij->i", G, G))
-        return (size * Q / gn).reshape(shp), \
+        out = (size * Q / gn).reshape(shp), \
             ((G / gn[:, None]).reshape(shp + (3,)) if normals else None)
+        # ``gradient``: also Q (...) and grad Q (..., 3), scaled coordinates (:func:`_moved_distance`)
+        return out + (Q.reshape(shp), G.reshape(shp + (3,))) if gradient else out
     return dist, size
 
 
@@ -285,9 +287,12 @@ def follow(rows, quad, knots):
     evaluation less; the step's data then differ by rounding only, which the
     weakly determined row 5 (Tikhonov ``1e-12``) turns into pole moves up to
     5e-7 on the ellipsoid hole (the surface moves 1.7e-8, every metric of
-    ``bench/run.py`` is unchanged).  The distance after the step is taken at
+    ``bench/run.py`` is unchanged).  The distance after the step is that at
     the samples moved by the step's own move (``B_5(v_r) Y(u_s)``), not at a
-    fresh evaluation of the surface.  Two distance evaluations in all.
+    fresh evaluation of the surface; for a quadric it comes from Q's exact
+    quadratic expansion in that move (:func:`_moved_distance`: dot products with
+    Y, no second evaluation at the moved samples), so one distance evaluation in
+    all; a height field is evaluated again at the moved samples.
 
     Parameters
     ----------
@@ -320,8 +325,10 @@ def follow(rows, quad, knots):
         rows = pole_height.match_pole(elevate_v(rows, q), quad, quad.pole()[1])
     P = surface(rows, _bernstein(rows.shape[1] - 1))
     # distances (s, r) and normals (s, r, 3) at the samples: the check's, and the first
-    # step's (degree elevation does not move the surface: the same to rounding)
-    d, n = dist(P)
+    # step's (degree elevation does not move the surface: the same to rounding); a
+    # quadric's Q and grad Q too, for the distance after the step (:func:`_moved_distance`)
+    field = isinstance(quad, pole_height.HeightField)
+    d, n, *QG = dist(P) if field else dist(P, gradient=True)
     before = float(np.abs(d).max())
     if before <= FOLLOW_RTOL * size:
         return rows, before, before
@@ -330,15 +337,40 @@ def follow(rows, quad, knots):
     w = np.sqrt(bk @ bk)
     for step in range(FOLLOW_STEPS):
         if step:
+            P = P - bk[None, :, None] * Ys[:, None, :]
             d, n = dist(P)
         x = np.matmul((d * bk)[:, None, :], n)[:, 0]            # (s, 3): W x-hat n
         # (W N^T N + eps) y = N^T x: the cyclic-banded least squares of sqrt(W) N y = x / sqrt(W)
         y = space.faired_lsq(Bu * w, cols, x / w, m, knots, 6, FOLLOW_FAIR, 1e-12)
         rows[:, k, :3] -= y
-        # the samples move with row k alone: by B_k(v_r) times the spline of -y at u_s
-        P = P - bk[None, :, None] * np.matmul(Bs, y.take(cs, axis=0)).reshape(len(Bu), 1, 3)
-    after = float(np.abs(dist(P, False)[0]).max())
+        # the samples move with row k alone: by -B_k(v_r) times the spline of y at u_s
+        Ys = np.matmul(Bs, y.take(cs, axis=0)).reshape(len(Bu), 3)            # (s, 3)
+    if field or FOLLOW_STEPS > 1:
+        after = float(np.abs(dist(P - bk[None, :, None] * Ys[:, None, :], False)[0]).max())
+    else:       # a quadric's distance after the move: its exact expansion at the samples
+        after = _moved_distance(quad, *QG, bk, Ys)
     return rows, before, after
+
+
+def _moved_distance(quad, Q, G, bk, Y):
+    """Largest |distance| ``size Q / |grad Q|`` (model units) of a quadric at the samples
+    moved by ``-bk[r] Y[s]`` (bk (r,), Y (s, 3)), from Q (s, r) and G = grad Q (s, r, 3)
+    at the samples before the move (scaled coordinates ``g = (x - c) / size``).
+
+    Q is quadratic: with ``dg = -bk Y / size``, ``Q(g + dg) = Q + G . dg + dg^T A dg``
+    and ``grad Q(g + dg) = G + 2 A dg`` exactly, so the moved distances come from the
+    dot products of G with Y and A Y (s, r) and two per-sample scalars, instead of a
+    new evaluation at every moved sample (which :func:`follow` made before: the same
+    figure to rounding).
+    """
+    A, size = quad[0], quad[4]
+    AY = Y @ A / size                                               # (s, 3): A dg / (-bk)
+    Yg = Y / size
+    GY, GAY = einsum("srd,sd->sr", G, Yg), einsum("srd,sd->sr", G, AY)
+    YAY, AY2 = einsum("sd,sd->s", Yg, AY)[:, None], einsum("sd,sd->s", AY, AY)[:, None]
+    Qm = Q - bk * GY + (bk * bk) * YAY
+    Gm2 = einsum("srd,srd->sr", G, G) - 4 * bk * GAY + 4 * (bk * bk) * AY2
+    return float(np.abs(size * Qm / np.sqrt(Gm2)).max())
 
 
 @lru_cache(maxsize=None)
