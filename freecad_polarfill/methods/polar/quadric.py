@@ -30,6 +30,7 @@ import numpy as np
 
 from ...nurbs.basis import bernstein
 from . import pole_height, space
+from ...nurbs.lean import dot3_cm
 from .construct import cross, einsum, frame, norm, row_norms, svd_thin
 from .hermite import elevate_v
 
@@ -252,16 +253,22 @@ def _distance_function(quad):
     A, b, cc, c, size = quad
     A2 = 2.0 * A
 
+    bc = b[:, None]
+
     def dist(P, normals=True, gradient=False):     # signed distance and unit gradient
+        # component-major (3, k): the gradient by one (3, 3) x (3, k) product, the dot
+        # products by nurbs.lean.dot3_cm (the (k, 3) x (3, 3) product and the two row
+        # einsums took 1.7x as long on the ellipsoid hole's 2754 samples; the products
+        # round differently in the last bit at some samples)
         shp = P.shape[:-1]
-        g = (P.reshape(-1, 3) - c) / size          # (k, 3): one 2-D product, not a stack of them
-        G = g @ A2 + b
-        Q = 0.5 * einsum("ij,ij->i", g, G + b) + cc                 # g A g + b g + c
-        gn = np.sqrt(einsum("ij,ij->i", G, G))
-        out = (size * Q / gn).reshape(shp), \
-            ((G / gn[:, None]).reshape(shp + (3,)) if normals else None)
-        # ``gradient``: also Q (...) and grad Q (..., 3), scaled coordinates (:func:`_moved_distance`)
-        return out + (Q.reshape(shp), G.reshape(shp + (3,))) if gradient else out
+        g = ((P.reshape(-1, 3) - c) / size).T      # (3, k): a transposed view
+        G = A2 @ g + bc
+        Q = 0.5 * dot3_cm(g, G + bc) + cc                           # g A g + b g + c
+        gn = np.sqrt(dot3_cm(G, G))
+        out = (size * Q / gn).reshape(shp), ((G / gn).T.reshape(shp + (3,)) if normals else None)
+        # ``gradient``: also Q (...) and grad Q (..., 3) in scaled coordinates
+        # (:func:`_moved_distance`)
+        return out + (Q.reshape(shp), G.T.reshape(shp + (3,))) if gradient else out
     return dist, size
 
 
@@ -332,7 +339,8 @@ def follow(rows, quad, knots):
     before = float(np.abs(d).max())
     if before <= FOLLOW_RTOL * size:
         return rows, before, before
-    rows = elevate_v(rows, q).copy()
+    up = elevate_v(rows, q)                 # a new array, unless rows had degree q already
+    rows = up.copy() if up is rows else up
     bk = _bernstein(q)[:, k]
     w = np.sqrt(bk @ bk)
     for step in range(FOLLOW_STEPS):
