@@ -303,7 +303,7 @@ def _frame(N):
     return X, np.array([n1 * x2 - n2 * x1, n2 * x0 - n0 * x2, n0 * x1 - n1 * x0])   # N x X
 
 
-def second_ring_moves(old, new, normal, knots, degree):
+def second_ring_moves(old, new, normal, knots, degree, pole_form=None):
     """Normal moves of the second ring restoring Condition 2 after the first ring moved.
 
     Shi 2013 eq. (8): ``D_vv . N = L alpha^2 + 2 M alpha beta + R beta^2`` with
@@ -332,6 +332,14 @@ def second_ring_moves(old, new, normal, knots, degree):
         Unit normal of the new first ring's plane.
     knots : ndarray
         Unwrapped periodic u-knots of the rows; ``degree`` their degree.
+    pole_form : (H (2, 2), X (3,), Y (3,)), optional
+        The pole's second fundamental form ``[[L, M], [M, R]]`` in the tangent frame
+        X, Y (the cap's own, :func:`fill.fill`'s L, M, R): eq. (8) with it instead of
+        L, M, R refitted to the old rows, so the old rows are not evaluated (3 spline
+        columns, not 6, and no :func:`conditions.fit_lmr`), and the residual the old
+        rows had against it is removed too (ellipsoid hole: Condition 2 residual
+        7.9e-14 -> 7.5e-14, pole spread at 1e-4 / 1e-5 1.5e-8 / 9.0e-9 -> 1.1e-8 /
+        5.2e-9; round hole unchanged).  Its plane must be the normal's.
 
     Returns
     -------
@@ -342,11 +350,15 @@ def second_ring_moves(old, new, normal, knots, degree):
     t = space.sample_params(knots, degree, degree + 2)
     B, cols = space.design_rows(knots, degree, t)                 # (k, p + 1) each
     O, X, Y = old[0, 0, :3], *_frame(normal)
-    # alpha, beta (old, new) and D_vv . N / (q - 1) (old, new) at t, (k,) each: the poles
-    # projected on X, Y, N first (linear maps: 6 spline columns, no (k, 3) products)
-    a0, b0, a, b, s0, s1 = (q * space.spline_values(
-        B, cols, _projected_differences(old, new, O, X, Y, normal))).T
-    (L, M, R), _ = fit_lmr(a0, b0, (q - 1) * s0)
+    if pole_form is None:
+        # alpha, beta (old, new) and D_vv . N / (q - 1) (old, new) at t, (k,) each: the
+        # poles projected on X, Y, N first (linear maps: 6 spline columns, no (k, 3) products)
+        a0, b0, a, b, s0, s1 = (q * space.spline_values(
+            B, cols, _projected_differences(old, new, O, X, Y, normal))).T
+        (L, M, R), _ = fit_lmr(a0, b0, (q - 1) * s0)
+    else:
+        L, M, R = _form_in_frame(*pole_form, X, Y)
+        a, b, s1 = (q * space.spline_values(B, cols, _projected_new(new, O, X, Y, normal))).T
     res = L * a * a + 2 * M * a * b + R * b * b - (q - 1) * s1
     return space.cyclic_lsq(B, cols, res, old.shape[0]).reshape(-1) / (q * (q - 1))
 
@@ -372,7 +384,27 @@ def _projected_differences(old, new, O, X, Y, N):
     return out
 
 
-def g2_first_ring(rows, normal, knots, degree, reach=REACH):
+def _projected_new(new, O, X, Y, N):
+    """Pole columns (m, 3) ``(R_1 - O) . X``, ``. Y`` and ``(R_2 - 2 R_1 + O) . N`` of the
+    new rows (m, q + 1, >= 3) alone (:func:`second_ring_moves` with a given pole form)."""
+    R1 = new[:, 1, :3] - O
+    out = np.empty((new.shape[0], 3))
+    out[:, 0], out[:, 1] = R1 @ X, R1 @ Y
+    out[:, 2] = (new[:, 2, :3] - 2 * new[:, 1, :3] + O) @ N
+    return out
+
+
+def _form_in_frame(H, X0, Y0, X, Y):
+    """(L, M, R) of the tangent-plane form H (2, 2) given in the frame X0, Y0 (3,), in the
+    frame X, Y (3,) of the same plane: ``P^T (P0 H P0^T) P`` with ``P = [X Y]``."""
+    P0, P = np.empty((3, 2)), np.empty((3, 2))
+    P0[:, 0], P0[:, 1], P[:, 0], P[:, 1] = X0, Y0, X, Y
+    T = P0.T @ P                                                  # (2, 2): X, Y in X0, Y0
+    F = T.T @ np.asarray(H, float) @ T
+    return float(F[0, 0]), float(0.5 * (F[0, 1] + F[1, 0])), float(F[1, 1])
+
+
+def g2_first_ring(rows, normal, knots, degree, reach=REACH, pole_form=None):
     """The first ring snapped (steps 1-3, slide included), the second moved to keep Condition 2.
 
     The second ring moves by twice the first ring's move, which keeps
@@ -393,6 +425,9 @@ def g2_first_ring(rows, normal, knots, degree, reach=REACH):
         Unwrapped periodic u-knots of the rows (the cap's ``knots_u``).
     degree : int
         Their u-degree.
+    pole_form : (H (2, 2), X (3,), Y (3,)), optional
+        The pole's second fundamental form in the frame X, Y, for
+        :func:`second_ring_moves` (default: refitted to the rows).
 
     Returns
     -------
@@ -407,7 +442,7 @@ def g2_first_ring(rows, normal, knots, degree, reach=REACH):
     move = out[:, 1, :3] - old[:, 1, :3]
     out[:, 2, :3] += 2.0 * move
     if _tangential_move(move, N, old) > SECOND_RING_RTOL:
-        out[:, 2, :3] += second_ring_moves(old, out, N, knots, degree)[:, None] * N
+        out[:, 2, :3] += second_ring_moves(old, out, N, knots, degree, pole_form)[:, None] * N
     return out, before, after
 
 
