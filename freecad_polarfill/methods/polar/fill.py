@@ -852,6 +852,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     start, end = tuple(hom[0]), tuple(hom[1])
     third = hermite.pole_third(start, end, N) if radial_degree >= 6 else None
     quartic_res = None
+    form = np.array([[L, M], [M, R]], float)
     # the cap follows its quadric or height field (degree 8, quadric.follow)
     follows = quad is not None and follow_quadric and pole is None and normal is None \
         and curvatures is None and radial_degree == 6
@@ -862,7 +863,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if third is not None and pole_quartic and not matched:
         rows, quartic_res = quartic.smooth_pole_quartic(
             hermite.bezier_rows(start, end, 6, third), knots, X, Y, N,
-            np.array([[L, M], [M, R]]), bnd.breaks[:-1] if multi else ())
+            form, bnd.breaks[:-1] if multi else ())
         rows = hermite.elevate_v(rows, radial_degree)
     else:
         rows = hermite.bezier_rows(start, end, radial_degree, third)
@@ -870,10 +871,12 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     if follows and rows.shape[1] == 7:
         rows, *follow = quadric.follow(rows, quad[4], knots)
         radial_degree = rows.shape[1] - 1
-    rows = pole_ring.g2_first_ring(rows, N, knots, 6)[0]   # rings 1, 2: on the plane, eq. 8 kept
+    # rings 1, 2: on the plane, eq. 8 kept; the pole's form is L, M, R by construction (rows 0-2
+    # carry it; the quartic correction and the follow change rows 3 and up only)
+    rows = pole_ring.g2_first_ring(rows, N, knots, 6, pole_form=(form, X, Y))[0]
     surf = Surface.from_homogeneous(6, radial_degree, knots, hermite.bezier_knots(radial_degree),
                                     rows, rational=False, periodic_u=True)
-    k1, k2 = eigvalsh(np.array([[L, M], [M, R]], float))[::-1]       # np.linalg.eigvalsh's syevd
+    k1, k2 = eigvalsh(form)[::-1]       # np.linalg.eigvalsh's syevd
     report = {"method": "polar", "degrees": (6, radial_degree),
               "control_points": tuple(int(x) for x in surf.shape), "pole": O, "normal": N,
               "L": L, "M": M, "R": R, "principal_curvatures": (float(k1), float(k2)),
