@@ -57,19 +57,111 @@ def _halves(c):
 def _all_halves(curves):
     """:func:`_halves` of several curves; those with the same degree and knots (a side's
     edge and field, the sides of a symmetric hole) in one split of their poles side by side
-    (Boehm's insertion combines every column alike: the same halves as one at a time)."""
+    (Boehm's insertion combines every column alike: the same halves as one at a time), and
+    the groups with different knots but the same degree, dimension and insertion count in
+    one stacked insertion (:func:`_split_stacked`)."""
     curves = [spline(c) for c in curves]
     out = [None] * len(curves)
+    single, stacks = [], {}
     for idx in knot_groups(curves):
         c0 = curves[idx[0]]
         if len(idx) == 1:
-            out[idx[0]] = _halves(c0)
+            single.append(idx[0])
             continue
         points, cols = side_by_side(curves, idx)
         both = _halves(Spline(c0.degree, c0.knots, points))
         for i, c in zip(idx, cols):
             out[i] = tuple(Spline(h.degree, h.knots, h.points[:, c]) for h in both)
+    for i in single:
+        c = curves[i]
+        t, k, r = _split_point(c)
+        if r > 0 and c.degree <= k < c.knots.size - c.degree - 1:
+            stacks.setdefault((c.degree, r, c.dim), []).append((i, t, k))
+        else:
+            out[i] = _halves(c)
+    for (p, r, _), items in stacks.items():
+        if len(items) == 1:
+            out[items[0][0]] = _halves(curves[items[0][0]])
+            continue
+        for (i, _, _), h in zip(items, _split_stacked([curves[i] for i, _, _ in items], p, r,
+                                                       [t for _, t, _ in items],
+                                                       [k for _, _, k in items])):
+            out[i] = h
     return out
+
+
+def _split_point(c):
+    """Where :func:`_halves` splits ``c`` (the knot nearest 1/2 within ``SPLIT_SNAP``, else
+    1/2), its span ``k`` (last knot <= t) and how often :func:`spline4.split_unit` inserts it."""
+    U = c.knots
+    k = U[np.abs(U - 0.5).argmin()]
+    t = float(k) if 0.0 < abs(k - 0.5) <= SPLIT_SNAP else 0.5
+    return t, int(U.searchsorted(t, side="right")) - 1, c.degree - int((U == t).sum())
+
+
+def _split_stacked(curves, p, r, ts, ks):
+    """:func:`_halves` of curves of one degree p that each need t inserted r times, their
+    Boehm windows stacked: the numbers of :func:`spline4.split_unit` (NURBS Book A5.1
+    repeated; the same factors ``(t - u_lo) / (u_hi - u_lo)`` and the same new poles
+    ``a P_i + (1 - a) P_(i-1)``, element by element) in one pass for all of them.
+
+    Parameters
+    ----------
+    curves : list of Spline
+        Open, on [0, 1], the same dimension d.
+    p, r : int
+    ts : list of float
+        Split parameters, inside (0, 1), not knots of full multiplicity.
+    ks : list of int
+        Spans of ts (last knot index <= t), p <= k < n.
+
+    Returns
+    -------
+    list of (Spline, Spline)
+        ``(left, reversed right)`` per curve, as :func:`_halves`.
+    """
+    c = len(curves)
+    t = np.array(ts)
+    kk = np.array(ks)
+    # knots U2[k - p + 1 .. k + r + p] of the repeated insertion: U[k-p+1..k], t x r, U[k+1..k+p]
+    Uw = np.empty((c, 2 * p + r))
+    for j, (cv, k) in enumerate(zip(curves, ks)):
+        Uw[j, :p] = cv.knots[k - p + 1:k + 1]
+        Uw[j, p + r:] = cv.knots[k + 1:k + p + 1]
+    Uw[:, p:p + r] = t[:, None]
+    hi = Uw[:, p + r:]                                            # (c, p)
+    lo = Uw[:, np.arange(r)[:, None] + np.arange(p)]              # (c, r, p): step j
+    a = ((t[:, None, None] - lo) / (hi[:, None, :] - lo))[..., None]
+    b = 1.0 - a
+    W = np.empty((c, p + r + 1, curves[0].dim))
+    for j, (cv, k) in enumerate(zip(curves, ks)):
+        W[j, :p + 1] = cv.points[k - p:k + 1]
+    for j in range(1, r + 1):
+        W[:, p + j] = W[:, p + j - 1]
+        W[:, j:p + j] = a[:, j - 1] * W[:, j:p + j] + b[:, j - 1] * W[:, j - 1:p + j - 1]
+    return [_cut(cv, p, r, float(tj), k, W[j]) for j, (cv, tj, k) in enumerate(zip(curves, t, kk))]
+
+
+def _cut(cv, p, r, t, k, W):
+    """The two halves of :func:`_split_stacked` for one curve from its window W (p + r + 1, d):
+    :func:`spline4.split_unit`'s knots and poles, the right half reversed (:func:`_halves`)."""
+    U, P = cv.knots, cv.points
+    k = int(k)
+    ul = np.empty(k + r + 2)                 # U2[:k + r + 1] and t, mapped onto [0, 1]
+    ul[:k + 1], ul[k + 1:] = U[:k + 1], t
+    ur = np.empty(U.size - k + p)            # t and U2[k + r - p + 1:]: t p + 1 times, U[k + 1:]
+    ur[:p + 1], ur[p + 1:] = t, U[k + 1:]
+    ul = (ul - U[0]) / (t - U[0])
+    ur = (ur - t) / (U[-1] - t)
+    for v in (ul, ur):
+        v[:p + 1], v[-p - 1:] = 0.0, 1.0
+    left = np.empty((k - p + r + 1, P.shape[1]))
+    left[:k - p], left[k - p:] = P[:k - p], W[:r + 1]
+    right = np.empty((P.shape[0] - k + p, P.shape[1]))   # reversed: P[k + 1:] and W[r:]
+    right[:P.shape[0] - k - 1], right[P.shape[0] - k - 1:] = P[:k:-1], W[:r - 1:-1]
+    U = 1.0 - ur[::-1]
+    U[:p + 1], U[-p - 1:] = 0.0, 1.0
+    return Spline(p, ul, left), Spline(p, U, right)
 
 
 def split_halves(sides):
