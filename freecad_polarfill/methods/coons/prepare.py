@@ -16,6 +16,7 @@ that satisfy Yang's three conditions:
 A hole with 1 or 2 sides is split into 3 or 4 sides first.
 """
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import lapack, lstsq
@@ -221,7 +222,7 @@ def _windows(H, spans):
     return H.knots[s[:, None] + np.arange(1 - p, p + 1)], H.cpw[s[:, None] - p + np.arange(p + 1)]
 
 
-def _local_derivatives(p, K, Q, v):
+def _local_derivatives(p, K, Q, v, first=0):
     """Derivatives 0..p-1 at ``v[i]`` of the degree-p polynomial piece given by local data.
 
     Derivative poles by NURBS Book A3.3 (``P^(k)_i = (p-k+1) (P^(k-1)_{i+1} -
@@ -238,12 +239,17 @@ def _local_derivatives(p, K, Q, v):
         Poles ``P_{s-p} .. P_s``.
     v : ndarray, shape (m,)
         May lie outside the span (the piece is extended).
+    first : int
+        Orders below it are not evaluated (left 0): the knot test
+        (:func:`_derivatives_at_knots`) never reads the values (order 0), and each
+        order's triangle is its own, so the others are the same numbers.
 
     Returns
     -------
     ndarray, shape (m, p, d)
     """
     out = np.empty((v.size, p, Q.shape[2]))
+    out[:, :first] = 0.0
     lo, hi, den_a, den_b = _TRIANGLES.get(p) or _triangle_indices(p)
     alpha = ((v[:, None] - K[:, lo]) / (K[:, hi] - K[:, lo]))[:, :, None]     # every (k, r)
     den = (K[:, den_a] - K[:, den_b])[:, :, None]                           # every k >= 1
@@ -253,6 +259,9 @@ def _local_derivatives(p, K, Q, v):
         if k:
             Q = (q + 1) * np.diff(Q, axis=1) / den[:, dt:dt + q + 1]
             dt += q + 1
+        if k < first:
+            at += q * (q + 1) // 2                  # the alpha columns of its triangle
+            continue
         d = Q.copy()
         for r in range(1, q + 1):
             prev = d[:, r - 1:q]
@@ -411,9 +420,8 @@ def _normal_band(B, p):
     m, n = B.shape
     ab = np.zeros((p + 1, n))
     if n <= BAND_DIRECT_MIN:
-        N = B.T @ B
-        for k in range(min(p, n - 1) + 1):
-            ab[p - k, k:] = N.diagonal(k)
+        dst, src = _band_indices(n, p)
+        ab.put(dst, (B.T @ B).take(src))        # ab[p - k, k:] = diagonal k, every k <= p
         return ab
     cols = np.minimum((B != 0).argmax(axis=1), n - p - 1)[:, None] + np.arange(p + 1)
     W = B[np.arange(m)[:, None], cols]                               # (m, p + 1)
@@ -421,6 +429,19 @@ def _normal_band(B, p):
         ab[p - k, k:] = np.bincount(cols[:, :p + 1 - k].ravel(),
                                     (W[:, :p + 1 - k] * W[:, k:]).ravel(), n)[:n - k]
     return ab
+
+
+@lru_cache(maxsize=128)
+def _band_indices(n, p):
+    """Flat indices ``(dst, src)`` of :func:`_normal_band`'s copy: ``ab[p - k, j]`` of the
+    (p + 1, n) band and ``N[j - k, j]`` of the (n, n) normal matrix, ``k <= min(p, n - 1)``,
+    ``k <= j < n`` (do not modify)."""
+    dst, src = [], []
+    for k in range(min(p, n - 1) + 1):
+        j = np.arange(k, n)
+        dst.append((p - k) * n + j)
+        src.append((j - k) * n + j)
+    return np.concatenate(dst), np.concatenate(src)
 
 
 _LWORK = {}
@@ -462,17 +483,18 @@ class _Job:
         self.strict = SMOOTH_FIT_RTOL * float(np.abs(cpw).max())
         self.tries = []
 
-    def candidates(self, left, right):
+    def candidates(self, left, right, orders=None):
         """Multiplicities to try, with the deviation each may cause (loose first).
 
         ``left``, ``right``: the pieces at the knots ``vals[multi]`` (simple knots
-        keep multiplicity 1 whatever their continuity).
+        keep multiplicity 1 whatever their continuity); or ``orders``: their
+        :func:`_orders_within` per jump tolerance, if known (:func:`_all_candidates`).
         """
         levels = [(0, LOOSE_JUMP_RTOL, self.atol)] if self.atol > 0 else []
         cnt = self.cnt[self.multi]
-        jumps = _jumps(left, right)
+        jumps = _jumps(left, right) if orders is None else None
         for level, rtol, tol in levels + [(1, SMOOTH_JUMP_RTOL, self.strict)]:
-            r = _orders_within(jumps, rtol)
+            r = _orders_within(jumps, rtol) if orders is None else orders[rtol]
             low = np.minimum(cnt, np.maximum(self.curve.degree - r, 1))
             if not (low == cnt).all():              # np.array_equal (same shape)
                 new = self.cnt.copy()
@@ -480,9 +502,30 @@ class _Job:
                 self.tries.append((level, new, max(tol, self.strict)))
 
 
+def _all_candidates(jobs):
+    """:meth:`_Job.candidates` of every job, the knot jumps of all in one :func:`_jumps`
+    and one :func:`_orders_within` per level (row by row: the same numbers as job by job)."""
+    if not jobs:
+        return
+    pieces = _derivatives_at_knots(jobs)
+    if len(jobs) == 1 or len({lr[0].shape[1:] for lr in pieces}) > 1:   # one degree, one d
+        for job, (left, right) in zip(jobs, pieces):
+            job.candidates(left, right)
+        return
+    jumps = _jumps(np.concatenate([lr[0] for lr in pieces]),
+                   np.concatenate([lr[1] for lr in pieces]))
+    orders = {rtol: _orders_within(jumps, rtol) for rtol in (LOOSE_JUMP_RTOL, SMOOTH_JUMP_RTOL)}
+    a = 0
+    for job, (left, _) in zip(jobs, pieces):
+        b = a + left.shape[0]
+        job.candidates(None, None, {rtol: r[a:b] for rtol, r in orders.items()})
+        a = b
+
+
 def _derivatives_at_knots(jobs):
     """:func:`_pieces_at_knots` of every job at its multiple knots (``vals[multi]``), one
-    :func:`_local_derivatives` per degree."""
+    :func:`_local_derivatives` per degree; orders 1..p-1 only (order 0, the values, is
+    left 0: :func:`_jumps` reads only the derivatives)."""
     by_shape = {}
     for i, j in enumerate(jobs):
         by_shape.setdefault((j.curve.degree, j.H.cpw.shape[1]), []).append(i)
@@ -499,7 +542,7 @@ def _derivatives_at_knots(jobs):
             rows.append(((K, j.H.cpw[s[:, None] - p + np.arange(p + 1)]), v))
         d = _local_derivatives(p, np.concatenate([r[0][0] for r in rows]),
                                np.concatenate([r[0][1] for r in rows]),
-                               np.concatenate([r[1] for r in rows]))
+                               np.concatenate([r[1] for r in rows]), first=1)
         ends = np.cumsum([0] + [r[1].size for r in rows])
         for i, a, b in zip(idx, ends[:-1], ends[1:]):
             m = (b - a) // 2
@@ -624,8 +667,7 @@ def smooth_all(curves, atols):
         if job.cnt.max() > 1:                 # simple knots: no multiplicity can be lowered
             jobs.append(job)
             where.append(i)
-    for job, (left, right) in zip(jobs, _derivatives_at_knots(jobs)):
-        job.candidates(left, right)
+    _all_candidates(jobs)
     results = [None] * len(jobs)
     while _refit_round(jobs, results):
         pass
