@@ -95,6 +95,7 @@ def _directions(groups):
     out = [None] * len(groups)
     quads = [[[spline(c) for c in groups[i]] for i in idx] for idx in by_key.values()]
     spaces = space.merged_spaces([curves[0] for curves in quads], degree=3)
+    _bernstein_many(spaces)
     for idx, curves, sp in zip(by_key.values(), quads, spaces):
         g = sp.greville
         bern = _bernstein(sp)
@@ -127,6 +128,28 @@ def _bernstein(sp):
         bern[:, 0], bern[:, 1] = (1 - s) ** 3, 3 * s * (1 - s) ** 2
         bern[:, 2], bern[:, 3] = 3 * s * s * (1 - s), s ** 3
     return bern
+
+
+def _bernstein_many(spaces):
+    """:func:`_bernstein` of every space that has none yet, all in one pass over their
+    Greville abscissae side by side (the same operations element by element: the same
+    numbers); kept on each space."""
+    todo = list({id(sp): sp for sp in spaces if getattr(sp, "_bernstein", None) is None}
+                .values())
+    if len(todo) < 2:
+        return
+    gs = [sp.greville for sp in todo]
+    sizes = [g.size for g in gs]
+    g = np.concatenate(gs)
+    ends = np.cumsum(sizes)
+    first = g[ends - sizes].repeat(sizes)
+    last = g[ends - 1].repeat(sizes)
+    s = (g - first) / (last - first)
+    bern = np.empty((s.size, 4))
+    bern[:, 0], bern[:, 1] = (1 - s) ** 3, 3 * s * (1 - s) ** 2
+    bern[:, 2], bern[:, 3] = 3 * s * s * (1 - s), s ** 3
+    for sp, a, b in zip(todo, ends - sizes, ends):
+        sp._bernstein = bern[a:b]
 
 
 def _surface(pu, pv, ku, kv, cpw):
