@@ -581,10 +581,14 @@ def _refit_round(jobs, results):
     for idx, new in groups:
         j0 = jobs[idx[0]]
         cols = _column_starts([jobs[i].H.points.shape[1] for i in idx])
-        H = Spline(j0.curve.degree, j0.curve.knots,
-                   np.concatenate([jobs[i].H.points for i in idx], axis=1))
         t, X = samples[j0.curve.degree, j0.curve.knots.tobytes()]
-        U2, P, err = _refit(H, j0.vals, new, (t, np.concatenate([X[i] for i in idx], axis=1)))
+        if len(idx) == 1:                       # a curve alone: its own poles and samples
+            H, Xg = j0.H, X[idx[0]]
+        else:
+            H = Spline(j0.curve.degree, j0.curve.knots,
+                       np.concatenate([jobs[i].H.points for i in idx], axis=1))
+            Xg = np.concatenate([X[i] for i in idx], axis=1)
+        U2, P, err = _refit(H, j0.vals, new, (t, Xg))
         for i, a, b in zip(idx, cols[:-1], cols[1:]):
             _, _, tol = jobs[i].tries.pop(0)
             if err[a:b].max() <= tol:
@@ -606,8 +610,8 @@ def _shared_samples(jobs, groups):
     out = {}
     for key, idx in spaces.items():
         j0 = jobs[idx[0]]
-        H = Spline(j0.curve.degree, j0.curve.knots,
-                   np.concatenate([jobs[i].H.points for i in idx], axis=1))
+        H = j0.H if len(idx) == 1 else Spline(j0.curve.degree, j0.curve.knots,
+                                               np.concatenate([jobs[i].H.points for i in idx], 1))
         t, X = _refit_samples(H, j0.vals)
         cols = _column_starts([jobs[i].H.points.shape[1] for i in idx])
         out[key] = t, {i: X[:, a:b] for i, a, b in zip(idx, cols[:-1], cols[1:])}
