@@ -135,29 +135,6 @@ def _check_points(U, fractions=CHECK_FRACTIONS):
     return (br[:-1, None] + (br[1:] - br[:-1])[:, None] * fractions[None, :]).ravel()
 
 
-def _check_points_many(knots, fractions):
-    """:func:`_check_points` of several knot vectors (sorted, as every :class:`space.Space`'s)
-    with one fractions array, list of (m_i,): their breaks in one pass, the same sums
-    ``u_i + (u_(i+1) - u_i) f`` element by element."""
-    sizes = [U.size for U in knots]
-    a = np.concatenate(knots)
-    start = np.zeros(a.size, bool)
-    start[0] = True
-    start[np.cumsum(sizes[:-1])] = True
-    if (a[1:] < a[:-1])[~start[1:]].any():                     # not sorted: one at a time
-        return [_check_points(U, fractions) for U in knots]
-    keep = np.empty(a.size, bool)
-    keep[:1] = True
-    np.not_equal(a[1:], a[:-1], out=keep[1:])
-    keep |= start
-    br, seg = a[keep], np.cumsum(start)[keep]                  # breaks, 1-based vector index
-    span = seg[1:] == seg[:-1]                                 # (br[i], br[i + 1]) in one vector
-    lo = br[:-1][span]
-    pts = (lo[:, None] + (br[1:][span] - lo)[:, None] * fractions[None, :]).ravel()
-    counts = np.bincount(seg[:-1][span] - 1, minlength=len(knots)) * fractions.size
-    return np.split(pts, np.cumsum(counts)[:-1])
-
-
 def _lean_spaces(firsts, leaner=False):
     """Lean space of each group and whether ``lambda H'`` lies in it too (see the module
     docstring), all groups' knots in one pass (:func:`space.merged_knots_many`).
@@ -223,17 +200,14 @@ def _lean_group(items, tolerance, lean=None):
     return _lean_groups([items], tolerance, None if lean is None else [lean])[0]
 
 
-def _lean_samples(items, lean, same, fractions=CHECK_FRACTIONS, checks=None):
+def _lean_samples(items, lean, same, fractions=CHECK_FRACTIONS):
     """Parameters t (m,) of one group (the lean Greville points, then the check points
-    unless ``same``) and ``H, H', F`` there, each (m, k, 4) for its k halves.
-    ``checks``: :func:`_check_points` of the lean knots if known."""
+    unless ``same``) and ``H, H', F`` there, each (m, k, 4) for its k halves."""
     H, F = items[0][0], items[0][1]
     k = len(items)
     p, U = H.degree, H.knots
     g = lean.greville
-    if not same and checks is None:
-        checks = _check_points(lean.knots, fractions)
-    t = g if same else np.concatenate([g, checks])
+    t = g if same else np.concatenate([g, _check_points(lean.knots, fractions)])
     hp = H.points if k == 1 else np.concatenate([it[0].points for it in items], 1)
     dh = evaluate_bs(U, hp, p, t, 1).reshape(t.size, k, 4)
     if F.degree == p and F.knots.shape == U.shape and (F.knots == U).all():   # np.array_equal:
@@ -306,9 +280,8 @@ def _lean_groups(groups, tolerance, spaces=None, fractions=CHECK_FRACTIONS):
     from .compat import angles
     spaces = _lean_spaces([g[0][:2] for g in groups]) if spaces is None else spaces
     fr = fractions if isinstance(fractions, list) else [fractions] * len(groups)
-    checks = _all_check_points(spaces, fr)
-    samples = [_lean_samples(items, sp, same, f, c)
-               for items, (sp, same), f, c in zip(groups, spaces, fr, checks)]
+    samples = [_lean_samples(items, sp, same, f)
+               for items, (sp, same), f in zip(groups, spaces, fr)]
     fits = [_lean_fit(sp, same, smp, d) for (sp, same), smp, d
             in zip(spaces, samples, _combined(groups, samples))]
     checked = [i for i, (_, smp) in enumerate(fits) if smp is not None]
@@ -325,21 +298,6 @@ def _lean_groups(groups, tolerance, spaces=None, fractions=CHECK_FRACTIONS):
     for (sp, _), (P, _), good in zip(spaces, fits, ok):
         out.append([Spline(sp.degree, sp.knots, P[:, 4 * i:4 * i + 4]) if good[i] else None
                     for i in range(good.size)])
-    return out
-
-
-def _all_check_points(spaces, fractions):
-    """The check points of every checked space (``same`` False) of :func:`_lean_groups`, one
-    :func:`_check_points_many` per fractions array; None for the others."""
-    out = [None] * len(spaces)
-    kinds = {}
-    for i, ((sp, same), f) in enumerate(zip(spaces, fractions)):
-        if not same:
-            kinds.setdefault(id(f), (f, []))[1].append(i)
-    for f, idx in kinds.values():
-        if len(idx) > 1:
-            for i, c in zip(idx, _check_points_many([spaces[i][0].knots for i in idx], f)):
-                out[i] = c
     return out
 
 
