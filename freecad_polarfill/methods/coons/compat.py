@@ -47,7 +47,7 @@ from ...errors import FillError
 from ...nurbs.lean import dot3_cm
 from ...nurbs.tolerances import PLANE_DEGENERATE_SINE
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
-from .spline4 import Spline, evaluate_bs, evaluate_raw, insert, spline
+from .spline4 import Spline, evaluate_bs, evaluate_raw, insert, insert_end, spline
 from .splines import hodograph
 from .twist import spread_end, whole_field_points
 
@@ -86,6 +86,7 @@ TINY = 1e-300
 #: G1 / epsilon 0.897 against 0.893 at most; 17 moved more (413 at 0.1).
 TWIST_SAMPLES = 25
 _GRID = np.linspace(0.0, 1.0, TWIST_SAMPLES)
+_GRID1 = _GRID[1:]                  # the trial abscissae's fractions (t = 0 excluded)
 #: Eq. 15 with a margin: a twist's weight coordinate is changed (eq. 16) where the
 #: weight of the pole diagonal to a patch corner falls below this share of the mean of
 #: its two neighbours' weights.
@@ -263,13 +264,22 @@ class _Planes:
     """The 3D tangent planes ``span(C', X)`` along one edge: samples for :func:`angles`."""
 
     def __init__(self, edge, basis=None):
-        self.edge = spline(edge).spline()
-        self.tangent = hodograph(edge).spline()          # construct_fast (no checks)
+        self._curves = (spline(edge), hodograph(edge))
         self.basis = None if basis is None else spline(basis).spline()
-        self.raw = [(b.k, np.ascontiguousarray(b.t), np.ascontiguousarray(b.c))
-                    for b in (self.edge, self.tangent)]        # for :func:`_round_samples`
+        self.raw = [(c.degree, np.ascontiguousarray(c.knots), c.points)   # C-contiguous poles
+                    for c in self._curves]                  # for :func:`_round_samples`
         self.keys = [(k, t.tobytes()) for k, t, _ in self.raw]
         self.known = {}     # abscissae bytes -> (C, C') there (:func:`_round_samples`)
+
+    @property
+    def edge(self):
+        """scipy's ``BSpline`` of the edge (built on first use: the rounds use ``raw``)."""
+        return self._curves[0].spline()
+
+    @property
+    def tangent(self):
+        """scipy's ``BSpline`` of the edge's hodograph (built on first use)."""
+        return self._curves[1].spline()
 
     def samples(self, p, U, PR, t):
         """``(C, C', [new field, exact field])`` at t, shapes (m, 4), (m, 4), (m, 8)."""
@@ -370,17 +380,26 @@ class _End:
 
     def trial_poles(self):
         """The trial poles ``Q`` (n, 8) and the check abscissae ``t`` (m,) of :meth:`trial`."""
+        p, U = self.p, self.U
+        if self.end == 0:
+            a = U[0]
+            t = a + (U[p + 2] - a) * _GRID1
+        else:
+            a = U[-1]
+            t = a - (a - U[-p - 3]) * _GRID1
+        return self.poles(), t
+
+    def poles(self):
+        """The trial poles of :meth:`trial_poles` (kept as ``Q``; sets ``delta``)."""
         p, U, Q = self.p, self.U, self.PR.copy()
         if self.end == 0:
-            self.delta = U[p + 1] - U[0]
-            Q[1, :4] = Q[0, :4] + self.delta / p * self.T
-            t = U[0] + (U[p + 2] - U[0]) * _GRID[1:]
+            self.delta = d = U[p + 1] - U[0]
+            Q[1, :4] = Q[0, :4] + d / p * self.T
         else:
-            self.delta = U[-1] - U[-p - 2]
-            Q[-2, :4] = Q[-1, :4] - self.delta / p * self.T
-            t = U[-1] - (U[-1] - U[-p - 3]) * _GRID[1:]
+            self.delta = d = U[-1] - U[-p - 2]
+            Q[-2, :4] = Q[-1, :4] - d / p * self.T
         self.Q = Q
-        return Q, t
+        return Q
 
     def step(self, angle, budget):
         """True when done (within budget, or confined: :meth:`_confine`); else one knot
@@ -396,8 +415,8 @@ class _End:
         f = KNOT_SAFETY * budget / angle
         self.halved = f >= 0.5
         d = self.delta * min(0.5, f)
-        self.U, self.PR = insert(self.p, self.U, self.PR,
-                                 self.U[0] + d if self.end == 0 else self.U[-1] - d)
+        self.U, self.PR = insert_end(self.p, self.U, self.PR,
+                                     self.U[0] + d if self.end == 0 else self.U[-1] - d, self.end)
         self.inserted.append(d)
         return False
 
@@ -422,6 +441,31 @@ def _groups(keys):
     return list(out.values())
 
 
+def _trials(ends):
+    """:meth:`_End.trial_poles` of several ends, list of ``(Q, t)``; the abscissae of all
+    in one array operation.
+
+    Row i of ``a + s g`` (``g`` the grid's fractions, ``a`` the end's knot, ``s`` the
+    signed length of its changed interval) is end i's ``t``, bit for bit: at t = 1
+    ``a + (b - a) g`` is ``a - (a - b) g`` (``b - a = -(a - b)`` and
+    ``x + (-y) = x - y`` exactly).
+    """
+    if not ends:
+        return []
+    a, s = [], []
+    for e in ends:
+        U = e.U
+        if e.end == 0:
+            x = U[0]
+            s.append(U[e.p + 2] - x)
+        else:
+            x = U[-1]
+            s.append(U[-e.p - 3] - x)
+        a.append(x)
+    T = np.array(a)[:, None] + np.array(s)[:, None] * _GRID1
+    return [(e.poles(), t) for e, t in zip(ends, T)]
+
+
 def _round_samples(pending, trials=None):
     """:meth:`_End.trial` of every pending end, stacked: ``(e0, e1, f)``, shapes
     (N m, 4), (N m, 4), (N m, 8); ``trials``: their :meth:`_End.trial_poles` if
@@ -436,29 +480,49 @@ def _round_samples(pending, trials=None):
     calls).  An edge's samples at abscissae it was sampled at in an earlier round
     (the end-1 guess of a field whose end 0 inserted a knot near t = 0 has the
     same last knots, so the same abscissae, as the round before) are taken from
-    ``_Planes.known``: the same numbers, not computed again.
+    ``_Planes.known``: the same numbers, not computed again; two ends on one edge
+    (the two fields of an inner curve) at the same abscissae in one round share
+    one evaluation.  Equal edge knots make equal hodograph knots (``U[1:-1]``,
+    degree - 1), so the edges and their hodographs are grouped alike.
     """
-    trials = [e.trial_poles() for e in pending] if trials is None else trials
-    n, m = len(pending), _GRID.size - 1
+    trials = _trials(pending) if trials is None else trials
+    n, m = len(pending), _GRID1.size
     ts = [t for _, t in trials]
-    f = np.empty((n, m, 8))
-    _fill(f, _groups([(e.p, e.end, e.U.tobytes()) for e in pending]),
-          [(e.p, e.U, q) for e, (q, _) in zip(pending, trials)], ts)
+    fields, edges, store = {}, {}, {}          # groups of fields; of edges; (planes, t) -> i
     e01 = np.empty((2, n, m, 4))
-    tbs = [t.tobytes() for t in ts]
-    got = [e.planes.known.get(tb) for e, tb in zip(pending, tbs)]   # sampled there before
-    miss = [i for i, g in enumerate(got) if g is None]
-    if len(miss) < n:
-        hit = [i for i, g in enumerate(got) if g is not None]
-        e01[:, hit] = np.stack([got[i] for i in hit], axis=1)
+    copies = []                                # (i, j): end i takes end j's edge samples
+    for i, e in enumerate(pending):
+        key = (e.p, e.end, e.U.tobytes())
+        g = fields.get(key)
+        if g is None:
+            fields[key] = [i]
+        else:
+            g.append(i)
+        pl, tb = e.planes, ts[i].tobytes()
+        got = pl.known.get(tb)                 # sampled there before
+        if got is not None:
+            e01[:, i] = got
+            continue
+        j = store.get((id(pl), tb))
+        if j is not None:                      # the same edge at the same abscissae
+            copies.append((i, j))
+            continue
+        store[id(pl), tb] = i
+        key = pl.keys[0] + (tb,)               # equal edge knots <=> equal hodograph knots
+        g = edges.get(key)
+        if g is None:
+            edges[key] = [i]
+        else:
+            g.append(i)
+    f = np.empty((n, m, 8))
+    _fill(f, list(fields.values()), [(e.p, e.U, q) for e, (q, _) in zip(pending, trials)], ts)
+    groups = list(edges.values())
     for j in (0, 1):
-        keys = [pending[i].planes.keys[j] + (tbs[i],) for i in miss]
-        raw = [None] * n
-        for i in miss:
-            raw[i] = pending[i].planes.raw[j]
-        _fill(e01[j], [[miss[q] for q in g] for g in _groups(keys)], raw, ts)
-    for i in miss:
-        pending[i].planes.known[tbs[i]] = e01[:, i]          # read only from here on
+        _fill(e01[j], groups, [e.planes.raw[j] for e in pending], ts)
+    for i, j in copies:
+        e01[:, i] = e01[:, j]
+    for (pid, tb), i in store.items():
+        pending[i].planes.known[tb] = e01[:, i]          # read only from here on
     return e01[0].reshape(n * m, 4), e01[1].reshape(n * m, 4), f.reshape(n * m, 8)
 
 
@@ -504,6 +568,11 @@ def _whole_field_ok(ends, budget):
     return ok
 
 
+def _guess(e):
+    """Whether the end-1 trial is guessed beside end 0's trial ``e`` (:func:`_rounds_both`)."""
+    return GUESS_AFTER_LINEAR or e.halved
+
+
 def _rounds_both(first, twists, budget):
     """:func:`_rounds` of the ends at t = 0, then of the ends at t = 1, in shared rounds.
 
@@ -545,12 +614,12 @@ def _rounds_both(first, twists, budget):
     open0 = list(range(len(first)))              # fields whose end 0 is still pending
     open1 = []                                   # fields on their end 1
     while open0 or open1:
-        trials = [first[i].trial_poles() for i in open0]
+        trials = _trials([first[i] for i in open0])
         guess = {i: _End(first[i].planes, first[i].p, first[i].U, q, twists[i], 1)
-                 for i, (q, _) in zip(open0, trials) if GUESS_AFTER_LINEAR or first[i].halved}
+                 for i, (q, _) in zip(open0, trials) if _guess(first[i])}
         later = list(guess.values()) + [second[i] for i in open1]
         pending = [first[i] for i in open0] + later
-        ang = angles(*_round_samples(pending, trials + [e.trial_poles() for e in later]))
+        ang = angles(*_round_samples(pending, trials + _trials(later)))
         worst = ang.reshape(len(pending), -1).max(axis=1).tolist()
         at = dict(zip(guess, range(len(open0), len(open0) + len(guess))))  # guess rows
         still0, still1 = [], []

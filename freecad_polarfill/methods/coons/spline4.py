@@ -345,6 +345,37 @@ def insert(p, U, P, u):
     return U2, Q
 
 
+def insert_end(p, U, P, u, end):
+    """:func:`insert` of a knot into the first (``end`` 0) or last (1) span of a clamped spline.
+
+    The span is known (``U[p] <= u < U[p + 1]``, or ``U[-p - 2] <= u <= U[-1]``), so
+    the search of :func:`insert` is skipped: the same arithmetic (NURBS Book A5.1,
+    r = 1), the same numbers.
+
+    Parameters
+    ----------
+    p : int
+    U : ndarray (n + p + 1,), clamped
+    P : ndarray (n, d)
+    u : float
+    end : {0, 1}
+
+    Returns
+    -------
+    U2 : ndarray (n + p + 2,)
+    P2 : ndarray (n + 1, d)
+    """
+    k = p if end == 0 else U.size - p - 2
+    lo = U[k - p + 1:k + 1]
+    a = ((u - lo) / (U[k + 1:k + p + 1] - lo))[:, None]
+    Q = np.empty((P.shape[0] + 1, P.shape[1]))
+    Q[:k - p + 1], Q[k + 1:] = P[:k - p + 1], P[k:]
+    Q[k - p + 1:k + 1] = a * P[k - p + 1:k + 1] + (1.0 - a) * P[k - p:k]
+    U2 = np.empty(U.size + 1)
+    U2[:k + 1], U2[k + 1], U2[k + 2:] = U[:k + 1], u, U[k + 1:]
+    return U2, Q
+
+
 def insert_times(p, U, P, u, r):
     """Knot ``u`` inserted r times (NURBS Book A5.1): :func:`insert` repeated, in one pass.
 
