@@ -6,6 +6,8 @@ others: the rational C, D, E of the iso-line by the quotient rule, each
 interpolated exactly in its spline space (degree p, 2p, 3p) at the Greville
 abscissae (see :func:`exact_jets` and the docstring of :mod:`.jets`).
 """
+import math
+
 import numpy as np
 from scipy.interpolate import BSpline
 from scipy.linalg import solve_banded
@@ -158,19 +160,41 @@ def poles_weights_2d(pc, cache=None):
 
 
 def _iso_direction(pc, a, b, cache=None):
-    """"u" if the pcurve on [a, b] is u = const, "v" if v = const, else None."""
+    """"u" if the pcurve on [a, b] is u = const, "v" if v = const, else None.
+
+    A line's two finite end points are compared as Python floats (:func:`_iso_of_points`:
+    the numbers of the array test), a B-spline's poles as an array (:func:`_iso_of_array`)."""
     kind = type(pc).__name__
     if kind.startswith("Line2d"):
-        pts = np.array([_xy(pc.value(a)), _xy(pc.value(b))])
-    elif kind == "BSplineCurve2d":
-        pts = poles_2d(pc, cache)
-    else:
-        return None
+        p, q = _xy(pc.value(a)), _xy(pc.value(b))
+        if all(map(math.isfinite, p + q)):
+            return _iso_of_points(p, q)
+        return _iso_of_array(np.array([p, q]))
+    if kind == "BSplineCurve2d":
+        return _iso_of_array(poles_2d(pc, cache))
+    return None
+
+
+def _iso_of_array(pts):
+    """"u", "v" or None for the points (m, 2): the spread of a coordinate at most ISO_RTOL
+    times the largest |coordinate| and spread."""
     spread = pts.max(axis=0) - pts.min(axis=0)             # np.ptp without its wrapper
     scale = max(np.abs(pts).max(), spread.max(), 1e-300)
     if spread[0] <= ISO_RTOL * scale:
         return "u"
     if spread[1] <= ISO_RTOL * scale:
+        return "v"
+    return None
+
+
+def _iso_of_points(p, q):
+    """:func:`_iso_of_array` of two finite points p, q ((x, y) floats each) in Python floats:
+    the spread of two values is |difference| (max - min: the same subtraction)."""
+    du, dv = abs(q[0] - p[0]), abs(q[1] - p[1])
+    scale = max(abs(p[0]), abs(p[1]), abs(q[0]), abs(q[1]), du, dv, 1e-300)
+    if du <= ISO_RTOL * scale:
+        return "u"
+    if dv <= ISO_RTOL * scale:
         return "v"
     return None
 
@@ -237,10 +261,14 @@ def _iso_params(bs, periods, direction, pc, ta, tb):
 def _check_ends(pair, c):
     """True if C starts and ends at the side's edge end points.
 
-    C is clamped on [0, 1], so its ends are its first and last control points."""
-    ref = pair.endpoints()
-    ends = c.cpw[[0, -1], :3] / c.cpw[[0, -1], 3:]
-    return np.abs(ends - ref).max() <= 1e3 * POINT_TOL * max(pair.edge.Length, 1.0)
+    C is clamped on [0, 1], so its ends are its first and last control points (compared as
+    Python floats: the numbers of the array test; a NaN fails, as there)."""
+    (r0, r1) = pair.endpoints().tolist()
+    f, l = c.cpw[0].tolist(), c.cpw[-1].tolist()
+    tol = 1e3 * POINT_TOL * max(pair.edge.Length, 1.0)
+    return all(g <= tol for g in (abs(f[0] / f[3] - r0[0]), abs(f[1] / f[3] - r0[1]),
+                                  abs(f[2] / f[3] - r0[2]), abs(l[0] / l[3] - r1[0]),
+                                  abs(l[1] / l[3] - r1[1]), abs(l[2] / l[3] - r1[2])))
 
 
 def _into_hole(pair, uv, tangent, d):
@@ -267,8 +295,30 @@ def _signed(pair, pc, a, b, c, d):
 _FLIP = np.array([-1.0, -1.0, -1.0, 1.0])
 
 
+def _iso_sigma(pair, fix, step):
+    """+1.0 if D = S_x (x the fixed parameter, ``fix`` 0 for u, 1 for v) points into the
+    hole on an iso-line edge whose along-parameter grows by ``step`` in hole order, else
+    -1.0: no evaluation.
+
+    With T = sign(step) S_y the tangent in hole order (y the along-parameter) and the face's
+    outward normal n = o (S_u x S_v) / |S_u x S_v| (o = -1 on a reversed face:
+    ``Face.normalAt``), D . (n x T) = o sign(step) S_x . ((S_u x S_v) x S_y) / |S_u x S_v|,
+    and by (a x b) x c = b (a . c) - a (b . c) that triple product is -|S_u x S_v|^2 for
+    x = u and +|S_u x S_v|^2 for x = v; so the test ``flipped`` D . (n x T) > 0 of
+    :func:`_into_hole` is the sign of s o sign(step) (-1 for x = u), s = -1 on a flipped
+    pair.  (The same answer as :func:`_into_hole` wherever S_u x S_v != 0 at the edge's
+    middle, tests/freecad/test_jets_exact_sigma.py; a step of 0 gives -1.0 as there.)"""
+    sign = -1.0 if fix == 0 else 1.0
+    if pair.flipped:
+        sign = -sign
+    if pair.face.Orientation == "Reversed":
+        sign = -sign
+    return 1.0 if sign * step > 0 else -1.0
+
+
 def _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface):
-    """Exact jets of an iso-line edge of an analytic face (:meth:`Analytic.iso_jets`)."""
+    """Exact jets of an iso-line edge of an analytic face (:meth:`Analytic.iso_jets`), D into
+    the hole (:func:`_iso_sigma`)."""
     key = ("analytic", pair.face.hashCode())
     if key not in cache:
         cache[key] = Analytic.of(surface)
@@ -276,10 +326,7 @@ def _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface):
     ta, tb = (a, b) if pair.sense == 1 else (b, a)
     pa, pb, pm = (_xy(pc.value(t)) for t in (ta, tb, 0.5 * (a + b)))
     fix = 0 if direction == "u" else 1
-    first = surf.jets(np.array([pm]), order=1)[0]              # S, S_u, S_v
-    s_fix, s_along = first[1 + fix], first[2 - fix]            # d S / d(fixed), d(along)
-    tangent = s_along * np.sign(pb[1 - fix] - pa[1 - fix])
-    sigma = _into_hole(pair, pm, tangent, s_fix)
+    sigma = _iso_sigma(pair, fix, pb[1 - fix] - pa[1 - fix])
     jets3 = surf.iso_jets(direction, pm[fix], pa[1 - fix], pb[1 - fix], continuity, sigma)
     if not _check_ends(pair, jets3[0]):
         return None
