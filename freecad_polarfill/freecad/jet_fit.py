@@ -175,7 +175,8 @@ def _refine_nested(knots, x, ratio):
         earlier call of this function) is ``x``
     x : (S s + 1,) the last grid, S = 2 (FIT_DEGREE + 1) samples per knot interval
         (s intervals)
-    ratio : (S s / 2,) error / tolerance at the check samples x[1::2]
+    ratio : (c s,) error / tolerance at the check samples (c = len(CHECK_SUBSTEPS) per
+        interval, :func:`_row_masks`)
 
     Returns
     -------
@@ -193,7 +194,7 @@ def _refine_nested(knots, x, ratio):
     k, sub = FIT_DEGREE, _SUBSTEPS.size
     keep = _distinct_mask(knots)
     br = knots[keep]
-    worst = ratio.reshape(br.size - 1, sub // 2).max(axis=1)
+    worst = ratio.reshape(br.size - 1, -1).max(axis=1)
     worst[np.isnan(worst)] = np.inf             # no number: cut as much as allowed
     parts = np.ones(worst.size, dtype=np.int64)
     fail = worst > 1.0
@@ -218,8 +219,9 @@ def _refine_nested(knots, x, ratio):
 
 def _grid(knots):
     """Sample parameters, 2 (FIT_DEGREE + 1) sub-steps per knot interval and 1.0:
-    the even ones are fitted, the odd ones check the fit (enough fitting
-    samples even where the knot has multiplicity FIT_DEGREE)."""
+    the even ones are fitted, the odd ones at CHECK_SUBSTEPS check the fit, the other
+    odd ones are not sampled (:func:`_row_masks`; enough fitting samples even where the
+    knot has multiplicity FIT_DEGREE)."""
     br = _distinct(knots)
     x = np.empty(_SUBSTEPS.size * (br.size - 1) + 1)
     x[:-1] = (br[:-1, None] + _SUBSTEPS[None, :] * (br[1:] - br[:-1])[:, None]).ravel()
@@ -229,6 +231,14 @@ def _grid(knots):
 
 #: The sub-steps of one knot interval in :func:`_grid`.
 _SUBSTEPS = np.arange(2 * (FIT_DEGREE + 1)) / (2 * (FIT_DEGREE + 1))
+#: The odd sub-steps of a knot interval whose samples check the fit (:func:`_row_masks`):
+#: the midpoints next to both knots and the two central ones, 4 of the 6 (the other two
+#: are not sampled: 10 samples per interval instead of 12).  The max error of the
+#: degree-5 least-squares fit lies next to a knot or in the middle: on every side of the
+#: bench holes, on the final fit, the max over these 4 midpoints is the max over all 6,
+#: and within 1.0-1.23x of the max over 20001 points (2 of them, (1, 11), miss it by
+#: up to 7 %; (3, 9) by up to 2.6x).
+CHECK_SUBSTEPS = (1, 5, 7, 11)
 
 
 def _design_rows(z, knots):
@@ -311,7 +321,8 @@ class _Batch:
         ----------
         xs, ys : lists of (m_i,) and (m_i, 9)
             Per side: parameters from :func:`_grid` (0 and 1 at the ends, m_i odd)
-            and samples.
+            and samples (read at the fitting and check rows only, :func:`_row_masks`:
+            the others may hold anything).
         columns : 9 or 6
             6: only C and D are fitted (G1 jets: the samples' E columns are zeros, whose
             fit is zero), E's coefficients and check errors returned as zeros, the
@@ -321,7 +332,8 @@ class _Batch:
         Returns
         -------
         coefs : list of (n_i, 9)
-        errors : list of (m_i // 2, 3), the check errors of C, D, E.
+        errors : list of (c_i, 3), the check errors of C, D, E (c_i = len(CHECK_SUBSTEPS)
+            per knot interval).
 
         One design-row call per side for all its samples; the normal equations'
         band (:meth:`_normal_band`) and right-hand side A^T y (one ``bincount``
@@ -329,7 +341,7 @@ class _Batch:
         the fitting rows.
         """
         k, size = FIT_DEGREE, int(self.off[-1])
-        sizes, starts, odd, fitting = _row_masks(tuple(x.size for x in xs))
+        sizes, starts, checks, fitting, counts = _row_masks(tuple(x.size for x in xs))
         y = np.concatenate(ys)
         if columns != 9:
             y = y[:, :columns]
@@ -349,8 +361,8 @@ class _Batch:
         ab.put(ends.put, ends.values)                   # their couplings 0, diagonal 1
         rhs[ends.coef] = c_ends
         coef = solve_spd_banded(ab, rhs)[0]
-        self._check = self._split(coef, *(a.compress(odd, axis=0) for a in (data, base, y)),
-                                  sizes)
+        self._check = self._split(coef, *(a.compress(checks, axis=0) for a in (data, base, y)),
+                                  counts)
         return self._check[0], _pieces(self._check[1], self._check[2])
 
     @staticmethod
@@ -363,14 +375,15 @@ class _Batch:
         return out
 
     def stacked_errors(self):
-        """The check errors of the last :meth:`fit`, all sides stacked: (sum m_i // 2, 3),
+        """The check errors of the last :meth:`fit`, all sides stacked: (sum c_i, 3),
         and the offsets of the sides' rows (sides + 1,) (for ``np.maximum.reduceat``)."""
         return self._check[1], self._check[2]
 
-    def _split(self, coef, data, base, yc, sizes):
+    def _split(self, coef, data, base, yc, counts):
         """Per-side coefficients (list), the check errors of all sides stacked and the
         offsets of the sides' rows there (:meth:`fit`), from the check rows' basis values
-        (m, k + 1), first indices (m,) and samples (m, 9)."""
+        (m, k + 1), first indices (m,) and samples (m, 9), ``counts`` (sides,) of them per
+        side."""
         terms = coef.take(base[None, :] + _BASIS_J, axis=0)       # (k + 1, m, 9): j-major
         terms *= data.T[:, :, None]
         res = -yc
@@ -379,7 +392,7 @@ class _Batch:
         r = res.reshape(res.shape[0], -1, 3)
         err = self._padded(np.sqrt(np.einsum("mij,mij->mi", r, r)), 3)
         return (_pieces(self._padded(coef, 9), self.off.tolist()), err,
-                [0] + np.cumsum(sizes // 2).tolist())
+                [0] + np.cumsum(counts).tolist())
 
 
 #: The basis offsets j = 0 .. FIT_DEGREE as a column (k + 1, 1) (:meth:`_Batch._split`: one
@@ -400,10 +413,13 @@ _RHS_COLS = {n: (n * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(n)[None, :])
 
 @functools.lru_cache(maxsize=256)
 def _row_masks(sizes):
-    """The row layout of :meth:`_Batch.fit` for sides of ``sizes`` (tuple of odd m_i)
-    samples stacked: sizes (sides,), the sides' first rows (sides,), the check rows
-    (odd positions in a side) and the fitting rows (even positions but the two ends),
-    each (sum m_i,) bool; read-only, cached (the same sizes recur round after round)."""
+    """The row layout of :meth:`_Batch.fit` for sides of ``sizes`` (tuple of m_i = S s_i + 1,
+    S = 2 (FIT_DEGREE + 1): :func:`_grid`) samples stacked: sizes (sides,), the sides'
+    first rows (sides,), the check rows (the odd positions in a knot interval that are
+    CHECK_SUBSTEPS) and the fitting rows (even positions but the two ends), each
+    (sum m_i,) bool, and the number of check rows per side (sides,); read-only, cached
+    (the same sizes recur round after round).  The sampled rows are the fitting and check
+    rows and the two ends (:func:`sampled_rows`)."""
     n = np.array(sizes)
     starts = np.array([0] + list(itertools.accumulate(sizes))[:-1])
     pos = np.arange(int(n.sum())) - np.repeat(starts, n)
@@ -411,9 +427,31 @@ def _row_masks(sizes):
     fitting = ~odd
     fitting[starts] = False
     fitting[starts + n - 1] = False
-    for a in (n, starts, odd, fitting):
+    checks = _CHECK_OF_SUBSTEP[pos % _SUBSTEPS.size]
+    checks[starts + n - 1] = False                  # the side's last row: 1.0, an end
+    counts = (n // _SUBSTEPS.size) * len(CHECK_SUBSTEPS)
+    for a in (n, starts, checks, fitting, counts):
         a.flags.writeable = False
-    return n, starts, odd, fitting
+    return n, starts, checks, fitting, counts
+
+
+#: Per sub-step of a knot interval, True at CHECK_SUBSTEPS (:func:`_row_masks`).
+_CHECK_OF_SUBSTEP = np.isin(np.arange(_SUBSTEPS.size), CHECK_SUBSTEPS)
+
+
+def sampled_rows(size):
+    """The rows of a side's grid of ``size`` samples (:func:`_grid`) that are sampled: the
+    fitting and check rows and both ends (:func:`_row_masks`), bool (size,), read-only."""
+    return _sampled_rows(int(size))
+
+
+@functools.lru_cache(maxsize=256)
+def _sampled_rows(size):
+    pos = np.arange(size) % _SUBSTEPS.size
+    out = ~(pos & 1).astype(bool) | _CHECK_OF_SUBSTEP[pos]
+    out[-1] = True
+    out.flags.writeable = False
+    return out
 
 
 class _Ends:

@@ -47,7 +47,9 @@ Fitted (any other edge)
     knot intervals where the fit misses into equal parts (from an h^3 error
     law), the new sample grid nested in the old one so that only the new
     samples are evaluated, until the max error on the midpoints between the fitting
-    samples is below ``fit_rtol`` times the data's scale (C: its bounding-box
+    samples (those next to each knot and the two central ones of an interval,
+    :data:`.jet_fit.CHECK_SUBSTEPS`; the other two are not sampled) is below
+    ``fit_rtol`` times the data's scale (C: its bounding-box
     diagonal, D: max |D|, E: max |E| + max |D|^2 / size); the measured error
     is stored in ``Side.fit_error``.  Where the pcurve's image misses the
     edge's 3D curve by more than EDGE_FOLLOW_RTOL x the hole size (or the
@@ -69,7 +71,7 @@ from .jet_eval import _NetEvaluator, _surface_evaluator, nurbs_surface  # noqa: 
 from .jet_exact import _try_exact, banded_solve, exact_jets  # noqa: F401
 from .jet_fit import (FIRST_SPANS, FIT_DEGREE, MAX_SPANS, _Batch, _batch_tolerances,  # noqa: F401
                       _design_rows, _distinct, _fit_curve, _fit_knots, _grid, _refine_knots,
-                      _refine_nested)
+                      _refine_nested, _row_masks)
 from . import jet_fit, jet_prior
 from .jet_sample import _PCurve, _Sampler, _sample_sides, sample_jets, setup_samplers  # noqa: F401
 
@@ -94,8 +96,8 @@ def _fit_sides(samplers, names, fit_rtol, coarsen=None):
     if not samplers:
         return []
     knots, xs = _first_grids(samplers, fit_rtol)
-    ys = _sample_sides(samplers, xs)
-    tols, out = _batch_tolerances(ys, fit_rtol), [None] * len(samplers)
+    ys, tols = _first_samples(samplers, xs, fit_rtol)
+    out = [None] * len(samplers)
     todo, first = list(range(len(samplers))), None
     coarsen = jet_prior.COARSEN if coarsen is None else coarsen
     columns = _fit_columns(samplers)
@@ -184,30 +186,63 @@ def _first_grids(samplers, fit_rtol=FIT_RTOL):
     return knots, [grids[id(kn)] for kn in knots]
 
 
+def _first_samples(samplers, xs, fit_rtol):
+    """The samples (m_i, 9) of the first grids at their sampled rows
+    (:func:`.jet_fit.sampled_rows`: the fitting and check rows, one :func:`_sample_sides`
+    call; the other rows hold copies of their neighbours, never read by the fit) and
+    the tolerances (:func:`_batch_tolerances`) of those samples."""
+    masks = {}
+    for x in xs:
+        if id(x) not in masks:
+            masks[id(x)] = x.compress(jet_fit.sampled_rows(x.size))
+    got = _sample_sides(samplers, [masks[id(x)] for x in xs])
+    tols = _batch_tolerances(got, fit_rtol)
+    return [_spread(y, jet_fit.sampled_rows(x.size)) for x, y in zip(xs, got)], tols
+
+
+def _spread(y, rows):
+    """Samples ``y`` of the rows ``rows`` (bool (m,), ``y`` (rows.sum(), 9)) on all m rows:
+    each row not sampled holds its predecessor's sample (the first row is sampled)."""
+    idx = np.cumsum(rows) - 1
+    return y.take(idx, axis=0)
+
+
 def _refine_side(i, knots, xs, ys, ratio, sampler):
     """Side i's next knots and grid (in place in the lists ``knots``, ``xs``); ``ys[i]``
-    becomes (samples kept, fresh mask): the old samples where the grid is nested
-    (:func:`_refine_nested`), else nothing (:func:`_refine_knots`, all fresh)."""
+    becomes (samples of the old grid, the new rows holding them, the new rows to sample):
+    the old samples where the grid is nested (:func:`_refine_nested`; an old row that was
+    not sampled, :func:`.jet_fit.sampled_rows`, is sampled if it is now needed), else
+    nothing (:func:`_refine_knots`, all fresh)."""
+    need_old = jet_fit.sampled_rows(xs[i].size)
     if jet_fit.NESTED_REFINE:
         knots[i], xs[i], fresh = _refine_nested(knots[i], xs[i], ratio)
-        ys[i] = (ys[i], fresh)
+        have = np.zeros(fresh.size, dtype=bool)
+        have[~fresh] = need_old                      # the old rows, in order, at q = 0
+        ys[i] = (ys[i], have, jet_fit.sampled_rows(fresh.size))
         return
-    knots[i] = _refine_knots(knots[i], xs[i][1::2], ratio, sampler.breaks())
+    checks = _row_masks((xs[i].size,))[2]
+    knots[i] = _refine_knots(knots[i], xs[i][checks], ratio, sampler.breaks())
     xs[i] = _grid(knots[i])
-    ys[i] = (np.empty((0, 9)), np.ones(xs[i].size, dtype=bool))
+    ys[i] = (np.empty((0, 9)), np.zeros(xs[i].size, dtype=bool), jet_fit.sampled_rows(xs[i].size))
 
 
 def _sample_fresh(todo, samplers, xs, ys):
-    """Evaluate the fresh samples of the sides ``todo`` (one :func:`_sample_sides` call)
-    and merge them with the kept ones (:func:`_refine_side`), in place in ``ys``."""
+    """Evaluate the new samples of the sides ``todo`` (the rows to sample that hold no old
+    sample, :func:`_refine_side`; one :func:`_sample_sides` call) and merge them with the
+    kept ones, in place in ``ys`` (rows not sampled: their predecessor's, :func:`_spread`)."""
     if not todo:
         return
-    got = _sample_sides([samplers[i] for i in todo], [xs[i][ys[i][1]] for i in todo])
+    got = _sample_sides([samplers[i] for i in todo],
+                        [xs[i][ys[i][2] & ~ys[i][1]] for i in todo])
     for i, y_new in zip(todo, got):
-        kept, fresh = ys[i]
-        y = np.empty((fresh.size, 9))
-        y[fresh], y[~fresh] = y_new, kept
-        ys[i] = y
+        old, have, need = ys[i]
+        y = np.empty((have.size, 9))
+        if old.shape[0]:
+            y[have] = old.compress(jet_fit.sampled_rows(old.shape[0]), axis=0)
+        fresh = need & ~have
+        y[fresh] = y_new
+        keep = have | fresh
+        ys[i] = _spread(y.compress(keep, axis=0), keep)
 
 
 def _fitted_curves(pair, sampler, fitted, continuity, cache):

@@ -262,7 +262,10 @@ def test_batched_fit_is_the_constrained_least_squares_fit_of_each_side():
         ref[1:-1] = np.linalg.lstsq(a[:, 1:-1], rhs, rcond=None)[0]
         assert coef.shape == (n, 9)
         assert np.abs(coef - ref).max() < 1e-9 * np.abs(ref).max()
-        res = (basis(x[1::2]) @ ref - y[1::2]).reshape(-1, 3, 3)
+        # the check rows: the sub-steps CHECK_SUBSTEPS of each knot interval's 12
+        check = np.zeros(x.size, dtype=bool)
+        check[:-1].reshape(-1, 12)[:, list(jets.jet_fit.CHECK_SUBSTEPS)] = True
+        res = (basis(x[check]) @ ref - y[check]).reshape(-1, 3, 3)
         assert np.abs(err - np.linalg.norm(res, axis=2)).max() < 1e-9
         assert 0 < err.max() < 1e-3                          # a real fit, not an interpolation
 

@@ -25,15 +25,19 @@ HOLES = {
 
 
 def _plain_layout(sizes):
-    """The row layout as :meth:`jet_fit._Batch.fit` built it inline before the cache."""
+    """The row layout of :meth:`jet_fit._Batch.fit` written out: fitting rows at the even
+    positions but the ends, check rows at the sub-steps CHECK_SUBSTEPS of each interval of
+    12, their count per side."""
     sizes = np.array(sizes)
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     pos = np.arange(int(sizes.sum())) - np.repeat(starts, sizes)
-    odd = (pos & 1).astype(bool)
-    fitting = ~odd
+    fitting = pos % 2 == 0
     fitting[starts] = False
     fitting[starts + sizes - 1] = False
-    return sizes, starts, odd, fitting
+    checks = np.zeros(pos.size, dtype=bool)
+    for s in jet_fit.CHECK_SUBSTEPS:                    # (the last row, 12 s_i, is an end)
+        checks |= pos % 12 == s
+    return sizes, starts, checks, fitting, (sizes // 12) * len(jet_fit.CHECK_SUBSTEPS)
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -41,15 +45,21 @@ def test_row_masks_are_the_inline_layout(seed):
     """Random odd side sizes: the cached layout equals the inline one (values and dtypes),
     is read-only, and a second call returns the same cached arrays."""
     rnd = random.Random(seed)
-    sizes = tuple(2 * rnd.randint(6, 200) + 1 for _ in range(rnd.randint(1, 8)))
+    sizes = tuple(12 * rnd.randint(1, 40) + 1 for _ in range(rnd.randint(1, 8)))
     got, want = jet_fit._row_masks(sizes), _plain_layout(sizes)
     for a, b in zip(got, want):
         assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b)
         assert not a.flags.writeable
     assert all(a is b for a, b in zip(jet_fit._row_masks(sizes), got))
-    n_check = sum(s // 2 for s in sizes)
-    assert int(got[2].sum()) == n_check
-    assert int(got[3].sum()) == sum(sizes) - n_check - 2 * len(sizes)
+    n_check = sum(s // 12 * len(jet_fit.CHECK_SUBSTEPS) for s in sizes)
+    assert int(got[2].sum()) == n_check == int(got[4].sum())
+    assert int(got[3].sum()) == sum(s // 2 for s in sizes) - len(sizes)
+    assert not (got[2] & got[3]).any()
+    for size in sizes:                                  # sampled: fitting, checks, ends
+        one = jet_fit._row_masks((size,))
+        want = one[2] | one[3]
+        want[[0, -1]] = True
+        assert np.array_equal(jet_fit.sampled_rows(size), want)
 
 
 def test_fit_on_the_same_sizes_twice_is_the_same_fit():
@@ -65,11 +75,15 @@ def test_fit_on_the_same_sizes_twice_is_the_same_fit():
     for c1, c2 in zip(first[0], second[0]):
         assert np.array_equal(c1, c2)
     moved = [y.copy() for y in ys]
-    moved[1][3] += 1.0                                  # an odd (check) row of side 1
+    moved[1][5] += 1.0                                  # a check row of side 1 (sub-step 5)
     third = jet_fit._Batch(knots).fit(xs, moved)
     for c1, c3 in zip(first[0], third[0]):
         assert np.array_equal(c1, c3)
     assert np.abs(third[1][1] - first[1][1]).max() > 0.5
+    skipped = [y.copy() for y in ys]
+    skipped[1][3] = np.nan                              # sub-step 3: not sampled, not read
+    fourth = jet_fit._Batch(knots).fit(xs, skipped)
+    assert all(np.array_equal(a, b) for a, b in zip(first[0] + first[1], fourth[0] + fourth[1]))
 
 
 @pytest.mark.parametrize("name", sorted(HOLES))

@@ -229,8 +229,9 @@ def test_nested_samples_are_fresh_samples(monkeypatch):
     assert len(fits) == 2 and len(fits[1][0]) < len(fits[0][0])
     xs, ys = fits[1]
     assert all(any(sm is s0 for s0 in seen[0]) for sm in seen[1])
-    again = real_sample(seen[1], xs)                     # the sides of round 2, in order
-    assert all(np.array_equal(a, b) for a, b in zip(again, ys))
+    rows = [jet_fit.sampled_rows(x.size) for x in xs]    # the rows the fit reads
+    again = real_sample(seen[1], [x[r] for x, r in zip(xs, rows)])   # round 2's sides, in order
+    assert all(np.array_equal(a, b[r]) for a, b, r in zip(again, ys, rows))
 
 
 def test_net_evaluator_order_zero_is_the_point():

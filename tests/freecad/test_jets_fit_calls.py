@@ -124,8 +124,10 @@ def test_check_errors_are_the_per_offset_sums(seed):
     batch = jet_fit._Batch(knots)
     coefs, errs = batch.fit(xs, ys)
     for kn, x, y, c, e in zip(knots, xs, ys, coefs, errs):
-        data, base = jet_fit._design_rows(x[1::2], kn)
-        res = -y[1::2]
+        check = np.zeros(x.size, dtype=bool)               # CHECK_SUBSTEPS of each interval
+        check[:-1].reshape(-1, 12)[:, list(jet_fit.CHECK_SUBSTEPS)] = True
+        data, base = jet_fit._design_rows(x[check], kn)
+        res = -y[check]
         for j in range(K + 1):
             res += data[:, j:j + 1] * c.take(base + j, axis=0)
         r = res.reshape(-1, 3, 3)
