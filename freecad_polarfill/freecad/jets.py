@@ -245,10 +245,25 @@ def _sample_fresh(todo, samplers, xs, ys):
         ys[i] = _spread(y.compress(keep, axis=0), keep)
 
 
+def _face_sigma(pair):
+    """+1.0 if the sampled D of a fitted side points into the hole, else -1.0: no evaluation.
+
+    The sampled D is S_u d_u + S_v d_v with (d_u, d_v) = (-v', u'), so
+    C' x D = (S_u x S_v)(u'^2 + v'^2); with the face's outward normal
+    n = o (S_u x S_v) / |S_u x S_v| (o = -1 on a reversed face: ``Face.normalAt``),
+    D . (n x C') = n . (C' x D) = o |S_u x S_v| (u'^2 + v'^2): its sign is o, times -1 on a
+    flipped pair (its normal reversed to make the loop consistent).  The answer of
+    :meth:`.jet_sample._Sampler.sigma` (which evaluates S_u x S_v and ``normalAt`` at a
+    regular point of the side) on every fitted side of the bench and test holes, reversed
+    or flipped too (tests/freecad/test_jets_exact_sigma.py)."""
+    return 1.0 if (pair.face.Orientation == "Reversed") == pair.flipped else -1.0
+
+
 def _fitted_curves(pair, sampler, fitted, continuity, cache):
-    """C, D (into the hole), E Curves from one :func:`_fit_sides` result."""
+    """C, D (into the hole: :func:`_face_sigma`), E Curves from one :func:`_fit_sides`
+    result (``sampler`` and ``cache``: unused, kept for the callers)."""
     knots, coef, _ = fitted
-    sigma = sampler.sigma(pair, cache)
+    sigma = _face_sigma(pair)
     n = coef.shape[0]
     cpw = np.empty((3, n, 4))                    # C, D, E homogeneous (weights 1), contiguous
     cpw[:, :, :3] = coef.reshape(n, 3, 3).transpose(1, 0, 2)

@@ -1,7 +1,9 @@
-"""The sign of D on iso-line edges of analytic faces (freecad/jet_exact.py): the closed form
-:func:`jet_exact._iso_sigma` (no evaluation) against the face normal at the edge's middle
-(``Face.normalAt``, the test the exact jets made before), on every analytic exact side of
-the test and bench holes, their shapes reversed and their pairs flipped."""
+"""The sign of D without evaluation: on iso-line edges of analytic faces
+(:func:`jet_exact._iso_sigma`) against the face normal at the edge's middle
+(``Face.normalAt``, the test the exact jets made before), and on fitted sides
+(:func:`jets._face_sigma`) against the sampler's S_u x S_v and ``normalAt`` test
+(:meth:`jet_sample._Sampler.sigma`), on the test and bench holes, their shapes reversed and
+their pairs flipped; and the Python-float iso-line and end tests against the array ones."""
 import sys
 
 if "/usr/lib/freecad-python3/lib" not in sys.path:
@@ -166,3 +168,41 @@ def test_check_ends_is_the_array_test():
                 assert jet_exact._check_ends(pair, c) == want, (name, shift)
                 checked.add(want)
     assert checked == {True, False}
+
+
+def _fitted_shapes():
+    """(name, shape, hole finder) of holes with fitted sides: the bench cases, the test
+    faces (plane, oblique sphere, B-spline with and without trims) and the hexagons."""
+    from bench import cases
+    first = holes.find_holes
+    out = [(c[0], c[1], lambda s: first(s)[0]) for c in cases.all_cases()]
+    out += [("plane_triangle", hs.plane_triangle(), lambda s: first(s)[0]),
+            ("sphere_oblique", hs.oblique_sphere_face(), lambda s: first(s)[0]),
+            ("sphere_pentagon", hs.sphere_ngon_shell(5), lambda s: first(s)[0]),
+            ("bspline_trimmed", hs.bspline_trimmed_face(4), lambda s: first(s)[1]),
+            ("bspline_hexagon", hs.bspline_ngon_shell(6),
+             lambda s: [p for p in first(s) if len(p) >= 6][0])]
+    return out
+
+
+def test_face_sigma_is_the_sampled_normal_test():
+    """jets._face_sigma (orientation and flip only) = the sampler's sigma (S_u x S_v against
+    Face.normalAt at a regular point of the side) on every fitted side of the shapes and
+    of their reversed copies, each pair flipped too: both signs and both face
+    orientations seen."""
+    from freecad_polarfill.freecad.jet_sample import _Sampler
+    seen = set()
+    count = 0
+    for name, shape, find in _fitted_shapes():
+        for reverse in (False, True):
+            for pair in holes.order_hole(find(shape.reversed() if reverse else shape)):
+                pc, a, b = pair.pcurve()
+                if jet_exact._try_exact(pair, 2, {}, (pc, a, b)) is not None:
+                    continue
+                for p in (pair, pair.reversed()):
+                    want = _Sampler(p, 2, {}, (pc, a, b)).sigma(p, {})
+                    got = jets._face_sigma(p)
+                    assert got == want, (name, reverse, p.name, p.flipped, p.face.Orientation)
+                    seen.add((got, p.face.Orientation))
+                    count += 1
+    assert count >= 200 and len(seen) == 4
