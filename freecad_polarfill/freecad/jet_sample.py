@@ -68,6 +68,9 @@ G1_BREAKS_OF_D = True
 #: (:func:`.jet_project.foot_points_cm`: one evaluation of S, S_u, S_v at the start and
 #: one of the jets after each step).
 FOOT_ONCE = True
+#: The foot points' length scale (:attr:`_Sampler.scale`) from the follow check's probes,
+#: not OCC's edge length.
+PROBE_SCALE = True
 
 
 class _PCurve:
@@ -241,7 +244,10 @@ class _Sampler:
 
     @property
     def scale(self):
-        """The edge's length (the length scale of its foot points), asked for once."""
+        """The length scale of the side's foot points: the length of the polyline through
+        the follow check's probes on the 3D curve (:func:`_probe_lengths`, 1-2 % under the
+        edge's length: OCC's ``edge.Length`` integrates the curve, ~30 us an edge),
+        else the edge's length, asked for once."""
         if self._scale is None:
             self._scale = max(self.edge.Length, 1e-300)
         return self._scale
@@ -645,6 +651,10 @@ def _decide_follow(samplers):
         pts = EdgeCurve.points_stacked([sm.edge3d for sm in group], ts)
         surface = cm_evaluator(group[0].surface)
         gap0 = _norms_cm(surface(uv0, 0)[0] - pts.T).reshape(len(group), -1)
+        if PROBE_SCALE:
+            for sm, length in zip(group, _probe_lengths(pts, len(group)).tolist()):
+                if sm._scale is None:
+                    sm._scale = max(length, 1e-300)
         worst = gap0.max(axis=1).tolist()
         # a side whose pcurve misses the 3D curve by more than follow_tol is not followed
         # whatever its foot points do (the last test of ``keep``): none computed for it
@@ -677,6 +687,14 @@ def _decide_follow(samplers):
         for sm, kept in zip(group, keep):
             if not kept:
                 sm.edge3d = None
+
+
+def _probe_lengths(pts, n):
+    """Lengths (n,) of the polylines through the probes' points pts (n * FOOT_PROBES, 3),
+    stacked per side."""
+    seg = np.zeros(pts.shape[0])
+    seg[:-1] = _norms_cm((pts[1:] - pts[:-1]).T)
+    return seg.reshape(n, -1)[:, :-1].sum(axis=1)          # the last: to the next side
 
 
 def _early_crossings(sm):
