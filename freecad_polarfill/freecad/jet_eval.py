@@ -131,13 +131,14 @@ class _NetEvaluator:
     as ``einsum("mj,mjc->mc")`` adds them, for all partials of one u-order k in one
     einsum over contiguous rows, tests/freecad/test_jets_cm.py),
     then the quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
-    copy's domain.  The scipy splines are built once.
+    copy's domain.  The scipy splines are built once; ``bs`` is read, not modified.
     """
 
     def __init__(self, bs):
         self.bounds = bs.bounds()
         self.periodic = (bs.isUPeriodic(), bs.isVPeriodic())
-        pu, self.pv, ku, self.kv, pw = _net(_open_copy(bs))
+        # only read: a copy only where a periodic direction must be opened (~4 us a face)
+        pu, self.pv, ku, self.kv, pw = _net(_open_copy(bs) if any(self.periodic) else bs)
         self.nv = pw.shape[1]
         self.rational = bool(pw[..., 3].max() > pw[..., 3].min())     # np.ptp(...) > 0
         if not self.rational:                       # weights 1: the points only
