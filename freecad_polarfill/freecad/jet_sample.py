@@ -23,7 +23,8 @@ from .jet_edge import EdgeCurve
 from .jet_eval import _surface_breaks, _surface_evaluator
 from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
-from .jet_project import _norms_cm, cm_evaluator, foot_points_cm, foot_velocity_cm
+from .jet_project import (_norms_cm, cm_evaluator, foot_points_cm, foot_points_once_cm,
+                          foot_velocity_cm)
 from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
@@ -62,6 +63,14 @@ JUMP_STEPS = (1e-4, 1e-3)
 #: :meth:`_Sampler.breaks`), so its fit has the knots D needs: multiplicity FIT_DEGREE - 1
 #: where a bicubic neighbour's knot line is crossed, not FIT_DEGREE (G2 sides unchanged).
 G1_BREAKS_OF_D = True
+#: Foot points with one surface evaluation at the pcurve's uv where one Gauss-Newton step
+#: converges (:func:`.jet_project.foot_points_once_cm`), else the plain iteration
+#: (:func:`.jet_project.foot_points_cm`: one evaluation of S, S_u, S_v at the start and
+#: one of the jets after each step).
+FOOT_ONCE = True
+#: The foot points' length scale (:attr:`_Sampler.scale`) from the follow check's probes,
+#: not OCC's edge length.
+PROBE_SCALE = True
 
 
 class _PCurve:
@@ -215,6 +224,9 @@ class _Sampler:
         #: knot-line crossings found on the pcurve during the follow check, and the foot
         #: points there (:func:`_crossing_starts`, :func:`_crossings`)
         self._found_early, self._pcurve_found, self._crossing_feet = False, None, None
+        #: ((u, v), S_u, S_v) as floats at the middle of the side's first samples
+        #: (:func:`_keep_probes`), for :meth:`sigma`
+        self._probe = None
         #: the 3D curve while a candidate (:func:`setup_samplers` decides), None if not followed
         self.edge3d = EdgeCurve.of(pair.edge, check=False) if self._may_follow() else None
         if setup:
@@ -232,7 +244,10 @@ class _Sampler:
 
     @property
     def scale(self):
-        """The edge's length (the length scale of its foot points), asked for once."""
+        """The length scale of the side's foot points: the length of the polyline through
+        the follow check's probes on the 3D curve (:func:`_probe_lengths`, 1-2 % under the
+        edge's length: OCC's ``edge.Length`` integrates the curve, ~30 us an edge),
+        else the edge's length, asked for once."""
         if self._scale is None:
             self._scale = max(self.edge.Length, 1e-300)
         return self._scale
@@ -314,23 +329,34 @@ class _Sampler:
         With (d_u, d_v) = (-v', u'), C' x D = (S_u x S_v)(u'^2 + v'^2), so D
         points into the hole (``D . (n x C') > 0``) iff the face's outward
         normal n agrees with S_u x S_v: one check per face (cached), at the
-        middle of the first side on it."""
+        middle sample of the first side on it (S_u, S_v kept by
+        :func:`sample_stacked`, :attr:`_probe`), else (singular there, or not sampled)
+        at x = 0.5, 0.3, 0.7 of the side."""
         key = ("sigma", pair.face.hashCode(), pair.face.Orientation, pair.flipped)
         if key not in cache:
-            x = np.array([0.5, 0.3, 0.7])          # the others if the middle is singular
-            uv = self.pcurve.points(self.edge_param(x)[0])
-            d = self.surface(uv, 1)[:, 1:3].tolist()     # three points: plain floats
-            for i, ((a1, a2, a3), (b1, b2, b3)) in enumerate(d):
-                nrm = (a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1)
-                size = (a1 * a1 + a2 * a2 + a3 * a3) * (b1 * b1 + b2 * b2 + b3 * b3)
-                if sum(c * c for c in nrm) > 1e-18 * size:   # |S_u x S_v| > 1e-9 |S_u||S_v|
-                    break
+            got = None if self._probe is None else _regular_normal(*self._probe[1:])
+            if got is not None:
+                (u, v), nrm = self._probe[0], got
             else:
-                i, nrm = 0, np.cross(d[0][0], d[0][1])
-            n = pair.face.normalAt(float(uv[i, 0]), float(uv[i, 1]))
+                (u, v), nrm = self._sigma_point()
+            n = pair.face.normalAt(u, v)
             dot = nrm[0] * n.x + nrm[1] * n.y + nrm[2] * n.z
             cache[key] = 1.0 if (dot > 0) != pair.flipped else -1.0
         return cache[key]
+
+    def _sigma_point(self):
+        """Face parameters (u, v) (floats) and S_u x S_v (3,) at the first of x = 0.5, 0.3,
+        0.7 of the side where the surface is regular (the first if none is)."""
+        x = np.array([0.5, 0.3, 0.7])          # the others if the middle is singular
+        uv = self.pcurve.points(self.edge_param(x)[0])
+        d = self.surface(uv, 1)[:, 1:3].tolist()     # three points: plain floats
+        for i, (su, sv) in enumerate(d):
+            nrm = _regular_normal(su, sv)
+            if nrm is not None:
+                break
+        else:
+            i, nrm = 0, np.cross(d[0][0], d[0][1])
+        return (float(uv[i, 0]), float(uv[i, 1])), nrm
 
     def __call__(self, x):
         """C, D (unsigned), E stacked, shape (m, 9)."""
@@ -448,6 +474,28 @@ class _Sampler:
         return uv, duv * dt
 
 
+def _regular_normal(su, sv):
+    """S_u x S_v as a tuple of floats from S_u, S_v (3 floats each), or None where
+    |S_u x S_v| <= 1e-9 |S_u| |S_v| (a singular point of the parameterisation)."""
+    (a1, a2, a3), (b1, b2, b3) = su, sv
+    nrm = (a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1)
+    size = (a1 * a1 + a2 * a2 + a3 * a3) * (b1 * b1 + b2 * b2 + b3 * b3)
+    return nrm if sum(c * c for c in nrm) > 1e-18 * size else None
+
+
+def _keep_probes(samplers, idx, sizes, uv, jets):
+    """Keep on each sampler ``idx`` of one face group (samples stacked in that order,
+    ``sizes`` per sampler) without one its middle sample's face parameters and S_u, S_v
+    (plain floats; :meth:`_Sampler.sigma` then needs no surface call of its own)."""
+    at = 0
+    for i in idx:
+        sm, n = samplers[i], sizes[i]
+        if sm._probe is None and n:
+            r = at + n // 2
+            sm._probe = (uv[r].tolist(), jets[1][:, r].tolist(), jets[2][:, r].tolist())
+        at += n
+
+
 def _brackets_of(samplers):
     """Secant starts of the crossings of the face's knot lines on the pcurve, for several
     samplers (with knot lines): the sign changes of pcurve - line between neighbouring
@@ -524,9 +572,9 @@ def _combine_cm(d, duv, continuity, geodesic):
         e = d[3] * (du ** 2) + 2 * d[4] * (du * dv) + d[5] * (dv ** 2)
         if np.all(geodesic):
             e = _normal_part_cm(e, d[1], d[2])
-        elif np.any(geodesic):
-            g = d[:, :, geodesic]
-            e[:, geodesic] = _normal_part_cm(e[:, geodesic], g[1], g[2])
+        elif np.any(geodesic):                   # S_u, S_v of the geodesic samples only
+            e[:, geodesic] = _normal_part_cm(e[:, geodesic], d[1][:, geodesic],
+                                             d[2][:, geodesic])
         out[6:9] = e
     return out
 
@@ -541,6 +589,11 @@ def _normal_part_cm(e, su, sv):
     n[2] = su[0] * sv[1] - su[1] * sv[0]
     n /= _norms_cm(n)
     return dot3_cm(e, n) * n
+
+
+def _foot_points():
+    """The foot-point routine of the follow check and the sampling (FOOT_ONCE)."""
+    return foot_points_once_cm if FOOT_ONCE else foot_points_cm
 
 
 def _newton_step(x, uv, duv, rows, axes, values):
@@ -598,6 +651,10 @@ def _decide_follow(samplers):
         pts = EdgeCurve.points_stacked([sm.edge3d for sm in group], ts)
         surface = cm_evaluator(group[0].surface)
         gap0 = _norms_cm(surface(uv0, 0)[0] - pts.T).reshape(len(group), -1)
+        if PROBE_SCALE:
+            for sm, length in zip(group, _probe_lengths(pts, len(group)).tolist()):
+                if sm._scale is None:
+                    sm._scale = max(length, 1e-300)
         worst = gap0.max(axis=1).tolist()
         # a side whose pcurve misses the 3D curve by more than follow_tol is not followed
         # whatever its foot points do (the last test of ``keep``): none computed for it
@@ -611,7 +668,7 @@ def _decide_follow(samplers):
             scale = np.repeat([group[k].scale for k in need], x.size)
             extra = _crossing_starts([group[k] for k in need])
             target = np.concatenate([pts[rows]] + [e[2] for e in extra]).T.copy()
-            uv_all, jets, moved, _ = foot_points_cm(
+            uv_all, jets, moved, _ = _foot_points()(
                 surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]), target,
                 np.concatenate([scale] + [np.full(e[1].shape[0], e[0].scale) for e in extra]),
                 order=1)                  # positions, and S_u, S_v for the crossings' velocity
@@ -630,6 +687,14 @@ def _decide_follow(samplers):
         for sm, kept in zip(group, keep):
             if not kept:
                 sm.edge3d = None
+
+
+def _probe_lengths(pts, n):
+    """Lengths (n,) of the polylines through the probes' points pts (n * FOOT_PROBES, 3),
+    stacked per side."""
+    seg = np.zeros(pts.shape[0])
+    seg[:-1] = _norms_cm((pts[1:] - pts[:-1]).T)
+    return seg.reshape(n, -1)[:, :-1].sum(axis=1)          # the last: to the next side
 
 
 def _early_crossings(sm):
@@ -760,7 +825,7 @@ def _face_group(samplers, starts, idx, skip):
     scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
                             for i in feet])
     # the others' jets in the same call as the foot points' (after them)
-    uv[:k], jets, _, _ = foot_points_cm(surface, uv[:k], pts, scale, order,
+    uv[:k], jets, _, _ = _foot_points()(surface, uv[:k], pts, scale, order,
                                         extra=uv[k:] if k < uv.shape[0] else None)
     if TRANSVERSAL_FROM_EDGE:
         tangent = np.concatenate([starts[i][3] for i in feet]).T.copy()
@@ -789,6 +854,7 @@ def sample_stacked(samplers, xs):
     offs = list(itertools.accumulate(sizes, initial=0))       # plain ints
     out = np.empty((offs[-1], 9))
     for idx, uv, duv, jets in _face_groups(samplers, xs, pcurve_derivative=False):
+        _keep_probes(samplers, idx, sizes, uv, jets)
         continuity = {samplers[i].continuity for i in idx}
         flags = {samplers[i].geodesic for i in idx}
         geo = flags.pop() if len(flags) == 1 else np.concatenate(
