@@ -224,9 +224,6 @@ class _Sampler:
         #: knot-line crossings found on the pcurve during the follow check, and the foot
         #: points there (:func:`_crossing_starts`, :func:`_crossings`)
         self._found_early, self._pcurve_found, self._crossing_feet = False, None, None
-        #: ((u, v), S_u, S_v) as floats at the middle of the side's first samples
-        #: (:func:`_keep_probes`), for :meth:`sigma`
-        self._probe = None
         #: the 3D curve while a candidate (:func:`setup_samplers` decides), None if not followed
         self.edge3d = EdgeCurve.of(pair.edge, check=False) if self._may_follow() else None
         if setup:
@@ -329,34 +326,23 @@ class _Sampler:
         With (d_u, d_v) = (-v', u'), C' x D = (S_u x S_v)(u'^2 + v'^2), so D
         points into the hole (``D . (n x C') > 0``) iff the face's outward
         normal n agrees with S_u x S_v: one check per face (cached), at the
-        middle sample of the first side on it (S_u, S_v kept by
-        :func:`sample_stacked`, :attr:`_probe`), else (singular there, or not sampled)
-        at x = 0.5, 0.3, 0.7 of the side."""
+        middle of the first side on it."""
         key = ("sigma", pair.face.hashCode(), pair.face.Orientation, pair.flipped)
         if key not in cache:
-            got = None if self._probe is None else _regular_normal(*self._probe[1:])
-            if got is not None:
-                (u, v), nrm = self._probe[0], got
+            x = np.array([0.5, 0.3, 0.7])          # the others if the middle is singular
+            uv = self.pcurve.points(self.edge_param(x)[0])
+            d = self.surface(uv, 1)[:, 1:3].tolist()     # three points: plain floats
+            for i, ((a1, a2, a3), (b1, b2, b3)) in enumerate(d):
+                nrm = (a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1)
+                size = (a1 * a1 + a2 * a2 + a3 * a3) * (b1 * b1 + b2 * b2 + b3 * b3)
+                if sum(c * c for c in nrm) > 1e-18 * size:   # |S_u x S_v| > 1e-9 |S_u||S_v|
+                    break
             else:
-                (u, v), nrm = self._sigma_point()
-            n = pair.face.normalAt(u, v)
+                i, nrm = 0, np.cross(d[0][0], d[0][1])
+            n = pair.face.normalAt(float(uv[i, 0]), float(uv[i, 1]))
             dot = nrm[0] * n.x + nrm[1] * n.y + nrm[2] * n.z
             cache[key] = 1.0 if (dot > 0) != pair.flipped else -1.0
         return cache[key]
-
-    def _sigma_point(self):
-        """Face parameters (u, v) (floats) and S_u x S_v (3,) at the first of x = 0.5, 0.3,
-        0.7 of the side where the surface is regular (the first if none is)."""
-        x = np.array([0.5, 0.3, 0.7])          # the others if the middle is singular
-        uv = self.pcurve.points(self.edge_param(x)[0])
-        d = self.surface(uv, 1)[:, 1:3].tolist()     # three points: plain floats
-        for i, (su, sv) in enumerate(d):
-            nrm = _regular_normal(su, sv)
-            if nrm is not None:
-                break
-        else:
-            i, nrm = 0, np.cross(d[0][0], d[0][1])
-        return (float(uv[i, 0]), float(uv[i, 1])), nrm
 
     def __call__(self, x):
         """C, D (unsigned), E stacked, shape (m, 9)."""
@@ -474,28 +460,6 @@ class _Sampler:
         return uv, duv * dt
 
 
-def _regular_normal(su, sv):
-    """S_u x S_v as a tuple of floats from S_u, S_v (3 floats each), or None where
-    |S_u x S_v| <= 1e-9 |S_u| |S_v| (a singular point of the parameterisation)."""
-    (a1, a2, a3), (b1, b2, b3) = su, sv
-    nrm = (a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1)
-    size = (a1 * a1 + a2 * a2 + a3 * a3) * (b1 * b1 + b2 * b2 + b3 * b3)
-    return nrm if sum(c * c for c in nrm) > 1e-18 * size else None
-
-
-def _keep_probes(samplers, idx, sizes, uv, jets):
-    """Keep on each sampler ``idx`` of one face group (samples stacked in that order,
-    ``sizes`` per sampler) without one its middle sample's face parameters and S_u, S_v
-    (plain floats; :meth:`_Sampler.sigma` then needs no surface call of its own)."""
-    at = 0
-    for i in idx:
-        sm, n = samplers[i], sizes[i]
-        if sm._probe is None and n:
-            r = at + n // 2
-            sm._probe = (uv[r].tolist(), jets[1][:, r].tolist(), jets[2][:, r].tolist())
-        at += n
-
-
 def _brackets_of(samplers):
     """Secant starts of the crossings of the face's knot lines on the pcurve, for several
     samplers (with knot lines): the sign changes of pcurve - line between neighbouring
@@ -572,9 +536,9 @@ def _combine_cm(d, duv, continuity, geodesic):
         e = d[3] * (du ** 2) + 2 * d[4] * (du * dv) + d[5] * (dv ** 2)
         if np.all(geodesic):
             e = _normal_part_cm(e, d[1], d[2])
-        elif np.any(geodesic):                   # S_u, S_v of the geodesic samples only
-            e[:, geodesic] = _normal_part_cm(e[:, geodesic], d[1][:, geodesic],
-                                             d[2][:, geodesic])
+        elif np.any(geodesic):
+            g = d[:, :, geodesic]
+            e[:, geodesic] = _normal_part_cm(e[:, geodesic], g[1], g[2])
         out[6:9] = e
     return out
 
@@ -854,7 +818,6 @@ def sample_stacked(samplers, xs):
     offs = list(itertools.accumulate(sizes, initial=0))       # plain ints
     out = np.empty((offs[-1], 9))
     for idx, uv, duv, jets in _face_groups(samplers, xs, pcurve_derivative=False):
-        _keep_probes(samplers, idx, sizes, uv, jets)
         continuity = {samplers[i].continuity for i in idx}
         flags = {samplers[i].geodesic for i in idx}
         geo = flags.pop() if len(flags) == 1 else np.concatenate(
