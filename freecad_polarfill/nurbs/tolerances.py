@@ -36,3 +36,4 @@ PROMISE_G1_POLAR_DEG = 2e-3  #: G1 (degrees) a polar cap promises on every edge 
 PROMISE_G2_REL = 1e-3  #: relative cross-boundary normal curvature difference a G2 polar cap promises on every edge, and the corner curvature mismatch above which its blend is reported (issue 4)
 PROMISE_POLE_SPREAD = 1e-3  #: relative spread of K and H on the ring 1e-4 around a polar pole that a cap promises (issue 4)
 PROMISE_FOLD_DEG = 90.0  #: turn (degrees) of a fill's normal between neighbouring interior samples (freecad/metrics_faces.fold_angle) above which the face folds (its Jacobian changes sign) and promises.unmet reports it
+CORNER_STALL_RTOL = 1e-9  #: |B_o'| at a u-break of a polar cap's boundary row (relative to its largest value at the breaks) under which the break is a hole corner where the boundary stalls (methods/polar/hermite.hold_corner_slopes; the bench corners read 1e-12 .. 1e-14, a side's interior break 1e-2 or more)

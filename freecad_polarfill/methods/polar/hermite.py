@@ -13,6 +13,29 @@ the given ones even for rational data.
 import numpy as np
 
 from ...errors import FillError
+from ...nurbs.basis import bernstein
+from ...nurbs.tolerances import CORNER_STALL_RTOL
+
+#: Half-width (u, as a fraction of the period) of the stretch of a corner's radial rows
+#: that :func:`hold_corner_slopes` moves, at most ``CORNER_GAP_SHARE`` of the u-distance to
+#: the next corner; the roughness order of the move (third differences of its poles).
+CORNER_WINDOW, CORNER_GAP_SHARE, CORNER_ORDER = 0.05, 0.45, 3
+#: Radial parameters on which the lower interior rows cancel the top row's slope change
+#: (:func:`hold_corner_slopes`): up to 0.7 the cap keeps its S_u . n_c (0.8 left the
+#: ellipsoid's ridge at v 0.9 at 3.0 deg, 0.7 at 2.4; 0.9 raised it at v 0.7).
+CORNER_CANCEL_V = tuple(np.linspace(0.05, 0.7, 14))
+#: Tikhonov weight of the lower rows' slopes in that cancellation (relative to the
+#: weighted Bernstein columns, which are ~1 / |S_u| ~ 1 .. 100).
+CORNER_CANCEL_REG = 1e-3
+#: Smallest ``1 - (n_c . N)^2`` (corner normal n_c, pole normal N) for the lower rows'
+#: cancellation: those rows move in the pole's tangent plane (along n_c's part there), so
+#: as not to touch the normal part of the pole's S_vvvv (the quartic form, :mod:`quartic`:
+#: moving row 4 along n_c raised the ellipsoid cap's pole spread at 1e-2 from 8.6e-5 to
+#: 2.3e-3, falling like v^2); below it (a corner normal within ~18 deg of N) the
+#: tangential move is capped at 1 / CORNER_TANGENT_MIN times the n_c slope, a partial
+#: cancellation (bumpy hole, 1 - (n_c . N)^2 0.09 .. 0.25: ridge at v 0.7 2.2 deg, 3.1
+#: with the top row alone, 0.8 on m8).
+CORNER_TANGENT_MIN = 0.1
 
 
 def _start_rows(h0, h1, h2, q):
@@ -132,3 +155,142 @@ def elevate_v(rows, q):
 def bezier_knots(q):
     """Clamped Bezier knot vector on [0, 1], shape (2 q + 2,)."""
     return np.array([0.0] * (q + 1) + [1.0] * (q + 1))      # np.repeat([0, 1], q + 1)
+
+
+def _corner_frames(rows, knots, q, uc, wl, wr):
+    """Corner normals n_c (r, 3) and the rows' u-derivatives at the corners (r, q + 1, 3).
+
+    n_c is the mean of the unit normals ``B_o' x B_v`` half the shorter adjacent
+    span before and after each corner (B_o' vanishes at u_c itself); the cap is G1
+    there, so the two agree up to the neighbours' own mismatch."""
+    from . import space
+    m = rows.shape[0]
+    lo, per = knots[6], knots[-7] - knots[6]
+    h = 0.5 * np.minimum(wl, wr)
+    t = lo + np.mod(np.concatenate([uc - h, uc + h]) - lo, per)
+    bo = space.values(knots, 6, rows[:, q, :3], t, 1)                       # (2 r, 3)
+    bv = space.values(knots, 6, q * (rows[:, q, :3] - rows[:, q - 1, :3]), uc)
+    n2 = np.cross(bo.reshape(2, -1, 3), bv[None])
+    n2 /= np.sqrt(np.add.reduce(n2 * n2, axis=2))[..., None]
+    nc = n2[0] + n2[1]
+    nc /= np.sqrt(np.add.reduce(nc * nc, axis=1))[:, None]
+    dr = space.values(knots, 6, rows[..., :3].reshape(m, -1), uc, 1).reshape(len(uc), q + 1, 3)
+    return nc, dr
+
+
+def _corner_slopes(nc, dr, q):
+    """Changes s (r, q - 6) of ``R_i'(u_c) . n_c`` for the interior rows i = 4 .. q - 3.
+
+    The top interior row dominates ``S_u(u_c, v)`` as v -> 1 (the boundary rows
+    stall there), so its normal slope is removed: ``s_top = -R_top' . n_c``.  The
+    lower interior rows cancel that change of ``S_u . n_c`` at the rings
+    ``CORNER_CANCEL_V`` (weighted by 1 / |S_u| in the tangent plane there), so that
+    the cap's normal on the radial line stays where the neighbours put it."""
+    top = q - 3
+    s = np.zeros((len(nc), top - 3))
+    s[:, -1] = -np.add.reduce(dr[:, top] * nc, axis=1)
+    if top <= 4:
+        return s
+    b = bernstein(q, np.asarray(CORNER_CANCEL_V))                            # (q + 1, nv)
+    for c in range(len(nc)):
+        tan = dr[c] - np.outer(dr[c] @ nc[c], nc[c])                         # (q + 1, 3)
+        w = 1.0 / np.sqrt(np.add.reduce((b.T @ tan) ** 2, axis=1))           # (nv,)
+        A = np.vstack([(b[4:top] * w).T, CORNER_CANCEL_REG * np.eye(top - 4)])
+        y = np.zeros(len(A))
+        y[:len(w)] = -b[top] * w * s[c, -1]
+        s[c, :-1] = np.linalg.lstsq(A, y, rcond=None)[0]
+    return s
+
+
+def _corner_profile(knots, uc, reach):
+    """Poles j (n,) and weights a (n,) of the smoothest u-spline ``f = sum a_j B_j`` with
+    ``f(u_c) = 0``, ``f'(u_c) = 1`` and no poles beyond ``reach`` of u_c (Greville).
+
+    Minimises the ``CORNER_ORDER``-th differences of the poles padded with zeros (a
+    KKT system); the poles that support u_c always take part."""
+    from . import space
+    m = space.n_ctrl(knots, 6)
+    lo, per = knots[6], knots[-7] - knots[6]
+    gre = np.convolve(knots[1:m + 6], np.ones(6) / 6, mode="valid")          # (m,) Greville
+    d = np.mod(gre - uc + per / 2, per) - per / 2
+    cols, ders = space.basis_at(knots, 6, np.array([lo + np.mod(uc - lo, per)]), 1)
+    reach = max(reach, np.abs(d[cols[0]]).max())
+    js = np.flatnonzero(np.abs(d) <= reach)
+    js = js[np.argsort(d[js])]
+    n, k = len(js), CORNER_ORDER
+    C = np.zeros((2, n))
+    pos = np.searchsorted(d[js], d[cols[0]])
+    np.add.at(C[0], pos, ders[0, 0])
+    np.add.at(C[1], pos, ders[0, 1])
+    Dm = np.eye(n + 2 * k)
+    for _ in range(k):
+        Dm = Dm[1:] - Dm[:-1]
+    Dm = Dm[:, k:-k]
+    K = np.zeros((n + 2, n + 2))
+    K[:n, :n], K[:n, n:], K[n:, :n] = Dm.T @ Dm, C.T, C
+    rhs = np.zeros(n + 2)
+    rhs[-1] = 1.0
+    return js, np.linalg.solve(K, rhs)[:n]
+
+
+def hold_corner_slopes(rows, knots):
+    """Radial rows whose interior rows run in each hole corner's tangent plane there.
+
+    At a hole corner u_c the boundary rows stall (``R_i'(u_c) = 0`` for the last
+    three rows), so on the rings next to v = 1 ``S_u(u_c, v)`` is carried by the
+    top interior row alone (``b_{q-3}(v) R_{q-3}'`` outweighs the rows below it
+    by ``v / (1 - v)``) while a few 1e-3 of u away the boundary rows take over.
+    Where ``R_{q-3}'(u_c)`` leaves the corner's tangent plane (normal n_c) the
+    normal swings out and back across a 1e-3-wide ridge (the quadric follow's
+    row 5 on the ellipsoid hole: 11.6 deg at v 0.99 over 7e-4 units, net
+    0.013).  Each corner's interior rows are moved along n_c by a smooth
+    u-profile (:func:`_corner_profile`: zero at u_c, unit slope, no poles beyond
+    ``CORNER_WINDOW``) times the slope changes of :func:`_corner_slopes`: the
+    top row's normal slope at u_c becomes 0, the rows from 4 up cancel that
+    change on the rings up to ``CORNER_CANCEL_V`` (moving in the pole's tangent
+    plane, ``CORNER_TANGENT_MIN``).  Rows 0-3 (the pole's G2 data
+    and S_vvv) and the last three (the boundary's G0-G2 data) are not touched.
+
+    Parameters
+    ----------
+    rows : ndarray (m, q + 1, 4), non-rational radial Bezier rows, q >= 8
+        (below, the rows are returned unchanged: one interior row cannot both
+        hold the slope and keep the rings below)
+    knots : ndarray, the unwrapped periodic degree-6 u-knots
+
+    Returns
+    -------
+    rows (a new array where a corner is found, else ``rows`` itself) and the
+    corners' u (r,)
+    """
+    from . import space
+    q = rows.shape[1] - 1
+    brk = space.sorted_unique(knots[6:-6])[:-1]
+    if q < 8 or brk.size < 2:
+        return rows, brk[:0]
+    sp = space.values(knots, 6, rows[:, q, :3], brk, 1)
+    sp = np.sqrt(np.add.reduce(sp * sp, axis=1))
+    at = np.flatnonzero(sp < CORNER_STALL_RTOL * sp.max())
+    if not at.size:
+        return rows, brk[:0]
+    uc, per = brk[at], knots[-7] - knots[6]
+    full = space.sorted_unique(knots)
+    i = np.searchsorted(full, uc)
+    wl, wr = uc - full[i - 1], full[i + 1] - uc
+    gap = np.diff(np.concatenate([uc, uc[:1] + per]))            # to the next corner
+    gap = np.minimum(gap, np.roll(gap, 1)) if uc.size > 1 else np.full(1, per)
+    nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
+    s = _corner_slopes(nc, dr, q)                                 # (r, q - 6)
+    # directions (r, q - 6, 3): n_c for the top row, for the rows below n_c's part in the
+    # pole's tangent plane scaled to a unit n_c-component (ring_normal's plane fit)
+    N = np.linalg.svd(rows[:, 1, :3] - rows[0, 0, :3], full_matrices=False)[2][-1]
+    cn = nc @ N
+    e2 = 1.0 - cn * cn
+    low = (nc - cn[:, None] * N) / np.maximum(e2, CORNER_TANGENT_MIN)[:, None]
+    dirs = np.repeat(low[:, None, :], s.shape[1], axis=1)
+    dirs[:, -1] = nc
+    out = rows.copy()
+    for c in range(uc.size):
+        js, a = _corner_profile(knots, uc[c], min(CORNER_WINDOW * per, CORNER_GAP_SHARE * gap[c]))
+        out[js, 4:q - 2, :3] += a[:, None, None] * (s[c][:, None] * dirs[c])[None]
+    return out, uc

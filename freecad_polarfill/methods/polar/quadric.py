@@ -32,7 +32,7 @@ from ...nurbs.basis import bernstein
 from . import pole_height, space
 from ...nurbs.lean import dot3_cm
 from .construct import cross, einsum, frame, norm, row_norms, svd_thin
-from .hermite import elevate_v
+from .hermite import elevate_v, hold_corner_slopes
 
 #: Largest relative residual (smallest / largest singular value) of a usable quadric.
 QUADRIC_RTOL = 1e-6
@@ -353,14 +353,19 @@ def follow(rows, quad, knots):
         rows[:, k, :3] -= y
         # the samples move with row k alone: by -B_k(v_r) times the spline of y at u_s
         Ys = np.matmul(Bs, y.take(cs, axis=0)).reshape(len(Bu), 3)            # (s, 3)
+    # the interior rows held in each hole corner's tangent plane (hermite.hold_corner_slopes);
+    # their move at the samples enters the distance after the step
+    held, corners = hold_corner_slopes(rows, knots)
+    E = surface(held - rows, _bernstein(q)) if corners.size else None
     if field or FOLLOW_STEPS > 1:
-        after = float(np.abs(dist(P - bk[None, :, None] * Ys[:, None, :], False)[0]).max())
+        moved = P - bk[None, :, None] * Ys[:, None, :]
+        after = float(np.abs(dist(moved if E is None else moved + E, False)[0]).max())
     else:       # a quadric's distance after the move: its exact expansion at the samples
-        after = _moved_distance(quad, *QG, bk, Ys)
-    return rows, before, after
+        after = _moved_distance(quad, *QG, bk, Ys, E)
+    return held, before, after
 
 
-def _moved_distance(quad, Q, G, bk, Y):
+def _moved_distance(quad, Q, G, bk, Y, E=None):
     """Largest |distance| ``size Q / |grad Q|`` (model units) of a quadric at the samples
     moved by ``-bk[r] Y[s]`` (bk (r,), Y (s, 3)), from Q (s, r) and G = grad Q (s, r, 3)
     at the samples before the move (scaled coordinates ``g = (x - c) / size``).
@@ -370,8 +375,16 @@ def _moved_distance(quad, Q, G, bk, Y):
     dot products of G with Y and A Y (s, r) and two per-sample scalars, instead of a
     new evaluation at every moved sample (which :func:`follow` made before: the same
     figure to rounding).
+    ``E`` (s, r, 3), optional: a further move of the samples (the corner hold of
+    :func:`hermite.hold_corner_slopes`), expanded the same way with ``dg = (E - bk Y) / size``.
     """
     A, size = quad[0], quad[4]
+    if E is not None:                   # a further move E (s, r, 3): the general expansion
+        dg = (E - bk[None, :, None] * Y[:, None, :]) / size
+        Adg = dg @ A
+        Qm = Q + einsum("srd,srd->sr", G, dg) + einsum("srd,srd->sr", dg, Adg)
+        Gm = G + 2 * Adg
+        return float(np.abs(size * Qm / np.sqrt(einsum("srd,srd->sr", Gm, Gm))).max())
     AY = Y @ A / size                                               # (s, 3): A dg / (-bk)
     Yg = Y / size
     GY, GAY = einsum("srd,sd->sr", G, Yg), einsum("srd,sd->sr", G, AY)
