@@ -107,6 +107,38 @@ def test_rows_without_a_stall_or_below_degree_8_are_returned(degree):
     out, uc = hermite.hold_corner_slopes(rows, S.knots_u)
     assert out is rows and uc.size == 0
     (E,), _ = get("polar")(_hole(), follow_quadric=False)
-    if E.degree_v < 8:
-        out, uc = hermite.hold_corner_slopes(E.cpw, E.knots_u)
-        assert out is E.cpw and uc.size == 0
+    assert E.degree_v == 6                      # with corners, but below degree 8
+    out, uc = hermite.hold_corner_slopes(E.cpw, E.knots_u)
+    assert out is E.cpw and uc.size == 0
+
+
+def test_elevate_raises_a_tilted_degree_6_cap_and_holds_it(monkeypatch):
+    """``elevate=True`` on degree-6 rows: an exact-ellipsoid pentagon's cap without the
+    follow (row 3 tilted out of the corners' tangent planes) comes back at degree 8 with
+    rows 0-3 of the elevated rows and the boundary rows kept and the top slope held; a
+    sphere square's (tilt 1e-9 deg) comes back as the same object."""
+    seen = {}
+    from freecad_polarfill.methods.polar import pole_ring
+    real = pole_ring.g2_first_ring
+
+    def spy(rows, normal, knots, *a, **k):
+        seen.update(rows=rows, knots=knots)
+        return real(rows, normal, knots, *a, **k)
+    monkeypatch.setattr(pole_ring, "g2_first_ring", spy)
+    get("polar")(_hole(), follow_quadric=False)
+    rows, knots = seen["rows"], seen["knots"]
+    assert rows.shape[1] == 7
+    held, uc = hermite.hold_corner_slopes(rows, knots, elevate=True)
+    assert held.shape[1] == 9 and len(uc) == 5
+    up = hermite.elevate_v(rows, 8)
+    assert np.array_equal(held[:, :4], up[:, :4]) and np.array_equal(held[:, -3:], up[:, -3:])
+    full = np.unique(knots)
+    i = np.searchsorted(full, uc)
+    nc, dr = hermite._corner_frames(held, knots, 8, uc, uc - full[i - 1], full[i + 1] - uc)
+    assert np.abs(np.einsum("rd,rd->r", dr[:, 5], nc)).max() <= 1e-9 * np.abs(dr[:, 5]).max()
+    from polar_cases import sphere_ngon
+    get("polar")(sphere_ngon(4))
+    rows = seen["rows"]
+    assert rows.shape[1] == 7                   # on the sphere already: no follow
+    out, uc = hermite.hold_corner_slopes(rows, seen["knots"], elevate=True)
+    assert out is rows and uc.size == 0

@@ -14,6 +14,7 @@ import numpy as np
 
 from ...errors import FillError
 from ...nurbs.basis import bernstein
+from ...nurbs.lean import lstsq, solve
 from ...nurbs.tolerances import CORNER_STALL_RTOL
 
 #: Half-width (u, as a fraction of the period) of the stretch of a corner's radial rows
@@ -36,6 +37,11 @@ CORNER_CANCEL_REG = 1e-3
 #: cancellation (bumpy hole, 1 - (n_c . N)^2 0.09 .. 0.25: ridge at v 0.7 2.2 deg, 3.1
 #: with the top row alone, 0.8 on m8).
 CORNER_TANGENT_MIN = 0.1
+#: Angle (degrees) of a degree-6 cap's row 3 out of a corner's tangent plane (at u_c)
+#: above which ``hold_corner_slopes(..., elevate=True)`` raises the rows to degree 8 and
+#: holds them (the ridge's turn at v 0.99 is about twice this angle; the bench's spheres
+#: read <= 0.01 deg, cylinders_setback 10 deg).
+CORNER_TILT_DEG = 0.25
 
 
 def _start_rows(h0, h1, h2, q):
@@ -193,47 +199,48 @@ def _corner_slopes(nc, dr, q):
         return s
     b = bernstein(q, np.asarray(CORNER_CANCEL_V))                            # (q + 1, nv)
     for c in range(len(nc)):
-        tan = dr[c] - np.outer(dr[c] @ nc[c], nc[c])                         # (q + 1, 3)
+        tan = dr[c] - (dr[c] @ nc[c])[:, None] * nc[c]                        # (q + 1, 3)
         w = 1.0 / np.sqrt(np.add.reduce((b.T @ tan) ** 2, axis=1))           # (nv,)
         A = np.vstack([(b[4:top] * w).T, CORNER_CANCEL_REG * np.eye(top - 4)])
         y = np.zeros(len(A))
         y[:len(w)] = -b[top] * w * s[c, -1]
-        s[c, :-1] = np.linalg.lstsq(A, y, rcond=None)[0]
+        s[c, :-1] = lstsq(A, y)
     return s
 
 
-def _corner_profile(knots, uc, reach):
+def _corner_profile(d, cols, ders, reach):
     """Poles j (n,) and weights a (n,) of the smoothest u-spline ``f = sum a_j B_j`` with
     ``f(u_c) = 0``, ``f'(u_c) = 1`` and no poles beyond ``reach`` of u_c (Greville).
 
-    Minimises the ``CORNER_ORDER``-th differences of the poles padded with zeros (a
-    KKT system); the poles that support u_c always take part."""
-    from . import space
-    m = space.n_ctrl(knots, 6)
-    lo, per = knots[6], knots[-7] - knots[6]
-    gre = np.convolve(knots[1:m + 6], np.ones(6) / 6, mode="valid")          # (m,) Greville
-    d = np.mod(gre - uc + per / 2, per) - per / 2
-    cols, ders = space.basis_at(knots, 6, np.array([lo + np.mod(uc - lo, per)]), 1)
-    reach = max(reach, np.abs(d[cols[0]]).max())
+    ``d`` (m,): the poles' signed Greville distances from u_c across the seam; ``cols``
+    (7,), ``ders`` (2, 7): the poles and basis values and slopes at u_c.  Minimises
+    ``|D a|^2``, D the ``CORNER_ORDER``-th differences of the poles padded with zeros
+    (so ``D^T D`` is the banded Toeplitz matrix of ``(1 - z)^k (1 - 1/z)^k``), subject
+    to ``C a = (0, 1)``: ``a = Y (C Y)^{-1} (0, 1)`` with ``Y = (D^T D)^{-1} C^T`` (one
+    banded Cholesky solve, two right-hand sides).  The poles that support u_c always
+    take part."""
+    from scipy.linalg import solveh_banded
+    reach = max(reach, np.abs(d[cols]).max())
     js = np.flatnonzero(np.abs(d) <= reach)
     js = js[np.argsort(d[js])]
     n, k = len(js), CORNER_ORDER
-    C = np.zeros((2, n))
-    pos = np.searchsorted(d[js], d[cols[0]])
-    np.add.at(C[0], pos, ders[0, 0])
-    np.add.at(C[1], pos, ders[0, 1])
-    Dm = np.eye(n + 2 * k)
-    for _ in range(k):
-        Dm = Dm[1:] - Dm[:-1]
-    Dm = Dm[:, k:-k]
-    K = np.zeros((n + 2, n + 2))
-    K[:n, :n], K[:n, n:], K[n:, :n] = Dm.T @ Dm, C.T, C
-    rhs = np.zeros(n + 2)
-    rhs[-1] = 1.0
-    return js, np.linalg.solve(K, rhs)[:n]
+    C = np.zeros((n, 2))                                   # C^T
+    C[np.searchsorted(d[js], d[cols])] = ders.T            # distinct poles: no sums
+    Y = solveh_banded(_toeplitz_band(k, n), C)             # (n, 2)
+    return js, Y @ solve(C.T @ Y, np.array([[0.0], [1.0]]))[:, 0]
 
 
-def hold_corner_slopes(rows, knots):
+def _toeplitz_band(k, n):
+    """Upper banded form (k + 1, n) of ``D^T D`` (D the k-th differences, zero padding):
+    ``(-1)^i C(2k, k - i)`` on diagonal i."""
+    from math import comb
+    ab = np.empty((k + 1, n))
+    for i in range(k + 1):
+        ab[k - i] = (-1) ** i * comb(2 * k, k - i)
+    return ab
+
+
+def hold_corner_slopes(rows, knots, elevate=False):
     """Radial rows whose interior rows run in each hole corner's tangent plane there.
 
     At a hole corner u_c the boundary rows stall (``R_i'(u_c) = 0`` for the last
@@ -254,9 +261,13 @@ def hold_corner_slopes(rows, knots):
     Parameters
     ----------
     rows : ndarray (m, q + 1, 4), non-rational radial Bezier rows, q >= 8
-        (below, the rows are returned unchanged: one interior row cannot both
-        hold the slope and keep the rings below)
+        (below, the rows are returned unchanged unless ``elevate``: one interior
+        row, the pole's S_vvv, cannot hold the slope)
     knots : ndarray, the unwrapped periodic degree-6 u-knots
+    elevate : bool
+        Rows of degree < 8 whose top interior row leaves a corner's tangent plane
+        by more than ``CORNER_TILT_DEG`` are raised to degree 8 (:func:`elevate_v`)
+        and held; others are returned unchanged.
 
     Returns
     -------
@@ -266,7 +277,7 @@ def hold_corner_slopes(rows, knots):
     from . import space
     q = rows.shape[1] - 1
     brk = space.sorted_unique(knots[6:-6])[:-1]
-    if q < 8 or brk.size < 2:
+    if (q < 8 and not elevate) or q < 6 or brk.size < 2:
         return rows, brk[:0]
     sp = space.values(knots, 6, rows[:, q, :3], brk, 1)
     sp = np.sqrt(np.add.reduce(sp * sp, axis=1))
@@ -279,6 +290,13 @@ def hold_corner_slopes(rows, knots):
     wl, wr = uc - full[i - 1], full[i + 1] - uc
     gap = np.diff(np.concatenate([uc, uc[:1] + per]))            # to the next corner
     gap = np.minimum(gap, np.roll(gap, 1)) if uc.size > 1 else np.full(1, per)
+    if q < 8:
+        nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
+        top = dr[:, q - 3]
+        tilt = np.abs(np.add.reduce(top * nc, axis=1)) / np.sqrt(np.add.reduce(top * top, axis=1))
+        if tilt.max() <= np.sin(np.radians(CORNER_TILT_DEG)):
+            return rows, uc[:0]
+        rows, q = elevate_v(rows, 8), 8
     nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
     s = _corner_slopes(nc, dr, q)                                 # (r, q - 6)
     # directions (r, q - 6, 3): n_c for the top row, for the rows below n_c's part in the
@@ -290,7 +308,12 @@ def hold_corner_slopes(rows, knots):
     dirs = np.repeat(low[:, None, :], s.shape[1], axis=1)
     dirs[:, -1] = nc
     out = rows.copy()
+    m, lo = rows.shape[0], knots[6]
+    gre = np.convolve(knots[1:m + 6], np.full(6, 1 / 6), mode="valid")     # (m,) Greville
+    cols, ders = space.basis_at(knots, 6, uc, 1)
     for c in range(uc.size):
-        js, a = _corner_profile(knots, uc[c], min(CORNER_WINDOW * per, CORNER_GAP_SHARE * gap[c]))
+        d = np.mod(gre - uc[c] + per / 2, per) - per / 2
+        js, a = _corner_profile(d, cols[c], ders[c], min(CORNER_WINDOW * per,
+                                                           CORNER_GAP_SHARE * gap[c]))
         out[js, 4:q - 2, :3] += a[:, None, None] * (s[c][:, None] * dirs[c])[None]
     return out, uc
