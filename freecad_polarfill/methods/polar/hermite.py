@@ -10,11 +10,14 @@ function ``w(u)`` (the k-th ring has the same weight as the pole ring, as in
 the paper), so the weight is constant in v and the Cartesian derivatives are
 the given ones even for rational data.
 """
+import functools
+
 import numpy as np
 
 from ...errors import FillError
 from ...nurbs.basis import bernstein
-from ...nurbs.lean import lstsq, solve
+from ...nurbs.differential import cross
+from ...nurbs.lean import solve
 from ...nurbs.tolerances import CORNER_STALL_RTOL
 
 #: Half-width (u, as a fraction of the period) of the stretch of a corner's radial rows
@@ -176,10 +179,11 @@ def _corner_frames(rows, knots, q, uc, wl, wr):
     t = lo + np.mod(np.concatenate([uc - h, uc + h]) - lo, per)
     bo = space.values(knots, 6, rows[:, q, :3], t, 1)                       # (2 r, 3)
     bv = space.values(knots, 6, q * (rows[:, q, :3] - rows[:, q - 1, :3]), uc)
-    n2 = np.cross(bo.reshape(2, -1, 3), bv[None])
-    n2 /= np.sqrt(np.add.reduce(n2 * n2, axis=2))[..., None]
-    nc = n2[0] + n2[1]
-    nc /= np.sqrt(np.add.reduce(nc * nc, axis=1))[:, None]
+    n2 = cross(bo.reshape(2, -1, 3), bv[None])
+    with np.errstate(invalid="ignore", divide="ignore"):     # a degenerate corner: NaN
+        n2 /= np.sqrt(np.add.reduce(n2 * n2, axis=2))[..., None]
+        nc = n2[0] + n2[1]
+        nc /= np.sqrt(np.add.reduce(nc * nc, axis=1))[:, None]
     dr = space.values(knots, 6, rows[..., :3].reshape(m, -1), uc, 1).reshape(len(uc), q + 1, 3)
     return nc, dr
 
@@ -197,15 +201,26 @@ def _corner_slopes(nc, dr, q):
     s[:, -1] = -np.add.reduce(dr[:, top] * nc, axis=1)
     if top <= 4:
         return s
-    b = bernstein(q, np.asarray(CORNER_CANCEL_V))                            # (q + 1, nv)
-    for c in range(len(nc)):
-        tan = dr[c] - (dr[c] @ nc[c])[:, None] * nc[c]                        # (q + 1, 3)
-        w = 1.0 / np.sqrt(np.add.reduce((b.T @ tan) ** 2, axis=1))           # (nv,)
-        A = np.vstack([(b[4:top] * w).T, CORNER_CANCEL_REG * np.eye(top - 4)])
-        y = np.zeros(len(A))
-        y[:len(w)] = -b[top] * w * s[c, -1]
-        s[c, :-1] = lstsq(A, y)
+    b = _cancel_bernstein(q)                                                 # (q + 1, nv)
+    tan = dr - np.add.reduce(dr * nc[:, None, :], axis=2)[..., None] * nc[:, None, :]
+    St = np.matmul(b.T, tan)                                                 # (r, nv, 3)
+    w2 = 1.0 / np.add.reduce(St * St, axis=2)                                # (r, nv): 1 / |S_u|^2
+    lo = b[4:top]                                                            # (nl, nv)
+    # the weighted least squares |w (b_low^T s_low + b_top s_top)|^2 + reg^2 |s_low|^2 of
+    # every corner at once, by its (nl, nl) normal equations
+    G = np.matmul(lo[None] * w2[:, None, :], lo.T[None])                     # (r, nl, nl)
+    G += CORNER_CANCEL_REG ** 2 * np.eye(top - 4)
+    y = -np.matmul(lo[None] * w2[:, None, :], b[top][None, :, None])[..., 0] * s[:, -1:]
+    s[:, :-1] = solve(G, y[..., None])[..., 0]
     return s
+
+
+@functools.lru_cache(maxsize=4)
+def _cancel_bernstein(q):
+    """Bernstein basis of degree q at ``CORNER_CANCEL_V``, (q + 1, nv), cached, read-only."""
+    b = bernstein(q, np.asarray(CORNER_CANCEL_V))
+    b.flags.writeable = False
+    return b
 
 
 def _corner_profile(d, cols, ders, reach):
@@ -289,15 +304,21 @@ def hold_corner_slopes(rows, knots, elevate=False):
     i = np.searchsorted(full, uc)
     wl, wr = uc - full[i - 1], full[i + 1] - uc
     gap = np.diff(np.concatenate([uc, uc[:1] + per]))            # to the next corner
-    gap = np.minimum(gap, np.roll(gap, 1)) if uc.size > 1 else np.full(1, per)
+    gap = np.minimum(gap, gap.take(np.arange(-1, gap.size - 1))) if uc.size > 1 else np.full(1, per)
     if q < 8:
         nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
         top = dr[:, q - 3]
-        tilt = np.abs(np.add.reduce(top * nc, axis=1)) / np.sqrt(np.add.reduce(top * top, axis=1))
-        if tilt.max() <= np.sin(np.radians(CORNER_TILT_DEG)):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            tilt = np.abs(np.add.reduce(top * nc, axis=1)) / np.sqrt(np.add.reduce(top * top, axis=1))
+        if not (tilt > np.sin(np.radians(CORNER_TILT_DEG))).any():        # NaN: no frame
             return rows, uc[:0]
         rows, q = elevate_v(rows, 8), 8
     nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
+    ok = np.isfinite(nc).all(axis=1)          # B_o' parallel to B_v: no frame, no hold
+    if not ok.all():
+        uc, nc, dr, gap = uc[ok], nc[ok], dr[ok], gap[ok]
+        if not uc.size:
+            return rows, uc
     s = _corner_slopes(nc, dr, q)                                 # (r, q - 6)
     # directions (r, q - 6, 3): n_c for the top row, for the rows below n_c's part in the
     # pole's tangent plane scaled to a unit n_c-component (ring_normal's plane fit)
