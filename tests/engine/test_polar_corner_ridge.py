@@ -98,18 +98,34 @@ def test_hold_moves_interior_rows_only_and_zeroes_the_top_slope(monkeypatch):
     assert np.abs(np.einsum("rd,rd->r", dr0[:, q - 3], nc0)).max() > 1e3 * np.abs(top).max()
 
 
+def _quartic_rows(hole, monkeypatch, **options):
+    """The degree-6 rows and u-knots that quartic.smooth_pole_quartic returns in a fill."""
+    from freecad_polarfill.methods.polar import quartic
+    seen = {}
+    real = quartic.smooth_pole_quartic
+
+    def spy(rows, knots, *a, **k):
+        out = real(rows, knots, *a, **k)
+        seen.update(rows=out[0], knots=knots)
+        return out
+    monkeypatch.setattr(quartic, "smooth_pole_quartic", spy)
+    get("polar")(hole, **options)
+    monkeypatch.undo()
+    assert seen["rows"].shape[1] == 7
+    return seen["rows"], seen["knots"]
+
+
 @pytest.mark.parametrize("degree", [6, 8])
-def test_rows_without_a_stall_or_below_degree_8_are_returned(degree):
+def test_rows_without_a_stall_or_below_degree_8_are_returned(degree, monkeypatch):
     """A round hole's boundary never stalls, and a degree-6 cap has one interior row
     (row 3, the pole's S_vvv): both come back as the same object, no corners."""
     (S,), _ = get("polar")(sphere_round())
     rows = hermite.elevate_v(S.cpw, degree)
     out, uc = hermite.hold_corner_slopes(rows, S.knots_u)
     assert out is rows and uc.size == 0
-    (E,), _ = get("polar")(_hole(), follow_quadric=False)
-    assert E.degree_v == 6                      # with corners, but below degree 8
-    out, uc = hermite.hold_corner_slopes(E.cpw, E.knots_u)
-    assert out is E.cpw and uc.size == 0
+    rows, knots = _quartic_rows(_hole(), monkeypatch, follow_quadric=False)
+    out, uc = hermite.hold_corner_slopes(rows, knots)
+    assert out is rows and uc.size == 0
 
 
 def test_elevate_raises_a_tilted_degree_6_cap_and_holds_it(monkeypatch):
@@ -117,17 +133,7 @@ def test_elevate_raises_a_tilted_degree_6_cap_and_holds_it(monkeypatch):
     follow (row 3 tilted out of the corners' tangent planes) comes back at degree 8 with
     rows 0-3 of the elevated rows and the boundary rows kept and the top slope held; a
     sphere square's (tilt 1e-9 deg) comes back as the same object."""
-    seen = {}
-    from freecad_polarfill.methods.polar import pole_ring
-    real = pole_ring.g2_first_ring
-
-    def spy(rows, normal, knots, *a, **k):
-        seen.update(rows=rows, knots=knots)
-        return real(rows, normal, knots, *a, **k)
-    monkeypatch.setattr(pole_ring, "g2_first_ring", spy)
-    get("polar")(_hole(), follow_quadric=False)
-    rows, knots = seen["rows"], seen["knots"]
-    assert rows.shape[1] == 7
+    rows, knots = _quartic_rows(_hole(), monkeypatch, follow_quadric=False)
     held, uc = hermite.hold_corner_slopes(rows, knots, elevate=True)
     assert held.shape[1] == 9 and len(uc) == 5
     up = hermite.elevate_v(rows, 8)
@@ -137,8 +143,6 @@ def test_elevate_raises_a_tilted_degree_6_cap_and_holds_it(monkeypatch):
     nc, dr = hermite._corner_frames(held, knots, 8, uc, uc - full[i - 1], full[i + 1] - uc)
     assert np.abs(np.einsum("rd,rd->r", dr[:, 5], nc)).max() <= 1e-9 * np.abs(dr[:, 5]).max()
     from polar_cases import sphere_ngon
-    get("polar")(sphere_ngon(4))
-    rows = seen["rows"]
-    assert rows.shape[1] == 7                   # on the sphere already: no follow
-    out, uc = hermite.hold_corner_slopes(rows, seen["knots"], elevate=True)
+    rows, knots = _quartic_rows(sphere_ngon(4), monkeypatch)
+    out, uc = hermite.hold_corner_slopes(rows, knots, elevate=True)
     assert out is rows and uc.size == 0
