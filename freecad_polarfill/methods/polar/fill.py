@@ -869,7 +869,12 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
         rows = hermite.bezier_rows(start, end, radial_degree, third)
     follow = None
     if follows and rows.shape[1] == 7:
-        rows, *follow = quadric.follow(rows, quad[4], knots)
+        rows, *follow = quadric.follow(rows, quad[4], knots)      # holds the corners (degree 8)
+        radial_degree = rows.shape[1] - 1
+    elif multi and rows.shape[1] == 7:
+        # a degree-6 cap whose row 3 tilts out of a corner's tangent plane is raised to 8 and
+        # held there (hermite.hold_corner_slopes: the corner ridge; cylinders_setback)
+        rows = hermite.hold_corner_slopes(rows, knots, elevate=True)[0]
         radial_degree = rows.shape[1] - 1
     # rings 1, 2: on the plane, eq. 8 kept; the pole's form is L, M, R by construction (rows 0-2
     # carry it; the quartic correction and the follow change rows 3 and up only)
