@@ -140,18 +140,9 @@ def foot_points_cm(evaluate, uv0, target, scale, order=2, extra=None):
     else:
         both = evaluate(np.concatenate([uv, extra]), order)
         jets = both[:, :, :m]                     # a view: the steps below write into both
-    return uv, both, _iterate(evaluate, uv, jets, target, scale, order, None,
-                              MAX_STEPS - 1), start
-
-
-def _iterate(evaluate, uv, jets, target, scale, order, todo, passes):
-    """The Gauss-Newton passes of :func:`foot_points_cm` after its first step, in place in
-    uv (m, 2) and jets (jets, 3, m) (the jets at uv): each pass checks the points
-    ``todo`` (None: all), steps the unconverged ones and evaluates the jets there.
-    Returns ``moved`` (m,): the last step's length, 0 where converged."""
-    m = uv.shape[0]
+    todo = None                                   # all points (no gather in the first pass)
     last = np.zeros(m)
-    for _ in range(passes):
+    for _ in range(MAX_STEPS - 1):
         d, tg, sc = (jets, target, scale) if todo is None else \
             (jets[:, :, todo], target[:, todo], scale[todo])
         step, _ = _solve_tangent_cm(d[1], d[2], tg - d[0])
@@ -169,52 +160,7 @@ def _iterate(evaluate, uv, jets, target, scale, order, todo, passes):
         last[done] = 0.0
     else:
         last[:] = 0.0
-    return last
-
-
-def foot_points_once_cm(evaluate, uv0, target, scale, order=2, extra=None):
-    """:func:`foot_points_cm` with one surface evaluation where one Gauss-Newton step
-    converges (the pcurve's start, a few 1e-6 away: every sample of the bench's holes).
-
-    The jets of order 2 are evaluated at the start uv0 (and ``extra``) only; after the
-    first step delta = uv - uv0 (the same uv as :func:`foot_points_cm`'s, bit for bit)
-    S, S_u, S_v are moved to uv by Taylor's formula (:func:`_taylor_shift`: errors
-    O(S''' |delta|^3) in S and O(S''' |delta|^2) in S_u, S_v, ~1e-18 and ~1e-12 of the
-    size; the second partials stay those at uv0, O(S''' |delta|) ~ 1e-6 relative, far
-    under what G2 needs, 1e-3), and the convergence test of the second step is made on
-    them.  Points that fail it are evaluated at uv and iterated as in
-    :func:`foot_points_cm` (:func:`_iterate`).  Same arguments and returns; the jets are
-    (6, 3, m [+ k]) for ``order`` 2, their first three rows (a view) for ``order`` 1."""
-    m = uv0.shape[0]
-    both = evaluate(uv0 if extra is None else np.concatenate([uv0, extra]), 2)
-    jets = both[:, :, :m] if extra is not None else both
-    start = _norms_cm(jets[0] - target)
-    step, _ = _solve_tangent_cm(jets[1], jets[2], target - jets[0])
-    uv = uv0 + step.T
-    _taylor_shift(jets, step)
-    step, _ = _solve_tangent_cm(jets[1], jets[2], target - jets[0])
-    moved = _norms_cm(step[0] * jets[1] + step[1] * jets[2])
-    big = ~(moved <= PROJECT_RTOL * scale)                    # NaN counts as not converged
-    if big.any():
-        todo = np.flatnonzero(big)
-        jets[:, :, todo] = evaluate(uv[todo], 2)
-        last = _iterate(evaluate, uv, jets, target, scale, 2, todo, MAX_STEPS - 1)
-    else:
-        last = np.zeros(m)
-    return uv, (both if order >= 2 else both[:3]), last, start
-
-
-def _taylor_shift(jets, step):
-    """Move S, S_u, S_v (rows 0-2 of jets (6, 3, m), in place) by step (2, m) in (u, v):
-    S + J delta + delta^T H delta / 2 and S_u + S_uu du + S_uv dv, S_v + S_uv du + S_vv dv
-    (Taylor's formula to second and first order, with the second partials at the start)."""
-    du, dv = step[0], step[1]
-    suu, suv, svv = jets[3], jets[4], jets[5]
-    half_u = 0.5 * (du * suu + dv * suv)             # (H delta)_u / 2, (H delta)_v / 2
-    half_v = 0.5 * (du * suv + dv * svv)
-    jets[0] += du * (jets[1] + half_u) + dv * (jets[2] + half_v)
-    jets[1] += half_u + half_u
-    jets[2] += half_v + half_v
+    return uv, both, last, start
 
 
 def foot_velocity_cm(jets, tangent):

@@ -23,8 +23,7 @@ from .jet_edge import EdgeCurve
 from .jet_eval import _surface_breaks, _surface_evaluator
 from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
-from .jet_project import (_norms_cm, cm_evaluator, foot_points_cm, foot_points_once_cm,
-                          foot_velocity_cm)
+from .jet_project import _norms_cm, cm_evaluator, foot_points_cm, foot_velocity_cm
 from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
@@ -63,11 +62,6 @@ JUMP_STEPS = (1e-4, 1e-3)
 #: :meth:`_Sampler.breaks`), so its fit has the knots D needs: multiplicity FIT_DEGREE - 1
 #: where a bicubic neighbour's knot line is crossed, not FIT_DEGREE (G2 sides unchanged).
 G1_BREAKS_OF_D = True
-#: Foot points with one surface evaluation at the pcurve's uv where one Gauss-Newton step
-#: converges (:func:`.jet_project.foot_points_once_cm`), else the plain iteration
-#: (:func:`.jet_project.foot_points_cm`: one evaluation of S, S_u, S_v at the start and
-#: one of the jets after each step).
-FOOT_ONCE = True
 #: The foot points' length scale (:attr:`_Sampler.scale`) from the follow check's probes,
 #: not OCC's edge length.
 PROBE_SCALE = True
@@ -555,11 +549,6 @@ def _normal_part_cm(e, su, sv):
     return dot3_cm(e, n) * n
 
 
-def _foot_points():
-    """The foot-point routine of the follow check and the sampling (FOOT_ONCE)."""
-    return foot_points_once_cm if FOOT_ONCE else foot_points_cm
-
-
 def _newton_step(x, uv, duv, rows, axes, values):
     """One Newton step for uv(x)[axis] = value from uv, duv (m, 2) at x, clipped to
     [0, 1]: the new x and the step, each (m,)."""
@@ -632,7 +621,7 @@ def _decide_follow(samplers):
             scale = np.repeat([group[k].scale for k in need], x.size)
             extra = _crossing_starts([group[k] for k in need])
             target = np.concatenate([pts[rows]] + [e[2] for e in extra]).T.copy()
-            uv_all, jets, moved, _ = _foot_points()(
+            uv_all, jets, moved, _ = foot_points_cm(
                 surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]), target,
                 np.concatenate([scale] + [np.full(e[1].shape[0], e[0].scale) for e in extra]),
                 order=1)                  # positions, and S_u, S_v for the crossings' velocity
@@ -789,7 +778,7 @@ def _face_group(samplers, starts, idx, skip):
     scale = np.concatenate([np.full(starts[i][0].shape[0], samplers[i].scale)
                             for i in feet])
     # the others' jets in the same call as the foot points' (after them)
-    uv[:k], jets, _, _ = _foot_points()(surface, uv[:k], pts, scale, order,
+    uv[:k], jets, _, _ = foot_points_cm(surface, uv[:k], pts, scale, order,
                                         extra=uv[k:] if k < uv.shape[0] else None)
     if TRANSVERSAL_FROM_EDGE:
         tangent = np.concatenate([starts[i][3] for i in feet]).T.copy()

@@ -106,9 +106,9 @@ def test_side_beyond_its_follow_tolerance_gets_no_foot_points(monkeypatch):
     k = followed.index(True)
     sms[k].follow_tol = 1e-300
     sizes = []
-    real = jet_sample._foot_points()                  # the follow check's foot points
-    monkeypatch.setattr(jet_sample, "_foot_points",
-                        lambda: lambda ev, uv, *a, **kw: sizes.append(uv.shape[0])
+    real = jet_sample.foot_points_cm                  # the follow check's foot points
+    monkeypatch.setattr(jet_sample, "foot_points_cm",
+                        lambda ev, uv, *a, **kw: sizes.append(uv.shape[0])
                         or real(ev, uv, *a, **kw))
     jet_sample.setup_samplers(sms)
     assert sms[k].edge3d is None
