@@ -146,3 +146,19 @@ def test_elevate_raises_a_tilted_degree_6_cap_and_holds_it(monkeypatch):
     rows, knots = _quartic_rows(sphere_ngon(4), monkeypatch)
     out, uc = hermite.hold_corner_slopes(rows, knots, elevate=True)
     assert out is rows and uc.size == 0
+
+
+def test_degree_8_rows_without_a_tilt_are_returned(monkeypatch):
+    """The tilt gate holds at degree 8 too: a sphere square's rows raised to degree 8 stall
+    at their 4 corners but no top row leaves a corner's tangent plane (< CORNER_TILT_DEG),
+    so they come back as the same object, no corners; the ellipsoid pentagon's rows raised
+    the same way are held."""
+    from polar_cases import sphere_ngon
+    rows, knots = _quartic_rows(sphere_ngon(4), monkeypatch)
+    up = hermite.elevate_v(rows, 8)
+    out, uc = hermite.hold_corner_slopes(up, knots)
+    assert out is up and uc.size == 0
+    rows, knots = _quartic_rows(_hole(), monkeypatch, follow_quadric=False)
+    up = hermite.elevate_v(rows, 8)
+    out, uc = hermite.hold_corner_slopes(up, knots)
+    assert out is not up and len(uc) == 5

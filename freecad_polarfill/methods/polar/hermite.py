@@ -40,10 +40,11 @@ CORNER_CANCEL_REG = 1e-3
 #: cancellation (bumpy hole, 1 - (n_c . N)^2 0.09 .. 0.25: ridge at v 0.7 2.2 deg, 3.1
 #: with the top row alone, 0.8 on m8).
 CORNER_TANGENT_MIN = 0.1
-#: Angle (degrees) of a degree-6 cap's row 3 out of a corner's tangent plane (at u_c)
-#: above which ``hold_corner_slopes(..., elevate=True)`` raises the rows to degree 8 and
-#: holds them (the ridge's turn at v 0.99 is about twice this angle; the bench's spheres
-#: read <= 0.01 deg, cylinders_setback 10 deg).
+#: Angle (degrees) of a cap's top interior row out of a corner's tangent plane (at u_c)
+#: above which :func:`hold_corner_slopes` holds the rows (raising degree-6 rows to 8 with
+#: ``elevate=True``); below it at every corner the rows are returned unchanged (the ridge's
+#: turn at v 0.99 is about twice this angle; the bench's spheres read <= 0.01 deg,
+#: cylinders_setback 10 deg, the ellipsoid's followed row 5 3.5 deg).
 CORNER_TILT_DEG = 0.25
 
 
@@ -280,9 +281,10 @@ def hold_corner_slopes(rows, knots, elevate=False):
         row, the pole's S_vvv, cannot hold the slope)
     knots : ndarray, the unwrapped periodic degree-6 u-knots
     elevate : bool
-        Rows of degree < 8 whose top interior row leaves a corner's tangent plane
-        by more than ``CORNER_TILT_DEG`` are raised to degree 8 (:func:`elevate_v`)
-        and held; others are returned unchanged.
+        Rows of degree < 8 are raised to degree 8 (:func:`elevate_v`) and held.
+        At any degree, rows whose top interior row leaves no corner's tangent plane
+        by more than ``CORNER_TILT_DEG`` are returned unchanged (no ridge to hold:
+        the box corner's follow rows, the spheres' degree-6 rows).
 
     Returns
     -------
@@ -305,15 +307,15 @@ def hold_corner_slopes(rows, knots, elevate=False):
     wl, wr = uc - full[i - 1], full[i + 1] - uc
     gap = np.diff(np.concatenate([uc, uc[:1] + per]))            # to the next corner
     gap = np.minimum(gap, gap.take(np.arange(-1, gap.size - 1))) if uc.size > 1 else np.full(1, per)
-    if q < 8:
-        nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
-        top = dr[:, q - 3]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            tilt = np.abs(np.add.reduce(top * nc, axis=1)) / np.sqrt(np.add.reduce(top * top, axis=1))
-        if not (tilt > np.sin(np.radians(CORNER_TILT_DEG))).any():        # NaN: no frame
-            return rows, uc[:0]
-        rows, q = elevate_v(rows, 8), 8
     nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
+    top = dr[:, q - 3]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tilt = np.abs(np.add.reduce(top * nc, axis=1)) / np.sqrt(np.add.reduce(top * top, axis=1))
+    if not (tilt > np.sin(np.radians(CORNER_TILT_DEG))).any():        # NaN: no frame
+        return rows, uc[:0]                   # no ridge to hold (box corner, spheres)
+    if q < 8:
+        rows, q = elevate_v(rows, 8), 8
+        nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
     ok = np.isfinite(nc).all(axis=1)          # B_o' parallel to B_v: no frame, no hold
     if not ok.all():
         uc, nc, dr, gap = uc[ok], nc[ok], dr[ok], gap[ok]
