@@ -15,6 +15,7 @@ import functools
 import numpy as np
 
 from ...errors import FillError
+from ...nurbs.banded import solve_spd_banded
 from ...nurbs.basis import bernstein
 from ...nurbs.differential import cross
 from ...nurbs.lean import solve
@@ -235,14 +236,13 @@ def _corner_profile(d, cols, ders, reach):
     to ``C a = (0, 1)``: ``a = Y (C Y)^{-1} (0, 1)`` with ``Y = (D^T D)^{-1} C^T`` (one
     banded Cholesky solve, two right-hand sides).  The poles that support u_c always
     take part."""
-    from scipy.linalg import solveh_banded
     reach = max(reach, np.abs(d[cols]).max())
     js = np.flatnonzero(np.abs(d) <= reach)
     js = js[np.argsort(d[js])]
     n, k = len(js), CORNER_ORDER
     C = np.zeros((n, 2))                                   # C^T
     C[np.searchsorted(d[js], d[cols])] = ders.T            # distinct poles: no sums
-    Y = solveh_banded(_toeplitz_band(k, n), C)             # (n, 2)
+    Y = solve_spd_banded(_toeplitz_band(k, n), C)[0]       # (n, 2): dpbsv, as solveh_banded
     return js, Y @ solve(C.T @ Y, np.array([[0.0], [1.0]]))[:, 0]
 
 
