@@ -292,6 +292,7 @@ def hold_corner_slopes(rows, knots, elevate=False):
     corners' u (r,)
     """
     from . import space
+    from .pole_ring import ring_normal       # (pole_ring -> construct -> hermite: not at the top)
     q = rows.shape[1] - 1
     brk = space.sorted_unique(knots[6:-6])[:-1]
     if (q < 8 and not elevate) or q < 6 or brk.size < 2:
@@ -323,8 +324,8 @@ def hold_corner_slopes(rows, knots, elevate=False):
             return rows, uc
     s = _corner_slopes(nc, dr, q)                                 # (r, q - 6)
     # directions (r, q - 6, 3): n_c for the top row, for the rows below n_c's part in the
-    # pole's tangent plane scaled to a unit n_c-component (ring_normal's plane fit)
-    N = np.linalg.svd(rows[:, 1, :3] - rows[0, 0, :3], full_matrices=False)[2][-1]
+    # pole's tangent plane scaled to a unit n_c-component (N: the first ring's plane)
+    N = ring_normal(rows)
     cn = nc @ N
     e2 = 1.0 - cn * cn
     low = (nc - cn[:, None] * N) / np.maximum(e2, CORNER_TANGENT_MIN)[:, None]
