@@ -49,8 +49,7 @@ FLAT_ALIGN_RAD = 1e-4
 
 
 def _halves(c):
-    k = c.knots[np.abs(c.knots - 0.5).argmin()]
-    left, right = split_unit(c, float(k) if 0.0 < abs(k - 0.5) <= SPLIT_SNAP else 0.5)
+    left, right = split_unit(c, _split_point(c)[0])
     return left, reversed_unit(right)
 
 
@@ -157,11 +156,9 @@ def _cut(cv, p, r, t, k, W):
         v[:p + 1], v[-p - 1:] = 0.0, 1.0
     left = np.empty((k - p + r + 1, P.shape[1]))
     left[:k - p], left[k - p:] = P[:k - p], W[:r + 1]
-    right = np.empty((P.shape[0] - k + p, P.shape[1]))   # reversed: P[k + 1:] and W[r:]
-    right[:P.shape[0] - k - 1], right[P.shape[0] - k - 1:] = P[:k:-1], W[:r - 1:-1]
-    U = 1.0 - ur[::-1]
-    U[:p + 1], U[-p - 1:] = 0.0, 1.0
-    return Spline(p, ul, left), Spline(p, U, right)
+    right = np.empty((P.shape[0] - k + p, P.shape[1]))   # W[r:] and P[k + 1:]
+    right[:p + 1], right[p + 1:] = W[r:], P[k + 1:]
+    return Spline(p, ul, left), reversed_unit(Spline(p, ur, right))
 
 
 def split_halves(sides):
