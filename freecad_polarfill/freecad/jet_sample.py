@@ -314,30 +314,6 @@ class _Sampler:
             return self.amap(x)
         return self.t0 + x * (self.t1 - self.t0), np.full(x.shape, self.t1 - self.t0)
 
-    def sigma(self, pair, cache):
-        """+1.0 if the sampled D points into the hole, else -1.0.
-
-        With (d_u, d_v) = (-v', u'), C' x D = (S_u x S_v)(u'^2 + v'^2), so D
-        points into the hole (``D . (n x C') > 0``) iff the face's outward
-        normal n agrees with S_u x S_v: one check per face (cached), at the
-        middle of the first side on it."""
-        key = ("sigma", pair.face.hashCode(), pair.face.Orientation, pair.flipped)
-        if key not in cache:
-            x = np.array([0.5, 0.3, 0.7])          # the others if the middle is singular
-            uv = self.pcurve.points(self.edge_param(x)[0])
-            d = self.surface(uv, 1)[:, 1:3].tolist()     # three points: plain floats
-            for i, ((a1, a2, a3), (b1, b2, b3)) in enumerate(d):
-                nrm = (a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1)
-                size = (a1 * a1 + a2 * a2 + a3 * a3) * (b1 * b1 + b2 * b2 + b3 * b3)
-                if sum(c * c for c in nrm) > 1e-18 * size:   # |S_u x S_v| > 1e-9 |S_u||S_v|
-                    break
-            else:
-                i, nrm = 0, np.cross(d[0][0], d[0][1])
-            n = pair.face.normalAt(float(uv[i, 0]), float(uv[i, 1]))
-            dot = nrm[0] * n.x + nrm[1] * n.y + nrm[2] * n.z
-            cache[key] = 1.0 if (dot > 0) != pair.flipped else -1.0
-        return cache[key]
-
     def __call__(self, x):
         """C, D (unsigned), E stacked, shape (m, 9)."""
         return _sample_sides([self], [np.asarray(x, dtype=float)])[0]

@@ -252,16 +252,16 @@ def _face_sigma(pair):
     C' x D = (S_u x S_v)(u'^2 + v'^2); with the face's outward normal
     n = o (S_u x S_v) / |S_u x S_v| (o = -1 on a reversed face: ``Face.normalAt``),
     D . (n x C') = n . (C' x D) = o |S_u x S_v| (u'^2 + v'^2): its sign is o, times -1 on a
-    flipped pair (its normal reversed to make the loop consistent).  The answer of
-    :meth:`.jet_sample._Sampler.sigma` (which evaluates S_u x S_v and ``normalAt`` at a
-    regular point of the side) on every fitted side of the bench and test holes, reversed
-    or flipped too (tests/freecad/test_jets_exact_sigma.py)."""
+    flipped pair (its normal reversed to make the loop consistent).  The answer of the
+    sampled test (S_u x S_v against ``normalAt`` at a regular point of the side) on every
+    fitted side of the bench and test holes, reversed or flipped too
+    (tests/freecad/test_jets_exact_sigma.py)."""
     return 1.0 if (pair.face.Orientation == "Reversed") == pair.flipped else -1.0
 
 
-def _fitted_curves(pair, sampler, fitted, continuity, cache):
+def _fitted_curves(pair, fitted, continuity):
     """C, D (into the hole: :func:`_face_sigma`), E Curves from one :func:`_fit_sides`
-    result (``sampler`` and ``cache``: unused, kept for the callers)."""
+    result."""
     knots, coef, _ = fitted
     sigma = _face_sigma(pair)
     n = coef.shape[0]
@@ -289,7 +289,7 @@ def fit_jets(pair, continuity=2, fit_rtol=FIT_RTOL, cache=None, pcd=None):
     cache = {} if cache is None else cache
     sampler = _Sampler(pair, continuity, cache, pcd)
     fitted = _fit_sides([sampler], [pair.name], fit_rtol)[0]
-    return (*_fitted_curves(pair, sampler, fitted, continuity, cache), fitted[2])
+    return (*_fitted_curves(pair, fitted, continuity), fitted[2])
 
 
 # -- the hole -----------------------------------------------------------------------
@@ -336,8 +336,8 @@ def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL, coarsen=None):
     setup_samplers([sm for _, _, sm in pending])     # the sides' setup batched per face
     fits = _fit_sides([sm for _, _, sm in pending], [p.name for _, p, _ in pending], fit_rtol,
                       coarsen)
-    for (i, pair, sampler), fitted in zip(pending, fits):
-        curves = _fitted_curves(pair, sampler, fitted, continuity, cache)
+    for (i, pair, _), fitted in zip(pending, fits):
+        curves = _fitted_curves(pair, fitted, continuity)
         sides[i] = Side(*curves, name=pair.name, exact=False, fit_error=fitted[2])
     return Hole(sides)
 

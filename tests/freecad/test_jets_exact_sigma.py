@@ -2,7 +2,7 @@
 (:func:`jet_exact._iso_sigma`) against the face normal at the edge's middle
 (``Face.normalAt``, the test the exact jets made before), and on fitted sides
 (:func:`jets._face_sigma`) against the sampler's S_u x S_v and ``normalAt`` test
-(:meth:`jet_sample._Sampler.sigma`), on the test and bench holes, their shapes reversed and
+(:func:`_sampled_sigma`, the test the sampler made before), on the test and bench holes, their shapes reversed and
 their pairs flipped; and the Python-float iso-line and end tests against the array ones."""
 import sys
 
@@ -185,11 +185,26 @@ def _fitted_shapes():
     return out
 
 
+def _sampled_sigma(sampler, pair):
+    """The sign the sampler's D had before jets._face_sigma: +1.0 if S_u x S_v agrees with
+    Face.normalAt at a regular point of the side (the middle, else 0.3 or 0.7), the other
+    way on a flipped pair."""
+    x = np.array([0.5, 0.3, 0.7])
+    uv = sampler.pcurve.points(sampler.edge_param(x)[0])
+    d = sampler.surface(uv, 1)[:, 1:3]
+    nrm = np.cross(d[:, 0], d[:, 1])
+    size = np.linalg.norm(d[:, 0], axis=1) * np.linalg.norm(d[:, 1], axis=1)
+    regular = np.flatnonzero(np.linalg.norm(nrm, axis=1) > 1e-9 * size)
+    i = int(regular[0]) if regular.size else 0
+    n = pair.face.normalAt(float(uv[i, 0]), float(uv[i, 1]))
+    return 1.0 if (nrm[i] @ np.array([n.x, n.y, n.z]) > 0) != pair.flipped else -1.0
+
+
 def test_face_sigma_is_the_sampled_normal_test():
-    """jets._face_sigma (orientation and flip only) = the sampler's sigma (S_u x S_v against
-    Face.normalAt at a regular point of the side) on every fitted side of the shapes and
-    of their reversed copies, each pair flipped too: both signs and both face
-    orientations seen."""
+    """jets._face_sigma (orientation and flip only) = the sampled sign (S_u x S_v against
+    Face.normalAt at a regular point of the side, _sampled_sigma) on every fitted side of
+    the shapes and of their reversed copies, each pair flipped too: both signs and both
+    face orientations seen."""
     from freecad_polarfill.freecad.jet_sample import _Sampler
     seen = set()
     count = 0
@@ -200,7 +215,7 @@ def test_face_sigma_is_the_sampled_normal_test():
                 if jet_exact._try_exact(pair, 2, {}, (pc, a, b)) is not None:
                     continue
                 for p in (pair, pair.reversed()):
-                    want = _Sampler(p, 2, {}, (pc, a, b)).sigma(p, {})
+                    want = _sampled_sigma(_Sampler(p, 2, {}, (pc, a, b)), p)
                     got = jets._face_sigma(p)
                     assert got == want, (name, reverse, p.name, p.flipped, p.face.Orientation)
                     seen.add((got, p.face.Orientation))
