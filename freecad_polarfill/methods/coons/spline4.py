@@ -334,7 +334,11 @@ def insert(p, U, P, u):
     P2 : ndarray (n + 1, d)
     """
     k = int(U.searchsorted(u, side="right")) - 1
-    k = min(k, U.size - p - 2)
+    return _insert_in_span(p, U, P, u, min(k, U.size - p - 2))
+
+
+def _insert_in_span(p, U, P, u, k):
+    """Knot ``u`` inserted once into span k (``U[k] <= u <= U[k + 1]``): A5.1, r = 1."""
     lo, hi = U[k - p + 1:k + 1], U[k + 1:k + p + 1]
     a = ((u - lo) / (hi - lo))[:, None]
     Q = np.empty((P.shape[0] + 1,) + P.shape[1:])
@@ -365,15 +369,7 @@ def insert_end(p, U, P, u, end):
     U2 : ndarray (n + p + 2,)
     P2 : ndarray (n + 1, d)
     """
-    k = p if end == 0 else U.size - p - 2
-    lo = U[k - p + 1:k + 1]
-    a = ((u - lo) / (U[k + 1:k + p + 1] - lo))[:, None]
-    Q = np.empty((P.shape[0] + 1, P.shape[1]))
-    Q[:k - p + 1], Q[k + 1:] = P[:k - p + 1], P[k:]
-    Q[k - p + 1:k + 1] = a * P[k - p + 1:k + 1] + (1.0 - a) * P[k - p:k]
-    U2 = np.empty(U.size + 1)
-    U2[:k + 1], U2[k + 1], U2[k + 2:] = U[:k + 1], u, U[k + 1:]
-    return U2, Q
+    return _insert_in_span(p, U, P, u, p if end == 0 else U.size - p - 2)
 
 
 def insert_times(p, U, P, u, r):
