@@ -61,6 +61,23 @@ def _solve_tangent_cm(su, sv, rhs):
     return out, det
 
 
+def _dot3(a, b):
+    """a . b of two 3-vectors (Python floats) in :func:`.nurbs.lean.dot3_cm`'s order."""
+    return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
+
+
+def solve_tangent_floats(su, sv, rhs):
+    """:func:`_solve_tangent_cm` of one point in Python floats: su, sv, rhs 3-vectors
+    (sequences of floats) -> (J^T J)^-1 J^T rhs as two floats (0, 0 where J is
+    singular); the same products, sums and quotients in the same order, so the same
+    numbers (a few points: no array operations)."""
+    g11, g12, g22 = _dot3(su, su), _dot3(su, sv), _dot3(sv, sv)
+    b1, b2 = _dot3(su, rhs), _dot3(sv, rhs)
+    det = g11 * g22 - g12 * g12
+    inv = 1.0 / det if det > 1e-24 * g11 * g22 else 0.0
+    return (g22 * b1 - g12 * b2) * inv, (g11 * b2 - g12 * b1) * inv
+
+
 def _norms_cm(a):
     """|a_j| of the columns of a (3, m): :func:`row_norms`' sums in its order."""
     sq = a * a

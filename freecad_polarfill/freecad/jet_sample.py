@@ -23,7 +23,8 @@ from .jet_edge import EdgeCurve
 from .jet_eval import _surface_breaks, _surface_evaluator
 from .jet_exact import _xy, poles_weights_2d
 from .jet_fit import FIRST_SPANS, FIT_DEGREE, _pieces
-from .jet_project import _norms_cm, cm_evaluator, foot_points_cm, foot_velocity_cm
+from .jet_project import (_norms_cm, cm_evaluator, foot_points_cm, foot_velocity_cm,
+                          solve_tangent_floats)
 from .jet_spline import FastSpline
 
 #: Sample fitted sides in the arc-length-like parameter of their B-spline pcurve
@@ -62,6 +63,9 @@ JUMP_STEPS = (1e-4, 1e-3)
 #: :meth:`_Sampler.breaks`), so its fit has the knots D needs: multiplicity FIT_DEGREE - 1
 #: where a bicubic neighbour's knot line is crossed, not FIT_DEGREE (G2 sides unchanged).
 G1_BREAKS_OF_D = True
+#: Newton's method on a side's pcurve crossings in Python floats (:func:`_newton_roots`;
+#: the same numbers as the array steps, a few numpy calls fewer per step and side).
+FLOAT_NEWTON = True
 #: The foot points' length scale (:attr:`_Sampler.scale`) from the follow check's probes,
 #: not OCC's edge length.
 PROBE_SCALE = True
@@ -459,30 +463,55 @@ def _brackets_of(samplers):
 def _pcurve_crossings_of(samplers, steps=6):
     """Crossings of the face's knot lines located on the pcurve, for several samplers (with
     knot lines): the secant starts (:func:`_brackets_of`), then Newton's method for
-    pcurve(x)[axis] = value on the crossings of all of them, one vectorised step per
-    round (:func:`_newton_step`; each pcurve evaluated by itself).  A sampler stops
-    after the round in which all its steps are below 1e-13 (quadratic convergence from
-    the secant start on 256 intervals takes two or three), so its roots are those of
+    pcurve(x)[axis] = value on each side's crossings (:func:`_newton_roots`: one
+    vectorised pcurve evaluation per step, :func:`_newton_step`'s arithmetic).  A side
+    stops after the step in which all its steps are below 1e-13 (quadratic convergence
+    from the secant start on 256 intervals takes two or three), so its roots are those of
     the side alone, bit for bit.  Returns a list (per sampler) of (x, axes, values,
     continuity), each (k,), or None."""
     found = _brackets_of(samplers) if samplers else []
-    todo = [i for i, f in enumerate(found) if f is not None]
-    x = {i: found[i][0] for i in todo}
+    return [None if f is None else (_newton_roots(sm, f[0], f[1], f[2], steps),) + f[1:]
+            for sm, f in zip(samplers, found)]
+
+
+def _newton_roots(sm, x, axes, values, steps):
+    """Newton's method for pcurve(x)[axes] = values from x (k,) on one side, at most
+    ``steps`` steps, until all of them are below 1e-13 (NaN: not): the roots (k,).
+
+    Where the side's parameter is affine and its pcurve a B-spline (every side located
+    early) the step is taken in Python floats on the pcurve's points and derivatives
+    (one evaluation of each per step): the operations of :meth:`_Sampler._pcurve_uv`
+    (the clamp to the domain, the quotient rule of a rational pcurve, the speed) and of
+    :func:`_newton_step` per root, in their order, so the same numbers; otherwise
+    :func:`_newton_step` on :meth:`_Sampler._pcurve_uv`."""
+    pc = sm.pcurve
+    if sm.amap is not None or pc.fast is None or not FLOAT_NEWTON:
+        rows = np.arange(x.size)
+        for _ in range(steps):
+            uv, duv = sm._pcurve_uv(x)
+            x, step = _newton_step(x, uv, duv, rows, axes, values)
+            if np.abs(step).max() < 1e-13:             # NaN: not
+                break
+        return x
+    t0, span, lo, hi, rational = sm.t0, sm.t1 - sm.t0, pc.lo, pc.hi, pc.rational
+    xs, todo = x.tolist(), list(zip(axes.tolist(), values.tolist()))
     for _ in range(steps):
-        if not todo:
+        t = np.array([min(max(t0 + v * span, lo), hi) for v in xs])
+        h0, h1 = pc.fast(t).tolist(), pc.fast(t, 1).tolist()
+        done, new = True, []
+        for v, (a, value), p, d in zip(xs, todo, h0, h1):
+            if rational:
+                pa = p[a] / p[2]
+                da = (d[a] - d[2] * pa) / p[2] * span
+            else:
+                pa, da = p[a], d[a] * span
+            step = (pa - value) / (1.0 if da == 0 else da)
+            new.append(min(max(v - step, 0.0), 1.0))
+            done = done and abs(step) < 1e-13
+        xs = new
+        if done:
             break
-        got = [samplers[i]._pcurve_uv(x[i]) for i in todo]
-        offs = np.cumsum([0] + [x[i].size for i in todo])
-        new, step = _newton_step(np.concatenate([x[i] for i in todo]),
-                                 np.concatenate([g[0] for g in got]),
-                                 np.concatenate([g[1] for g in got]), np.arange(offs[-1]),
-                                 np.concatenate([found[i][1] for i in todo]),
-                                 np.concatenate([found[i][2] for i in todo]))
-        done = np.maximum.reduceat(np.abs(step), offs[:-1]) < 1e-13     # NaN: not done
-        for i, a, b in zip(todo, offs[:-1].tolist(), offs[1:].tolist()):
-            x[i] = new[a:b]
-        todo = [i for i, d in zip(todo, done.tolist()) if not d]
-    return [None if f is None else (x[i], f[1], f[2], f[3]) for i, f in enumerate(found)]
+    return np.array(xs)
 
 
 def _combine(d, duv, continuity, geodesic):
@@ -675,12 +704,8 @@ def _crossings(samplers):
             if f is not None and sm.edge3d is not None]
     known = [i for i in feet if samplers[i]._crossing_feet is not None]
     for i in known:                         # foot points from the follow check
-        sm = samplers[i]
         x, axes, values, ks = found[i]
-        uv, jets = sm._crossing_feet
-        t, dt = sm.edge_param(x)
-        duv = foot_velocity_cm(jets, (sm.edge3d.evaluate(t)[1] * dt[:, None]).T).T
-        found[i] = (_newton_step(x, uv, duv, np.arange(x.size), axes, values)[0], axes, values, ks)
+        found[i] = (_foot_newton(samplers[i], x, axes, values), axes, values, ks)
     feet = [i for i in feet if i not in known]
     if feet:
         got = _surface_samples([samplers[i] for i in feet], [found[i][0] for i in feet])
@@ -690,6 +715,25 @@ def _crossings(samplers):
                         axes, values, ks)
     return [[] if f is None else [(r, k - 2) for r, k in zip(f[0].tolist(), f[3].tolist())
                                   if 1e-9 < r < 1 - 1e-9] for f in found]
+
+
+def _foot_newton(sm, x, axes, values):
+    """One Newton step (k,) on the crossings x (k,) of a side that follows its 3D curve,
+    from the foot points there (:attr:`_Sampler._crossing_feet`: uv (k, 2), jets (3, 3,
+    k)) and their velocity uv*' = (J^T J)^-1 J^T Gamma' (:func:`.jet_project.foot_velocity_cm`)
+    in Python floats (:func:`.jet_project.solve_tangent_floats`, :func:`_newton_step`'s
+    arithmetic per crossing: the same numbers, a few crossings)."""
+    uv, jets = sm._crossing_feet
+    t, dt = sm.edge_param(x)
+    tangent = sm.edge3d.evaluate(t)[1].tolist()
+    out = []
+    for xk, a, value, p, su, sv, tg, s in zip(x.tolist(), axes.tolist(), values.tolist(),
+                                            uv.tolist(), jets[1].T.tolist(),
+                                            jets[2].T.tolist(), tangent, dt.tolist()):
+        df = solve_tangent_floats(su, sv, [c * s for c in tg])[a]
+        step = (p[a] - value) / (1.0 if df == 0 else df)
+        out.append(min(max(xk - step, 0.0), 1.0))
+    return np.array(out)
 
 
 def setup_samplers(samplers):
