@@ -112,12 +112,16 @@ class EdgeCurve:
         return out
 
     def _agrees(self, edge, length=None):
+        """Max |this evaluation - ``edge.valueAt``| at the ends and the middle <= the
+        tolerance, in Python floats (a NaN or infinite point fails)."""
         a, b = edge.ParameterRange
-        t = np.array([a, 0.5 * (a + b), b])
-        got = self.points(t)
-        ref = np.array([_vec(edge.valueAt(float(x))) for x in t])
+        t = (a, 0.5 * (a + b), b)
         tol = SAME_CURVE_RTOL * (max(edge.Length, 1e-300) if length is None else length)
-        return bool(np.all(np.isfinite(got)) and np.abs(got - ref).max() <= tol)
+        for x, (gx, gy, gz) in zip(t, self.points(np.array(t)).tolist()):
+            ref = edge.valueAt(x)
+            if not (abs(gx - ref.x) <= tol and abs(gy - ref.y) <= tol and abs(gz - ref.z) <= tol):
+                return False
+        return True
 
     def evaluate(self, t):
         """Points and first derivatives at parameters t, each (m, 3)."""
