@@ -155,8 +155,9 @@ def predicted_ratios(samplers, knots, rtol, below=0.0):
         key = (id(knots[i]), tuple(br))
         if key not in memo:             # sides with the same knots and pieces: once
             cells = _distinct(knots[i])
-            which = np.searchsorted(br, 0.5 * (cells[:-1] + cells[1:])) - 1
-            memo[key] = which, (np.diff(cells) / length[a:a + n][which]) ** (FIT_DEGREE + 1)
+            which = np.array(br).searchsorted(0.5 * (cells[:-1] + cells[1:])) - 1
+            memo[key] = which, ((cells[1:] - cells[:-1]) / length[a:a + n][which]) \
+                ** (FIT_DEGREE + 1)                                     # np.diff's numbers
         which, scale = memo[key]
         out[i] = piece[a:a + n][which] * scale
     return out
@@ -172,7 +173,7 @@ def prior_knots(samplers, knots, rtol):
         if pred is None:
             continue
         need = PRIOR_SAFETY * pred
-        cut = np.flatnonzero(need > 1.0)
+        cut = (need > 1.0).nonzero()[0]                   # np.flatnonzero's indices
         if cut.size == 0:
             continue
         parts = np.minimum(np.ceil(need[cut] ** (1.0 / PRIOR_RATE)), REFINE_MAX_FACTOR)

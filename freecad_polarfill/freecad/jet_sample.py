@@ -180,13 +180,18 @@ class _PCurve:
         return ks if t1 > t0 else ks[::-1]
 
     def breaks(self):
-        """Interior knots of a B-spline pcurve and their continuity C^k: [(t, k)]."""
-        if self.fast is None:
-            return []
-        ks, ms = self.knots.tolist(), self.mults
-        p = self.degree
-        return [(k, p - m) for k, m in zip(ks, ms)
-                if self.a < k < self.b and p - m < FIT_DEGREE + 1]
+        """Interior knots of a B-spline pcurve and their continuity C^k: [(t, k)] (built
+        once: the follow check and the breaks read it; not to be modified)."""
+        got = getattr(self, "_breaks", None)
+        if got is None:
+            got = []
+            if self.fast is not None:
+                ks, ms = self.knots.tolist(), self.mults
+                p = self.degree
+                got = [(k, p - m) for k, m in zip(ks, ms)
+                       if self.a < k < self.b and p - m < FIT_DEGREE + 1]
+            self._breaks = got
+        return got
 
 
 class _Sampler:
