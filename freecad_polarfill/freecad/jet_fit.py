@@ -323,11 +323,13 @@ class _Batch:
             Per side: parameters from :func:`_grid` (0 and 1 at the ends, m_i odd)
             and samples (read at the fitting and check rows only, :func:`_row_masks`:
             the others may hold anything).
-        columns : 9 or 6
+        columns : 9, 6 or 3
             6: only C and D are fitted (G1 jets: the samples' E columns are zeros, whose
             fit is zero), E's coefficients and check errors returned as zeros, the
             numbers of C and D the same as with 9 (each column's sums and LAPACK's
-            banded solve are column by column).
+            banded solve are column by column).  3: one 3D column triple per side
+            (:func:`fit_round`: a G1 side's C and D as two sides), its coefficients in
+            the first three columns and its check errors in the first, the others zero.
 
         Returns
         -------
@@ -404,11 +406,11 @@ _BASIS_J = np.arange(FIT_DEGREE + 1)[:, None]
 _PAIR_J1, _PAIR_J2 = (np.array(v) for v in zip(*[(a, b) for a in range(FIT_DEGREE + 1)
                                                   for b in range(a, FIT_DEGREE + 1)]))
 _BAND_ROW = FIT_DEGREE - (_PAIR_J2 - _PAIR_J1)
-#: Per number of columns n (9: C, D, E; 6: C and D only), n j + c for the basis offsets
+#: Per number of columns n (9: C, D, E; 6: C and D only; 3: one of them), n j + c for the basis offsets
 #: j <= FIT_DEGREE and the n columns c of one fitting row: its entries' places in the
 #: right-hand side A^T y, relative to n x its first index.
 _RHS_COLS = {n: (n * np.arange(FIT_DEGREE + 1)[:, None] + np.arange(n)[None, :]).ravel()
-             for n in (6, 9)}
+             for n in (3, 6, 9)}
 
 
 @functools.lru_cache(maxsize=256)
@@ -495,6 +497,77 @@ def _end_layout(n, sizes):
     for a in (e.after, e.before, e.band, e.coef, e.rows, e.put, e.values):
         a.flags.writeable = False
     return e
+
+
+def lowered(knots, mults):
+    """``knots`` (sorted) with the multiplicity of each value x of ``mults`` [(x, m)], m >= 1,
+    lowered to m (a value present fewer times, or absent, is kept as it is): a new array,
+    or ``knots`` itself where nothing is lowered.  The distinct values stay, so a fit on
+    the result has the same sample grid (:func:`_grid`)."""
+    if not mults:
+        return knots
+    bx = np.array([x for x, _ in mults])
+    lo, hi = knots.searchsorted(bx, "left"), knots.searchsorted(bx, "right")
+    drop = (hi - lo - np.array([m for _, m in mults])).tolist()
+    if max(drop) <= 0:
+        return knots
+    keep = np.ones(knots.size, dtype=bool)
+    for a, d in zip(lo.tolist(), drop):
+        if d > 0:
+            keep[a:a + d] = False
+    return knots[keep]
+
+
+def fit_round(knots, c_knots, xs, ys, columns):
+    """One least-squares round of several sides (:meth:`_Batch.fit`), the boundary C of a
+    G1 side on knots of its own.
+
+    Parameters
+    ----------
+    knots : list of (n_i + k + 1,) the sides' knots (of D, and of E)
+    c_knots : list of None (C on ``knots[i]``) or the knots of C: ``knots[i]`` with lower
+        multiplicities (:func:`lowered`: the same grid); only with ``columns`` 6
+    xs, ys, columns : as :meth:`_Batch.fit`
+
+    Returns
+    -------
+    coefs : list of (n_i, 9); a side with its own C knots has zeros in C's columns
+    c_coefs : list of None or C's coefficients (n_ci, 3)
+    errors : list of (c_i, 3), the check errors of C, D, E
+    worst : (sides, 3) their maxima per side
+
+    With own C knots every side is fitted as two sides of three columns in one
+    :class:`_Batch` (C on its knots, D on ``knots[i]``): the normal equations stay block
+    diagonal, one banded Cholesky solves all (the columns are independent, so D's
+    coefficients are those of the joint fit).
+    """
+    if columns != 6 or all(kc is None for kc in c_knots):
+        batch = _Batch(knots)
+        coefs, errs = batch.fit(xs, ys, columns)
+        stacked, offs = batch.stacked_errors()
+        return coefs, [None] * len(knots), errs, np.maximum.reduceat(stacked, offs[:-1])
+    s = len(knots)
+    batch = _Batch([kn if kc is None else kc for kn, kc in zip(knots, c_knots)] + list(knots))
+    coefs, errs = batch.fit(xs + xs, [y[:, 0:3] for y in ys] + [y[:, 3:6] for y in ys], 3)
+    stacked, offs = batch.stacked_errors()
+    top = np.maximum.reduceat(stacked[:, 0], offs[:-1])
+    worst = np.zeros((s, 3))
+    worst[:, 0], worst[:, 1] = top[:s], top[s:]
+    out_coefs, out_c, out_errs = [], [], []
+    for i, kc in enumerate(c_knots):
+        coef = coefs[s + i].copy()                     # D in columns 0:3 -> 3:6
+        coef[:, 3:6] = coef[:, 0:3]
+        if kc is None:
+            coef[:, 0:3] = coefs[i][:, 0:3]
+            out_c.append(None)
+        else:
+            coef[:, 0:3] = 0.0
+            out_c.append(coefs[i][:, 0:3])
+        err = np.zeros((errs[i].shape[0], 3))
+        err[:, 0], err[:, 1] = errs[i][:, 0], errs[s + i][:, 0]
+        out_coefs.append(coef)
+        out_errs.append(err)
+    return out_coefs, out_c, out_errs, worst
 
 
 def _pieces(a, offsets):

@@ -75,6 +75,10 @@ from .jet_fit import (FIRST_SPANS, FIT_DEGREE, MAX_SPANS, _Batch, _batch_toleran
 from . import jet_fit, jet_prior
 from .jet_sample import _PCurve, _Sampler, _sample_sides, sample_jets, setup_samplers  # noqa: F401
 
+#: Fit a G1 side's boundary C on knots of its own, one order smoother than D's at the
+#: side's breaks (:func:`_c_mults`); False: C on D's knots.
+C_OWN_KNOTS = True
+
 
 def _fit_sides(samplers, names, fit_rtol, coarsen=None):
     """Least-squares jets of several sides in lockstep rounds, one :class:`_Batch` per round.
@@ -89,9 +93,14 @@ def _fit_sides(samplers, names, fit_rtol, coarsen=None):
     jet_prior.COARSEN): refit the sides that met the tolerance in the first round
     by a wide margin on fewer knots (:func:`_coarsen`).
 
+    A G1 side's boundary C is fitted on knots of its own where it is smoother than D
+    (:func:`_c_mults`), so that the Coons fill need not lower its multiplicities again.
+
     Returns
     -------
-    list of (knots, coefficients (n, 9), errors (3,))
+    list of (knots, coefficients (n, 9), errors (3,)), or (knots, coefficients (n, 9),
+    errors (3,), C's knots, C's coefficients (n_c, 3)) where C has its own knots (then the
+    coefficients' C columns are zeros)
     """
     if not samplers:
         return []
@@ -101,21 +110,23 @@ def _fit_sides(samplers, names, fit_rtol, coarsen=None):
     todo, first = list(range(len(samplers))), None
     coarsen = jet_prior.COARSEN if coarsen is None else coarsen
     columns = _fit_columns(samplers)
+    c_mults = [_c_mults(sm) for sm in samplers]
     while todo:
-        batch = _Batch([knots[i] for i in todo])
+        c_knots = [_c_knots(knots[i], c_mults[i]) for i in todo]
         try:
-            coefs, errs = batch.fit([xs[i] for i in todo], [ys[i] for i in todo], columns)
+            coefs, c_coefs, errs, worst = jet_fit.fit_round(
+                [knots[i] for i in todo], c_knots, [xs[i] for i in todo],
+                [ys[i] for i in todo], columns)
         except np.linalg.LinAlgError:
             raise HoleError(f"the jets of {', '.join(names[i] for i in todo)} could not be"
                             " fitted (singular least-squares system after refining the"
                             " knots); raise fit_rtol or use continuity=1") from None
-        stacked, offs = batch.stacked_errors()
-        worst = np.maximum.reduceat(stacked, offs[:-1])              # (sides, 3)
         met = (worst <= tols[todo]).all(axis=1).tolist()
         later = []
-        for i, coef, errs_i, err, ok in zip(todo, coefs, errs, worst, met):
+        for i, coef, kc, cc, errs_i, err, ok in zip(todo, coefs, c_knots, c_coefs, errs,
+                                                     worst, met):
             if ok:
-                out[i] = (knots[i], coef, err)
+                out[i] = (knots[i], coef, err) if cc is None else (knots[i], coef, err, kc, cc)
                 continue
             _refine_side(i, knots, xs, ys, (errs_i / tols[i]).max(axis=1), samplers[i])
             if _distinct(knots[i]).size - 1 > MAX_SPANS:
@@ -129,8 +140,44 @@ def _fit_sides(samplers, names, fit_rtol, coarsen=None):
         _sample_fresh(later, samplers, xs, ys)
         todo = later
     if coarsen:
-        _coarsen(first, samplers, xs, ys, tols, out, columns)
+        _coarsen(first, samplers, xs, ys, tols, out, columns, c_mults)
     return out
+
+
+def _c_mults(sm):
+    """The multiplicities [(x, m)] of a G1 side's boundary C at its breaks, where C is one
+    order smoother than D (:meth:`.jet_sample._Sampler.breaks`: a break (x, k) is D's C^k
+    there, and C is C^(k + 1) at a knot of the side's own curve and at a knot line of a
+    face it crosses along the pcurve), or None: C on D's knots (a G2 side: E's breaks;
+    C_OWN_KNOTS off; the arc-length map, whose breaks are measured on C and D together).
+
+    A side that follows its 3D curve (foot points on S: C is the projection of that
+    curve, as smooth as it wherever the surface is geometrically smooth) keeps a simple
+    knot where it crosses a knot line (multiplicity 1; the check samples next to it still
+    measure C's error there).  Fitting C in its own space is what the Coons fill's
+    :func:`~freecad_polarfill.methods.coons.prepare.smooth_all` otherwise refits it to."""
+    if sm.continuity >= 2 or not C_OWN_KNOTS or getattr(sm, "amap", None) is not None:
+        return None
+    breaks = sm.breaks()
+    if not breaks:
+        return None
+    own = None
+    if sm.edge3d is not None:
+        span = sm.t1 - sm.t0
+        own = {(t - sm.t0) / span for t, _ in sm.base.breaks()}
+    out = [(x, FIT_DEGREE - max(k + 1, 0) if own is None or x in own else 1)
+           for x, k in breaks]
+    return out if any(m < FIT_DEGREE - max(k, 0) for (_, m), (_, k) in zip(out, breaks)) \
+        else None
+
+
+def _c_knots(knots, mults):
+    """C's knots for a side's ``knots`` (:func:`_c_mults`' ``mults``), or None where they are
+    ``knots`` (:func:`.jet_fit.lowered`)."""
+    if not mults:
+        return None
+    got = jet_fit.lowered(knots, mults)
+    return None if got is knots else got
 
 
 def _fit_columns(samplers):
@@ -139,7 +186,7 @@ def _fit_columns(samplers):
     return 9 if any(sm.continuity >= 2 for sm in samplers) else 6
 
 
-def _coarsen(first, samplers, xs, ys, tols, out, columns):
+def _coarsen(first, samplers, xs, ys, tols, out, columns, c_mults=None):
     """Fewer knots for the sides that met the tolerance in the first round by a wide
     margin: :func:`.jet_prior.coarse_knots` (uniform, fewer spans, the same breaks),
     fitted in one batch to the same samples (the grid's odd samples still check the
@@ -153,16 +200,16 @@ def _coarsen(first, samplers, xs, ys, tols, out, columns):
             cand.append((i, coarse))
     if not cand:
         return
-    batch = _Batch([kn for _, kn in cand])
+    c_knots = [_c_knots(kn, None if c_mults is None else c_mults[i]) for i, kn in cand]
     try:
-        coefs, _ = batch.fit([xs[i] for i, _ in cand], [ys[i] for i, _ in cand], columns)
+        coefs, c_coefs, _, worst = jet_fit.fit_round(
+            [kn for _, kn in cand], c_knots, [xs[i] for i, _ in cand],
+            [ys[i] for i, _ in cand], columns)
     except np.linalg.LinAlgError:          # pragma: no cover - more samples than knots
         return
-    stacked, offs = batch.stacked_errors()
-    worst = np.maximum.reduceat(stacked, offs[:-1])
-    for (i, kn), coef, err in zip(cand, coefs, worst):
+    for (i, kn), coef, kc, cc, err in zip(cand, coefs, c_knots, c_coefs, worst):
         if (err <= tols[i]).all():
-            out[i] = (kn, coef, err)
+            out[i] = (kn, coef, err) if cc is None else (kn, coef, err, kc, cc)
 
 
 def _first_grids(samplers, fit_rtol=FIT_RTOL):
@@ -262,7 +309,7 @@ def _face_sigma(pair):
 def _fitted_curves(pair, fitted, continuity):
     """C, D (into the hole: :func:`_face_sigma`), E Curves from one :func:`_fit_sides`
     result."""
-    knots, coef, _ = fitted
+    knots, coef = fitted[0], fitted[1]
     sigma = _face_sigma(pair)
     n = coef.shape[0]
     cpw = np.empty((3, n, 4))                    # C, D, E homogeneous (weights 1), contiguous
@@ -272,6 +319,10 @@ def _fitted_curves(pair, fitted, continuity):
         cpw[1, :, :3] = sigma * coef[:, 3:6]
     knots = knots.copy()                         # own knots (the first ones may be shared)
     c, d, e = (trusted_curve(FIT_DEGREE, knots, cpw[i], False) for i in range(3))
+    if len(fitted) == 5:                         # C on its own knots (:func:`_c_mults`)
+        c_cpw = np.ones((fitted[4].shape[0], 4))
+        c_cpw[:, :3] = fitted[4]
+        c = trusted_curve(FIT_DEGREE, fitted[3], c_cpw, False)    # a new array: own knots
     return c, d, (e if continuity >= 2 else None)
 
 

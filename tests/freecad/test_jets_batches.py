@@ -58,8 +58,10 @@ def test_six_column_fit_is_the_nine_column_fit(seed):
 @pytest.mark.parametrize("name", sorted(HOLES))
 def test_g1_jets_are_those_of_the_nine_column_fit(name, monkeypatch):
     """engine_hole(continuity=1) fits 6 columns (jets._fit_columns); forcing 9 gives the
-    same C, D and fit errors, bit for bit."""
+    same C, D and fit errors, bit for bit (C on D's knots: jets.C_OWN_KNOTS off; C's own
+    knots are tests/freecad/test_jets_c_knots.py's)."""
     pairs = HOLES[name]()
+    monkeypatch.setattr(jets, "C_OWN_KNOTS", False)
     got = jets.engine_hole(pairs, continuity=1)
     with monkeypatch.context() as m:
         m.setattr(jets, "_fit_columns", lambda samplers: 9)
