@@ -159,20 +159,29 @@ def poles_weights_2d(pc, cache=None):
     return pw
 
 
-def _iso_direction(pc, a, b, cache=None):
+def _iso_direction(pc, a, b, cache=None, ends=None):
     """"u" if the pcurve on [a, b] is u = const, "v" if v = const, else None.
 
     A line's two finite end points are compared as Python floats (:func:`_iso_of_points`:
-    the numbers of the array test), a B-spline's poles as an array (:func:`_iso_of_array`)."""
+    the numbers of the array test), a B-spline's poles as an array (:func:`_iso_of_array`).
+    ``ends``: a line's points at a and b (:func:`_line_ends`), if known."""
     kind = type(pc).__name__
     if kind.startswith("Line2d"):
-        p, q = _xy(pc.value(a)), _xy(pc.value(b))
+        p, q = _line_ends(pc, a, b) if ends is None else ends
         if all(map(math.isfinite, p + q)):
             return _iso_of_points(p, q)
         return _iso_of_array(np.array([p, q]))
     if kind == "BSplineCurve2d":
         return _iso_of_array(poles_2d(pc, cache))
     return None
+
+
+def _line_ends(pc, a, b):
+    """The points (x, y) of a Geom2d line at a and b, or None for any other curve (read once
+    per side: the iso-line test and the analytic jets share them)."""
+    if not type(pc).__name__.startswith("Line2d"):
+        return None
+    return _xy(pc.value(a)), _xy(pc.value(b))
 
 
 def _iso_of_array(pts):
@@ -316,15 +325,18 @@ def _iso_sigma(pair, fix, step):
     return 1.0 if sign * step > 0 else -1.0
 
 
-def _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface):
+def _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface, ends=None):
     """Exact jets of an iso-line edge of an analytic face (:meth:`Analytic.iso_jets`), D into
-    the hole (:func:`_iso_sigma`)."""
+    the hole (:func:`_iso_sigma`); ``ends``: the pcurve's points at a and b if known
+    (:func:`_line_ends`)."""
     key = ("analytic", pair.face.hashCode())
     if key not in cache:
         cache[key] = Analytic.of(surface)
     surf = cache[key]
-    ta, tb = (a, b) if pair.sense == 1 else (b, a)
-    pa, pb, pm = (_xy(pc.value(t)) for t in (ta, tb, 0.5 * (a + b)))
+    if ends is None:
+        ends = _xy(pc.value(a)), _xy(pc.value(b))
+    pa, pb = ends if pair.sense == 1 else ends[::-1]
+    pm = _xy(pc.value(0.5 * (a + b)))
     fix = 0 if direction == "u" else 1
     sigma = _iso_sigma(pair, fix, pb[1 - fix] - pa[1 - fix])
     jets3 = surf.iso_jets(direction, pm[fix], pa[1 - fix], pb[1 - fix], continuity, sigma)
@@ -338,12 +350,13 @@ def _try_exact(pair, continuity, cache, pcd=None):
 
     pcd: the edge's ``pcurve`` triple, if already known."""
     pc, a, b = pcurve(pair.edge, pair.face, pair.name) if pcd is None else pcd
-    direction = _iso_direction(pc, a, b, cache)
+    ends = _line_ends(pc, a, b)
+    direction = _iso_direction(pc, a, b, cache, ends)
     if direction is None:                     # iso on S <=> iso on its NURBS form
         return None
     surface = pair.face.Surface
     if type(surface).__name__ in ANALYTIC_KINDS:
-        return _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface)
+        return _analytic_exact(pair, continuity, pc, a, b, direction, cache, surface, ends)
     key = pair.face.hashCode()
     if key not in cache:
         cache[key] = nurbs_surface(pair.face)
