@@ -162,9 +162,8 @@ def _c_mults(sm):
     if not breaks:
         return None
     own = None
-    if sm.edge3d is not None:
-        span = sm.t1 - sm.t0
-        own = {(t - sm.t0) / span for t, _ in sm.base.breaks()}
+    if sm.edge3d is not None:                 # the x of every knot of the 3D curve: its breaks'
+        own = set(((sm.edge3d.knots - sm.t0) / (sm.t1 - sm.t0)).tolist())
     out = [(x, FIT_DEGREE - max(k + 1, 0) if own is None or x in own else 1)
            for x, k in breaks]
     return out if any(m < FIT_DEGREE - max(k, 0) for (_, m), (_, k) in zip(out, breaks)) \
