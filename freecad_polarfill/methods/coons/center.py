@@ -105,6 +105,8 @@ def _side_data(sides):
     :class:`Spline` (the parameter 1/2 is sample ARC_SAMPLES // 2, exactly).
     """
     m = ARC_SAMPLES
+    if all(getattr(s, "samples", None) is not None and s.samples.of(s) for s in sides):
+        return _kept_data([s.samples for s in sides])
     curves = [c for s in sides for c in (s.Cw, s.Fw)]
     if m % 2 == 0 or not all(isinstance(c, Spline) and c.domain == (0.0, 1.0) for c in curves):
         cw = np.array([at(s.Cw, 0.5, 1) for s in sides])
@@ -121,6 +123,18 @@ def _side_data(sides):
         fw = np.concatenate(evaluate_many(curves[1::2], half))
     d1 = evaluate_many(curves[0::2], half, nu=1)
     cw = np.stack([h[:, m // 2], np.concatenate(d1)], axis=1)
+    return cw, fw, h[..., :3] / h[..., 3:]
+
+
+def _kept_data(kept):
+    """:func:`_side_data` from the samples :func:`prepare.prepare` kept (a list of
+    ``prepare.SideSamples``, one per side): the same parameters, so the same numbers."""
+    n = len(kept)
+    h = np.empty((n, ARC_SAMPLES, 4))
+    cw, fw = np.empty((n, 2, 4)), np.empty((n, 4))
+    for i, k in enumerate(kept):
+        h[i], cw[i, 1], fw[i] = k.values, k.d1_mid, k.f_mid
+    cw[:, 0] = h[:, ARC_SAMPLES // 2]
     return cw, fw, h[..., :3] / h[..., 3:]
 
 

@@ -32,6 +32,7 @@ from . import tangential
 from .space import _collocation
 from .merge import JOIN_DEG, _flat, _frames, _kinks, flat_flags, join, join_flat
 from .merge import needs_join  # noqa: F401 (API)
+from .center import ARC_SAMPLES
 from .spline4 import Spline, evaluate_many, split_unit
 from .splines import _one_sided, angle_deg, c0_knots, field4, h4, hodograph, to3
 
@@ -78,6 +79,10 @@ class SideData:
     straightened : bool
         Whether a fast-changing tangential part of the field was cancelled
         (:mod:`tangential`).
+    samples : SideSamples, optional
+        Values of ``Cw`` and ``Fw`` that :func:`prepare` evaluated (reused by
+        :func:`center.centre`; valid only while ``Cw`` and ``Fw`` are the
+        sampled objects, :meth:`SideSamples.of`).
     """
     name: str
     C: Curve
@@ -88,6 +93,32 @@ class SideData:
     flipped: bool
     pieces: list = None
     straightened: bool = False
+    samples: object = None
+
+
+@dataclass
+class SideSamples:
+    """A side's ``C^w`` at the ``center.ARC_SAMPLES`` uniform parameters and its
+    derivative and field at t = 1/2, as :func:`prepare` evaluated them.
+
+    Attributes
+    ----------
+    Cw, Fw : Spline
+        The curves sampled (the samples hold for these objects only).
+    values : ndarray (ARC_SAMPLES, 4)
+        ``C^w(t_i)``.
+    d1_mid, f_mid : ndarray (4,)
+        ``C^w'(1/2)`` and ``F(1/2)``.
+    """
+    Cw: object
+    Fw: object
+    values: np.ndarray
+    d1_mid: np.ndarray
+    f_mid: np.ndarray
+
+    def of(self, side):
+        """True if these are the samples of ``side``'s current ``Cw`` and ``Fw``."""
+        return self.Cw is side.Cw and self.Fw is side.Fw
 
 
 def _sub(curve, a, b):
@@ -188,12 +219,64 @@ def _samples(raw, m=33, fields=False):
     return (pts, f) if fields else pts
 
 
+#: Parameters of :func:`_side_samples`: ``center.ARC_SAMPLES`` uniform ones, of which
+#: every ``_EVERY_CHECK``-th is :func:`_samples`' (33) and every other one the tangential
+#: measures' (``tangential.MEASURE_SAMPLES``); uniform grids of 2^k + 1 points nest
+#: exactly (the parameters are multiples of a power of two).
+_ARC_T = np.linspace(0.0, 1.0, ARC_SAMPLES)
+_HALF_T = np.ascontiguousarray(_ARC_T[::2])
+_EVERY_CHECK = (ARC_SAMPLES - 1) // 32
+_NESTED = (np.array_equal(_ARC_T[::_EVERY_CHECK], np.linspace(0.0, 1.0, 33))
+           and np.array_equal(_HALF_T, tangential._MEASURE_T))
+
+
+def _side_samples(raw):
+    """Every side's ``C^w`` and field at ``_ARC_T`` and ``C^w'`` at ``_HALF_T``, or None.
+
+    One scipy evaluation (de Boor, NURBS Book A3.1) per knot vector for the
+    values (a side's edge and field share one, :func:`evaluate_many`) and one
+    for the derivatives, shared by :func:`_samples`' checks (every
+    ``_EVERY_CHECK``-th parameter), :func:`tangential.tangential_measures`
+    (every other one) and :func:`center.centre` (all): each point's value is
+    computed alone, so a subset of the grid gives the numbers of that grid.
+
+    Returns
+    -------
+    h, f : ndarray (n, ARC_SAMPLES, 4)
+    d1 : ndarray (n, (ARC_SAMPLES + 1) // 2, 4)
+    """
+    if not _NESTED or not all(isinstance(c, Spline) for pair in raw for c in pair):
+        return None
+    v = evaluate_many([c for pair in raw for c in pair], _ARC_T)
+    d1 = evaluate_many([cw for cw, _ in raw], _HALF_T, nu=1)
+    return np.stack(v[0::2]), np.stack(v[1::2]), np.stack(d1)
+
+
 def _check_gaps(triples, pts, size):
     """HoleError where side k-1 does not end where side k starts (relative CORNER_GAP_RTOL)."""
     gap = np.linalg.norm(pts[np.arange(-1, len(pts) - 1), -1] - pts[:, 0], axis=1)
     for k in np.flatnonzero(gap > CORNER_GAP_RTOL * size):
         raise HoleError(f"side {triples[k - 1][2]} ends {gap[k]:.3g} away from where side"
                         f" {triples[k][2]} starts; order the edges into a closed loop")
+
+
+def _check_points(h, f):
+    """:func:`_samples` (with fields) from :func:`_side_samples`' values: every
+    ``_EVERY_CHECK``-th parameter, the same points."""
+    h, f = h[:, ::_EVERY_CHECK], f[:, ::_EVERY_CHECK]
+    return h[..., :3] / h[..., 3:], f
+
+
+def _flipped_fields(shared, flips):
+    """:func:`_side_samples` with the fields of flipped sides negated: ``0 - F`` is
+    what de Boor gives for the negated poles, bit for bit (a sum of negated
+    products is the negated sum; a zero stays +0)."""
+    if not any(flips):
+        return shared
+    h, f, d1 = shared
+    f = f.copy()
+    f[np.flatnonzero(flips)] = 0.0 - f[np.flatnonzero(flips)]
+    return h, f, d1
 
 
 def _inward(raw, pts, fields=None):
@@ -758,7 +841,11 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
         triples = [(_strip(C), _strip(D), name) for C, D, name in triples]
     _check(triples)
     raw = [(h4(C), field4(D)) for C, D, _ in triples]
-    pts, fvals = _samples(raw, fields=True)
+    shared = _side_samples(raw)
+    if shared is None:
+        pts, fvals = _samples(raw, fields=True)
+    else:
+        pts, fvals = _check_points(*shared[:2])
     size = float(np.linalg.norm(np.ptp(pts.reshape(-1, 3), axis=0)))   # Hole.size()'s
     _check_gaps(triples, pts, size)
     data = []
@@ -766,8 +853,14 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
         if flip:
             D, fw = _flip(D), Spline(fw.degree, fw.knots, -fw.points)     # (A, 0) -> (-A, 0)
         data.append((name, C, D, flip) + _unit_end_weights(C, D, cw, fw))
+    if shared is not None and any(d[-1] != 0.5 for d in data):
+        shared = None                             # a Möbius map: other curves than sampled
+    if shared is not None:
+        shared = _flipped_fields(shared, [d[3] for d in data])
     rates, leans, spreads = tangential.tangential_measures(
-        [(Cw, Fw) for *_, Cw, Fw, _ in data]) if cancel_tangential else (None,) * 3
+        [(Cw, Fw) for *_, Cw, Fw, _ in data],
+        samples=None if shared is None else (shared[0][:, ::2], shared[2], shared[1][:, ::2])
+    ) if cancel_tangential else (None,) * 3
     out = []
     for i, (name, C, D, flip, Cw, Fw, alpha) in enumerate(data):
         changed = False
@@ -777,6 +870,10 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
             Fw, resized = tangential.even_size(Cw, Fw, measured=spreads[i])
             changed = changed or resized
         sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
+        if shared is not None and not changed:
+            h, f, d1 = shared
+            sd.samples = SideSamples(Cw, Fw, h[i], d1[i, d1.shape[1] // 2],
+                                     f[i, f.shape[1] // 2])
         sd.pieces = [sd]
         out.append(sd)
     frames = _frames(out)                        # merge.needs_join's test, kept

@@ -148,20 +148,36 @@ def tangential_rates(pairs):
     return tangential_measures(pairs)[0]
 
 
-def tangential_measures(pairs):
+def tangential_measures(pairs, samples=None):
     """:func:`tangential_rate`, :func:`tangential_lean` and :func:`size_spread` of several
     ``(H, F)`` from one set of samples (see :func:`tangential_rates`), at
     ``MEASURE_SAMPLES`` parameters (the figures decide only whether a field is
     changed, :func:`cancel_tangential` and :func:`even_size`).
 
+    Parameters
+    ----------
+    pairs : list of (Spline, Spline)
+    samples : (e, e1, f), optional
+        ``H``, ``H'`` and ``F`` at ``_MEASURE_T``, each (k, MEASURE_SAMPLES, 4), if
+        already evaluated (:func:`prepare._side_samples`).
+
     Returns
     -------
     rates, leans, spreads : ndarray (k,) each
     """
-    t, m = _MEASURE_T, MEASURE_SAMPLES
+    m = MEASURE_SAMPLES
+    if samples is not None:
+        return _measures_of(*samples)
     if not all(isinstance(c, Spline) and c.dim == 4 for pair in pairs for c in pair):
         return tuple(np.array([f(H, F, m) for H, F in pairs])
                      for f in (tangential_rate, tangential_lean, size_spread))
+    return _measures_of(*_measure_samples(pairs))
+
+
+def _measure_samples(pairs):
+    """``H``, ``H'`` and ``F`` of every pair at ``_MEASURE_T``, (k, MEASURE_SAMPLES, 4) each:
+    one scipy evaluation per space for the values and one for the edges' derivatives."""
+    t, m = _MEASURE_T, MEASURE_SAMPLES
     k = len(pairs)
     e, e1, f = (np.empty((k, m, 4)) for _ in range(3))
     for edges, fields in _by_space(pairs):
@@ -176,8 +192,14 @@ def tangential_measures(pairs):
             v1 = evaluate_bs(c0.knots, P[:, :4 * len(edges)], c0.degree, t, 1).reshape(m, -1, 4)
             for j, (_, i) in enumerate(edges):
                 e1[i] = v1[:, j]
+    return e, e1, f
+
+
+def _measures_of(e, e1, f):
+    """:func:`tangential_measures` from the samples (k, m, 4) of ``H``, ``H'`` and ``F``."""
+    k, m = e.shape[:2]
     _, tau, size = _beta_of(e.reshape(-1, 4), e1.reshape(-1, 4), f.reshape(-1, 4))
-    tau, size = tau.reshape(len(pairs), m), size.reshape(len(pairs), m)
+    tau, size = tau.reshape(k, m), size.reshape(k, m)
     rates = np.abs(np.diff(tau, axis=1)).max(axis=1) * (m - 1) / np.maximum(size.max(axis=1),
                                                                              1e-300)
     return rates, _lean(tau, size), _spread(tau, size)
