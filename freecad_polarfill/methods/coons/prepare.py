@@ -16,7 +16,7 @@ that satisfy Yang's three conditions:
 A hole with 1 or 2 sides is split into 3 or 4 sides first.
 """
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.linalg import lapack, lstsq
@@ -561,10 +561,14 @@ class _Job:
             breaks = vals, cnt, (cnt > 1).nonzero()[0]
         # ``multi``: the only knots whose multiplicity may be lowered
         self.vals, self.cnt, self.multi = breaks
-        cpw = curve.cpw
-        self.H = Spline(p, U, cpw)
-        self.strict = SMOOTH_FIT_RTOL * float(np.abs(cpw).max())
+        self.H = Spline(p, U, curve.cpw)
         self.tries = []
+
+    @cached_property
+    def strict(self):
+        """The round-off deviation allowed to every try (``SMOOTH_FIT_RTOL`` relative to the
+        largest homogeneous coordinate), computed where a try is made."""
+        return SMOOTH_FIT_RTOL * float(np.abs(self.H.points).max())
 
     def candidates(self, left, right, orders=None):
         """Multiplicities to try, with the deviation each may cause (loose first).
@@ -587,7 +591,9 @@ class _Job:
 
 def _all_candidates(jobs):
     """:meth:`_Job.candidates` of every job, the knot jumps of all in one :func:`_jumps`
-    and one :func:`_orders_within` per level (row by row: the same numbers as job by job)."""
+    and, per level, one :func:`_orders_within` and one test of all knots' new
+    multiplicities (row by row: the same numbers as job by job); a job gets a try
+    only where one of its knots changes (:func:`_level_tries`)."""
     if not jobs:
         return
     pieces = _derivatives_at_knots(jobs)
@@ -597,40 +603,77 @@ def _all_candidates(jobs):
         return
     jumps = _jumps(np.concatenate([lr[0] for lr in pieces]),
                    np.concatenate([lr[1] for lr in pieces]))
-    orders = {rtol: _orders_within(jumps, rtol) for rtol in (LOOSE_JUMP_RTOL, SMOOTH_JUMP_RTOL)}
-    a = 0
-    for job, (left, _) in zip(jobs, pieces):
-        b = a + left.shape[0]
-        job.candidates(None, None, {rtol: r[a:b] for rtol, r in orders.items()})
-        a = b
+    cnt = np.concatenate([j.cnt[j.multi] for j in jobs])
+    bounds = _column_starts([lr[0].shape[0] for lr in pieces])
+    loose = [j.atol > 0 for j in jobs]
+    for level, rtol in ((0, LOOSE_JUMP_RTOL), (1, SMOOTH_JUMP_RTOL)):
+        if level == 0 and not any(loose):
+            continue
+        low = np.minimum(cnt, np.maximum(jobs[0].curve.degree - _orders_within(jumps, rtol), 1))
+        _level_tries(jobs, level, low, cnt, bounds, loose if level == 0 else None)
+
+
+def _level_tries(jobs, level, low, cnt, bounds, only=None):
+    """:meth:`_Job.candidates`' try of one level for every job whose knots
+    ``bounds[i]:bounds[i + 1]`` of ``low`` differ from ``cnt`` (and ``only[i]``, if
+    given), with the deviation allowed at that level."""
+    changed = (low != cnt).nonzero()[0]
+    if not changed.size:
+        return
+    hit = set(np.searchsorted(bounds, changed, side="right").tolist())    # job index + 1
+    for i in sorted(hit):
+        job = jobs[i - 1]
+        if only is not None and not only[i - 1]:
+            continue
+        new = job.cnt.copy()
+        new[job.multi] = low[bounds[i - 1]:bounds[i]]
+        job.tries.append((level, new, max(job.atol if level == 0 else job.strict, job.strict)))
 
 
 def _derivatives_at_knots(jobs):
     """:func:`_pieces_at_knots` of every job at its multiple knots (``vals[multi]``), one
     :func:`_local_derivatives` per degree; orders 1..p-1 only (order 0, the values, is
-    left 0: :func:`_jumps` reads only the derivatives)."""
+    left 0: :func:`_jumps` reads only the derivatives).
+
+    The pieces of the poles ``H.points`` (n, d): ``H.cpw`` would add a column of
+    ones, whose derivatives are 0 and add 0 to :func:`_jumps`' norms.
+    """
     by_shape = {}
     for i, j in enumerate(jobs):
-        by_shape.setdefault((j.curve.degree, j.H.cpw.shape[1]), []).append(i)
+        by_shape.setdefault((j.curve.degree, j.H.points.shape[1]), []).append(i)
     out = [None] * len(jobs)
     for (p, _), idx in by_shape.items():
-        spans, rows = {}, []                 # a side's C and D: the same spans and knots
+        knot_off, pole_off = _window_offsets(p)
+        spans, K, Q, V = {}, [], [], []      # a side's C and D: the same spans and knots
         for i in idx:
             j = jobs[i]
             key = j.curve.knots.tobytes()
             if key not in spans:
                 s, v = _knot_spans(j.H, j.vals[j.multi])
-                spans[key] = s, v, j.H.knots[s[:, None] + np.arange(1 - p, p + 1)]
-            s, v, K = spans[key]
-            rows.append(((K, j.H.cpw[s[:, None] - p + np.arange(p + 1)]), v))
-        d = _local_derivatives(p, np.concatenate([r[0][0] for r in rows]),
-                               np.concatenate([r[0][1] for r in rows]),
-                               np.concatenate([r[1] for r in rows]), first=1)
-        ends = np.cumsum([0] + [r[1].size for r in rows])
-        for i, a, b in zip(idx, ends[:-1], ends[1:]):
-            m = (b - a) // 2
-            out[i] = d[a:a + m], d[a + m:b]
+                s = s[:, None]
+                spans[key] = s, v, j.H.knots[s + knot_off]
+            s, v, k = spans[key]
+            K.append(k)
+            Q.append(j.H.points[s + pole_off])
+            V.append(v)
+        if len(idx) == 1:
+            d = _local_derivatives(p, K[0], Q[0], V[0], first=1)
+        else:
+            d = _local_derivatives(p, np.concatenate(K), np.concatenate(Q), np.concatenate(V),
+                                   first=1)
+        a = 0
+        for i, v in zip(idx, V):
+            m = v.size // 2
+            out[i] = d[a:a + m], d[a + m:a + 2 * m]
+            a += 2 * m
     return out
+
+
+@lru_cache(maxsize=16)
+def _window_offsets(p):
+    """``arange(1 - p, p + 1)``, ``arange(-p, 1)``: the knot and pole columns of
+    :func:`_windows` around a span (do not modify)."""
+    return np.arange(1 - p, p + 1), np.arange(-p, 1)
 
 
 def _groups(jobs, results):
@@ -756,8 +799,9 @@ def smooth_all(curves, atols):
             where.append(i)
     _all_candidates(jobs)
     results = [None] * len(jobs)
-    while _refit_round(jobs, results):
-        pass
+    if any(j.tries for j in jobs):              # nothing to lower: no refit round at all
+        while _refit_round(jobs, results):
+            pass
     out = list(curves)
     for i, r in zip(where, results):
         if r is not None:
