@@ -27,6 +27,7 @@ import numpy as np
 
 from ...nurbs import Curve
 from ...nurbs.tolerances import FLAT_CREASE_DEG, KINK_MIN_SINE, KINK_PLANE_DEG, KINK_TURN_DEG
+from .spline4 import Spline
 from .splines import angle_deg, at, combine, cross3, hodograph, to3
 
 #: Corners within this many degrees of 180, with normals within it too, are joined.
@@ -54,12 +55,37 @@ def _flat(ta, na, tb, nb, turn=None):
 
 def _frames(sides):
     """End tangents and normals at every corner k: ``(ta, na)`` of side k-1, ``(tb, nb)`` of k."""
-    c0 = np.array([at(s.Cw, 0.0, 1) for s in sides])                   # (n, 2, 4)
-    c1 = np.roll(np.array([at(s.Cw, 1.0, 1) for s in sides]), 1, axis=0)
-    f0 = np.array([at(s.Fw, 0.0)[0] for s in sides])
-    f1 = np.roll(np.array([at(s.Fw, 1.0)[0] for s in sides]), 1, axis=0)
+    ends = _pole_ends(sides)
+    if ends is None:
+        c0 = np.array([at(s.Cw, 0.0, 1) for s in sides])                   # (n, 2, 4)
+        c1 = np.roll(np.array([at(s.Cw, 1.0, 1) for s in sides]), 1, axis=0)
+        f0 = np.array([at(s.Fw, 0.0)[0] for s in sides])
+        f1 = np.roll(np.array([at(s.Fw, 1.0)[0] for s in sides]), 1, axis=0)
+    else:
+        E, F = ends
+        prev = np.arange(-1, len(sides) - 1)                              # np.roll(., 1)
+        c0, c1, f0, f1 = E[:, 0], E[prev, 1], F[:, 0], F[prev, 1]
     ta, tb = to3(c1[:, 0], c1[:, 1]), to3(c0[:, 0], c0[:, 1])
     return ta, cross3(ta, to3(c1[:, 0], f1)), tb, cross3(tb, to3(c0[:, 0], f0))
+
+
+def _pole_ends(sides):
+    """Every side's ``[[C^w(0), C^w'(0)], [C^w(1), C^w'(1)]]`` (n, 2, 2, 4) and ``[F(0), F(1)]``
+    (n, 2, 4) from the poles (:meth:`spline4.Spline.ends`, NURBS Book eq. 3.7), or None
+    unless every curve is a 4D :class:`Spline` clamped on [0, 1]: there ``splines.at`` at
+    0 and 1 returns these very numbers (``Spline._end``), here without its per-call work."""
+    n = len(sides)
+    E, F = np.empty((n, 2, 2, 4)), np.empty((n, 2, 4))
+    for i, s in enumerate(sides):
+        for c in (s.Cw, s.Fw):
+            if not isinstance(c, Spline) or c.dim != 4:
+                return None
+            U, p = c.knots, c.degree
+            if not (U[0] == U[p] == 0.0 and U[-1] == U[-p - 1] == 1.0):
+                return None
+        E[i] = s.Cw.ends()
+        F[i] = s.Fw.ends()[:, 0]
+    return E, F
 
 
 def _unit(v):
