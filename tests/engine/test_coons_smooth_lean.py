@@ -71,3 +71,22 @@ def test_nothing_to_lower_gives_the_curves_themselves(seed):
     for s, c in zip(smooth, c1):
         np.testing.assert_array_equal(s.knots, c.knots)
     assert all(a is s for a, s in zip(prep.smooth_all(smooth, atols), smooth))
+
+
+@pytest.mark.parametrize("p", [1, 2, 4, 5, 7])
+@pytest.mark.parametrize("first", [0, 1, 2, 3])
+def test_joint_triangles_are_each_orders_own(p, first):
+    """_local_derivatives steps all orders' de Boor triangles together (padded): each
+    order >= first is the one-order-at-a-time triangle bit for bit, the others 0."""
+    from test_coons_onepass import _triangle_by_definition
+    rng = np.random.default_rng(10 * p + first)
+    m = 23
+    K = np.sort(rng.uniform(0.0, 1.0, (m, 2 * p)), axis=1)
+    K[:, p:] += 0.1
+    Q = rng.standard_normal((m, p + 1, 4))
+    v = rng.uniform(-0.2, 1.3, m)                     # inside and outside the span
+    got = prep._local_derivatives(p, K, Q.copy(), v, first=first)
+    ref = _triangle_by_definition(p, K, Q.copy(), v)
+    f = min(first, p)
+    np.testing.assert_array_equal(got[:, f:], ref[:, f:])
+    assert not got[:, :f].any()

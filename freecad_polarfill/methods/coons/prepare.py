@@ -331,30 +331,61 @@ def _local_derivatives(p, K, Q, v, first=0):
     -------
     ndarray, shape (m, p, d)
     """
-    out = np.empty((v.size, p, Q.shape[2]))
+    m, dim = v.size, Q.shape[2]
+    out = np.empty((m, p, dim))
     out[:, :first] = 0.0
-    lo, hi, den_a, den_b = _TRIANGLES.get(p) or _triangle_indices(p)
-    alpha = ((v[:, None] - K[:, lo]) / (K[:, hi] - K[:, lo]))[:, :, None]     # every (k, r)
+    if first >= p:
+        return out
+    _, _, den_a, den_b = _TRIANGLES.get(p) or _triangle_indices(p)
+    lo, hi, dst, kq = _padded_triangles(p, first)
+    Klo = K[:, lo]
+    alpha = np.zeros((m, (p - first) * (p - first) * (p - first + 1)))
+    alpha[:, dst] = (v[:, None] - Klo) / (K[:, hi] - Klo)
+    alpha = alpha.reshape(m, p - first, p - first, p - first + 1, 1)      # (k, r, j)
     den = (K[:, den_a] - K[:, den_b])[:, :, None]                           # every k >= 1
-    at = dt = 0
+    D = np.zeros((m, p - first, p - first + 1, dim))     # order k's poles at D[:, k - first]
+    dt = 0
     for k in range(p):
         q = p - k
         if k:
-            Q = (q + 1) * np.diff(Q, axis=1) / den[:, dt:dt + q + 1]
+            Q = (q + 1) * (Q[:, 1:] - Q[:, :-1]) / den[:, dt:dt + q + 1]     # np.diff
             dt += q + 1
-        if k < first:
-            at += q * (q + 1) // 2                  # the alpha columns of its triangle
-            continue
-        d = Q.copy()
-        for r in range(1, q + 1):
-            prev = d[:, r - 1:q]
-            step = d[:, r:] - prev
-            step *= alpha[:, at:at + q + 1 - r]
-            step += prev
-            d[:, r:] = step
-            at += q + 1 - r
-        out[:, k] = d[:, q]
+        if k >= first:
+            D[:, k - first, :q + 1] = Q
+    for r in range(1, p - first + 1):    # step r of every order's triangle at once
+        prev = D[:, :, r - 1:-1]
+        step = D[:, :, r:] - prev
+        step *= alpha[:, :, r - 1, r:]
+        step += prev
+        D[:, :, r:] = step
+    out[:, first:] = D[:, kq[0], kq[1]]
     return out
+
+
+@lru_cache(maxsize=64)
+def _padded_triangles(p, first):
+    """Index arrays of :func:`_local_derivatives`' joint de Boor steps (do not modify).
+
+    Order k (``q = p - k`` steps) has its factors ``(v - u_lo) / (u_hi - u_lo)`` at step
+    r for the positions ``j = r .. q`` (``lo = j + k - 1``, ``hi = j - r + p``: the
+    columns of :func:`_triangle_indices`); ``dst`` puts them at ``(k - first, r - 1, j)``
+    of a (p - first, p - first, p - first + 1) block, whose other entries stay 0 (the
+    positions past an order's last pole, never read back).  ``kq``: ``(k - first, q)``,
+    where each order's value ends up.  The triangles of different orders are
+    independent, so stepping them together gives each its own numbers.
+    """
+    n = p - first
+    lo, hi, dst = [], [], []
+    for k in range(first, p):
+        q = p - k
+        for r in range(1, q + 1):
+            j = np.arange(r, q + 1)
+            lo.append(j + k - 1)
+            hi.append(j - r + p)
+            dst.append(((k - first) * n + (r - 1)) * (n + 1) + j)
+    kk = np.arange(first, p)
+    return (np.concatenate(lo), np.concatenate(hi), np.concatenate(dst),
+            (kk - first, p - kk))
 
 
 _TRIANGLES = {}
