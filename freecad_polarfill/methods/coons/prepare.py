@@ -15,7 +15,7 @@ that satisfy Yang's three conditions:
 
 A hole with 1 or 2 sides is split into 3 or 4 sides first.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 
 import numpy as np
@@ -93,10 +93,10 @@ class SideData:
     flipped: bool
     pieces: list = None
     straightened: bool = False
-    samples: object = None
+    samples: object = field(default=None, repr=False, compare=False)
 
 
-@dataclass
+@dataclass(eq=False)              # compared by identity (its arrays have no truth value)
 class SideSamples:
     """A side's ``C^w`` at the ``center.ARC_SAMPLES`` uniform parameters and its
     derivative and field at t = 1/2, as :func:`prepare` evaluated them.
