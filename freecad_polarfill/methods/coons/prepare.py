@@ -15,8 +15,8 @@ that satisfy Yang's three conditions:
 
 A hole with 1 or 2 sides is split into 3 or 4 sides first.
 """
-from dataclasses import dataclass
-from functools import lru_cache
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.linalg import lapack, lstsq
@@ -32,6 +32,7 @@ from . import tangential
 from .space import _collocation
 from .merge import JOIN_DEG, _flat, _frames, _kinks, flat_flags, join, join_flat
 from .merge import needs_join  # noqa: F401 (API)
+from .center import ARC_SAMPLES
 from .spline4 import Spline, evaluate_many, split_unit
 from .splines import _one_sided, angle_deg, c0_knots, field4, h4, hodograph, to3
 
@@ -78,6 +79,10 @@ class SideData:
     straightened : bool
         Whether a fast-changing tangential part of the field was cancelled
         (:mod:`tangential`).
+    samples : SideSamples, optional
+        Values of ``Cw`` and ``Fw`` that :func:`prepare` evaluated (reused by
+        :func:`center.centre`; valid only while ``Cw`` and ``Fw`` are the
+        sampled objects, :meth:`SideSamples.of`).
     """
     name: str
     C: Curve
@@ -88,6 +93,32 @@ class SideData:
     flipped: bool
     pieces: list = None
     straightened: bool = False
+    samples: object = field(default=None, repr=False, compare=False)
+
+
+@dataclass(eq=False)              # compared by identity (its arrays have no truth value)
+class SideSamples:
+    """A side's ``C^w`` at the ``center.ARC_SAMPLES`` uniform parameters and its
+    derivative and field at t = 1/2, as :func:`prepare` evaluated them.
+
+    Attributes
+    ----------
+    Cw, Fw : Spline
+        The curves sampled (the samples hold for these objects only).
+    values : ndarray (ARC_SAMPLES, 4)
+        ``C^w(t_i)``.
+    d1_mid, f_mid : ndarray (4,)
+        ``C^w'(1/2)`` and ``F(1/2)``.
+    """
+    Cw: object
+    Fw: object
+    values: np.ndarray
+    d1_mid: np.ndarray
+    f_mid: np.ndarray
+
+    def of(self, side):
+        """True if these are the samples of ``side``'s current ``Cw`` and ``Fw``."""
+        return self.Cw is side.Cw and self.Fw is side.Fw
 
 
 def _sub(curve, a, b):
@@ -188,12 +219,64 @@ def _samples(raw, m=33, fields=False):
     return (pts, f) if fields else pts
 
 
+#: Parameters of :func:`_side_samples`: ``center.ARC_SAMPLES`` uniform ones, of which
+#: every ``_EVERY_CHECK``-th is :func:`_samples`' (33) and every other one the tangential
+#: measures' (``tangential.MEASURE_SAMPLES``); uniform grids of 2^k + 1 points nest
+#: exactly (the parameters are multiples of a power of two).
+_ARC_T = np.linspace(0.0, 1.0, ARC_SAMPLES)
+_HALF_T = np.ascontiguousarray(_ARC_T[::2])
+_EVERY_CHECK = (ARC_SAMPLES - 1) // 32
+_NESTED = (np.array_equal(_ARC_T[::_EVERY_CHECK], np.linspace(0.0, 1.0, 33))
+           and np.array_equal(_HALF_T, tangential._MEASURE_T))
+
+
+def _side_samples(raw):
+    """Every side's ``C^w`` and field at ``_ARC_T`` and ``C^w'`` at ``_HALF_T``, or None.
+
+    One scipy evaluation (de Boor, NURBS Book A3.1) per knot vector for the
+    values (a side's edge and field share one, :func:`evaluate_many`) and one
+    for the derivatives, shared by :func:`_samples`' checks (every
+    ``_EVERY_CHECK``-th parameter), :func:`tangential.tangential_measures`
+    (every other one) and :func:`center.centre` (all): each point's value is
+    computed alone, so a subset of the grid gives the numbers of that grid.
+
+    Returns
+    -------
+    h, f : ndarray (n, ARC_SAMPLES, 4)
+    d1 : ndarray (n, (ARC_SAMPLES + 1) // 2, 4)
+    """
+    if not _NESTED or not all(isinstance(c, Spline) for pair in raw for c in pair):
+        return None
+    v = evaluate_many([c for pair in raw for c in pair], _ARC_T)
+    d1 = evaluate_many([cw for cw, _ in raw], _HALF_T, nu=1)
+    return np.stack(v[0::2]), np.stack(v[1::2]), np.stack(d1)
+
+
 def _check_gaps(triples, pts, size):
     """HoleError where side k-1 does not end where side k starts (relative CORNER_GAP_RTOL)."""
     gap = np.linalg.norm(pts[np.arange(-1, len(pts) - 1), -1] - pts[:, 0], axis=1)
     for k in np.flatnonzero(gap > CORNER_GAP_RTOL * size):
         raise HoleError(f"side {triples[k - 1][2]} ends {gap[k]:.3g} away from where side"
                         f" {triples[k][2]} starts; order the edges into a closed loop")
+
+
+def _check_points(h, f):
+    """:func:`_samples` (with fields) from :func:`_side_samples`' values: every
+    ``_EVERY_CHECK``-th parameter, the same points."""
+    h, f = h[:, ::_EVERY_CHECK], f[:, ::_EVERY_CHECK]
+    return h[..., :3] / h[..., 3:], f
+
+
+def _flipped_fields(shared, flips):
+    """:func:`_side_samples` with the fields of flipped sides negated: ``0 - F`` is
+    what de Boor gives for the negated poles, bit for bit (a sum of negated
+    products is the negated sum; a zero stays +0)."""
+    if not any(flips):
+        return shared
+    h, f, d1 = shared
+    f = f.copy()
+    f[np.flatnonzero(flips)] = 0.0 - f[np.flatnonzero(flips)]
+    return h, f, d1
 
 
 def _inward(raw, pts, fields=None):
@@ -248,30 +331,61 @@ def _local_derivatives(p, K, Q, v, first=0):
     -------
     ndarray, shape (m, p, d)
     """
-    out = np.empty((v.size, p, Q.shape[2]))
+    m, dim = v.size, Q.shape[2]
+    out = np.empty((m, p, dim))
     out[:, :first] = 0.0
-    lo, hi, den_a, den_b = _TRIANGLES.get(p) or _triangle_indices(p)
-    alpha = ((v[:, None] - K[:, lo]) / (K[:, hi] - K[:, lo]))[:, :, None]     # every (k, r)
+    if first >= p:
+        return out
+    _, _, den_a, den_b = _TRIANGLES.get(p) or _triangle_indices(p)
+    lo, hi, dst, kq = _padded_triangles(p, first)
+    Klo = K[:, lo]
+    alpha = np.zeros((m, (p - first) * (p - first) * (p - first + 1)))
+    alpha[:, dst] = (v[:, None] - Klo) / (K[:, hi] - Klo)
+    alpha = alpha.reshape(m, p - first, p - first, p - first + 1, 1)      # (k, r, j)
     den = (K[:, den_a] - K[:, den_b])[:, :, None]                           # every k >= 1
-    at = dt = 0
+    D = np.zeros((m, p - first, p - first + 1, dim))     # order k's poles at D[:, k - first]
+    dt = 0
     for k in range(p):
         q = p - k
         if k:
-            Q = (q + 1) * np.diff(Q, axis=1) / den[:, dt:dt + q + 1]
+            Q = (q + 1) * (Q[:, 1:] - Q[:, :-1]) / den[:, dt:dt + q + 1]     # np.diff
             dt += q + 1
-        if k < first:
-            at += q * (q + 1) // 2                  # the alpha columns of its triangle
-            continue
-        d = Q.copy()
-        for r in range(1, q + 1):
-            prev = d[:, r - 1:q]
-            step = d[:, r:] - prev
-            step *= alpha[:, at:at + q + 1 - r]
-            step += prev
-            d[:, r:] = step
-            at += q + 1 - r
-        out[:, k] = d[:, q]
+        if k >= first:
+            D[:, k - first, :q + 1] = Q
+    for r in range(1, p - first + 1):    # step r of every order's triangle at once
+        prev = D[:, :, r - 1:-1]
+        step = D[:, :, r:] - prev
+        step *= alpha[:, :, r - 1, r:]
+        step += prev
+        D[:, :, r:] = step
+    out[:, first:] = D[:, kq[0], kq[1]]
     return out
+
+
+@lru_cache(maxsize=64)
+def _padded_triangles(p, first):
+    """Index arrays of :func:`_local_derivatives`' joint de Boor steps (do not modify).
+
+    Order k (``q = p - k`` steps) has its factors ``(v - u_lo) / (u_hi - u_lo)`` at step
+    r for the positions ``j = r .. q`` (``lo = j + k - 1``, ``hi = j - r + p``: the
+    columns of :func:`_triangle_indices`); ``dst`` puts them at ``(k - first, r - 1, j)``
+    of a (p - first, p - first, p - first + 1) block, whose other entries stay 0 (the
+    positions past an order's last pole, never read back).  ``kq``: ``(k - first, q)``,
+    where each order's value ends up.  The triangles of different orders are
+    independent, so stepping them together gives each its own numbers.
+    """
+    n = p - first
+    lo, hi, dst = [], [], []
+    for k in range(first, p):
+        q = p - k
+        for r in range(1, q + 1):
+            j = np.arange(r, q + 1)
+            lo.append(j + k - 1)
+            hi.append(j - r + p)
+            dst.append(((k - first) * n + (r - 1)) * (n + 1) + j)
+    kk = np.arange(first, p)
+    return (np.concatenate(lo), np.concatenate(hi), np.concatenate(dst),
+            (kk - first, p - kk))
 
 
 _TRIANGLES = {}
@@ -478,10 +592,14 @@ class _Job:
             breaks = vals, cnt, (cnt > 1).nonzero()[0]
         # ``multi``: the only knots whose multiplicity may be lowered
         self.vals, self.cnt, self.multi = breaks
-        cpw = curve.cpw
-        self.H = Spline(p, U, cpw)
-        self.strict = SMOOTH_FIT_RTOL * float(np.abs(cpw).max())
+        self.H = Spline(p, U, curve.cpw)
         self.tries = []
+
+    @cached_property
+    def strict(self):
+        """The round-off deviation allowed to every try (``SMOOTH_FIT_RTOL`` relative to the
+        largest homogeneous coordinate), computed where a try is made."""
+        return SMOOTH_FIT_RTOL * float(np.abs(self.H.points).max())
 
     def candidates(self, left, right, orders=None):
         """Multiplicities to try, with the deviation each may cause (loose first).
@@ -504,7 +622,9 @@ class _Job:
 
 def _all_candidates(jobs):
     """:meth:`_Job.candidates` of every job, the knot jumps of all in one :func:`_jumps`
-    and one :func:`_orders_within` per level (row by row: the same numbers as job by job)."""
+    and, per level, one :func:`_orders_within` and one test of all knots' new
+    multiplicities (row by row: the same numbers as job by job); a job gets a try
+    only where one of its knots changes (:func:`_level_tries`)."""
     if not jobs:
         return
     pieces = _derivatives_at_knots(jobs)
@@ -514,40 +634,77 @@ def _all_candidates(jobs):
         return
     jumps = _jumps(np.concatenate([lr[0] for lr in pieces]),
                    np.concatenate([lr[1] for lr in pieces]))
-    orders = {rtol: _orders_within(jumps, rtol) for rtol in (LOOSE_JUMP_RTOL, SMOOTH_JUMP_RTOL)}
-    a = 0
-    for job, (left, _) in zip(jobs, pieces):
-        b = a + left.shape[0]
-        job.candidates(None, None, {rtol: r[a:b] for rtol, r in orders.items()})
-        a = b
+    cnt = np.concatenate([j.cnt[j.multi] for j in jobs])
+    bounds = _column_starts([lr[0].shape[0] for lr in pieces])
+    loose = [j.atol > 0 for j in jobs]
+    for level, rtol in ((0, LOOSE_JUMP_RTOL), (1, SMOOTH_JUMP_RTOL)):
+        if level == 0 and not any(loose):
+            continue
+        low = np.minimum(cnt, np.maximum(jobs[0].curve.degree - _orders_within(jumps, rtol), 1))
+        _level_tries(jobs, level, low, cnt, bounds, loose if level == 0 else None)
+
+
+def _level_tries(jobs, level, low, cnt, bounds, only=None):
+    """:meth:`_Job.candidates`' try of one level for every job whose knots
+    ``bounds[i]:bounds[i + 1]`` of ``low`` differ from ``cnt`` (and ``only[i]``, if
+    given), with the deviation allowed at that level."""
+    changed = (low != cnt).nonzero()[0]
+    if not changed.size:
+        return
+    hit = set(np.searchsorted(bounds, changed, side="right").tolist())    # job index + 1
+    for i in sorted(hit):
+        job = jobs[i - 1]
+        if only is not None and not only[i - 1]:
+            continue
+        new = job.cnt.copy()
+        new[job.multi] = low[bounds[i - 1]:bounds[i]]
+        job.tries.append((level, new, max(job.atol if level == 0 else job.strict, job.strict)))
 
 
 def _derivatives_at_knots(jobs):
     """:func:`_pieces_at_knots` of every job at its multiple knots (``vals[multi]``), one
     :func:`_local_derivatives` per degree; orders 1..p-1 only (order 0, the values, is
-    left 0: :func:`_jumps` reads only the derivatives)."""
+    left 0: :func:`_jumps` reads only the derivatives).
+
+    The pieces of the poles ``H.points`` (n, d): ``H.cpw`` would add a column of
+    ones, whose derivatives are 0 and add 0 to :func:`_jumps`' norms.
+    """
     by_shape = {}
     for i, j in enumerate(jobs):
-        by_shape.setdefault((j.curve.degree, j.H.cpw.shape[1]), []).append(i)
+        by_shape.setdefault((j.curve.degree, j.H.points.shape[1]), []).append(i)
     out = [None] * len(jobs)
     for (p, _), idx in by_shape.items():
-        spans, rows = {}, []                 # a side's C and D: the same spans and knots
+        knot_off, pole_off = _window_offsets(p)
+        spans, K, Q, V = {}, [], [], []      # a side's C and D: the same spans and knots
         for i in idx:
             j = jobs[i]
             key = j.curve.knots.tobytes()
             if key not in spans:
                 s, v = _knot_spans(j.H, j.vals[j.multi])
-                spans[key] = s, v, j.H.knots[s[:, None] + np.arange(1 - p, p + 1)]
-            s, v, K = spans[key]
-            rows.append(((K, j.H.cpw[s[:, None] - p + np.arange(p + 1)]), v))
-        d = _local_derivatives(p, np.concatenate([r[0][0] for r in rows]),
-                               np.concatenate([r[0][1] for r in rows]),
-                               np.concatenate([r[1] for r in rows]), first=1)
-        ends = np.cumsum([0] + [r[1].size for r in rows])
-        for i, a, b in zip(idx, ends[:-1], ends[1:]):
-            m = (b - a) // 2
-            out[i] = d[a:a + m], d[a + m:b]
+                s = s[:, None]
+                spans[key] = s, v, j.H.knots[s + knot_off]
+            s, v, k = spans[key]
+            K.append(k)
+            Q.append(j.H.points[s + pole_off])
+            V.append(v)
+        if len(idx) == 1:
+            d = _local_derivatives(p, K[0], Q[0], V[0], first=1)
+        else:
+            d = _local_derivatives(p, np.concatenate(K), np.concatenate(Q), np.concatenate(V),
+                                   first=1)
+        a = 0
+        for i, v in zip(idx, V):
+            m = v.size // 2
+            out[i] = d[a:a + m], d[a + m:a + 2 * m]
+            a += 2 * m
     return out
+
+
+@lru_cache(maxsize=16)
+def _window_offsets(p):
+    """``arange(1 - p, p + 1)``, ``arange(-p, 1)``: the knot and pole columns of
+    :func:`_windows` around a span (do not modify)."""
+    return np.arange(1 - p, p + 1), np.arange(-p, 1)
 
 
 def _groups(jobs, results):
@@ -673,8 +830,9 @@ def smooth_all(curves, atols):
             where.append(i)
     _all_candidates(jobs)
     results = [None] * len(jobs)
-    while _refit_round(jobs, results):
-        pass
+    if any(j.tries for j in jobs):              # nothing to lower: no refit round at all
+        while _refit_round(jobs, results):
+            pass
     out = list(curves)
     for i, r in zip(where, results):
         if r is not None:
@@ -758,7 +916,11 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
         triples = [(_strip(C), _strip(D), name) for C, D, name in triples]
     _check(triples)
     raw = [(h4(C), field4(D)) for C, D, _ in triples]
-    pts, fvals = _samples(raw, fields=True)
+    shared = _side_samples(raw)
+    if shared is None:
+        pts, fvals = _samples(raw, fields=True)
+    else:
+        pts, fvals = _check_points(*shared[:2])
     size = float(np.linalg.norm(np.ptp(pts.reshape(-1, 3), axis=0)))   # Hole.size()'s
     _check_gaps(triples, pts, size)
     data = []
@@ -766,8 +928,14 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
         if flip:
             D, fw = _flip(D), Spline(fw.degree, fw.knots, -fw.points)     # (A, 0) -> (-A, 0)
         data.append((name, C, D, flip) + _unit_end_weights(C, D, cw, fw))
+    if shared is not None and any(d[-1] != 0.5 for d in data):
+        shared = None                             # a Möbius map: other curves than sampled
+    if shared is not None:
+        shared = _flipped_fields(shared, [d[3] for d in data])
     rates, leans, spreads = tangential.tangential_measures(
-        [(Cw, Fw) for *_, Cw, Fw, _ in data]) if cancel_tangential else (None,) * 3
+        [(Cw, Fw) for *_, Cw, Fw, _ in data],
+        samples=None if shared is None else (shared[0][:, ::2], shared[2], shared[1][:, ::2])
+    ) if cancel_tangential else (None,) * 3
     out = []
     for i, (name, C, D, flip, Cw, Fw, alpha) in enumerate(data):
         changed = False
@@ -777,6 +945,10 @@ def prepare(hole, rational=True, cancel_tangential=True, flags=False):
             Fw, resized = tangential.even_size(Cw, Fw, measured=spreads[i])
             changed = changed or resized
         sd = SideData(name, C, D, Cw, Fw, alpha, flip, straightened=changed)
+        if shared is not None and not changed:
+            h, f, d1 = shared
+            sd.samples = SideSamples(Cw, Fw, h[i], d1[i, d1.shape[1] // 2],
+                                     f[i, f.shape[1] // 2])
         sd.pieces = [sd]
         out.append(sd)
     frames = _frames(out)                        # merge.needs_join's test, kept
