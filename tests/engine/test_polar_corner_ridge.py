@@ -68,22 +68,25 @@ def test_no_ridge_at_the_corners_of_an_ellipsoid_pentagon():
 
 
 def test_hold_moves_interior_rows_only_and_zeroes_the_top_slope(monkeypatch):
-    """What follow hands to hold_corner_slopes and gets back: rows 0-3 and the last three
-    bit-identical, the top interior row's slope at each found corner in the corner's
-    tangent plane, the corners the boundary's stalls."""
+    """What follow hands to the hold (hermite.held_rows) and gets back: rows 0-3 and the
+    last three bit-identical, the top interior row's slope at each found corner in the
+    corner's tangent plane, the corners the boundary's stalls, the moved poles exactly
+    the u-poles whose rows changed (follow evaluates the move at their samples only)."""
     seen = {}
-    real = quadric.hold_corner_slopes
+    real = quadric.held_rows
 
     def spy(rows, knots):
         out = real(rows, knots)
         seen.update(rows=rows, knots=knots, out=out)
         return out
-    monkeypatch.setattr(quadric, "hold_corner_slopes", spy)
+    monkeypatch.setattr(quadric, "held_rows", spy)
     (S,), _ = get("polar")(_hole())
-    rows, knots, (held, uc) = seen["rows"], seen["knots"], seen["out"]
+    rows, knots, (held, uc, moved) = seen["rows"], seen["knots"], seen["out"]
     q = rows.shape[1] - 1
     assert q == 8 and len(uc) == 5
     assert np.abs(held - rows).max() > 0
+    changed = np.flatnonzero(np.any(held != rows, axis=(1, 2)))
+    assert np.array_equal(changed, moved) and moved.size < rows.shape[0]
     assert np.array_equal(held[:, :4], rows[:, :4]) and np.array_equal(held[:, -3:], rows[:, -3:])
     per = knots[-7] - knots[6]
     assert np.abs(np.mod(uc[:, None] - _corners(S)[None, :] + 0.5, 1.0) - 0.5).min(axis=1).max() \
@@ -162,3 +165,83 @@ def test_degree_8_rows_without_a_tilt_are_returned(monkeypatch):
     up = hermite.elevate_v(rows, 8)
     out, uc = hermite.hold_corner_slopes(up, knots)
     assert out is not up and len(uc) == 5
+
+
+def _one_profile(d, cols, ders, reach):
+    """One corner's profile the way hold_corner_slopes made it before the corners were
+    batched (its own index search, band and solves): the reference of
+    test_corner_profiles_are_the_one_corner_profiles."""
+    from math import comb
+    from freecad_polarfill.nurbs.banded import solve_spd_banded
+    reach = max(reach, np.abs(d[cols]).max())
+    js = np.flatnonzero(np.abs(d) <= reach)
+    js = js[np.argsort(d[js])]
+    n, k = len(js), hermite.CORNER_ORDER
+    C = np.zeros((n, 2))
+    C[np.searchsorted(d[js], d[cols])] = ders.T
+    ab = np.empty((k + 1, n))
+    for i in range(k + 1):
+        ab[k - i] = (-1) ** i * comb(2 * k, k - i)
+    Y = solve_spd_banded(ab, C)[0]
+    return js, Y @ np.linalg.solve(C.T @ Y, np.array([[0.0], [1.0]]))[:, 0]
+
+
+@pytest.mark.parametrize("reach", [0.003, 0.03, 0.3])
+def test_corner_profiles_are_the_one_corner_profiles(reach, monkeypatch):
+    """hermite._corner_profiles (every corner's index search and 2 x 2 solve batched, one
+    dpbsv a corner) gives each corner's poles and weights bit for bit as the one-corner
+    solve; the profile is 0 with unit slope at u_c, and its poles are those within the
+    reach (widened to the supporting poles where they are farther)."""
+    from freecad_polarfill.methods.polar import space
+    rows, knots = _quartic_rows(_hole(), monkeypatch, follow_quadric=False)
+    m, per = rows.shape[0], knots[-7] - knots[6]
+    brk = np.unique(knots[6:-6])[:-1]
+    sp = np.linalg.norm(space.values(knots, 6, rows[:, 6, :3], brk, 1), axis=1)
+    uc = brk[sp < 1e-9 * sp.max()]
+    assert uc.size == 5
+    gre = np.convolve(knots[1:m + 6], np.full(6, 1 / 6), mode="valid")
+    d = np.mod(gre[None, :] - uc[:, None] + per / 2, per) - per / 2
+    cols, ders = space.basis_at(knots, 6, uc, 1)
+    lim = np.full(uc.size, reach * per)
+    js, a, own = hermite._corner_profiles(d, cols, ders, lim)
+    assert np.array_equal(own, np.sort(own))
+    for c in range(uc.size):
+        j1, a1 = _one_profile(d[c], cols[c], ders[c], lim[c])
+        assert np.array_equal(js[own == c], j1) and np.array_equal(a[own == c], a1)
+        f = np.zeros(m)
+        f[j1] = a1
+        val = space.values(knots, 6, f[:, None], uc[c:c + 1], 0)[0, 0]
+        slope = space.values(knots, 6, f[:, None], uc[c:c + 1], 1)[0, 0]
+        assert abs(val) <= 1e-12 * np.abs(a1).max() and abs(slope - 1) <= 1e-9
+        # the reach (or the supporting poles' farthest, where that is farther) bounds them
+        bound = max(reach * per, np.abs(d[c, cols[c]]).max())
+        assert np.array_equal(np.sort(j1), np.flatnonzero(np.abs(d[c]) <= bound))
+        assert np.isin(cols[c], j1).all()
+
+
+def test_moves_of_corners_whose_poles_meet_add_up(monkeypatch):
+    """Two corners one knot span apart share poles (each corner's profile always takes the
+    7 poles that support it): hermite._moved adds both corners' moves there (numpy's
+    buffered fancy ``+=`` would keep one), each the move the corner makes alone, and
+    reports every moved pole once."""
+    from freecad_polarfill.methods.polar import space
+    rows, knots = _quartic_rows(_hole(), monkeypatch, follow_quadric=False)
+    rows = hermite.elevate_v(rows, 8)
+    brk = np.unique(knots[6:-6])[:-1]
+    uc = brk[[10, 11]]
+    full = np.unique(knots)
+    i = np.searchsorted(full, uc)
+    nc, dr = hermite._corner_frames(rows, knots, 8, uc, uc - full[i - 1], full[i + 1] - uc)
+    gap = np.full(2, uc[1] - uc[0])
+    out, moved = hermite._moved(rows, knots, 8, uc, nc, dr, gap)
+    alone = [hermite._moved(rows, knots, 8, uc[c:c + 1], nc[c:c + 1], dr[c:c + 1], gap[c:c + 1])
+             for c in range(2)]
+    both = np.intersect1d(alone[0][1], alone[1][1])
+    assert both.size >= 5
+    assert np.array_equal(moved, np.union1d(alone[0][1], alone[1][1]))
+    want = rows + (alone[0][0] - rows) + (alone[1][0] - rows)
+    scale = np.abs(want - rows).max()
+    assert scale > 0 and np.abs(out - want).max() <= 1e-12 * max(scale, np.abs(rows).max())
+    # both corners move the shared poles: keeping one move would miss the other by this
+    print("shared poles", both.size, [np.abs(a[0] - rows)[both].max() / scale for a in alone])
+    assert min(np.abs(a[0] - rows)[both].max() for a in alone) > 1e-6 * scale

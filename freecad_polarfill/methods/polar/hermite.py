@@ -18,8 +18,9 @@ from ...errors import FillError
 from ...nurbs.banded import solve_spd_banded
 from ...nurbs.basis import bernstein
 from ...nurbs.differential import cross
-from ...nurbs.lean import solve
+from ...nurbs.lean import solve, svd_thin
 from ...nurbs.tolerances import CORNER_STALL_RTOL
+from . import space
 
 #: Half-width (u, as a fraction of the period) of the stretch of a corner's radial rows
 #: that :func:`hold_corner_slopes` moves, at most ``CORNER_GAP_SHARE`` of the u-distance to
@@ -173,21 +174,21 @@ def _corner_frames(rows, knots, q, uc, wl, wr):
 
     n_c is the mean of the unit normals ``B_o' x B_v`` half the shorter adjacent
     span before and after each corner (B_o' vanishes at u_c itself); the cap is G1
-    there, so the two agree up to the neighbours' own mismatch."""
-    from . import space
-    m = rows.shape[0]
+    there, so the two agree up to the neighbours' own mismatch.  Every row's
+    u-derivative at the 3 r parameters ``u_c -+ h, u_c`` comes from one compiled
+    de Boor call (the boundary row's at ``u_c -+ h`` is B_o': each column is evaluated
+    on its own, so the figures are those of separate calls)."""
+    m, r = rows.shape[0], len(uc)
     lo, per = knots[6], knots[-7] - knots[6]
     h = 0.5 * np.minimum(wl, wr)
-    t = lo + np.mod(np.concatenate([uc - h, uc + h]) - lo, per)
-    bo = space.values(knots, 6, rows[:, q, :3], t, 1)                       # (2 r, 3)
+    t = np.empty(3 * r)
+    t[:2 * r] = lo + np.mod(np.concatenate([uc - h, uc + h]) - lo, per)
+    t[2 * r:] = uc
+    der = space.values(knots, 6, rows[..., :3].reshape(m, -1), t, 1)     # (3 r, (q + 1) 3)
+    bo = der[:2 * r, 3 * q:]                                               # (2 r, 3)
     bv = space.values(knots, 6, q * (rows[:, q, :3] - rows[:, q - 1, :3]), uc)
-    n2 = cross(bo.reshape(2, -1, 3), bv[None])
-    with np.errstate(invalid="ignore", divide="ignore"):     # a degenerate corner: NaN
-        n2 /= np.sqrt(np.add.reduce(n2 * n2, axis=2))[..., None]
-        nc = n2[0] + n2[1]
-        nc /= np.sqrt(np.add.reduce(nc * nc, axis=1))[:, None]
-    dr = space.values(knots, 6, rows[..., :3].reshape(m, -1), uc, 1).reshape(len(uc), q + 1, 3)
-    return nc, dr
+    n2 = _unit(cross(bo.reshape(2, -1, 3), bv[None]))      # a degenerate corner: NaN
+    return _unit(n2[0] + n2[1]), der[2 * r:].reshape(r, q + 1, 3)
 
 
 def _corner_slopes(nc, dr, q):
@@ -225,35 +226,64 @@ def _cancel_bernstein(q):
     return b
 
 
-def _corner_profile(d, cols, ders, reach):
-    """Poles j (n,) and weights a (n,) of the smoothest u-spline ``f = sum a_j B_j`` with
-    ``f(u_c) = 0``, ``f'(u_c) = 1`` and no poles beyond ``reach`` of u_c (Greville).
+def _corner_profiles(d, cols, ders, reach):
+    """The corners' u-profiles: poles J (n,), weights a (n,) and the corner of each (n,),
+    corner after corner, each corner's poles by distance.
 
-    ``d`` (m,): the poles' signed Greville distances from u_c across the seam; ``cols``
-    (7,), ``ders`` (2, 7): the poles and basis values and slopes at u_c.  Minimises
-    ``|D a|^2``, D the ``CORNER_ORDER``-th differences of the poles padded with zeros
-    (so ``D^T D`` is the banded Toeplitz matrix of ``(1 - z)^k (1 - 1/z)^k``), subject
-    to ``C a = (0, 1)``: ``a = Y (C Y)^{-1} (0, 1)`` with ``Y = (D^T D)^{-1} C^T`` (one
-    banded Cholesky solve, two right-hand sides).  The poles that support u_c always
-    take part."""
-    reach = max(reach, np.abs(d[cols]).max())
-    js = np.flatnonzero(np.abs(d) <= reach)
-    js = js[np.argsort(d[js])]
-    n, k = len(js), CORNER_ORDER
-    C = np.zeros((n, 2))                                   # C^T
-    C[np.searchsorted(d[js], d[cols])] = ders.T            # distinct poles: no sums
-    Y = solve_spd_banded(_toeplitz_band(k, n), C)[0]       # (n, 2): dpbsv, as solveh_banded
-    return js, Y @ solve(C.T @ Y, np.array([[0.0], [1.0]]))[:, 0]
+    A corner's profile is the smoothest u-spline ``f = sum a_j B_j`` with ``f(u_c) = 0``,
+    ``f'(u_c) = 1`` and no poles beyond ``reach`` of u_c (Greville); the poles that support
+    u_c always take part.  It minimises ``|D a|^2``, D the ``CORNER_ORDER``-th differences
+    of the poles padded with zeros (so ``D^T D`` is the banded Toeplitz matrix of
+    ``(1 - z)^k (1 - 1/z)^k``), subject to ``C a = (0, 1)`` (C: the basis values and
+    slopes at u_c): ``a = Y (C Y)^{-1} (0, 1)`` with ``Y = (D^T D)^{-1} C^T`` (a banded
+    Cholesky solve, two right-hand sides).
+
+    ``d`` (r, m): the poles' signed Greville distances from each u_c across the seam;
+    ``cols`` (r, 7), ``ders`` (r, 2, 7): the poles and basis values and slopes at each
+    u_c; ``reach`` (r,).  One banded Cholesky solve (LAPACK dpbsv) per corner (the
+    corners' blocks set one after another in one band, couplings zeroed, solve to other
+    figures in the last bits: OpenBLAS's banded kernels group the sums by position), the
+    (2, 2) systems ``C Y`` of all corners in one batched gesv."""
+    r, k = d.shape[0], CORNER_ORDER
+    dc = np.take_along_axis(d, cols, axis=1)                      # (r, 7)
+    reach = np.maximum(reach, np.maximum.reduce(np.abs(dc), axis=1))
+    own, js = np.nonzero(np.abs(d) <= reach[:, None])             # corner-major
+    dj = d[own, js]
+    order = np.lexsort((dj, own))                                 # each corner's by distance
+    own, js, dj = own.take(order), js.take(order), dj.take(order)
+    size = np.bincount(own, minlength=r)
+    start = np.zeros(r + 1, int)
+    np.cumsum(size, out=start[1:])
+    n = start[-1]
+    C = np.zeros((n, 2))                                          # C^T of every corner
+    Y, G = [], np.empty((r, 2, 2))
+    for c in range(r):
+        b = slice(start[c], start[c + 1])
+        C[b][dj[b].searchsorted(dc[c])] = ders[c].T               # distinct poles: no sums
+        Y.append(solve_spd_banded(_toeplitz_band(k, size[c]), C[b])[0])     # (n_c, 2): dpbsv
+        G[c] = C[b].T @ Y[c]
+    x = solve(G, np.broadcast_to(np.array([[0.0], [1.0]]), (r, 2, 1)).copy())[..., 0]
+    a = np.empty(n)
+    for c in range(r):
+        a[start[c]:start[c + 1]] = Y[c] @ x[c]
+    return js, a, own
 
 
 def _toeplitz_band(k, n):
     """Upper banded form (k + 1, n) of ``D^T D`` (D the k-th differences, zero padding):
-    ``(-1)^i C(2k, k - i)`` on diagonal i."""
-    from math import comb
+    ``(-1)^i C(2k, k - i)`` on diagonal i (a new array, from the cached column)."""
     ab = np.empty((k + 1, n))
-    for i in range(k + 1):
-        ab[k - i] = (-1) ** i * comb(2 * k, k - i)
+    ab[:] = _band_column(k)
     return ab
+
+
+@functools.lru_cache(maxsize=4)
+def _band_column(k):
+    """The diagonals' values (k + 1, 1) of :func:`_toeplitz_band`, cached, read-only."""
+    from math import comb
+    col = np.array([[(-1) ** (k - j) * comb(2 * k, j)] for j in range(k + 1)], float)
+    col.flags.writeable = False
+    return col
 
 
 def hold_corner_slopes(rows, knots, elevate=False):
@@ -267,7 +297,7 @@ def hold_corner_slopes(rows, knots, elevate=False):
     normal swings out and back across a 1e-3-wide ridge (the quadric follow's
     row 5 on the ellipsoid hole: 11.6 deg at v 0.99 over 7e-4 units, net
     0.013).  Each corner's interior rows are moved along n_c by a smooth
-    u-profile (:func:`_corner_profile`: zero at u_c, unit slope, no poles beyond
+    u-profile (:func:`_corner_profiles`: zero at u_c, unit slope, no poles beyond
     ``CORNER_WINDOW``) times the slope changes of :func:`_corner_slopes`: the
     top row's normal slope at u_c becomes 0, the rows from 4 up cancel that
     change on the rings up to ``CORNER_CANCEL_V`` (moving in the pole's tangent
@@ -291,29 +321,35 @@ def hold_corner_slopes(rows, knots, elevate=False):
     rows (a new array where a corner is found, else ``rows`` itself) and the
     corners' u (r,)
     """
-    from . import space
-    from .pole_ring import ring_normal       # (pole_ring -> construct -> hermite: not at the top)
+    return held_rows(rows, knots, elevate)[:2]
+
+
+def held_rows(rows, knots, elevate=False):
+    """:func:`hold_corner_slopes` and the poles it moved: ``(rows, uc (r,), moved (n,))``
+    (``moved``: the u-pole indices whose interior rows changed, empty where none did;
+    :func:`quadric.follow` evaluates the move at the samples those poles support)."""
     q = rows.shape[1] - 1
+    none = np.zeros(0, int)
     brk = space.sorted_unique(knots[6:-6])[:-1]
     if (q < 8 and not elevate) or q < 6 or brk.size < 2:
-        return rows, brk[:0]
+        return rows, brk[:0], none
     sp = space.values(knots, 6, rows[:, q, :3], brk, 1)
     sp = np.sqrt(np.add.reduce(sp * sp, axis=1))
     at = np.flatnonzero(sp < CORNER_STALL_RTOL * sp.max())
     if not at.size:
-        return rows, brk[:0]
+        return rows, brk[:0], none
     uc, per = brk[at], knots[-7] - knots[6]
     full = space.sorted_unique(knots)
-    i = np.searchsorted(full, uc)
+    i = full.searchsorted(uc)
     wl, wr = uc - full[i - 1], full[i + 1] - uc
     gap = np.diff(np.concatenate([uc, uc[:1] + per]))            # to the next corner
     gap = np.minimum(gap, gap.take(np.arange(-1, gap.size - 1))) if uc.size > 1 else np.full(1, per)
     nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
     top = dr[:, q - 3]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        tilt = np.abs(np.add.reduce(top * nc, axis=1)) / np.sqrt(np.add.reduce(top * top, axis=1))
+    tilt = _ratio(np.abs(np.add.reduce(top * nc, axis=1)),
+                  np.sqrt(np.add.reduce(top * top, axis=1)))
     if not (tilt > np.sin(np.radians(CORNER_TILT_DEG))).any():        # NaN: no frame
-        return rows, uc[:0]                   # no ridge to hold (box corner, spheres)
+        return rows, uc[:0], none             # no ridge to hold (box corner, spheres)
     if q < 8:
         rows, q = elevate_v(rows, 8), 8
         nc, dr = _corner_frames(rows, knots, q, uc, wl, wr)
@@ -321,23 +357,55 @@ def hold_corner_slopes(rows, knots, elevate=False):
     if not ok.all():
         uc, nc, dr, gap = uc[ok], nc[ok], dr[ok], gap[ok]
         if not uc.size:
-            return rows, uc
+            return rows, uc, none
+    out, moved = _moved(rows, knots, q, uc, nc, dr, gap)
+    return out, uc, moved
+
+
+def _moved(rows, knots, q, uc, nc, dr, gap):
+    """The held rows (m, q + 1, 4) and the moved poles (n,) of :func:`held_rows`
+    (corners uc (r,), their frames nc (r, 3) and rows' slopes dr (r, q + 1, 3), the
+    u-distance to the nearer neighbouring corner gap (r,))."""
+    per = knots[-7] - knots[6]
     s = _corner_slopes(nc, dr, q)                                 # (r, q - 6)
     # directions (r, q - 6, 3): n_c for the top row, for the rows below n_c's part in the
-    # pole's tangent plane scaled to a unit n_c-component (N: the first ring's plane)
-    N = ring_normal(rows)
+    # pole's tangent plane scaled to a unit n_c-component (N: the first ring's plane,
+    # pole_ring.ring_normal's thin SVD)
+    N = svd_thin(rows[:, 1, :3] - rows[0, 0, :3])[2][-1]
     cn = nc @ N
     e2 = 1.0 - cn * cn
     low = (nc - cn[:, None] * N) / np.maximum(e2, CORNER_TANGENT_MIN)[:, None]
-    dirs = np.repeat(low[:, None, :], s.shape[1], axis=1)
+    dirs = np.empty((uc.size, s.shape[1], 3))
+    dirs[:] = low[:, None, :]
     dirs[:, -1] = nc
-    out = rows.copy()
-    m, lo = rows.shape[0], knots[6]
-    gre = np.convolve(knots[1:m + 6], np.full(6, 1 / 6), mode="valid")     # (m,) Greville
+    m = rows.shape[0]
+    gre = np.convolve(knots[1:m + 6], _SIXTHS, mode="valid")            # (m,) Greville
     cols, ders = space.basis_at(knots, 6, uc, 1)
-    for c in range(uc.size):
-        d = np.mod(gre - uc[c] + per / 2, per) - per / 2
-        js, a = _corner_profile(d, cols[c], ders[c], min(CORNER_WINDOW * per,
-                                                           CORNER_GAP_SHARE * gap[c]))
-        out[js, 4:q - 2, :3] += a[:, None, None] * (s[c][:, None] * dirs[c])[None]
-    return out, uc
+    d = np.mod(gre[None, :] - uc[:, None] + per / 2, per) - per / 2          # (r, m)
+    js, a, own = _corner_profiles(d, cols, ders, np.minimum(CORNER_WINDOW * per,
+                                                            CORNER_GAP_SHARE * gap))
+    move = a[:, None, None] * (s[:, :, None] * dirs).take(own, axis=0)     # (n, q - 6, 3)
+    out = rows.copy()
+    count = np.bincount(js, minlength=m)
+    if count.max() <= 1:
+        out[js, 4:q - 2, :3] += move
+    else:                              # windows that meet: corner after corner, in order
+        np.add.at(out, (js, slice(4, q - 2), slice(0, 3)), move)
+    return out, count.nonzero()[0]
+
+
+_SIXTHS = np.full(6, 1 / 6)
+_SIXTHS.flags.writeable = False
+
+
+def _ratio(a, b):
+    """``a / b`` (NaN or inf where b = 0, without numpy's warning)."""
+    if b.all():
+        return a / b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return a / b
+
+
+def _unit(v):
+    """Rows of v (..., 3) over their lengths (NaN where a row is 0, without a warning)."""
+    return _ratio(v, np.sqrt(np.add.reduce(v * v, axis=-1))[..., None])

@@ -32,7 +32,7 @@ from ...nurbs.basis import bernstein
 from . import pole_height, space
 from ...nurbs.lean import dot3_cm
 from .construct import cross, einsum, frame, norm, row_norms, svd_thin
-from .hermite import elevate_v, hold_corner_slopes
+from .hermite import elevate_v, held_rows
 
 #: Largest relative residual (smallest / largest singular value) of a usable quadric.
 QUADRIC_RTOL = 1e-6
@@ -354,18 +354,43 @@ def follow(rows, quad, knots):
         # the samples move with row k alone: by -B_k(v_r) times the spline of y at u_s
         Ys = np.matmul(Bs, y.take(cs, axis=0)).reshape(len(Bu), 3)            # (s, 3)
     # the interior rows held in each hole corner's tangent plane (hermite.hold_corner_slopes);
-    # their move at the samples enters the distance after the step
-    held, corners = hold_corner_slopes(rows, knots)
-    E = surface(held - rows, _bernstein(q)) if corners.size else None
+    # their move at the samples near the corners enters the distance after the step
+    held, corners, moved = held_rows(rows, knots)
+    E, at = _hold_move(held, rows, moved, Bs, cs) if moved.size else (None, None)
     if field or FOLLOW_STEPS > 1:
-        moved = P - bk[None, :, None] * Ys[:, None, :]
-        after = float(np.abs(dist(moved if E is None else moved + E, False)[0]).max())
+        P = P - bk[None, :, None] * Ys[:, None, :]
+        if E is not None:
+            P[at] += E
+        after = float(np.abs(dist(P, False)[0]).max())
     else:       # a quadric's distance after the move: its exact expansion at the samples
-        after = _moved_distance(quad, *QG, bk, Ys, E)
+        after = _moved_distance(quad, *QG, bk, Ys, E, at)
     return held, before, after
 
 
-def _moved_distance(quad, Q, G, bk, Y, E=None):
+def _hold_move(held, rows, moved, Bs, cs):
+    """The corner hold's move (k, r, 3) at the k samples it reaches, and their indices (k,).
+
+    ``held - rows`` is zero but at the u-poles ``moved`` (n,) and the interior rows
+    4 .. q - 3, so only the spans whose poles include a moved one move (140 of the
+    ellipsoid hole's 282 u-samples: the corners' spans are the short ones): those
+    spans' samples (``Bs`` (S, t, 7), ``cs`` (S, 7) of :func:`follow`, span-major) at
+    the rings ``FOLLOW_V``, the NURBS Book A3.5 sums over the moved rows alone."""
+    q = held.shape[1] - 1
+    m = held.shape[0]
+    hit = np.zeros(m, bool)
+    hit[moved] = True
+    spans = np.flatnonzero(np.logical_or.reduce(hit.take(cs), axis=1))       # (S',)
+    dv = held[:, 4:q - 2, :3] - rows[:, 4:q - 2, :3]                          # (m, q - 6, 3)
+    Bv = _bernstein(q)[:, 4:q - 2]                                            # (r, q - 6)
+    nr, t = Bv.shape[0], Bs.shape[1]
+    ring = np.dot(Bv, dv.transpose(1, 0, 2).reshape(q - 6, -1))              # (r, m 3)
+    ring = ring.reshape(nr, m, 3).transpose(1, 0, 2).reshape(m, -1)          # (m, r 3)
+    E = np.matmul(Bs.take(spans, axis=0), ring.take(cs.take(spans, axis=0), axis=0))
+    at = (spans[:, None] * t + np.arange(t)).ravel()
+    return E.reshape(at.size, nr, 3), at
+
+
+def _moved_distance(quad, Q, G, bk, Y, E=None, at=None):
     """Largest |distance| ``size Q / |grad Q|`` (model units) of a quadric at the samples
     moved by ``-bk[r] Y[s]`` (bk (r,), Y (s, 3)), from Q (s, r) and G = grad Q (s, r, 3)
     at the samples before the move (scaled coordinates ``g = (x - c) / size``).
@@ -375,23 +400,29 @@ def _moved_distance(quad, Q, G, bk, Y, E=None):
     dot products of G with Y and A Y (s, r) and two per-sample scalars, instead of a
     new evaluation at every moved sample (which :func:`follow` made before: the same
     figure to rounding).
-    ``E`` (s, r, 3), optional: a further move of the samples (the corner hold of
-    :func:`hermite.hold_corner_slopes`), expanded the same way with ``dg = (E - bk Y) / size``.
+    ``E`` (k, r, 3), optional: a further move of the samples ``at`` (k,) (all samples
+    when ``at`` is None; the corner hold of :func:`hermite.hold_corner_slopes`,
+    :func:`_hold_move`), expanded the same way with ``dg = (E - bk Y) / size`` there.
     """
     A, size = quad[0], quad[4]
-    if E is not None:                   # a further move E (s, r, 3): the general expansion
-        dg = (E - bk[None, :, None] * Y[:, None, :]) / size
-        Adg = dg @ A
-        Qm = Q + einsum("srd,srd->sr", G, dg) + einsum("srd,srd->sr", dg, Adg)
-        Gm = G + 2 * Adg
-        return float(np.abs(size * Qm / np.sqrt(einsum("srd,srd->sr", Gm, Gm))).max())
     AY = Y @ A / size                                               # (s, 3): A dg / (-bk)
     Yg = Y / size
     GY, GAY = einsum("srd,sd->sr", G, Yg), einsum("srd,sd->sr", G, AY)
     YAY, AY2 = einsum("sd,sd->s", Yg, AY)[:, None], einsum("sd,sd->s", AY, AY)[:, None]
     Qm = Q - bk * GY + (bk * bk) * YAY
     Gm2 = einsum("srd,srd->sr", G, G) - 4 * bk * GAY + 4 * (bk * bk) * AY2
-    return float(np.abs(size * Qm / np.sqrt(Gm2)).max())
+    d = np.abs(size * Qm / np.sqrt(Gm2))
+    if E is None:
+        return float(d.max())
+    if at is None:
+        at = slice(None)
+    Ga = G[at]
+    dg = (E - bk[None, :, None] * Y[at][:, None, :]) / size      # the general expansion
+    Adg = dg @ A
+    Qa = Q[at] + einsum("srd,srd->sr", Ga, dg) + einsum("srd,srd->sr", dg, Adg)
+    Ga = Ga + 2 * Adg
+    d[at] = np.abs(size * Qa / np.sqrt(einsum("srd,srd->sr", Ga, Ga)))
+    return float(d.max())
 
 
 @lru_cache(maxsize=None)
