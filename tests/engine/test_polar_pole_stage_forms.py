@@ -113,7 +113,7 @@ def test_moved_quadric_distance_equals_a_fresh_evaluation(seed):
     c, size = rng.uniform(-20, 20, 3), float(rng.uniform(2, 30))
     quad = (A, b, cc, c, size)
     dist, _ = quadric._distance_function(quad)
-    s, r = int(rng.integers(20, 400)), 9
+    s, r = int(rng.integers(20, 400)), quadric.FOLLOW_V.size
     P = c + size * rng.normal(size=(s, r, 3))
     bk = quadric._bernstein(quadric.FOLLOW_DEGREE)[:, quadric.FOLLOW_ROW]
     Y = rng.normal(scale=1e-2 * size, size=(s, 3))
@@ -139,7 +139,7 @@ def test_moved_quadric_distance_with_a_move_at_some_samples(seed):
             float(rng.uniform(2, 30)))
     size = quad[4]
     dist, _ = quadric._distance_function(quad)
-    s, r = int(rng.integers(40, 400)), 9
+    s, r = int(rng.integers(40, 400)), quadric.FOLLOW_V.size
     P = quad[3] + size * rng.normal(size=(s, r, 3))
     bk = quadric._bernstein(quadric.FOLLOW_DEGREE)[:, quadric.FOLLOW_ROW]
     Y = rng.normal(scale=1e-2 * size, size=(s, 3))

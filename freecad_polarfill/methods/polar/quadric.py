@@ -48,13 +48,19 @@ FOOT_REACH = 0.5
 #: three steps on a sphere or cylinder, about 15 on the ellipsoid hole.
 FOOT_STEPS, FOOT_NTOL = 40, 1e-14
 #: Radial degree of a cap that follows its quadric, its free row and the sample rings.
+#: Five rings fit row 5 as nine did (the step's data are one weighted sum over the rings
+#: per u-sample) at 5/9 of the distance evaluations (bench: G0-G2, pole
+#: spread and control points unchanged, truth ellipsoid 0.001111 -> 0.001115, box corner
+#: 0.00324 -> 0.00327, bumpy 0.002089 -> 0.002093, saddle 0.0019404 -> 0.0019403;
+#: corner ridges at v 0.9 / 0.99 ellipsoid 1.78 / 0.395 -> 1.77 / 0.393, bumpy 2.35 /
+#: 0.102 -> 2.34 / 0.101; the spheres', cone's and setback's caps, which stay within
+#: ``FOLLOW_RTOL``, bit for bit).
 FOLLOW_DEGREE, FOLLOW_ROW = 8, 5
-FOLLOW_V = np.linspace(0.1, 0.9, 9)
-#: u-samples per span of the follow fit (Gauss points).  Two, with the nine rings and the
+FOLLOW_V = np.linspace(0.1, 0.9, 5)
+#: u-samples per span of the follow fit (Gauss points).  Two, with the rings and the
 #: roughness term, fit row 5 as well as three did (bench: truth, G0-G2, pole spread and
-#: control points unchanged to 3 digits, the ellipsoid's truth 0.00111546 either way; 5
-#: rings instead of 9 raised its truth to 0.00111962) at two thirds of the samples: the
-#: ellipsoid cap's follow 1.92 -> 1.19 ms.
+#: control points unchanged to 3 digits, the ellipsoid's truth 0.00111546 either way, with
+#: nine rings) at two thirds of the samples: the ellipsoid cap's follow 1.92 -> 1.19 ms.
 FOLLOW_PER_SPAN = 2
 #: Gauss-Newton steps of :func:`follow` (the distance is nearly linear in the row: one is enough).
 FOLLOW_STEPS = 1
