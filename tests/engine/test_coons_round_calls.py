@@ -93,3 +93,21 @@ def test_round_samples_share_an_edge_at_equal_abscissae():
     m = compat._GRID1.size
     np.testing.assert_array_equal(e0[:m], e0[m:])
     assert calls.count(4) <= 2                    # the edge and its hodograph, once each
+
+
+def test_evaluate_raw_calls_the_float_specialization():
+    """spline4 calls scipy's de Boor through its float signature (no fused-type dispatch per
+    call) where scipy has one: the same numbers as BSpline's call, bit for bit."""
+    from scipy.interpolate import BSpline
+    from freecad_polarfill.methods.coons import spline4
+    fused = getattr(spline4._bspl.evaluate_spline, "__signatures__", None)
+    if fused and "double" in fused:
+        assert spline4._EVALUATE is fused["double"]
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        c = _random_spline(rng, dim=int(rng.integers(1, 9)))
+        x = np.sort(rng.uniform(c.knots[0], c.knots[-1], 17))
+        for nu in range(min(c.degree, 2) + 1):
+            want = BSpline.construct_fast(c.knots, c.points, c.degree)(x, nu=nu)
+            np.testing.assert_array_equal(spline4.evaluate_raw(
+                np.ascontiguousarray(c.knots), c.points, c.degree, x, nu), want)
