@@ -99,8 +99,9 @@ def test_evaluate_raw_calls_the_float_specialization():
     """spline4 calls scipy's de Boor through its float signature (no fused-type dispatch per
     call) where scipy has one: the same numbers as BSpline's call, bit for bit."""
     from scipy.interpolate import BSpline
+    from scipy.interpolate import _bspl
     from freecad_polarfill.methods.coons import spline4
-    fused = getattr(spline4._bspl.evaluate_spline, "__signatures__", None)
+    fused = getattr(_bspl.evaluate_spline, "__signatures__", None)
     if fused and "double" in fused:
         assert spline4._EVALUATE is fused["double"]
     rng = np.random.default_rng(5)

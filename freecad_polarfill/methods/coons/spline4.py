@@ -15,46 +15,19 @@ import math
 import numpy as np
 from scipy.interpolate import BSpline
 
-from ...nurbs import Curve
+from ...nurbs import Curve, deboor
 from ...nurbs.lean import einsum, pinv  # noqa: F401 (spline4.*: used by the coons modules)
 
-try:  # scipy's compiled de Boor (private; the fallback is the public BSpline call)
-    from scipy.interpolate import _bspl
-    _EVALUATE = _bspl.evaluate_spline
-    # its float specialization: Cython's fused-type dispatch (matching the arguments'
-    # types to a signature on every call, ~6000 of the ~45000 instructions of a 24-point
-    # call) skipped; the same compiled code.  Where there is none, the fused function.
-    _EVALUATE = getattr(_EVALUATE, "__signatures__", {}).get("double", _EVALUATE)
-except (ImportError, AttributeError):  # pragma: no cover - other scipy versions
-    _EVALUATE = None
-
-
-def _check_evaluate():
-    """Keep the private routine only if it takes BSpline's arguments and gives its numbers."""
-    global _EVALUATE
-    t, c, x = np.r_[0.0, 0, 0, 0.4, 1, 1, 1], np.arange(8.0).reshape(4, 2), np.r_[0.1, 0.7]
-    try:
-        out = np.empty((2, 2))
-        _EVALUATE(t, c, 2, x, 1, True, out)
-        ok = np.array_equal(out, BSpline.construct_fast(t, c, 2)(x, nu=1))
-    except Exception:  # noqa: BLE001  # pragma: no cover - another signature
-        ok = False
-    if not ok:  # pragma: no cover
-        _EVALUATE = None
-
-
-if _EVALUATE is not None:
-    _check_evaluate()
-
+#: scipy's compiled de Boor, float specialization (nurbs.deboor), or None
+_EVALUATE = deboor.evaluate_spline
 
 
 def evaluate_raw(knots, coef, degree, x, nu=0, out=None):
     """The nu-th derivative of a spline at the points x, shape (m, d) (NURBS Book A3.1).
 
     Calls scipy's compiled de Boor (``_bspl.evaluate_spline``, its float
-    specialization) with the
-    arguments ``BSpline.__call__`` passes it (extrapolating), so the numbers are
-    those of ``BSpline.construct_fast(knots, coef, degree)(x, nu)`` bit for bit,
+    specialization, :mod:`nurbs.deboor`) with the arguments ``BSpline.__call__``
+    passes it (extrapolating), so the numbers are those of ``BSpline.construct_fast(knots, coef, degree)(x, nu)`` bit for bit,
     without its Python-level argument handling; where the private routine does
     not exist it is that call.  An order above the degree is 0 (never asked of
     scipy: scipy 1.10 corrupts the heap there).

@@ -15,12 +15,7 @@ import math
 
 import numpy as np
 from scipy.interpolate import BSpline
-try:                                    # the compiled de Boor (:func:`_spline_derivatives`)
-    from scipy.interpolate import _bspl
-except ImportError:
-    _bspl = None
-
-from ...nurbs import basis
+from ...nurbs import basis, deboor
 
 from ...nurbs.knots import breaks_and_mults
 from ...nurbs.tolerances import KNOT_TOL
@@ -149,11 +144,12 @@ def _spline_derivatives(knots, c, p, t):
     t = np.ascontiguousarray(t, float)
     out = np.empty((t.size, p + 1, c.shape[1]))
     try:
-        if _bspl is None:
-            raise ImportError("scipy.interpolate._bspl")
+        evaluate = deboor.evaluate_spline
+        if evaluate is None:
+            raise ImportError("scipy.interpolate._bspl.evaluate_spline")
         buf = np.empty((t.size, c.shape[1]))
         for k in range(p + 1):
-            _bspl.evaluate_spline(knots, c, p, t, k, True, buf)
+            evaluate(knots, c, p, t, k, True, buf)
             out[:, k] = buf
     except (ImportError, AttributeError, TypeError, ValueError):
         spline = BSpline(knots, c, p, extrapolate=True)
