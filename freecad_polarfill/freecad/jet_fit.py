@@ -328,12 +328,12 @@ class _Batch:
             fit is zero), E's coefficients and check errors returned as zeros, the
             numbers of C and D the same as with 9 (each column's sums and LAPACK's
             banded solve are column by column).  3: one 3D column triple per side
-            (:func:`fit_round`: a G1 side's C and D as two sides), its coefficients in
-            the first three columns and its check errors in the first, the others zero.
+            (:func:`fit_round`: a G1 side's C and D as two sides): coefficients (n_i, 3),
+            the check errors in the first column, the others zero.
 
         Returns
         -------
-        coefs : list of (n_i, 9)
+        coefs : list of (n_i, 9) ((n_i, 3) with 3 columns)
         errors : list of (c_i, 3), the check errors of C, D, E (c_i = len(CHECK_SUBSTEPS)
             per knot interval).
 
@@ -393,8 +393,8 @@ class _Batch:
             res += t
         r = res.reshape(res.shape[0], -1, 3)
         err = self._padded(np.sqrt(np.einsum("mij,mij->mi", r, r)), 3)
-        return (_pieces(self._padded(coef, 9), self.off.tolist()), err,
-                [0] + np.cumsum(counts).tolist())
+        return (_pieces(coef if coef.shape[1] == 3 else self._padded(coef, 9),
+                        self.off.tolist()), err, [0] + np.cumsum(counts).tolist())
 
 
 #: The basis offsets j = 0 .. FIT_DEGREE as a column (k + 1, 1) (:meth:`_Batch._split`: one
@@ -526,48 +526,37 @@ def fit_round(knots, c_knots, xs, ys, columns):
     ----------
     knots : list of (n_i + k + 1,) the sides' knots (of D, and of E)
     c_knots : list of None (C on ``knots[i]``) or the knots of C: ``knots[i]`` with lower
-        multiplicities (:func:`lowered`: the same grid); only with ``columns`` 6
+        multiplicities (:func:`lowered`: the same grid); used only with ``columns`` 6
     xs, ys, columns : as :meth:`_Batch.fit`
 
     Returns
     -------
-    coefs : list of (n_i, 9); a side with its own C knots has zeros in C's columns
-    c_coefs : list of None or C's coefficients (n_ci, 3)
+    coefs : list of (n_i, 9), or of D's coefficients (n_i, 3) where C has knots of its own
+        (any c_knots not None)
+    c_coefs : None, or the list of C's coefficients (n_ci, 3) (on ``c_knots[i]``, or on
+        ``knots[i]`` where that is None)
     errors : list of (c_i, 3), the check errors of C, D, E
     worst : (sides, 3) their maxima per side
 
     With own C knots every side is fitted as two sides of three columns in one
     :class:`_Batch` (C on its knots, D on ``knots[i]``): the normal equations stay block
     diagonal, one banded Cholesky solves all (the columns are independent, so D's
-    coefficients are those of the joint fit).
+    coefficients are those of the joint fit up to rounding).
     """
     if columns != 6 or all(kc is None for kc in c_knots):
         batch = _Batch(knots)
         coefs, errs = batch.fit(xs, ys, columns)
         stacked, offs = batch.stacked_errors()
-        return coefs, [None] * len(knots), errs, np.maximum.reduceat(stacked, offs[:-1])
+        return coefs, None, errs, np.maximum.reduceat(stacked, offs[:-1])
     s = len(knots)
     batch = _Batch([kn if kc is None else kc for kn, kc in zip(knots, c_knots)] + list(knots))
-    coefs, errs = batch.fit(xs + xs, [y[:, 0:3] for y in ys] + [y[:, 3:6] for y in ys], 3)
+    coefs, _ = batch.fit(xs + xs, [y[:, 0:3] for y in ys] + [y[:, 3:6] for y in ys], 3)
     stacked, offs = batch.stacked_errors()
-    top = np.maximum.reduceat(stacked[:, 0], offs[:-1])
-    worst = np.zeros((s, 3))
-    worst[:, 0], worst[:, 1] = top[:s], top[s:]
-    out_coefs, out_c, out_errs = [], [], []
-    for i, kc in enumerate(c_knots):
-        coef = coefs[s + i].copy()                     # D in columns 0:3 -> 3:6
-        coef[:, 3:6] = coef[:, 0:3]
-        if kc is None:
-            coef[:, 0:3] = coefs[i][:, 0:3]
-            out_c.append(None)
-        else:
-            coef[:, 0:3] = 0.0
-            out_c.append(coefs[i][:, 0:3])
-        err = np.zeros((errs[i].shape[0], 3))
-        err[:, 0], err[:, 1] = errs[i][:, 0], errs[s + i][:, 0]
-        out_coefs.append(coef)
-        out_errs.append(err)
-    return out_coefs, out_c, out_errs, worst
+    half = offs[s]                                   # C's check rows, then D's: same layout
+    err = np.zeros((half, 3))
+    err[:, 0], err[:, 1] = stacked[:half, 0], stacked[half:, 0]
+    return coefs[s:], coefs[:s], _pieces(err, offs[:s + 1]), \
+        np.maximum.reduceat(err, offs[:s])
 
 
 def _pieces(a, offsets):

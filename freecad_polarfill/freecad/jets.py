@@ -43,7 +43,8 @@ Fitted (any other edge)
     per face and round for all its sides) are fitted by least squares
     (degree 5, uniform knots plus knots where the pcurve or the face's knot
     lines make the data less smooth, the knot intervals where the side's curve
-    predicts a miss cut beforehand, :mod:`.jet_prior`; both ends interpolated), cutting the
+    predicts a miss cut beforehand, :mod:`.jet_prior`; both ends interpolated; a G1
+    side's C on the same knots one order smoother at those breaks, :func:`_c_mults`), cutting the
     knot intervals where the fit misses into equal parts (from an h^3 error
     law), the new sample grid nested in the old one so that only the new
     samples are evaluated, until the max error on the midpoints between the fitting
@@ -123,10 +124,9 @@ def _fit_sides(samplers, names, fit_rtol, coarsen=None):
                             " knots); raise fit_rtol or use continuity=1") from None
         met = (worst <= tols[todo]).all(axis=1).tolist()
         later = []
-        for i, coef, kc, cc, errs_i, err, ok in zip(todo, coefs, c_knots, c_coefs, errs,
-                                                     worst, met):
+        for k, (i, coef, errs_i, err, ok) in enumerate(zip(todo, coefs, errs, worst, met)):
             if ok:
-                out[i] = (knots[i], coef, err) if cc is None else (knots[i], coef, err, kc, cc)
+                out[i] = _result(knots[i], coef, err, c_knots, c_coefs, k)
                 continue
             _refine_side(i, knots, xs, ys, (errs_i / tols[i]).max(axis=1), samplers[i])
             if _distinct(knots[i]).size - 1 > MAX_SPANS:
@@ -179,6 +179,16 @@ def _c_knots(knots, mults):
     return None if got is knots else got
 
 
+def _result(knots, coef, err, c_knots, c_coefs, k):
+    """Side k's :func:`_fit_sides` result from :func:`.jet_fit.fit_round`'s: (knots, coef
+    (n, 9), err) where the round fitted C on the sides' knots (``c_coefs`` None), else
+    (knots, D's coef (n, 3), err, C's knots, C's coef (n_c, 3)) (C's knots ``knots`` where
+    C has none of its own, ``c_knots[k]`` None)."""
+    if c_coefs is None:
+        return knots, coef, err
+    return knots, coef, err, (knots if c_knots[k] is None else c_knots[k]), c_coefs[k]
+
+
 def _fit_columns(samplers):
     """Columns of the samples the fits need: 9 (C, D, E), or 6 where no side is G2 (their
     E samples are zeros: :func:`.jet_sample._combine`; :meth:`_Batch.fit`)."""
@@ -206,9 +216,9 @@ def _coarsen(first, samplers, xs, ys, tols, out, columns, c_mults=None):
             [ys[i] for i, _ in cand], columns)
     except np.linalg.LinAlgError:          # pragma: no cover - more samples than knots
         return
-    for (i, kn), coef, kc, cc, err in zip(cand, coefs, c_knots, c_coefs, worst):
+    for k, ((i, kn), coef, err) in enumerate(zip(cand, coefs, worst)):
         if (err <= tols[i]).all():
-            out[i] = (kn, coef, err) if cc is None else (kn, coef, err, kc, cc)
+            out[i] = _result(kn, coef, err, c_knots, c_coefs, k)
 
 
 def _first_grids(samplers, fit_rtol=FIT_RTOL):
@@ -308,6 +318,8 @@ def _face_sigma(pair):
 def _fitted_curves(pair, fitted, continuity):
     """C, D (into the hole: :func:`_face_sigma`), E Curves from one :func:`_fit_sides`
     result."""
+    if len(fitted) == 5:
+        return _own_c_curves(pair, fitted)
     knots, coef = fitted[0], fitted[1]
     sigma = _face_sigma(pair)
     n = coef.shape[0]
@@ -318,11 +330,21 @@ def _fitted_curves(pair, fitted, continuity):
         cpw[1, :, :3] = sigma * coef[:, 3:6]
     knots = knots.copy()                         # own knots (the first ones may be shared)
     c, d, e = (trusted_curve(FIT_DEGREE, knots, cpw[i], False) for i in range(3))
-    if len(fitted) == 5:                         # C on its own knots (:func:`_c_mults`)
-        c_cpw = np.ones((fitted[4].shape[0], 4))
-        c_cpw[:, :3] = fitted[4]
-        c = trusted_curve(FIT_DEGREE, fitted[3], c_cpw, False)    # a new array: own knots
     return c, d, (e if continuity >= 2 else None)
+
+
+def _own_c_curves(pair, fitted):
+    """C, D (into the hole: :func:`_face_sigma`) and None (a G1 side) from a
+    :func:`_fit_sides` result whose C has knots of its own (:func:`_c_mults`)."""
+    knots, d_coef, _, c_knots, c_coef = fitted
+    knots = knots.copy()                         # own knots (the first ones may be shared)
+    c_knots = knots if c_knots is fitted[0] else c_knots      # a new array (lowered's)
+    out = []
+    for kn, coef, sign in ((c_knots, c_coef, 1.0), (knots, d_coef, _face_sigma(pair))):
+        cpw = np.ones((coef.shape[0], 4))
+        cpw[:, :3] = coef if sign == 1.0 else sign * coef
+        out.append(trusted_curve(FIT_DEGREE, kn, cpw, False))
+    return out[0], out[1], None
 
 
 def fit_jets(pair, continuity=2, fit_rtol=FIT_RTOL, cache=None, pcd=None):

@@ -92,11 +92,11 @@ def test_own_c_knots_check_error_is_the_dense_error(monkeypatch):
         y = jet_sample._sample_sides([sm], [x])[0]
         dense_c = np.sqrt(((BSpline(kc, cc, jets.FIT_DEGREE)(x) - y[:, :3]) ** 2)
                           .sum(axis=1)).max()
-        dense_d = np.sqrt(((BSpline(kn, coef[:, 3:6], jets.FIT_DEGREE)(x) - y[:, 3:6]) ** 2)
+        dense_d = np.sqrt(((BSpline(kn, coef, jets.FIT_DEGREE)(x) - y[:, 3:6]) ** 2)
                           .sum(axis=1)).max()
         assert dense_c / 1.3 <= err[0] <= dense_c * (1 + 1e-9), (err, dense_c)
         assert dense_d / 1.3 <= err[1] <= dense_d * (1 + 1e-9), (err, dense_d)
-        assert not coef[:, :3].any()
+        assert coef.shape == (kn.size - jets.FIT_DEGREE - 1, 3)
 
 
 def test_coons_preparation_refits_no_boundary():
