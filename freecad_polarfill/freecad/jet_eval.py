@@ -2,8 +2,8 @@
 
 The face's NURBS form (:func:`nurbs_surface`, used by the exact iso-line jets),
 its homogeneous net, and the evaluators behind the fitted jets: B-spline faces
-by scipy's compiled de Boor on the net and the quotient rule
-(:class:`_NetEvaluator`), analytic faces in closed form
+from the power form of each patch (degrees <= 3) or by scipy's compiled de Boor on
+the net, and the quotient rule (:class:`_NetEvaluator`), analytic faces in closed form
 (:class:`.analytic.Analytic`), offset surfaces from their basis
 (:mod:`.jet_offset`; OCC's ``getDN`` is wrong there), anything else through Part's ``getDN``.
 """
@@ -118,20 +118,109 @@ def _quotient2_cm(h):
     return out
 
 
+#: Highest degree (in both directions) of a B-spline face evaluated from the power form
+#: of its patches (:func:`_patch_coefficients`); higher degrees take scipy's de Boor on the net
+#: (the power basis's rounding grows with the degree: ~2^p eps of the net here).
+PATCH_MAX_DEGREE = 3
+#: (k, l) -> row of d^(k+l) / du^k dv^l in JET_ORDERS.
+_JET_INDEX = {kl: i for i, kl in enumerate(JET_ORDERS)}
+
+
+def _span_taylor(t, p, n):
+    """Taylor coefficients of the B-spline basis on each nonempty knot span.
+
+    On span s, [a_s, a_s+1), N_i(a_s + x) = sum_k c[s, k, i] x^k (NURBS Book eq. 2.5,
+    P2.2: a polynomial of degree p there), c[s, k, i] = N^(k)_i(a_s) / k! from scipy's
+    right-sided de Boor derivatives (A2.3; orders <= p only), zero but for the p + 1
+    functions nonzero on the span.
+
+    Parameters
+    ----------
+    t : (n + p + 1,) flat knots
+    p : int, degree
+    n : int, number of poles
+
+    Returns
+    -------
+    starts : (s,) the spans' left knots a_s, increasing
+    c : (s, p + 1, n) the coefficients [span, power k, basis i]
+    """
+    spans = np.arange(p, n)
+    starts = t[spans[t[spans] < t[spans + 1]]]
+    basis = FastSpline(t, np.eye(n), p, checked=False)
+    c = np.empty((starts.size, p + 1, n))
+    fact = 1.0
+    for k in range(p + 1):
+        c[:, k] = basis(starts, k)
+        c[:, k] /= fact
+        fact *= k + 1
+    return starts, c
+
+
+def _patch_coefficients(tu, pu, tv, pv, pw):
+    """The power form of the net on every patch (knot span pair): Q (patches, (pv + 1) *
+    (pu + 1) * width) with Pw(a_s + x, b_t + y) = sum_(a, b) Q[s * nsv + t, (b, a, c)]
+    x^a y^b (component c fastest, then a, then b).
+
+    The patch is sum_(i,j) N_i(u) N_j(v) Pw_ij (NURBS Book eq. 3.17) with the bases'
+    Taylor forms (:func:`_span_taylor`) put in: two matrix products over the dense
+    basis rows (zeros where a basis function vanishes on the span: exact).
+
+    Returns
+    -------
+    (u starts (su,), v starts (sv,), Q (su * sv, (pv + 1) * (pu + 1) * width))
+    """
+    (nu, nv, w), ku, kv = pw.shape, pu + 1, pv + 1
+    su, cu = _span_taylor(tu, pu, nu)
+    sv, cv = _span_taylor(tv, pv, nv)
+    a = cu.reshape(-1, nu).dot(pw.reshape(nu, nv * w))                 # (su * ku, nv * w)
+    a = a.reshape(-1, nv, w).transpose(0, 2, 1).reshape(-1, nv)        # (su ku w, nv)
+    q = a.dot(cv.reshape(-1, nv).T).reshape(su.size, ku, w, sv.size, kv)   # Q[s, a, c, t, b]
+    q = np.ascontiguousarray(q.transpose(0, 3, 4, 1, 2))
+    return su, sv, q.reshape(su.size * sv.size, kv * ku * w)
+
+
+def _horner(c, x, n):
+    """A polynomial and its first n - 1 derivatives at x, elementwise: Horner's scheme
+    with derivatives (Knuth, TAOCP 4.6.4; the j-th accumulator is f^(j) / j!).
+
+    Parameters
+    ----------
+    c : (p + 1, ..., m) coefficients of x^0 .. x^p (rows of any shape, m points last)
+    x : (m,)
+    n : int, 1 .. 3
+
+    Returns
+    -------
+    list of n arrays c.shape[1:]: f, f', f'' (None above the degree: zero).
+    """
+    p = c.shape[0] - 1
+    d = [c[p]] + [None] * (n - 1)
+    for b in range(p - 1, -1, -1):
+        for j in range(min(n - 1, p - b), 0, -1):
+            d[j] = d[j - 1] if d[j] is None else d[j] * x + d[j - 1]
+        d[0] = d[0] * x + c[b]
+    if n > 2 and d[2] is not None:
+        d[2] = d[2] * 2.0
+    return d
+
+
 class _NetEvaluator:
     """S and its derivatives to order 2 on a Part.BSplineSurface, vectorised.
 
     uv (m, 2) -> (m, 6, 3) (S, S_u, S_v, S_uu, S_uv, S_vv); :meth:`cm` gives them in
-    component-major layout (6, 3, m).  The homogeneous
-    net is a spline in u whose coefficients are its rows (nv * 4 numbers; nv * 3, the
-    points, where every weight is 1), so
-    scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i] (m, nv, 4 or 3)
-    for k <= 2 in one call each; these are contracted with the v-basis rows
-    (NURBS Book eq. 3.17 / A3.6: the sum over the v-poles j in their order, from +0,
-    as ``einsum("mj,mjc->mc")`` adds them, for all partials of one u-order k in one
-    einsum over contiguous rows, tests/freecad/test_jets_cm.py),
-    then the quotient rule (eq. 4.20).  Periodic directions are wrapped into the open
-    copy's domain.  The scipy splines are built once; ``bs`` is read, not modified.
+    component-major layout (6, 3, m).  Degrees <= PATCH_MAX_DEGREE: the homogeneous net
+    Pw (NURBS Book eq. 3.17, 4.17) is, on each patch (knot span pair), a polynomial in
+    the local coordinates (:func:`_patch_coefficients`, built once); each point gathers
+    its patch's coefficients and takes its partials by Horner's scheme with derivatives,
+    in v then in u (:func:`_horner`; elementwise, so a point's numbers do not depend on
+    the other points of the call).  Higher degrees: the net is a spline in u whose
+    coefficients are its rows (nv * 4 numbers; nv * 3, the points, where every weight
+    is 1), so scipy's compiled de Boor gives A_k(u) = sum_i N_i^(k)(u) Pw[i]
+    (m, nv, 4 or 3) for k <= 2 in one call each, contracted with the v-basis rows
+    (eq. 3.17 / A3.6, one einsum per u-order, tests/freecad/test_jets_cm.py).  Then the
+    quotient rule (eq. 4.20).  Periodic directions are wrapped into the open copy's
+    domain.  ``bs`` is read, not modified.
     """
 
     def __init__(self, bs):
@@ -144,6 +233,10 @@ class _NetEvaluator:
         if not self.rational:                       # weights 1: the points only
             pw = np.ascontiguousarray(pw[..., :3])
         self.width = pw.shape[2]
+        self.degrees = (pu, self.pv)
+        self.patches = None
+        if max(pu, self.pv) <= PATCH_MAX_DEGREE:
+            self.patches = _patch_coefficients(ku, pu, self.kv, self.pv, pw)
         self.rows_u = FastSpline(ku, pw.reshape(pw.shape[0], -1), pu, checked=False)  # OCC
         self.basis_v = FastSpline(self.kv, np.eye(self.nv), self.pv, checked=False)
 
@@ -163,21 +256,44 @@ class _NetEvaluator:
 
     def cm(self, uv, order=2):
         """:meth:`__call__` in component-major layout: (6, 3, m), (3, 3, m) or (1, 3, m)
-        (each component of each partial a contiguous row; the same numbers)."""
+        (each component of each partial a contiguous row)."""
         u, v = self._uv_rows(uv)
-        m, n, nv, width = u.size, order + 1, self.nv, self.width
         jets = (1, 3, 6)[min(order, 2)]
+        hom = self._hom_deboor(u, v, order, jets) if self.patches is None else \
+            self._hom_patches(u, v, order, jets)
+        if not self.rational:                                  # weights 1: no quotient
+            return hom
+        return _quotient2_cm(hom)
+
+    def _hom_patches(self, u, v, order, jets):
+        """The homogeneous jets (jets, width, m) from the patches' power forms: the span
+        of each point the last start <= it (the end spans extrapolate, as de Boor's)."""
+        (su, sv, q), (pu, pv), w, m = self.patches, self.degrees, self.width, u.size
+        iu = su[1:].searchsorted(u, "right")
+        iv = sv[1:].searchsorted(v, "right")
+        g = np.ascontiguousarray(q.take(iu * sv.size + iv, axis=0).T)      # (K w, m) rows
+        g = g.reshape(pv + 1, pu + 1, w, m)
+        hom = np.empty((jets, w, m))
+        along_v = _horner(g, v - sv.take(iv), min(order, 2) + 1)   # d^l/dv^l: (pu + 1, w, m)
+        x = u - su.take(iu)
+        for l, rows in enumerate(along_v):
+            for k, d in enumerate(_horner(rows, x, min(order, 2) + 1 - l) if rows is not None
+                                  else [None] * (min(order, 2) + 1 - l)):
+                hom[_JET_INDEX[k, l]] = 0.0 if d is None else d
+        return hom
+
+    def _hom_deboor(self, u, v, order, jets):
+        """The homogeneous jets (jets, width, m) by scipy's de Boor: A_k(u) contracted
+        with the v-basis rows (m the inner loop, the sum over j outside it: from +0)."""
+        m, n, nv, width = u.size, order + 1, self.nv, self.width
         rv = np.empty((n, nv, m))                       # N_j^(l)(v), row j contiguous
         for k in range(n):
             rv[k] = self.basis_v(v, k).T
         hom = np.empty((jets, width, m))
         for k, count, rows in JET_GROUPS[jets]:        # FastSpline: zeros above the degree
             au = np.ascontiguousarray(self.rows_u(u, k).T).reshape(nv, width, m)   # A_k(u)
-            # l < count; m the inner loop, the sum over j outside it: j = 0, 1, .. from +0
             hom[rows] = einsum("ljm,jcm->lcm", rv[:count], au)
-        if not self.rational:                                  # weights 1: no quotient
-            return hom
-        return _quotient2_cm(hom)
+        return hom
 
 
 def _surface_evaluator(face, surface=None):

@@ -1,7 +1,7 @@
 """The component-major (jets, 3, m) paths of the jet extraction against the row-major
-definitions they replace, bit for bit: the B-spline evaluator (v-contraction by einsum,
-quotient rule), the foot points' normal equations, the foot points themselves and the
-chain rule with the geodesic E.  Seeded random data and the bench's B-spline hexagon and
+definitions they replace, bit for bit: the B-spline evaluator's de Boor path (v-contraction
+by einsum, quotient rule; its patch path to 1e-13), the foot points' normal equations, the
+foot points themselves and the chain rule with the geodesic E.  Seeded random data and the bench's B-spline hexagon and
 rational ellipsoid faces (a surface C^1 at its equator, periodic in u)."""
 import sys
 
@@ -49,8 +49,11 @@ def _face_evaluator(name):
 @pytest.mark.parametrize("name", sorted(HOLES))
 @pytest.mark.parametrize("order", [0, 1, 2])
 def test_net_evaluator_is_the_einsum_contraction(name, order):
+    """The de Boor path (degrees above PATCH_MAX_DEGREE; here forced) bit for bit; the
+    patches' power forms (these faces' degrees 3 and 2) within 1e-13 of it."""
     ev, (u0, u1, v0, v1) = _face_evaluator(name)
-    assert isinstance(ev, jet_eval._NetEvaluator)
+    assert isinstance(ev, jet_eval._NetEvaluator) and ev.patches is not None
+    patches, ev.patches = ev.patches, None
     rng = np.random.default_rng(7 + order)
     uv = np.column_stack([rng.uniform(u0 - 0.3 * (u1 - u0), u1 + 0.3 * (u1 - u0), 517),
                           rng.uniform(v0, v1, 517)])
@@ -63,6 +66,11 @@ def test_net_evaluator_is_the_einsum_contraction(name, order):
     assert np.array_equal(got, ref)
     assert cm.flags.c_contiguous and np.array_equal(cm, ref.transpose(1, 2, 0))
     assert np.isfinite(got).all() and np.abs(got[:, 0]).max() > 0.1
+    ev.patches = patches
+    fast = ev.cm(uv, order)
+    scale = np.abs(cm).max(axis=(1, 2))                 # per partial
+    assert fast.shape == cm.shape and fast.flags.c_contiguous
+    assert (np.abs(fast - cm).max(axis=(1, 2)) <= 1e-13 * scale).all()
 
 
 def test_solve_tangent_in_columns_is_the_einsum_solve():
@@ -98,6 +106,7 @@ def test_foot_points_in_columns_are_the_row_foot_points(name):
     uv0, pts = sm.pcurve.points(t), sm.edge3d.points(t)
     uv0 = uv0 + np.random.default_rng(3).normal(0, 1e-4, uv0.shape)
     scale = np.full(x.size, sm.scale)
+    sm.surface.patches = None            # the de Boor path, bit for bit the einsum definition
     plain = lambda uv, order=2: _evaluator_plain(sm.surface, uv, order)  # noqa: E731
     ref = jet_project.foot_points(plain, uv0.copy(), pts, scale)
     got = jet_project.foot_points(sm.surface, uv0.copy(), pts, scale)

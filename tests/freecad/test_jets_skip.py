@@ -132,9 +132,12 @@ def test_non_rational_net_drops_the_weight_column():
     assert ev.width == 3 and not ev.rational
     rng = np.random.default_rng(2)
     uv = rng.uniform(0.0, 1.0, (57, 2))
+    fast = ev(uv)                                # the patches' power forms (degree 3)
+    ev.patches = None                            # the de Boor path: bit for bit
     got = ev(uv)
     ref = _homogeneous_reference(bs, uv)
     assert np.array_equal(got, ref[:, :, :3])
+    assert np.abs(fast - got).max() <= 1e-13 * np.abs(got).max()
     # the column dropped: the weights' partition of unity (1 and 0 up to rounding), unused
     assert np.abs(ref[:, 0, 3] - 1.0).max() < 1e-14 and np.abs(ref[:, 1:, 3]).max() < 1e-12
     for (u, v), jet in zip(uv[:5], got[:5]):
