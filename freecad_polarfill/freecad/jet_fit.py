@@ -14,11 +14,7 @@ import itertools
 import numpy as np
 from scipy.interpolate import BSpline
 
-try:  # scipy's compiled design-matrix routine (private; see _design_rows)
-    from scipy.interpolate import _bspl
-except ImportError:  # pragma: no cover - other scipy versions
-    _bspl = None
-
+from ..nurbs import deboor  # scipy's compiled design-matrix routine (see _design_rows)
 from ..nurbs.banded import solve_spd_banded
 from ..nurbs.lean import row_norms
 from .analytic import trusted_curve
@@ -252,8 +248,8 @@ def _design_rows(z, knots):
     k = FIT_DEGREE
     z = np.ascontiguousarray(z, dtype=float)
     try:
-        data, idx = _bspl._make_design_matrix(z, knots, k, False,
-                                              np.empty(z.size * (k + 1), dtype=np.int32))
+        data, idx = deboor.make_design_matrix(z, knots, k, False,
+                                             np.empty(z.size * (k + 1), dtype=np.int32))
     except (AttributeError, TypeError, ValueError):
         mat = BSpline.design_matrix(z, knots, k)
         data, idx = mat.data, mat.indices
@@ -266,8 +262,8 @@ def _grid_rows(z, knots):
     numbers); anything else goes through :func:`_design_rows`."""
     k = FIT_DEGREE
     try:
-        data, idx = _bspl._make_design_matrix(z, knots, k, False,
-                                              np.empty(z.size * (k + 1), dtype=np.int32))
+        data, idx = deboor.make_design_matrix(z, knots, k, False,
+                                             np.empty(z.size * (k + 1), dtype=np.int32))
     except (AttributeError, TypeError, ValueError):
         return _design_rows(z, knots)
     return data.reshape(-1, k + 1), idx[::k + 1]

@@ -16,11 +16,10 @@ import itertools
 import numpy as np
 from scipy.interpolate import BSpline
 
-try:  # scipy's compiled de Boor (private; the fallback is the public BSpline call)
-    from scipy.interpolate import _bspl
-    _EVALUATE = _bspl.evaluate_spline
-except (ImportError, AttributeError):  # pragma: no cover - other scipy versions
-    _EVALUATE = None
+from ..nurbs import deboor
+
+#: scipy's compiled de Boor, its float specialization (nurbs.deboor), or None
+_EVALUATE = deboor.evaluate_spline
 
 
 _FLOAT = np.dtype(float)
