@@ -17,7 +17,7 @@ import time
 
 import Part
 
-from . import methods, promises
+from . import collector, methods, promises
 from .blas import single_threaded
 from .errors import FillError, PolarFillError
 from .freecad import holes as _holes
@@ -168,18 +168,20 @@ def fill_hole(hole, method="polar", continuity=None, fit_rtol=FIT_RTOL, samples=
     if "continuity" in _parameters(fill):
         options = dict(options, continuity=continuity)
     t0 = time.perf_counter()
-    with single_threaded():
-        engine = _jets.engine_hole(hole, continuity=continuity, fit_rtol=fit_rtol)
-        try:
-            surfaces, method_report = fill(engine, **options)
-        except PolarFillError:
-            raise
-        except Exception as exc:  # noqa: BLE001 - never a raw traceback to the user
-            raise FillError(f"method {method!r} failed on this hole ({type(exc).__name__}:"
-                            f" {exc}); try the other method or check the hole's edges") from exc
     from .freecad import convert
-    part_surfaces = [convert.surface_to_part(s) for s in surfaces]
-    faces = [s.toShape() for s in part_surfaces]
+    with collector.paused():
+        with single_threaded():
+            engine = _jets.engine_hole(hole, continuity=continuity, fit_rtol=fit_rtol)
+            try:
+                surfaces, method_report = fill(engine, **options)
+            except PolarFillError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - never a raw traceback to the user
+                raise FillError(f"method {method!r} failed on this hole ({type(exc).__name__}:"
+                                f" {exc}); try the other method or check the hole's edges"
+                                ) from exc
+        part_surfaces = [convert.surface_to_part(s) for s in surfaces]
+        faces = [s.toShape() for s in part_surfaces]
     seconds = time.perf_counter() - t0
     report = dict(method_report or {})
     report["seconds"] = seconds
