@@ -12,8 +12,13 @@ at the corners, so values that agree there join C2).  A 1-sided hole uses
 Along a side (neighbour normal n, jets C, D, E, t-derivatives '):
 
 * ``B_v = -mu D + lambda C'`` (in the tangent plane, transversal, mu > 0):
-  the projection of ``C - O`` into the tangent plane, with the coefficients
-  (mu, lambda) corrected linearly in t so that both ends hit the corner vector;
+  the projection of ``C - O`` into the tangent plane plus a move whose
+  components along ``n x T`` and ``T`` (T the unit tangent) are linear in t,
+  so that both ends hit the corner vector; (mu, lambda) are its
+  coefficients.  B_v is then a function of the point, the normal and the
+  edge's direction alone: where the neighbour and the edge are smooth across
+  a knot of the jets (an intersection curve's C1 knot), so is B_v (a linear
+  correction of (mu, lambda) instead carries the jump of D' there);
 * ``B_vv = II(B_v, B_v) n`` with
   ``II(B_v, B_v) = mu^2 E.n - 2 mu lambda D'.n + lambda^2 C''.n``
   (G2 condition of DESIGN.md; tangential part chosen 0).
@@ -395,9 +400,15 @@ class Boundary:
             rows = np.empty((n, 2), int)
             rows[:, 0], rows[:, 1] = n + k, (k + 1) % n
             jet = self._corner_jet.take(rows.ravel())
-            free = jet.coeffs(arc_scale(jet.C - self.O, jet.n)).reshape(n, 2, 2)
-            tab = {"d_ml0": np.array([e["start"]["ml"] for e in self.ends]) - free[:, 0],
-                   "d_ml1": np.array([e["end"]["ml"] for e in self.ends]) - free[:, 1]}
+            # the free B_v at both ends of every side, and its move to the corner vector in
+            # the edge's frame (b = n x T across, T along the edge): columns (b, T), (n, 2)
+            free = jet.bv(jet.coeffs(arc_scale(jet.C - self.O, jet.n))).reshape(n, 2, 3)
+            T = _unit(jet.C1)
+            frame = np.stack([cross(jet.n, T), T], axis=1).reshape(n, 2, 2, 3)
+            tab = {}
+            for key, end, i in (("0", "start", 0), ("1", "end", 1)):
+                move = np.array([e[end]["bv"] for e in self.ends]) - free[:, i]
+                tab["dbt" + key] = np.einsum("kd,kcd->kc", move, frame[:, i])
             for key, end in (("0", "start"), ("1", "end")):
                 tab["dv" + key] = np.array([e[end]["dv"] for e in self.ends])
                 tab["dvv" + key] = np.array([e[end]["dvv"] for e in self.ends])
@@ -431,18 +442,19 @@ class Boundary:
         gp = g - gn * n
         psi = np.arctan2(np.abs(gn), np.sqrt(_dot(gp, gp)))
         vp = gp * np.where(psi > 1e-8, 2 * psi / np.sin(2 * np.maximum(psi, 1e-8)), 1.0)
+        if self.hole.n > 1:
+            e = self._end_tables()
+            # the corner moves of B_v, linear in t and in the tangent plane: B_v stays a
+            # function of the point and normal (as smooth as the surface, not as its jets'
+            # parameterisation; ndarray.take: fancy indexing's rows without its per-row memcpy)
+            ab = (1 - t) * e["dbt0"].take(k, axis=0).T + t * e["dbt1"].take(k, axis=0).T
+            T = C1 / np.sqrt(_dot(C1, C1))
+            vp += ab[0] * _cross_cm(n, T) + ab[1] * T
         vp -= _dot(vp, n) * n
         aa, ab, bb = _dot(D, D), -_dot(D, C1), _dot(C1, C1)
         ra, rb = -_dot(vp, D), _dot(vp, C1)
         det = aa * bb - ab * ab
         mu, lam = (bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det
-        if self.hole.n > 1:
-            e = self._end_tables()
-            # the corrections (2, len(t)) of (mu, lambda), linear in t
-            # ndarray.take: fancy indexing's rows without its per-row memcpy (~10x here)
-            ml = (1 - t) * e["d_ml0"].take(k, axis=0).T + t * e["d_ml1"].take(k, axis=0).T
-            mu += ml[0]
-            lam += ml[1]
         bad = mu <= 0
         if bad.any():
             raise FillError(f"side {self.hole.sides[int(k[bad][0])].name!r}: the"
