@@ -442,19 +442,23 @@ class Boundary:
         gp = g - gn * n
         psi = np.arctan2(np.abs(gn), np.sqrt(_dot(gp, gp)))
         vp = gp * np.where(psi > 1e-8, 2 * psi / np.sin(2 * np.maximum(psi, 1e-8)), 1.0)
-        if self.hole.n > 1:
-            e = self._end_tables()
-            # the corner moves of B_v, linear in t and in the tangent plane: B_v stays a
-            # function of the point and normal (as smooth as the surface, not as its jets'
-            # parameterisation; ndarray.take: fancy indexing's rows without its per-row memcpy)
-            ab = (1 - t) * e["dbt0"].take(k, axis=0).T + t * e["dbt1"].take(k, axis=0).T
-            T = C1 / np.sqrt(_dot(C1, C1))
-            vp += ab[0] * _cross_cm(n, T) + ab[1] * T
         vp -= _dot(vp, n) * n
         aa, ab, bb = _dot(D, D), -_dot(D, C1), _dot(C1, C1)
         ra, rb = -_dot(vp, D), _dot(vp, C1)
         det = aa * bb - ab * ab
         mu, lam = (bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det
+        if self.hole.n > 1:
+            e = self._end_tables()
+            # the corner moves of B_v, components (a, b) along n x T and T linear in t: B_v
+            # stays a function of the point, normal and edge direction (as smooth as the
+            # surface, not as its jets' parameterisation).  With |C' x D|^2 = det,
+            # n x T = (|C'|^2 D - (C'.D) C') / (sqrt(det) |C'|): the move is -mu' D + lambda' C'
+            # with mu' = -a |C'| / sqrt(det), lambda' = (a ab / sqrt(det) + b) / |C'|
+            # (ndarray.take: fancy indexing's rows without its per-row memcpy)
+            mv = (1 - t) * e["dbt0"].take(k, axis=0).T + t * e["dbt1"].take(k, axis=0).T
+            sc, sd = np.sqrt(bb), np.sqrt(det)
+            mu -= mv[0] * sc / sd
+            lam += (mv[0] * ab / sd + mv[1]) / sc
         bad = mu <= 0
         if bad.any():
             raise FillError(f"side {self.hole.sides[int(k[bad][0])].name!r}: the"
