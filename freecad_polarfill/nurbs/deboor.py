@@ -14,6 +14,8 @@ calling None with the other errors of a failed private call).
 C-contiguous float64, x (m,) float64, out (m, d) float64 (written).
 ``make_design_matrix(x, t, k, extrapolate, indices)``: x (m,), t float64, indices
 (m (k + 1),) int32; returns the (m (k + 1),) values and indices of the sparse rows.
+``evaluate_all_bspl(t, k, x, span, nu)``: the k + 1 nonzero basis functions' nu-th
+derivatives at one float x (2k + 2,) (not fused; unchecked, None where missing).
 """
 import numpy as np
 from scipy.interpolate import BSpline
@@ -55,3 +57,4 @@ evaluate_spline = _checked_evaluate(_specialized("evaluate_spline", "double")) \
     if _bspl is not None else None
 make_design_matrix = _checked_design(_specialized("_make_design_matrix", "npy_int32")) \
     if _bspl is not None else None
+evaluate_all_bspl = getattr(_bspl, "evaluate_all_bspl", None)

@@ -17,16 +17,10 @@ from scipy.linalg import cho_solve_banded
 from scipy.sparse import linalg as splinalg
 
 from ...errors import FillError
-from ...nurbs import basis
+from ...nurbs import basis, deboor
 from ...nurbs.banded import solve_spd_banded  # noqa: F401  (also used as space.solve_spd_banded)
 from ...nurbs.curve import Curve
 from ...nurbs.lean import lstsq
-
-try:        # scipy's compiled de Boor routines (private: the public API is the fallback)
-    from scipy.interpolate import _bspl
-except ImportError:  # pragma: no cover - every scipy of the platform has it
-    _bspl = None
-
 
 #: ``np.finfo(float).tiny``, looked up once.
 TINY = np.finfo(float).tiny
@@ -122,8 +116,8 @@ def values(knots, degree, poles, t, nu=0):
     try:        # c: a fresh (fancy-indexed) array, so its 2-D view is contiguous
         c2 = c.reshape(c.shape[0], -1)
         out = np.empty((t.size, c2.shape[1]))
-        _bspl.evaluate_spline(np.ascontiguousarray(knots, dtype=float), c2, degree, t, nu,
-                              False, out)
+        deboor.evaluate_spline(np.ascontiguousarray(knots, dtype=float), c2, degree, t, nu,
+                               False, out)
         return out if c.ndim == 2 else out.reshape((t.size,) + c.shape[1:])
     except (ImportError, AttributeError, TypeError, ValueError):
         return BSpline(knots, c, degree, extrapolate=False)(t, nu)
@@ -188,7 +182,7 @@ def basis_at(knots, degree, t, nder):
     span = knots.searchsorted(t, side="right") - 1             # knots[span] <= t < next
     cols = (span[:, None] - p + np.arange(p + 1)) % m
     try:
-        evaluate_all_bspl = _bspl.evaluate_all_bspl
+        evaluate_all_bspl = deboor.evaluate_all_bspl
         kn = np.ascontiguousarray(knots, float)
         ders = np.array([[evaluate_all_bspl(kn, p, float(x), int(i), nu)[:p + 1]
                           for nu in range(nder + 1)] for x, i in zip(t, span)])
@@ -346,7 +340,7 @@ def design_rows(knots, degree, t):
     p, m = degree, knots.size - 2 * degree - 1                     # n_ctrl
     t = np.ascontiguousarray(t, dtype=float)
     try:        # both ndarrays (as D.data and D.indices below)
-        data, idx = _bspl._make_design_matrix(t, np.ascontiguousarray(knots, float), p, True,
+        data, idx = deboor.make_design_matrix(t, np.ascontiguousarray(knots, float), p, True,
                                               np.empty(t.size * (p + 1), dtype=np.int32))
     except (ImportError, AttributeError, TypeError, ValueError):
         D = BSpline.design_matrix(t, knots, p, extrapolate=True)
