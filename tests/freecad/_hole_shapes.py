@@ -121,3 +121,37 @@ def bench_hole(name):
     from bench import cases
     from freecad_polarfill.freecad import holes
     return holes.find_holes(getattr(cases, name)().shape)[0]
+
+
+def _sphere_pentagon_hole():
+    from freecad_polarfill.freecad import holes
+    return holes.find_holes(sphere_ngon_shell(5))[0]
+
+
+#: Hole makers of the jets tests by name (each call builds the hole anew).
+JET_HOLES = {
+    "sphere": _sphere_pentagon_hole,
+    "bspline": bspline_hexagon_hole,
+    "ellipsoid": lambda: bench_hole("ellipsoid_hole"),
+    "saddle": lambda: bench_hole("saddle_hole"),
+    "bumpy": lambda: bench_hole("bumpy_hole"),
+}
+
+
+def jet_holes(*names):
+    """The :data:`JET_HOLES` of the given names, as a dict."""
+    return {n: JET_HOLES[n] for n in names}
+
+
+def record_fit_sides(monkeypatch, jets):
+    """Spy on ``jets._fit_sides``: the returned dict gets the samplers and fits of the
+    last call ("samplers", "fits")."""
+    got = {}
+    real = jets._fit_sides
+
+    def keep(samplers, names, *a, **k):
+        out = real(samplers, names, *a, **k)
+        got["samplers"], got["fits"] = samplers, out
+        return out
+    monkeypatch.setattr(jets, "_fit_sides", keep)
+    return got

@@ -16,11 +16,7 @@ from freecad_polarfill.freecad import holes, jet_fit, jet_sample, jets  # noqa: 
 
 import _hole_shapes as hs  # noqa: E402
 
-HOLES = {
-    "sphere": lambda: holes.find_holes(hs.sphere_ngon_shell(5))[0],
-    "bspline": hs.bspline_hexagon_hole,
-    "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
-}
+HOLES = hs.jet_holes("sphere", "bspline", "ellipsoid")
 
 
 def _samplers(pairs, continuity=2, setup=True):

@@ -13,16 +13,12 @@ from scipy.interpolate import BSpline  # noqa: E402
 import FreeCAD  # noqa: E402,F401
 import Part  # noqa: E402,F401
 
-from freecad_polarfill.freecad import holes, jet_fit, jet_sample, jets  # noqa: E402
+from freecad_polarfill.freecad import jet_fit, jet_sample, jets  # noqa: E402
 from freecad_polarfill.methods.coons import prepare  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
 
-HOLES = {
-    "sphere": lambda: holes.find_holes(hs.sphere_ngon_shell(5))[0],
-    "bspline": hs.bspline_hexagon_hole,
-    "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
-}
+HOLES = hs.jet_holes("sphere", "bspline", "ellipsoid")
 
 
 def _mults(knots):
@@ -77,14 +73,7 @@ def test_own_c_knots_keep_d_and_meet_the_tolerance(name, monkeypatch):
 def test_own_c_knots_check_error_is_the_dense_error(monkeypatch):
     """The ellipsoid's G1 sides: C's check error (on its own knots) is within 1 .. 1.3 of
     its max error over 4001 parameters, and D's as before."""
-    got = {}
-    real = jets._fit_sides
-
-    def keep(samplers, names, *a, **k):
-        out = real(samplers, names, *a, **k)
-        got["samplers"], got["fits"] = samplers, out
-        return out
-    monkeypatch.setattr(jets, "_fit_sides", keep)
+    got = hs.record_fit_sides(monkeypatch, jets)
     jets.engine_hole(HOLES["ellipsoid"](), continuity=1)
     x = np.linspace(0.0, 1.0, 4001)
     assert all(len(f) == 5 for f in got["fits"])

@@ -27,14 +27,7 @@ def test_check_error_is_the_dense_error(name, monkeypatch):
     """Per side and jet (C, D, E): the fit's check error is at most the max error over 4001
     parameters and at least 1 / 1.3 of it (measured 1.0-1.23 on the bench holes), and each
     side met its tolerance by the dense measure too (ratio < 1)."""
-    got = {}
-    real = jets._fit_sides
-
-    def keep(samplers, names, *a, **k):
-        out = real(samplers, names, *a, **k)
-        got["samplers"], got["fits"] = samplers, out
-        return out
-    monkeypatch.setattr(jets, "_fit_sides", keep)
+    got = hs.record_fit_sides(monkeypatch, jets)
     jets.engine_hole(HOLES[name]())
     x = np.linspace(0.0, 1.0, 4001)
     for sm, (kn, coef, err) in zip(got["samplers"], got["fits"]):

@@ -20,12 +20,7 @@ from freecad_polarfill.freecad import holes, jet_sample  # noqa: E402
 
 import _hole_shapes as hs  # noqa: E402
 
-HOLES = {
-    "bspline": hs.bspline_hexagon_hole,
-    "ellipsoid": lambda: hs.bench_hole("ellipsoid_hole"),
-    "saddle": lambda: hs.bench_hole("saddle_hole"),
-    "bumpy": lambda: hs.bench_hole("bumpy_hole"),
-}
+HOLES = hs.jet_holes("bspline", "ellipsoid", "saddle", "bumpy")
 
 
 def _both(sm, x, axes, values, steps, monkeypatch):
