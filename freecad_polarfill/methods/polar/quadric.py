@@ -305,7 +305,9 @@ def follow(rows, quad, knots):
     fresh evaluation of the surface; for a quadric it comes from Q's exact
     quadratic expansion in that move (:func:`_moved_distance`: dot products with
     Y, no second evaluation at the moved samples), so one distance evaluation in
-    all; a height field is evaluated again at the moved samples.
+    all; a height field is evaluated again at the moved samples (its distances alone,
+    :meth:`pole_height.HeightField.offsets`: F is of degree 6, so an expansion in the
+    move would need its partials up to order 6 at every sample).
 
     Parameters
     ----------
@@ -367,7 +369,9 @@ def follow(rows, quad, knots):
         P = P - bk[None, :, None] * Ys[:, None, :]
         if E is not None:
             P[at] += E
-        after = float(np.abs(dist(P, False)[0]).max())
+        # a height field's distances alone (pole_height.HeightField.offsets: no normals,
+        # no synthetic division; the same figure to rounding)
+        after = float(np.abs(quad.offsets(P) if field else dist(P, False)[0]).max())
     else:       # a quadric's distance after the move: its exact expansion at the samples
         after = _moved_distance(quad, *QG, bk, Ys, E, at)
     return held, before, after
