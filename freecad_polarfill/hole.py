@@ -43,6 +43,13 @@ class Side:
     exact : bool
     fit_error : ndarray, shape (3,)
         Max fit error of C, D, E (zero where exact).
+    c_knots_final : bool
+        True when C's interior multiplicities are already its continuity, so that the
+        Coons preparation need not test them (:func:`.methods.coons.prepare.split_sides`):
+        set by ``freecad/jets.py`` on a fitted G1 side that follows its 3D curve and whose
+        C was fitted on knots of its own (every multiple knot of C is a knot of that
+        curve, at the continuity the curve's knots give, one order above D's there;
+        its other knots are simple).  False (the default): C is tested.
     """
     C: object
     D: object
@@ -50,6 +57,7 @@ class Side:
     name: str = "side"
     exact: bool = True
     fit_error: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    c_knots_final: bool = False
 
     def jet(self, t, n=1):
         """C, D, E and their t-derivatives at ``t``.

@@ -170,6 +170,18 @@ def _c_mults(sm):
         else None
 
 
+def _c_final(sm, fitted):
+    """:attr:`.hole.Side.c_knots_final` of a fitted side: its C came on knots of its own
+    (:func:`_c_mults`; a 5-item :func:`_fit_sides` result) and the side follows its 3D
+    curve, so C's multiple knots are that curve's knots at the continuity they give
+    (C, the foot points of the curve on the face, is as smooth as the curve there) and
+    its other knots simple: the Coons preparation's jump test
+    (:func:`~freecad_polarfill.methods.coons.prepare.smooth_all`) lowered none of them on
+    the bench holes.  Sides that do not follow keep the test: there C's knots come from
+    the face's knot lines and the pcurve, and the loose test lowers some (bumpy_hole)."""
+    return len(fitted) == 5 and sm.edge3d is not None
+
+
 def _c_knots(knots, mults):
     """C's knots for a side's ``knots`` (:func:`_c_mults`' ``mults``), or None where they are
     ``knots`` (:func:`.jet_fit.lowered`)."""
@@ -408,9 +420,10 @@ def engine_hole(pairs, continuity=2, fit_rtol=FIT_RTOL, coarsen=None):
     setup_samplers([sm for _, _, sm in pending])     # the sides' setup batched per face
     fits = _fit_sides([sm for _, _, sm in pending], [p.name for _, p, _ in pending], fit_rtol,
                       coarsen)
-    for (i, pair, _), fitted in zip(pending, fits):
+    for (i, pair, sm), fitted in zip(pending, fits):
         curves = _fitted_curves(pair, fitted, continuity)
-        sides[i] = Side(*curves, name=pair.name, exact=False, fit_error=fitted[2])
+        sides[i] = Side(*curves, name=pair.name, exact=False, fit_error=fitted[2],
+                        c_knots_final=_c_final(sm, fitted))
     return Hole(sides)
 
 

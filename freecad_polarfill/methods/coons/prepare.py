@@ -171,7 +171,7 @@ def split_sides(sides, with_tol=False, smooth=False):
     tols = [_fit_tol(s) for s in sides]
     curves = [c for s in sides for c in (s.C, s.D)]
     if smooth:
-        curves[0::2] = smooth_all(curves[0::2], tols)
+        _smooth_boundaries(sides, curves, tols)
     data = [(curves[2 * i], curves[2 * i + 1], (tol,) if with_tol else ())
             for i, tol in enumerate(tols)]
     n = len(sides)
@@ -185,6 +185,19 @@ def split_sides(sides, with_tol=False, smooth=False):
             out.append((_sub(C, t[i], t[i + 1]), _sub(D, t[i], t[i + 1]),
                         f"{s.name} part {i + 1}/{cuts}") + extra)
     return out
+
+
+def _smooth_boundaries(sides, curves, tols):
+    """:func:`smooth_all` of the boundaries ``curves[0::2]`` (in place) of the sides whose
+    C's multiplicities are not known to be final (:attr:`.hole.Side.c_knots_final`: C
+    fitted on knots of its own along a followed 3D curve, whose multiple knots the test
+    keeps); ``curves``: C0, D0, C1, D1, ... (list of Curve), ``tols``: (n,) floats."""
+    todo = [i for i, s in enumerate(sides) if not s.c_knots_final]
+    if not todo:
+        return
+    got = smooth_all([curves[2 * i] for i in todo], [tols[i] for i in todo])
+    for i, c in zip(todo, got):
+        curves[2 * i] = c
 
 
 def _check(triples):
