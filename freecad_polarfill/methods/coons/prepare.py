@@ -614,23 +614,28 @@ class _Job:
         largest homogeneous coordinate), computed where a try is made."""
         return SMOOTH_FIT_RTOL * float(np.abs(self.H.points).max())
 
-    def candidates(self, left, right, orders=None):
+    def candidates(self, left, right):
         """Multiplicities to try, with the deviation each may cause (loose first).
 
         ``left``, ``right``: the pieces at the knots ``vals[multi]`` (simple knots
-        keep multiplicity 1 whatever their continuity); or ``orders``: their
-        :func:`_orders_within` per jump tolerance, if known (:func:`_all_candidates`).
+        keep multiplicity 1 whatever their continuity).
         """
         levels = [(0, LOOSE_JUMP_RTOL, self.atol)] if self.atol > 0 else []
         cnt = self.cnt[self.multi]
-        jumps = _jumps(left, right) if orders is None else None
+        jumps = _jumps(left, right)
         for level, rtol, tol in levels + [(1, SMOOTH_JUMP_RTOL, self.strict)]:
-            r = _orders_within(jumps, rtol) if orders is None else orders[rtol]
-            low = np.minimum(cnt, np.maximum(self.curve.degree - r, 1))
+            low = _lowest(cnt, self.curve.degree, jumps, rtol)
             if not (low == cnt).all():              # np.array_equal (same shape)
                 new = self.cnt.copy()
                 new[self.multi] = low
                 self.tries.append((level, new, max(tol, self.strict)))
+
+
+def _lowest(cnt, p, jumps, rtol):
+    """The lowest multiplicities (k,) the knots of multiplicities ``cnt`` (k,) of a degree-p
+    curve may take: p minus the orders whose :func:`_jumps` stay within ``rtol``
+    (:func:`_orders_within`), at least 1, at most ``cnt``."""
+    return np.minimum(cnt, np.maximum(p - _orders_within(jumps, rtol), 1))
 
 
 def _all_candidates(jobs):
@@ -653,7 +658,7 @@ def _all_candidates(jobs):
     for level, rtol in ((0, LOOSE_JUMP_RTOL), (1, SMOOTH_JUMP_RTOL)):
         if level == 0 and not any(loose):
             continue
-        low = np.minimum(cnt, np.maximum(jobs[0].curve.degree - _orders_within(jumps, rtol), 1))
+        low = _lowest(cnt, jobs[0].curve.degree, jumps, rtol)
         _level_tries(jobs, level, low, cnt, bounds, loose if level == 0 else None)
 
 
