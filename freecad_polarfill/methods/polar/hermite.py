@@ -18,7 +18,7 @@ from ...errors import FillError
 from ...nurbs.banded import solve_spd_banded
 from ...nurbs.basis import bernstein
 from ...nurbs.differential import cross
-from ...nurbs.lean import solve, svd_thin
+from ...nurbs.lean import solve
 from ...nurbs.tolerances import CORNER_STALL_RTOL
 from . import space
 
@@ -369,9 +369,9 @@ def _moved(rows, knots, q, uc, nc, dr, gap):
     per = knots[-7] - knots[6]
     s = _corner_slopes(nc, dr, q)                                 # (r, q - 6)
     # directions (r, q - 6, 3): n_c for the top row, for the rows below n_c's part in the
-    # pole's tangent plane scaled to a unit n_c-component (N: the first ring's plane,
-    # pole_ring.ring_normal's thin SVD)
-    N = svd_thin(rows[:, 1, :3] - rows[0, 0, :3])[2][-1]
+    # pole's tangent plane scaled to a unit n_c-component (N: the first ring's plane)
+    from .pole_ring import ring_normal       # (pole_ring -> construct -> hermite: not at the top)
+    N = ring_normal(rows)
     cn = nc @ N
     e2 = 1.0 - cn * cn
     low = (nc - cn[:, None] * N) / np.maximum(e2, CORNER_TANGENT_MIN)[:, None]

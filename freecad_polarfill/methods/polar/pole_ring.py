@@ -58,7 +58,7 @@ import numpy as np
 
 from . import space
 from .conditions import fit_lmr
-from .construct import einsum, norm, row_norms
+from .construct import einsum, norm, row_norms, svd_thin
 
 #: Largest move of a coordinate of the first ring off its projection, in units in the last place.
 REACH = 2
@@ -142,8 +142,7 @@ def exact_heights(points, origin, normal):
 
 def ring_normal(rows):
     """Unit normal (3,) of the least-squares plane through the pole and the first ring."""
-    d = rows[:, 1, :3] - rows[0, 0, :3]
-    return np.linalg.svd(d, full_matrices=False)[2][-1]
+    return svd_thin(rows[:, 1, :3] - rows[0, 0, :3])[2][-1]       # np.linalg.svd's
 
 
 def representable_normal(N):
