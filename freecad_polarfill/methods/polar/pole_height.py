@@ -213,9 +213,7 @@ class HeightField:
         """
         P = np.asarray(P, float)
         shp = P.shape[:-1]
-        M = np.empty((3, 3))                                            # rows X0, Y0, N0
-        M[0], M[1], M[2] = self.X0, self.Y0, self.N0
-        x, y, z = M @ (P.reshape(-1, 3) - self.c).T / self.rho           # (3, k)
+        M, (x, y, z) = self._local(P)
         F, Fx, Fy = self.partials(x, y, 1)
         g = np.sqrt(1 + Fx * Fx + Fy * Fy)
         d = (self.rho * (z - F) / g).reshape(shp)
@@ -225,6 +223,13 @@ class HeightField:
         n[:, 0], n[:, 1], n[:, 2] = -Fx, -Fy, 1.0
         n = n @ M
         return d, (n / g[:, None]).reshape(shp + (3,))
+
+    def _local(self, P):
+        """The frame M (3, 3) (rows X0, Y0, N0) and the points P (..., 3) in it over rho:
+        x, y, z (3, k)."""
+        M = np.empty((3, 3))
+        M[0], M[1], M[2] = self.X0, self.Y0, self.N0
+        return M, M @ (P.reshape(-1, 3) - self.c).T / self.rho
 
     def offsets(self, P):
         """The signed distances of :meth:`distance` alone, shape (...) of points P (..., 3),
@@ -239,9 +244,7 @@ class HeightField:
         saddle hole's 1410 follow samples (callgrind).
         """
         P = np.asarray(P, float)
-        M = np.empty((3, 3))                                            # rows X0, Y0, N0
-        M[0], M[1], M[2] = self.X0, self.Y0, self.N0
-        x, y, z = M @ (P.reshape(-1, 3) - self.c).T / self.rho           # (3, k)
+        x, y, z = self._local(P)[1]
         K, deg = self._xy_coefficients()
         C = (K @ _power_rows(y, deg)).reshape(3, deg + 1, -1)           # (3, deg + 1, k)
         F, Fx, Fy = einsum("bik,ik->bk", C, _power_rows(x, deg))
