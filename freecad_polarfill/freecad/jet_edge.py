@@ -141,6 +141,14 @@ class EdgeCurve:
         pt = h0[:, :3] / h0[:, 3:]
         return pt, (h1[:, :3] - h1[:, 3:] * pt) / h0[:, 3:]
 
+    def tangents(self, t):
+        """First derivatives at parameters t, (m, 3) (:meth:`evaluate`'s second array;
+        a non-rational B-spline's without evaluating its points)."""
+        if self.kind == "bspline" and not self.data[1]:
+            return self.fast(np.minimum(np.maximum(np.asarray(t, dtype=float),
+                                                   self.domain[0]), self.domain[1]), 1)
+        return self.evaluate(t)[1]
+
     def points(self, t):
         """Points at parameters t, (m, 3) (:meth:`evaluate` without the derivatives)."""
         t = np.asarray(t, dtype=float)

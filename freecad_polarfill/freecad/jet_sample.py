@@ -764,7 +764,7 @@ def _foot_newton(sm, x, axes, values):
     arithmetic per crossing: the same numbers, a few crossings)."""
     uv, jets = sm._crossing_feet
     t, dt = sm.edge_param(x)
-    tangent = sm.edge3d.evaluate(t)[1].tolist()
+    tangent = sm.edge3d.tangents(t).tolist()
     out = []
     for xk, a, value, p, su, sv, tg, s in zip(x.tolist(), axes.tolist(), values.tolist(),
                                             uv.tolist(), jets[1].T.tolist(),
