@@ -141,15 +141,13 @@ def foot_points(evaluate, uv0, target, scale, order=2, extra=None):
     return got[0], rows[:m], got[2], got[3], rows[m:]
 
 
-def foot_points_cm(evaluate, uv0, target, scale, order=2, extra=None, first=None):
+def foot_points_cm(evaluate, uv0, target, scale, order=2, extra=None):
     """:func:`foot_points` in component-major layout: ``evaluate`` (uv, order) -> (jets,
     3, m) (:func:`cm_evaluator`), ``target`` (3, m); returns uv (m, 2), jets (jets, 3,
     m), or (jets, 3, m + k) with ``extra`` (k, 2): the extra points' jets after the foot
     points', and moved, start (m,): the same numbers (the same operations per element,
-    on contiguous rows).  ``first`` (>= 3, 3, m): S, S_u, S_v at uv0 if the caller has
-    them (the evaluator is pointwise: the same numbers as its own first call, which is
-    then not made)."""
-    d1 = evaluate(uv0, 1) if first is None else first
+    on contiguous rows)."""
+    d1 = evaluate(uv0, 1)
     start = _norms_cm(d1[0] - target)
     step, _ = _solve_tangent_cm(d1[1], d1[2], target - d1[0])
     uv = uv0 + step.T

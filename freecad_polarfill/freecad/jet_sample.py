@@ -66,11 +66,6 @@ G1_BREAKS_OF_D = True
 #: Newton's method on a side's pcurve crossings in Python floats (:func:`_newton_roots`;
 #: the same numbers as the array steps, a few numpy calls fewer per step and side).
 FLOAT_NEWTON = True
-#: The follow check evaluates S, S_u, S_v at all its probes (and crossings), so that the
-#: foot points' first Gauss-Newton step needs no surface call of its own (True; one call
-#: fewer where a side is checked, first partials evaluated in vain where none is), or S
-#: only, and the first partials where a side is checked (False).  The same numbers.
-PROBE_FIRST_STEP = True
 #: The foot points' length scale (:attr:`_Sampler.scale`) from the follow check's probes,
 #: not OCC's edge length.
 PROBE_SCALE = True
@@ -230,7 +225,7 @@ class _Sampler:
         self.follow_tol = FOOT_TOL_FACTOR * max(pair.edge.Tolerance, 1e-300)
         self.amap = None
         #: knot-line crossings found on the pcurve during the follow check, and the foot
-        #: points there (:func:`_probe_starts`, :func:`_crossings`)
+        #: points there (:func:`_crossing_starts`, :func:`_crossings`)
         self._found_early, self._pcurve_found, self._crossing_feet = False, None, None
         #: the 3D curve while a candidate (:func:`setup_samplers` decides), None if not followed
         self.edge3d = EdgeCurve.of(pair.edge, check=False) if self._may_follow() else None
@@ -604,11 +599,8 @@ def _decide_follow(samplers):
     G0, and the fill methods' figures (polar's G2 and truth) move by more than
     the change of the data when the jets move by 1e-8 of the size.
 
-    The probes of all sides on one face, with the starts of their crossings' foot
-    points (:func:`_probe_starts`), are evaluated in one surface call (S, S_u, S_v:
-    the gaps, and the foot points' first Gauss-Newton step; S only without
-    PROBE_FIRST_STEP, the first step then one more call), the foot points of those
-    that need them in one more (:func:`_follow_feet`; all pointwise, so the
+    The probes of all sides on one face are evaluated in one surface call, the
+    foot points of those that need them in one more (both pointwise, so the
     decisions are those of one side at a time).  A side that cannot pass whatever its
     curves (:meth:`_Sampler._may_follow`: the tests below with follow_tol under
     EDGE_FOLLOW_RTOL x the size) has no 3D curve to check (keep the two in step)."""
@@ -617,13 +609,13 @@ def _decide_follow(samplers):
         if sm.edge3d is not None:
             groups.setdefault(id(sm.surface), []).append(sm)
     for group in groups.values():
-        uv0, pts, cols = _probe_starts(group, x)
-        n = len(group) * x.size
+        ts = [sm._param_speed(x)[0] for sm in group]
+        uv0 = np.concatenate([sm.pcurve.points(t) for sm, t in zip(group, ts)])
+        pts = EdgeCurve.points_stacked([sm.edge3d for sm in group], ts)
         surface = cm_evaluator(group[0].surface)
-        d1 = surface(uv0, 1 if PROBE_FIRST_STEP else 0)     # the gaps (and first steps)
-        gap0 = _norms_cm(d1[0][:, :n] - pts[:n].T).reshape(len(group), -1)
+        gap0 = _norms_cm(surface(uv0, 0)[0] - pts.T).reshape(len(group), -1)
         if PROBE_SCALE:
-            for sm, length in zip(group, _probe_lengths(pts[:n], len(group)).tolist()):
+            for sm, length in zip(group, _probe_lengths(pts, len(group)).tolist()):
                 if sm._scale is None:
                     sm._scale = max(length, 1e-300)
         worst = gap0.max(axis=1).tolist()
@@ -635,71 +627,29 @@ def _decide_follow(samplers):
                 and worst[k] <= sm.follow_tol and sm.edge3d.agrees(sm.scale)]
         keep = np.zeros(len(group), dtype=bool)
         if need:
-            keep[need] = _follow_feet([group[k] for k in need], need, pts, uv0, d1,
-                                      [cols[k] for k in need], surface)
+            rows = (np.array(need)[:, None] * x.size + np.arange(x.size)).ravel()
+            scale = np.repeat([group[k].scale for k in need], x.size)
+            extra = _crossing_starts([group[k] for k in need])
+            target = np.concatenate([pts[rows]] + [e[2] for e in extra]).T.copy()
+            uv_all, jets, moved, _ = foot_points_cm(
+                surface, np.concatenate([uv0[rows]] + [e[1] for e in extra]), target,
+                np.concatenate([scale] + [np.full(e[1].shape[0], e[0].scale) for e in extra]),
+                order=1)                  # positions, and S_u, S_v for the crossings' velocity
+            at = rows.size
+            for sm, uv_c, _ in extra:         # foot points at the crossings, jets (3, 3, k)
+                sm._crossing_feet = (uv_all[at:at + uv_c.shape[0]],
+                                     jets[:, :, at:at + uv_c.shape[0]])
+                at += uv_c.shape[0]
+            moved = moved[:rows.size]
+            gap = _norms_cm(jets[0, :, :rows.size] - target[:, :rows.size]).reshape(len(need), -1)
+            moved = moved.reshape(len(need), -1)
+            for r, k in enumerate(need):
+                sm = group[k]
+                keep[k] = bool(np.all(moved[r] <= FOOT_STEP_RTOL * sm.scale)
+                               and gap[r].max() <= sm.follow_tol)      # worst: in ``need``
         for sm, kept in zip(group, keep):
             if not kept:
                 sm.edge3d = None
-
-
-def _probe_starts(group, x):
-    """The follow check's points of the sides of one face: the pcurve's uv (k * FOOT_PROBES
-    + c, 2) and the 3D curve's points (k * FOOT_PROBES + c, 3) at the probes x of the k
-    sides, stacked, then at the c crossings located early on their pcurves (stored as
-    ``_pcurve_found`` by :func:`_locate_early`, which :func:`setup_samplers` calls first:
-    the same start and target as :func:`_surface_samples`), each side's in one curve
-    call with its probes (pointwise: the same numbers as calls of their own); and per side
-    its crossings' (first column, count) in those arrays, or None."""
-    ts, counts, size = [], [], x.size
-    for sm in group:
-        found = sm._pcurve_found if sm._found_early else None
-        counts.append(0 if found is None else found[0].size)
-        ts.append(sm._param_speed(x if found is None else np.concatenate([x, found[0]]))[0])
-    uvs = [sm.pcurve.points(t) for sm, t in zip(group, ts)]
-    pts = EdgeCurve.points_stacked([sm.edge3d for sm in group], ts)
-    n, cols = len(group) * size, [None] * len(group)
-    if pts.shape[0] == n:
-        return np.concatenate(uvs), pts, cols
-    uv0, out = np.empty((pts.shape[0], 2)), np.empty(pts.shape)
-    start, at = 0, n                             # side k: its probes, then its c crossings
-    for k, (uv, c) in enumerate(zip(uvs, counts)):
-        uv0[k * size:(k + 1) * size] = uv[:size]
-        out[k * size:(k + 1) * size] = pts[start:start + size]
-        if c:
-            uv0[at:at + c] = uv[size:]
-            out[at:at + c] = pts[start + size:start + size + c]
-            cols[k] = (at, c)
-            at += c
-        start += size + c
-    return uv0, out, cols
-
-
-def _follow_feet(sides, need, pts, uv0, d1, cols, surface):
-    """The foot-point test of :func:`_decide_follow` for the ``sides`` (its group's
-    ``need``) in one :func:`.jet_project.foot_points_cm` call, with the foot points at
-    their crossings (stored as :attr:`_Sampler._crossing_feet`): the group's points pts
-    (3D curve), uv0 (pcurve) and S, S_u, S_v there, d1 (3, 3, .; only S without
-    PROBE_FIRST_STEP), and the sides' crossing columns ``cols`` (:func:`_probe_starts`).
-    The jets at the foot points: S, S_u, S_v (for the crossings' velocity).  Returns the
-    decisions, list of bool (len(sides),)."""
-    size = FOOT_PROBES
-    rows = (np.array(need)[:, None] * size + np.arange(size)).ravel()
-    extra = [(sm, c) for sm, c in zip(sides, cols) if c is not None]
-    sel = np.concatenate([rows] + [np.arange(a, a + c) for _, (a, c) in extra]) \
-        if extra else rows
-    scale = np.repeat([sm.scale for sm in sides], size)
-    uv_all, jets, moved, _ = foot_points_cm(
-        surface, uv0[sel], pts[sel].T.copy(),
-        np.concatenate([scale] + [np.full(c, sm.scale) for sm, (_, c) in extra]),
-        order=1, first=d1.take(sel, axis=2) if PROBE_FIRST_STEP else None)
-    at = rows.size
-    for sm, (_, c) in extra:              # foot points at the crossings, jets (3, 3, c)
-        sm._crossing_feet = (uv_all[at:at + c], jets[:, :, at:at + c])
-        at += c
-    gap = _norms_cm(jets[0, :, :rows.size] - pts[rows].T).reshape(len(sides), -1)
-    moved = moved[:rows.size].reshape(len(sides), -1)
-    return [bool(np.all(moved[r] <= FOOT_STEP_RTOL * sm.scale)      # worst: in ``need``
-                 and gap[r].max() <= sm.follow_tol) for r, sm in enumerate(sides)]
 
 
 def _probe_lengths(pts, n):
@@ -726,6 +676,22 @@ def _locate_early(samplers):
         return
     for sm, found in zip(early, _pcurve_crossings_of(early)):
         sm._pcurve_found, sm._found_early = found, True
+
+
+def _crossing_starts(samplers):
+    """For the samplers whose crossings are located early (:func:`_early_crossings`):
+    [(sampler, pcurve uv (k, 2), 3D curve points (k, 3))] at the crossings found on
+    the pcurve (stored as ``_pcurve_found`` by :func:`_locate_early`, which
+    :func:`setup_samplers` calls first), for their foot points to be computed with the
+    follow check's (the same start and target as :func:`_surface_samples`)."""
+    out = []
+    for sm in samplers:
+        found = sm._pcurve_found
+        if not sm._found_early or found is None:
+            continue
+        t = sm.edge_param(found[0])[0]
+        out.append((sm, sm.pcurve.points(t), sm.edge3d.points(t)))
+    return out
 
 
 def _crossings(samplers):
