@@ -302,7 +302,7 @@ def _frame(N):
     return X, np.array([n1 * x2 - n2 * x1, n2 * x0 - n0 * x2, n0 * x1 - n1 * x0])   # N x X
 
 
-def second_ring_moves(old, new, normal, knots, degree, pole_form=None):
+def second_ring_moves(old, new, normal, knots, degree, pole_form=None, groups=None):
     """Normal moves of the second ring restoring Condition 2 after the first ring moved.
 
     Shi 2013 eq. (8): ``D_vv . N = L alpha^2 + 2 M alpha beta + R beta^2`` with
@@ -339,6 +339,11 @@ def second_ring_moves(old, new, normal, knots, degree, pole_form=None):
         rows had against it is removed too (ellipsoid hole: Condition 2 residual
         7.9e-14 -> 7.5e-14, pole spread at 1e-4 / 1e-5 1.5e-8 / 9.0e-9 -> 1.1e-8 /
         5.2e-9; round hole unchanged).  Its plane must be the normal's.
+    groups : (B (S, r, p + 1), cols (S, p + 1)), optional
+        Design rows of the u-space grouped by span (:func:`space._grouped_rows`): ``r``
+        points in each of its S spans, ``r >= p + 1`` (the boundary fit's own rows,
+        :func:`fill.fit_boundary`: 7 Gauss points a span), instead of the
+        ``p + 2`` Gauss points a span evaluated here (:func:`space.design_rows`).
 
     Returns
     -------
@@ -346,20 +351,34 @@ def second_ring_moves(old, new, normal, knots, degree, pole_form=None):
         Moves of the second ring along ``normal``.
     """
     q = old.shape[1] - 1
-    t = space.sample_params(knots, degree, degree + 2)
-    B, cols = space.design_rows(knots, degree, t)                 # (k, p + 1) each
+    if groups is None:
+        B, cols = space.design_rows(knots, degree,                 # (k, p + 1) each
+                                    space.sample_params(knots, degree, degree + 2))
+        groups = space._grouped_rows(B, cols)
+    if groups is None:
+        groups = (B[:, None, :], cols)                            # one "span" per point
     O, X, Y = old[0, 0, :3], *_frame(normal)
     if pole_form is None:
         # alpha, beta (old, new) and D_vv . N / (q - 1) (old, new) at t, (k,) each: the
         # poles projected on X, Y, N first (linear maps: 6 spline columns, no (k, 3) products)
-        a0, b0, a, b, s0, s1 = (q * space.spline_values(
-            B, cols, _projected_differences(old, new, O, X, Y, normal))).T
+        a0, b0, a, b, s0, s1 = (q * _grouped_values(
+            groups, _projected_differences(old, new, O, X, Y, normal))).T
         (L, M, R), _ = fit_lmr(a0, b0, (q - 1) * s0)
     else:
         L, M, R = _form_in_frame(*pole_form, X, Y)
-        a, b, s1 = (q * space.spline_values(B, cols, _projected_new(new, O, X, Y, normal))).T
+        a, b, s1 = (q * _grouped_values(groups, _projected_new(new, O, X, Y, normal))).T
     res = L * a * a + 2 * M * a * b + R * b * b - (q - 1) * s1
-    return space.cyclic_lsq(B, cols, res, old.shape[0]).reshape(-1) / (q * (q - 1))
+    Bs = groups[0]
+    return space.cyclic_lsq(Bs.reshape(-1, Bs.shape[2]), None, res, old.shape[0],
+                            groups=groups).reshape(-1) / (q * (q - 1))
+
+
+def _grouped_values(groups, poles):
+    """Values (k, d) of splines with poles (m, d) at the points of design rows grouped by
+    span (S, r, p + 1), (S, p + 1) (:func:`space.spline_values` on grouped rows: one
+    batched (r, p + 1) x (p + 1, d) product a span, NURBS Book A3.1)."""
+    Bs, cs = groups
+    return np.matmul(Bs, poles.take(cs, axis=0)).reshape(-1, poles.shape[1])
 
 
 def _projected_differences(old, new, O, X, Y, N):
@@ -403,7 +422,7 @@ def _form_in_frame(H, X0, Y0, X, Y):
     return float(F[0, 0]), float(0.5 * (F[0, 1] + F[1, 0])), float(F[1, 1])
 
 
-def g2_first_ring(rows, normal, knots, degree, reach=REACH, pole_form=None):
+def g2_first_ring(rows, normal, knots, degree, reach=REACH, pole_form=None, groups=None):
     """The first ring snapped (steps 1-3, slide included), the second moved to keep Condition 2.
 
     The second ring moves by twice the first ring's move, which keeps
@@ -427,6 +446,9 @@ def g2_first_ring(rows, normal, knots, degree, reach=REACH, pole_form=None):
     pole_form : (H (2, 2), X (3,), Y (3,)), optional
         The pole's second fundamental form in the frame X, Y, for
         :func:`second_ring_moves` (default: refitted to the rows).
+    groups : (B (S, r, p + 1), cols (S, p + 1)), optional
+        Design rows of the u-space grouped by span, ``r >= p + 1`` points a span, for
+        :func:`second_ring_moves` (default: its own ``p + 2`` Gauss points a span).
 
     Returns
     -------
@@ -441,7 +463,8 @@ def g2_first_ring(rows, normal, knots, degree, reach=REACH, pole_form=None):
     move = out[:, 1, :3] - old[:, 1, :3]
     out[:, 2, :3] += 2.0 * move
     if _tangential_move(move, N, old) > SECOND_RING_RTOL:
-        out[:, 2, :3] += second_ring_moves(old, out, N, knots, degree, pole_form)[:, None] * N
+        out[:, 2, :3] += second_ring_moves(old, out, N, knots, degree, pole_form,
+                                                 groups)[:, None] * N
     return out, before, after
 
 
