@@ -68,9 +68,9 @@ def _quartic_input(hole):
     got = {}
     orig = quartic.smooth_pole_quartic
 
-    def spy(*args):
+    def spy(*args, **kw):
         got["args"] = args
-        return orig(*args)
+        return orig(*args, **kw)
     polar_fill.quartic.smooth_pole_quartic = spy
     try:
         polar_fill.fill(hole, follow_quadric=False)
