@@ -215,16 +215,13 @@ class TaylorSet:
         coef = np.zeros((self.offset[-1], P + 1, d))
         for x, o in zip(parts, self.offset):
             coef[o:o + x[0].size, :x[2] + 1] = x[1][:, 0] if derivatives else x[1]
-        #: Taylor coefficients of every span, (spans, P + 1, d), and component-major
+        #: Taylor coefficients of every span, (spans, P + 1, d)
         self.coef = coef
-        self.coef_cm = np.ascontiguousarray(coef.transpose(1, 2, 0))    # (P + 1, d, spans)
-        #: the Cartesian rows alone (no weight row), ((P + 1) (d - 1), spans): what
-        #: :meth:`columns_prefix` gathers for a non-rational set (3/4 of the gather)
-        self._coef_cart = np.ascontiguousarray(self.coef_cm[:, :-1]).reshape(-1, coef.shape[0])
-        #: the same tables span-major, (spans, (P + 1) d) and (spans, (P + 1) (d - 1)):
-        #: :meth:`_gather` takes whole rows of them (:meth:`_gather`)
+        #: the same tables as rows (spans, (P + 1) d) and, without the weight column,
+        #: (spans, (P + 1) (d - 1)): :meth:`_gather` takes whole rows of them (a
+        #: non-rational set's Cartesian rows: 3/4 of the data)
         self._rows_all = coef.reshape(coef.shape[0], -1)
-        self._rows_cart = np.ascontiguousarray(self._coef_cart.T)
+        self._rows_cart = np.ascontiguousarray(coef[:, :, :-1]).reshape(coef.shape[0], -1)
         self.a = np.array([x[3] for x in parts])
         self.span = np.array([x[4] - x[3] for x in parts])
         self.starts = np.concatenate([x[0] for x in parts])
@@ -322,6 +319,12 @@ class TaylorSet:
                        / w[0][:s2])
         return res
 
+    @property
+    def coef_cm(self):
+        """The coefficients component-major, (P + 1, d, spans): a copy (what :meth:`_gather`
+        returns the columns of)."""
+        return np.ascontiguousarray(self.coef.transpose(1, 2, 0))
+
     def _gather(self, i, nd):
         """``coef_cm[:, :nd, i]`` (P + 1, nd, m) for spans i (m,), the same values: whole rows
         of the span-major table (all rows, or a non-rational set's Cartesian rows alone:
@@ -329,8 +332,9 @@ class TaylorSet:
         transposed, a strided view (gathering along the component-major table's last axis
         copied one scalar at a time: 64 -> 23 us at 2961 points; the Horner scheme of
         :func:`_synthetic_division` reads the view as fast)."""
-        rows = self._rows_all if nd == self.coef_cm.shape[1] else self._rows_cart
-        return rows.take(i, axis=0).T.reshape(self.coef_cm.shape[0], nd, -1)
+        P1, d = self.coef.shape[1:]
+        rows = self._rows_all if nd == d else self._rows_cart
+        return rows.take(i, axis=0).T.reshape(P1, nd, -1)
 
     def _locate(self, k, t):
         """Piece index i (m,) and offset x (m,) of curve k[i] at local t[i] in [0, 1]."""
@@ -352,7 +356,7 @@ class TaylorSet:
         """
         k = np.asarray(k, int)
         i, x = self._locate(k, t)
-        nd = self.coef_cm.shape[1] - (1 if cartesian and not self.rational else 0)
+        nd = self.coef.shape[2] - (1 if cartesian and not self.rational else 0)
         out = _synthetic_division(self._gather(i, nd), x, n)            # (n + 1, nd, m)
         return out * (self.span[k] ** np.arange(n + 1)[:, None])[:, None, :]
 
