@@ -159,3 +159,29 @@ def test_small_creases_are_checked_at_the_breaks(rotate_deg, monkeypatch):
     worst = max(angle_deg(plane_normals(h.edge, d, T), plane_normals(h.edge, e, T)).max()
                 for h, (d, _), (e, _) in zip(halves, blind, exact))
     assert (worst > TOL) == (rotate_deg >= 0.02)
+
+
+@pytest.mark.parametrize("rotate_deg", [0.0, 0.005, 0.015, 0.02, 0.03, 0.5])
+def test_two_thin_check_fractions_take_the_fields_of_twelve(rotate_deg, monkeypatch):
+    """The thin space checked at each span's start (the break) and middle takes the very
+    fields (knots and poles, bit for bit) of the check at 12 fractions 0 .. 0.95, on smooth
+    fields and on creases from below to far above the tolerance; the creases that fail
+    the thin space fail it either way."""
+    assert bcross.THIN_CHECK_FRACTIONS.tolist() == [0.0, 0.5]
+    halves, starts, ends = _halves(sphere_hole(5, jitter=0.3, refine=REFINED))
+    halves = _with_multiple_field_knots(halves, rotate_deg=rotate_deg)
+    tried = []
+    real = bcross._lean_groups
+
+    def spy(groups, tol, spaces=None, fractions=bcross.CHECK_FRACTIONS):
+        fr = fractions if isinstance(fractions, list) else [fractions] * len(groups)
+        tried.extend(len(g) for g, f in zip(groups, fr) if f is bcross.THIN_CHECK_FRACTIONS)
+        return real(groups, tol, spaces, fractions)
+    monkeypatch.setattr(bcross, "_lean_groups", spy)
+    got = _fields(halves, starts, ends, monkeypatch, True)
+    assert sum(tried) == len(halves)                 # every half went through the thin check
+    dense = np.array([0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95])
+    monkeypatch.setattr(bcross, "THIN_CHECK_FRACTIONS", dense)
+    want = _fields(halves, starts, ends, monkeypatch, True)
+    for (a, _), (b, _) in zip(got, want):
+        assert np.array_equal(a.knots, b.knots) and np.array_equal(a.points, b.points)

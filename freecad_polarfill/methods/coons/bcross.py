@@ -64,8 +64,13 @@ CHECK_FRACTIONS = np.array([0.1, 0.5, 0.9])
 #: The same for the thin leaner space, whose error peaks *at* the breaks where it is
 #: smoother than F (a crease of F's planes smoothed: on a 0.03 degree crease of a sphere
 #: field the plane angle was 1.7 x the tolerance at the break, under 0.13 x at the
-#: CHECK_FRACTIONS; test_coons_thin): each span's start (the breaks) too.
-THIN_CHECK_FRACTIONS = np.array([0.0, 0.1, 0.5, 0.9])
+#: CHECK_FRACTIONS; test_coons_thin): each span's start (the breaks) and its middle.
+#: (0.1 and 0.9 as well, and 12 fractions 0 .. 0.95, took the same fields on every bench
+#: and engine-test hole at epsilon 1, 0.1, 0.01, both methods: 123 fills bit for bit the
+#: same; the thin check's points are 60 % of the lean evaluations on fitted jets, and the
+#: two fractions take 1.25 % of the callgrind instructions off a Coons fill of the
+#: ellipsoid.)
+THIN_CHECK_FRACTIONS = np.array([0.0, 0.5])
 #: Lowest degree of a leaner space (the patches are at least cubic).
 LEANER_MIN_DEGREE = 3
 #: Try the thin leaner space first (F's breaks with H's continuity, see the module
