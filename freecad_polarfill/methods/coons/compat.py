@@ -44,7 +44,6 @@ coordinate is set so that it is the mean of its two neighbours' weights
 import numpy as np
 
 from ...errors import FillError
-from ...nurbs.lean import dot3_cm
 from ...nurbs.tolerances import PLANE_DEGENERATE_SINE
 from .bcross import FLAT_RTOL, cross_fields, end_data  # noqa: F401 (FLAT_RTOL)
 from .spline4 import Spline, evaluate_bs, evaluate_raw, insert, insert_end, spline
@@ -324,7 +323,12 @@ def angles(e0, e1, f):
     return plane_angles(G)
 
 
-_LEFT, _RIGHT = np.array([0, 0, 0, 2, 2]), np.array([0, 2, 1, 1, 2])   # TT, TA, TB, AB, AA
+def _dots(a, V):
+    """Dot products (k, m) of ``a`` (3, m) with each vector of ``V`` (k, 3, m), summed as
+    :func:`...nurbs.lean.dot3_cm` sums (``(a_0 v_0 + a_2 v_2) + a_1 v_1``), one product of
+    all k vectors at once (no gathered copies of the rows)."""
+    p = a * V
+    return (p[:, 0] + p[:, 2]) + p[:, 1]
 
 
 def plane_angles(G):
@@ -345,7 +349,8 @@ def plane_angles(G):
     T, B, A = Y
     det = ((T[1] * A[2] - T[2] * A[1]) * B[0] + (T[2] * A[0] - T[0] * A[2]) * B[1]
            + (T[0] * A[1] - T[1] * A[0]) * B[2])
-    tt, ta, tb, ab, aa = dot3_cm(Y[_LEFT].swapaxes(0, 1), Y[_RIGHT].swapaxes(0, 1))  # (5, m)
+    tt, tb, ta = _dots(T, Y)                       # T.T, T.B, T.A, each (m,)
+    ab, aa = _dots(A, Y[1:])                       # A.B, A.A
     out = np.degrees(np.arctan2(np.sqrt(tt) * np.abs(det), tt * ab - ta * tb))
     out[tt * aa - ta * ta <= PLANE_DEGENERATE_SINE ** 2 * tt * aa] = 0.0
     return out
