@@ -107,14 +107,24 @@ def _quotient2_cm(h):
     a, w = h[:, :3], h[:, 3]
     iw = 1.0 / w[0]
     out = np.empty(a.shape)
-    s = out[0] = a[0] * iw
-    if h.shape[0] > 1:
-        su = out[1] = (a[1] - w[1] * s) * iw
-        sv = out[2] = (a[2] - w[2] * s) * iw
+    s = np.multiply(a[0], iw, out=out[0])
+    if h.shape[0] > 1:                  # (a' - w' s) / w, the terms in that order, in place
+        su = _less(a[1], (w[1] * s,), iw, out[1])
+        sv = _less(a[2], (w[2] * s,), iw, out[2])
     if h.shape[0] > 3:
-        out[3] = (a[3] - 2 * w[1] * su - w[3] * s) * iw
-        out[4] = (a[4] - w[1] * sv - w[2] * su - w[4] * s) * iw
-        out[5] = (a[5] - 2 * w[2] * sv - w[5] * s) * iw
+        _less(a[3], ((2 * w[1]) * su, w[3] * s), iw, out[3])
+        _less(a[4], (w[1] * sv, w[2] * su, w[4] * s), iw, out[4])
+        _less(a[5], ((2 * w[2]) * sv, w[5] * s), iw, out[5])
+    return out
+
+
+def _less(a, terms, iw, out):
+    """(a - t_1 - t_2 ...) * iw into ``out`` (subtracted left to right, then the product:
+    the operations of the written-out expression, without its temporaries)."""
+    np.subtract(a, terms[0], out=out)
+    for t in terms[1:]:
+        out -= t
+    out *= iw
     return out
 
 
@@ -193,16 +203,39 @@ def _horner(c, x, n):
     Returns
     -------
     list of n arrays c.shape[1:]: f, f', f'' (None above the degree: zero).
+
+    Each step is d_j <- d_j x + d_(j-1) (two roundings, the product first), in place on
+    the accumulators this call made (:func:`_mul_add`: the same numbers as new arrays,
+    without a temporary per operation); an accumulator that starts as a copy of its
+    neighbour takes that array over, the neighbour's next step making a new one.
     """
     p = c.shape[0] - 1
     d = [c[p]] + [None] * (n - 1)
+    own = [False] * n                 # d[j] made by this call (updated in place)
     for b in range(p - 1, -1, -1):
         for j in range(min(n - 1, p - b), 0, -1):
-            d[j] = d[j - 1] if d[j] is None else d[j] * x + d[j - 1]
-        d[0] = d[0] * x + c[b]
+            if d[j] is None:
+                d[j], own[j], own[j - 1] = d[j - 1], own[j - 1], False
+            else:
+                d[j], own[j] = _mul_add(d[j], x, d[j - 1], own[j]), True
+        d[0], own[0] = _mul_add(d[0], x, c[b], own[0]), True
     if n > 2 and d[2] is not None:
-        d[2] = d[2] * 2.0
+        if own[2]:
+            d[2] *= 2.0
+        else:
+            d[2] = d[2] * 2.0
     return d
+
+
+def _mul_add(a, x, b, in_place):
+    """a x + b (a and b of one shape, x (m,) along the last axis; the product rounded
+    first, as ``a * x + b``), in a itself where ``in_place``."""
+    if in_place:
+        a *= x
+    else:
+        a = a * x
+    a += b
+    return a
 
 
 class _NetEvaluator:
