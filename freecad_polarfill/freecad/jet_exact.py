@@ -186,7 +186,15 @@ def _line_ends(pc, a, b):
 
 def _iso_of_array(pts):
     """"u", "v" or None for the points (m, 2): the spread of a coordinate at most ISO_RTOL
-    times the largest |coordinate| and spread."""
+    times the largest |coordinate| and spread.
+
+    Two reductions (the columns' least and largest values); the largest |coordinate| is
+    the largest of their magnitudes, and the rest is Python floats (:func:`_iso_of_points`'
+    arithmetic: the same numbers as the array test); a non-finite value takes the array
+    test."""
+    lo, hi = pts.min(axis=0).tolist(), pts.max(axis=0).tolist()
+    if all(map(math.isfinite, lo + hi)):
+        return _iso_of_points(lo, hi)
     spread = pts.max(axis=0) - pts.min(axis=0)             # np.ptp without its wrapper
     scale = max(np.abs(pts).max(), spread.max(), 1e-300)
     if spread[0] <= ISO_RTOL * scale:

@@ -61,6 +61,8 @@ Fitted (any other edge)
 
 ``sigma = +-1`` makes D point into the hole: ``D . (n x C') > 0`` with ``n`` the
 face's outward normal, so ``C' x D`` is along ``+n``."""
+import functools
+
 import numpy as np
 
 from ..errors import HoleError, PolarFillError
@@ -265,7 +267,7 @@ def _first_samples(samplers, xs, fit_rtol):
             masks[id(x)] = x.compress(jet_fit.sampled_rows(x.size))
     got = _sample_sides(samplers, [masks[id(x)] for x in xs])
     tols = _batch_tolerances(got, fit_rtol)
-    return [_spread(y, jet_fit.sampled_rows(x.size)) for x, y in zip(xs, got)], tols
+    return [y.take(_spread_index(x.size), axis=0) for x, y in zip(xs, got)], tols
 
 
 def _spread(y, rows):
@@ -273,6 +275,15 @@ def _spread(y, rows):
     each row not sampled holds its predecessor's sample (the first row is sampled)."""
     idx = np.cumsum(rows) - 1
     return y.take(idx, axis=0)
+
+
+@functools.lru_cache(maxsize=256)
+def _spread_index(size):
+    """:func:`_spread`'s row indices for the sampled rows of a first grid of ``size``
+    samples (:func:`.jet_fit.sampled_rows`), read-only, cached."""
+    idx = np.cumsum(jet_fit.sampled_rows(size)) - 1
+    idx.flags.writeable = False
+    return idx
 
 
 def _refine_side(i, knots, xs, ys, ratio, sampler):
