@@ -112,7 +112,7 @@ def test_spread_index_is_the_cumulative_sum():
     spread samples are those of :func:`jets._spread`."""
     rng = np.random.default_rng(3)
     for spans in (1, 4, 12, 31):
-        size = jet_fit.GRID_SUBSTEPS * spans + 1
+        size = jet_fit._SUBSTEPS.size * spans + 1
         rows = jet_fit.sampled_rows(size)
         idx = jets._spread_index(size)
         assert np.array_equal(idx, np.cumsum(rows) - 1) and not idx.flags.writeable
