@@ -175,10 +175,38 @@ def basis_at(knots, degree, t, nder):
 
     Returns
     -------
-    cols (r, p + 1) pole indices (wrapped), ders (r, nder + 1, p + 1)
+    cols (r, p + 1) pole indices (wrapped), ders (r, nder + 1, p + 1); read-only arrays
+    (the last space's corners are kept, :data:`_BASIS_CACHE`)
+
+    A cap asks for the basis at its corners three times on one space (the boundary
+    fit's fixed poles, :func:`fill._corner_fixed`, to the second derivative; the
+    quartic's corner rows and the corner hold, :func:`hermite.held_rows`, to the
+    first): the last call's parameters and their derivatives up to ``BASIS_KEEP`` are
+    kept, and a call on the same knots and parameters takes its orders from them
+    (scipy computes each order on its own: the same numbers).
     """
     p, m = degree, n_ctrl(knots, degree)
     t = np.asarray(t, float)
+    key = (knots.tobytes(), t.tobytes(), p)
+    if _BASIS_CACHE.get("key") == key and nder <= BASIS_KEEP:
+        cols, ders = _BASIS_CACHE["value"]
+        return cols, ders[:, :nder + 1]
+    cols, ders = _basis_at(knots, p, m, t, max(nder, min(BASIS_KEEP, p)))
+    cols.flags.writeable = ders.flags.writeable = False
+    if nder <= BASIS_KEEP:
+        _BASIS_CACHE.clear()
+        _BASIS_CACHE.update(key=key, value=(cols, ders))
+    return cols, ders[:, :nder + 1]
+
+
+#: Derivative order kept for the corners by :func:`basis_at` (the boundary fit's 2).
+BASIS_KEEP = 2
+#: The last :func:`basis_at` call's key and result (read-only arrays).
+_BASIS_CACHE = {}
+
+
+def _basis_at(knots, p, m, t, nder):
+    """:func:`basis_at`'s computation: cols (r, p + 1), ders (r, nder + 1, p + 1) (m poles)."""
     span = knots.searchsorted(t, side="right") - 1             # knots[span] <= t < next
     cols = (span[:, None] - p + np.arange(p + 1)) % m
     try:
