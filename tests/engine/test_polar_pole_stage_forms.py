@@ -100,68 +100,6 @@ def test_derivatives_equal_the_strided_differences():
                for g, r in zip(got, ref))
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_moved_quadric_distance_equals_a_fresh_evaluation(seed):
-    """quadric._moved_distance (the step's move put into Q's exact quadratic expansion)
-    against the distance evaluated at the moved samples (what follow did before)."""
-    from freecad_polarfill.methods.polar import quadric
-    rng = np.random.default_rng(80 + seed)
-    A = np.diag(rng.uniform(0.2, 2.0, 3))
-    Rq = np.linalg.qr(rng.normal(size=(3, 3)))[0]
-    A = Rq @ A @ Rq.T
-    b, cc = rng.normal(size=3) * 0.1, -1.0
-    c, size = rng.uniform(-20, 20, 3), float(rng.uniform(2, 30))
-    quad = (A, b, cc, c, size)
-    dist, _ = quadric._distance_function(quad)
-    s, r = int(rng.integers(20, 400)), quadric.FOLLOW_V.size
-    P = c + size * rng.normal(size=(s, r, 3))
-    bk = quadric._bernstein(quadric.FOLLOW_DEGREE)[:, quadric.FOLLOW_ROW]
-    Y = rng.normal(scale=1e-2 * size, size=(s, 3))
-    d, n, Q, G = dist(P, gradient=True)
-    d0, n0 = dist(P)
-    assert np.array_equal(d, d0) and np.array_equal(n, n0)      # the extra outputs change nothing
-    ref = np.abs(dist(P - bk[None, :, None] * Y[:, None, :], False)[0]).max()
-    got = quadric._moved_distance(quad, Q, G, bk, Y)
-    assert abs(got - ref) <= 1e-12 * ref
-
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_moved_quadric_distance_with_a_move_at_some_samples(seed):
-    """quadric._moved_distance with a further move E at a subset ``at`` of the samples (the
-    corner hold's, quadric._hold_move) against a fresh evaluation at the moved samples,
-    and against the same E given at every sample (zero elsewhere)."""
-    from freecad_polarfill.methods.polar import quadric
-    rng = np.random.default_rng(90 + seed)
-    A = np.diag(rng.uniform(0.2, 2.0, 3))
-    Rq = np.linalg.qr(rng.normal(size=(3, 3)))[0]
-    quad = (Rq @ A @ Rq.T, rng.normal(size=3) * 0.1, -1.0, rng.uniform(-20, 20, 3),
-            float(rng.uniform(2, 30)))
-    size = quad[4]
-    dist, _ = quadric._distance_function(quad)
-    s, r = int(rng.integers(40, 400)), quadric.FOLLOW_V.size
-    P = quad[3] + size * rng.normal(size=(s, r, 3))
-    bk = quadric._bernstein(quadric.FOLLOW_DEGREE)[:, quadric.FOLLOW_ROW]
-    Y = rng.normal(scale=1e-2 * size, size=(s, 3))
-    at = np.sort(rng.choice(s, size=s // 3, replace=False))
-    E = rng.normal(scale=1e-1 * size, size=(at.size, r, 3))   # large: the far samples win
-    _, _, Q, G = dist(P, gradient=True)
-    moved = P - bk[None, :, None] * Y[:, None, :]
-    moved[at] += E
-    ref = np.abs(dist(moved, False)[0]).max()
-    got = quadric._moved_distance(quad, Q, G, bk, Y, E, at)
-    Efull = np.zeros((s, r, 3))
-    Efull[at] = E
-    full = quadric._moved_distance(quad, Q, G, bk, Y, Efull)
-    print(seed, got, ref, full)
-    assert abs(got - ref) <= 1e-12 * ref and abs(full - ref) <= 1e-12 * ref
-    # a move at samples whose distance is not the largest: the unmoved samples' figure
-    small = 1e-9 * E
-    moved = P - bk[None, :, None] * Y[:, None, :]
-    moved[at] += small
-    ref = np.abs(dist(moved, False)[0]).max()
-    assert abs(quadric._moved_distance(quad, Q, G, bk, Y, small, at) - ref) <= 1e-12 * ref
-
 def _eq8_rows(rng, m, N, lmr, O):
     """Radial rows (m, 7, 4) whose D_vv . N poles are eq. (8) of the D_v poles with the
     form lmr = (L, M, R) in pole_ring._frame(N) (so eq. (8) holds at the poles, not of the

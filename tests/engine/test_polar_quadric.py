@@ -164,11 +164,10 @@ def test_foot_point_on_the_ellipsoid_and_the_estimate_as_fallback(monkeypatch):
 
 
 @pytest.mark.parametrize("n", [4, 5])
-def test_follow_measures_the_distance_once_and_after_is_the_surface_s(n, monkeypatch):
-    """follow evaluates the quadric's distance at the samples once (the check, reused by
-    the step); the distance after the step comes from Q's exact quadratic expansion in
-    the step's own move (quadric._moved_distance), and is the returned rows' own distance
-    at the same samples to rounding."""
+def test_follow_measures_the_distance_twice_and_after_is_the_surface_s(n, monkeypatch):
+    """follow evaluates the quadric's distance at the samples twice: the check (reused by
+    the step) and, without normals, the held cap's distance after the step, which is the
+    returned rows' own distance at the same samples to rounding."""
     hole = _hole(n, phase=0.3 * (n != 4))
     captured = {}
     real = quadric.follow
@@ -182,11 +181,11 @@ def test_follow_measures_the_distance_once_and_after_is_the_surface_s(n, monkeyp
     dist, _ = quadric._distance_function(captured["quad"])
     count = []
     monkeypatch.setattr(quadric, "_distance_function",
-                        lambda q: (lambda P, normals=True, gradient=False:
-                                   count.append(1) or dist(P, normals, gradient), _))
+                        lambda q: (lambda P, normals=True:
+                                   count.append(normals) or dist(P, normals), _))
     rows, before, after = quadric.follow(captured["rows"], captured["quad"], captured["knots"])
     monkeypatch.undo()
-    assert len(count) == 1 and rows.shape[1] == 9 and after < before / 2
+    assert count == [True, False] and rows.shape[1] == 9 and after < before / 2
     # a fresh evaluation of the returned rows at the same samples
     from freecad_polarfill.methods.polar import space
     from math import comb

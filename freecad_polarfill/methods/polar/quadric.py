@@ -31,7 +31,7 @@ import numpy as np
 from ...nurbs.basis import bernstein
 from . import pole_height, space
 from ...nurbs.lean import dot3_cm
-from .construct import cross, einsum, frame, norm, row_norms, svd_thin
+from .construct import cross, frame, norm, row_norms, svd_thin
 from .hermite import elevate_v, held_rows
 
 #: Largest relative residual (smallest / largest singular value) of a usable quadric.
@@ -261,7 +261,7 @@ def _distance_function(quad):
 
     bc = b[:, None]
 
-    def dist(P, normals=True, gradient=False):     # signed distance and unit gradient
+    def dist(P, normals=True):                      # signed distance and unit gradient
         # component-major (3, k): the gradient by one (3, 3) x (3, k) product, the dot
         # products by nurbs.lean.dot3_cm (the (k, 3) x (3, 3) product and the two row
         # einsums took 1.7x as long on the ellipsoid hole's 2754 samples; the products
@@ -271,10 +271,7 @@ def _distance_function(quad):
         G = A2 @ g + bc
         Q = 0.5 * dot3_cm(g, G + bc) + cc                           # g A g + b g + c
         gn = np.sqrt(dot3_cm(G, G))
-        out = (size * Q / gn).reshape(shp), ((G / gn).T.reshape(shp + (3,)) if normals else None)
-        # ``gradient``: also Q (...) and grad Q (..., 3) in scaled coordinates
-        # (:func:`_moved_distance`)
-        return out + (Q.reshape(shp), G.T.reshape(shp + (3,))) if gradient else out
+        return (size * Q / gn).reshape(shp), ((G / gn).T.reshape(shp + (3,)) if normals else None)
     return dist, size
 
 
@@ -300,14 +297,13 @@ def follow(rows, quad, knots):
     evaluation less; the step's data then differ by rounding only, which the
     weakly determined row 5 (Tikhonov ``1e-12``) turns into pole moves up to
     5e-7 on the ellipsoid hole (the surface moves 1.7e-8, every metric of
-    ``bench/run.py`` is unchanged).  The distance after the step is that at
-    the samples moved by the step's own move (``B_5(v_r) Y(u_s)``), not at a
-    fresh evaluation of the surface; for a quadric it comes from Q's exact
-    quadratic expansion in that move (:func:`_moved_distance`: dot products with
-    Y, no second evaluation at the moved samples), so one distance evaluation in
-    all; a height field is evaluated again at the moved samples (its distances alone,
-    :meth:`pole_height.HeightField.offsets`: F is of degree 6, so an expansion in the
-    move would need its partials up to order 6 at every sample).
+    ``bench/run.py`` is unchanged).  The distance after the step is the held
+    cap's own (:func:`hermite.held_rows`) at the same samples: one more evaluation of
+    the rows and of the distances alone (a height field's by
+    :meth:`pole_height.HeightField.offsets`).  (It replaced the expansion of Q in the
+    step's and the hold's moves of the samples, exact for a quadric, with the hold's
+    move evaluated at the spans it reaches: 1.65M instructions against 0.7M on the
+    ellipsoid hole; the figure is the report's ``quadric_distance`` alone.)
 
     Parameters
     ----------
@@ -340,10 +336,9 @@ def follow(rows, quad, knots):
         rows = pole_height.match_pole(elevate_v(rows, q), quad, quad.pole()[1])
     P = surface(rows, _bernstein(rows.shape[1] - 1))
     # distances (s, r) and normals (s, r, 3) at the samples: the check's, and the first
-    # step's (degree elevation does not move the surface: the same to rounding); a
-    # quadric's Q and grad Q too, for the distance after the step (:func:`_moved_distance`)
+    # step's (degree elevation does not move the surface: the same to rounding)
     field = isinstance(quad, pole_height.HeightField)
-    d, n, *QG = dist(P) if field else dist(P, gradient=True)
+    d, n = dist(P)
     before = float(np.abs(d).max())
     if before <= FOLLOW_RTOL * size:
         return rows, before, before
@@ -359,80 +354,18 @@ def follow(rows, quad, knots):
         # (W N^T N + eps) y = N^T x: the cyclic-banded least squares of sqrt(W) N y = x / sqrt(W)
         y = space.faired_lsq(Bu * w, cols, x / w, m, knots, 6, FOLLOW_FAIR, 1e-12)
         rows[:, k, :3] -= y
-        # the samples move with row k alone: by -B_k(v_r) times the spline of y at u_s
-        Ys = np.matmul(Bs, y.take(cs, axis=0)).reshape(len(Bu), 3)            # (s, 3)
-    # the interior rows held in each hole corner's tangent plane (hermite.hold_corner_slopes);
-    # their move at the samples near the corners enters the distance after the step
-    held, corners, moved = held_rows(rows, knots)
-    E, at = _hold_move(held, rows, moved, Bs, cs) if moved.size else (None, None)
-    if field or FOLLOW_STEPS > 1:
-        P = P - bk[None, :, None] * Ys[:, None, :]
-        if E is not None:
-            P[at] += E
-        # a height field's distances alone (pole_height.HeightField.offsets: no normals,
-        # no synthetic division; the same figure to rounding)
-        after = float(np.abs(quad.offsets(P) if field else dist(P, False)[0]).max())
-    else:       # a quadric's distance after the move: its exact expansion at the samples
-        after = _moved_distance(quad, *QG, bk, Ys, E, at)
+        if step + 1 < FOLLOW_STEPS:
+            # the samples move with row k alone: by -B_k(v_r) times the spline of y at u_s
+            Ys = np.matmul(Bs, y.take(cs, axis=0)).reshape(len(Bu), 3)        # (s, 3)
+    # the interior rows held in each hole corner's tangent plane (hermite.hold_corner_slopes)
+    held = held_rows(rows, knots)[0]
+    # the distance after the step: the held cap's own, at the same samples (one evaluation
+    # of the rows and of the distances alone; a height field's by
+    # pole_height.HeightField.offsets: no normals, no synthetic division)
+    P = surface(held, _bernstein(q))
+    after = float(np.maximum.reduce(np.abs(quad.offsets(P) if field else dist(P, False)[0]),
+                                    axis=None))
     return held, before, after
-
-
-def _hold_move(held, rows, moved, Bs, cs):
-    """The corner hold's move (k, r, 3) at the k samples it reaches, and their indices (k,).
-
-    ``held - rows`` is zero but at the u-poles ``moved`` (n,) and the interior rows
-    4 .. q - 3, so only the spans whose poles include a moved one move (140 of the
-    ellipsoid hole's 282 u-samples: the corners' spans are the short ones): those
-    spans' samples (``Bs`` (S, t, 7), ``cs`` (S, 7) of :func:`follow`, span-major) at
-    the rings ``FOLLOW_V``, the NURBS Book A3.5 sums over the moved rows alone."""
-    q = held.shape[1] - 1
-    m = held.shape[0]
-    hit = np.zeros(m, bool)
-    hit[moved] = True
-    spans = np.flatnonzero(np.logical_or.reduce(hit.take(cs), axis=1))       # (S',)
-    dv = held[:, 4:q - 2, :3] - rows[:, 4:q - 2, :3]                          # (m, q - 6, 3)
-    Bv = _bernstein(q)[:, 4:q - 2]                                            # (r, q - 6)
-    nr, t = Bv.shape[0], Bs.shape[1]
-    ring = np.dot(Bv, dv.transpose(1, 0, 2).reshape(q - 6, -1))              # (r, m 3)
-    ring = ring.reshape(nr, m, 3).transpose(1, 0, 2).reshape(m, -1)          # (m, r 3)
-    E = np.matmul(Bs.take(spans, axis=0), ring.take(cs.take(spans, axis=0), axis=0))
-    at = (spans[:, None] * t + np.arange(t)).ravel()
-    return E.reshape(at.size, nr, 3), at
-
-
-def _moved_distance(quad, Q, G, bk, Y, E=None, at=None):
-    """Largest |distance| ``size Q / |grad Q|`` (model units) of a quadric at the samples
-    moved by ``-bk[r] Y[s]`` (bk (r,), Y (s, 3)), from Q (s, r) and G = grad Q (s, r, 3)
-    at the samples before the move (scaled coordinates ``g = (x - c) / size``).
-
-    Q is quadratic: with ``dg = -bk Y / size``, ``Q(g + dg) = Q + G . dg + dg^T A dg``
-    and ``grad Q(g + dg) = G + 2 A dg`` exactly, so the moved distances come from the
-    dot products of G with Y and A Y (s, r) and two per-sample scalars, instead of a
-    new evaluation at every moved sample (which :func:`follow` made before: the same
-    figure to rounding).
-    ``E`` (k, r, 3), optional: a further move of the samples ``at`` (k,) (all samples
-    when ``at`` is None; the corner hold of :func:`hermite.hold_corner_slopes`,
-    :func:`_hold_move`), expanded the same way with ``dg = (E - bk Y) / size`` there.
-    """
-    A, size = quad[0], quad[4]
-    AY = Y @ A / size                                               # (s, 3): A dg / (-bk)
-    Yg = Y / size
-    GY, GAY = einsum("srd,sd->sr", G, Yg), einsum("srd,sd->sr", G, AY)
-    YAY, AY2 = einsum("sd,sd->s", Yg, AY)[:, None], einsum("sd,sd->s", AY, AY)[:, None]
-    Qm = Q - bk * GY + (bk * bk) * YAY
-    Gm2 = einsum("srd,srd->sr", G, G) - 4 * bk * GAY + 4 * (bk * bk) * AY2
-    d = np.abs(size * Qm / np.sqrt(Gm2))
-    if E is None:
-        return float(d.max())
-    if at is None:
-        at = slice(None)
-    Ga = G[at]
-    dg = (E - bk[None, :, None] * Y[at][:, None, :]) / size      # the general expansion
-    Adg = dg @ A
-    Qa = Q[at] + einsum("srd,srd->sr", Ga, dg) + einsum("srd,srd->sr", dg, Adg)
-    Ga = Ga + 2 * Adg
-    d[at] = np.abs(size * Qa / np.sqrt(einsum("srd,srd->sr", Ga, Ga)))
-    return float(d.max())
 
 
 @lru_cache(maxsize=None)
