@@ -170,9 +170,9 @@ def test_corner_speed_row_is_what_it_claims():
     captured = {}
     orig = quartic.smooth_pole_quartic
 
-    def spy(rows, knots, X, Y, N, H, corners=(), **k):
+    def spy(rows, knots, X, Y, N, H, corners=()):
         captured.update(rows=rows, knots=knots, corners=np.asarray(corners), X=X, Y=Y, H=H)
-        return orig(rows, knots, X, Y, N, H, corners, **k)
+        return orig(rows, knots, X, Y, N, H, corners)
 
     quartic.smooth_pole_quartic = spy
     try:
@@ -223,8 +223,8 @@ def _corner_ratios(hole, speed):
     out = {}
     orig, keep = quartic.smooth_pole_quartic, quartic.CORNER_SPEED
 
-    def spy(rows, knots, X, Y, N, H, corners=(), **k):
-        new, res = orig(rows, knots, X, Y, N, H, corners, **k)
+    def spy(rows, knots, X, Y, N, H, corners=()):
+        new, res = orig(rows, knots, X, Y, N, H, corners)
         T = np.stack([X, Y], axis=1)
         gT = (((6 * (rows[:, 1, :3] - rows[:, 0, :3])) @ T) @ H) @ T.T
         for key, r in (("before", rows), ("after", new)):

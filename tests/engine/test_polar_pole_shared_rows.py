@@ -114,31 +114,3 @@ def test_g2_first_ring_hands_the_rows_on(monkeypatch):
     assert np.array_equal(out[:, 1], ref[:, 1]) and not np.array_equal(out[:, 2], ref[:, 2])
     own = np.abs(ref[:, 2] - old[:, 2]).max()                    # the second ring's moves
     assert 0 < np.abs(out[:, 2] - ref[:, 2]).max() <= 0.05 * own
-
-
-@pytest.mark.parametrize("n", [3, 5])
-def test_quartic_takes_the_corner_basis_it_is_handed(n, monkeypatch):
-    """smooth_pole_quartic with the corners' basis handed in (``corner_basis``: the
-    boundary fit evaluates it with derivatives to 2, fill._corner_fixed) gives the rows
-    and residuals it computes itself (basis_at with derivatives to 1), bit for bit."""
-    from polar_cases import sphere_ngon
-    from freecad_polarfill.methods.polar import fill, quartic
-    seen = {}
-    real = quartic.smooth_pole_quartic
-
-    def spy(*a, **k):
-        seen.update(a=a)
-        return real(*a, **k)
-    monkeypatch.setattr(quartic, "smooth_pole_quartic", spy)
-    fill.fill(sphere_ngon(n))
-    monkeypatch.undo()
-    rows, knots, X, Y, N, H, corners = seen["a"][:7]
-    corners = np.asarray(corners, float)
-    assert corners.size == n
-    own = quartic.smooth_pole_quartic(rows, knots, X, Y, N, H, corners)
-    for nder in (1, 2):
-        handed = quartic.smooth_pole_quartic(rows, knots, X, Y, N, H, corners,
-                                             corner_basis=space.basis_at(knots, 6, corners,
-                                                                         nder))
-        assert np.array_equal(handed[0], own[0]) and handed[1] == own[1]
-    assert not np.array_equal(own[0], rows)                     # row 3 was corrected

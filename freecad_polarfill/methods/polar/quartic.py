@@ -136,7 +136,7 @@ def _broken(cr, cc, need, lam, limit):
     return (have < limit - 1e-9 * np.abs(need)) & (reach > 1e-9 * max(reach.max(), 1e-300))
 
 
-def _hold_corners(rows, knots, corners, gT, sol, fit, corner_basis=None):
+def _hold_corners(rows, knots, corners, gT, sol, fit):
     """Re-solve :func:`_joint_fit` with no-fold rows at the corners where needed.
 
     An active set: a corner gets a row (:func:`_corner_rows`) where the
@@ -150,9 +150,6 @@ def _hold_corners(rows, knots, corners, gT, sol, fit, corner_basis=None):
     gT : ndarray (m, 3), the correction's directions ``T H q1``
     sol : (lambda (m,), fitted (k,), c (5,)) of the fit without rows
     fit : (Mv, cols, rhs, form, m, c0, reg), the arguments of :func:`_joint_fit`
-    corner_basis : (cols (r, 7), ders (r, >= 2, 7)), optional
-        The u-basis and its derivatives at the corners (:func:`space.basis_at`), when
-        the caller has them (:func:`_corner_rows`)
 
     Returns
     -------
@@ -162,7 +159,7 @@ def _hold_corners(rows, knots, corners, gT, sol, fit, corner_basis=None):
     if not len(corners):
         return sol, None
     Mv, cols, rhs, form, m = fit[:5]
-    cr0, cc0, need0, _ = _corner_rows(rows, knots, np.asarray(corners, float), gT, corner_basis)
+    cr0, cc0, need0, _ = _corner_rows(rows, knots, np.asarray(corners, float), gT)
     held, extra = np.zeros(len(need0), bool), None
     for _ in range(HOLD_PASSES if need0.size else 0):
         bad = _broken(cr0, cc0, need0, sol[0], need0)
@@ -534,11 +531,6 @@ def _corner_rows(rows, knots, corners, gT, basis_rows=None):
     ``dR_3 = lambda_i (T g_i) / 120`` makes ``j3`` linear in lambda:
     ``j3 = j3_0 + sum_i B_i'(u_c) lambda_i ((T g_i) x B_v) . nu / 120``.
 
-    ``basis_rows``: (cols (r, 7), ders (r, >= 2, 7)), the basis and its derivatives at
-    the corners when the caller has them (:func:`space.basis_at` with ``nder >= 1``:
-    scipy's per-order evaluation, so derivatives 0 and 1 are the same numbers whatever
-    nder; the boundary fit's corner poles, :func:`fill._corner_fixed`, take nder 2).
-
     Returns
     -------
     c (r, 7), cols (r, 7), need (r,) = CORNER_SPEED j2 - j3_0 (the change of j3
@@ -560,7 +552,7 @@ def _corner_rows(rows, knots, corners, gT, basis_rows=None):
     return d1[ok] * dirs / 120, cols[ok], CORNER_SPEED * j2[ok] - j3, j2[ok]
 
 
-def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=(), corner_basis=None):
+def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=()):
     """Correct the tangential part of the pole's S_vvv so that F4 is a quartic form.
 
     Parameters
@@ -575,9 +567,6 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=(), corner_basis=None):
         u of the hole's corners: where the correction would make row 3 run
         backwards there (the cap then folds next to the corner), it is held
         to the no-fold target of :func:`_corner_rows`.
-    corner_basis : (cols (r, 7), ders (r, >= 2, 7)), optional
-        ``space.basis_at(knots, 6, corners, nder)`` (nder >= 1), when the caller has it
-        (:func:`fill._corner_fixed` evaluates it with nder 2 for the boundary fit).
 
     Returns
     -------
@@ -637,8 +626,7 @@ def smooth_pole_quartic(rows, knots, X, Y, N, H, corners=(), corner_basis=None):
     fit = (Mv, cols, rhs, form, m, c0, FORM_REGULAR * svd_values(form.T @ form).max())
     lam, fitted, c = _joint_fit(*fit, knots)
     gT = g @ T.T                                            # (m, 3): the correction's directions
-    (lam, fitted, c), extra = _hold_corners(rows, knots, corners, gT, (lam, fitted, c), fit,
-                                            corner_basis)
+    (lam, fitted, c), extra = _hold_corners(rows, knots, corners, gT, (lam, fitted, c), fit)
     # the corrected cap's Jacobian: a coarse check (every bench hole passes it), the
     # full grid and the no-fold programme only where the correction turns it
     t, span = _check_params(knots, SCREEN_POINTS)
