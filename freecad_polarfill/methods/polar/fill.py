@@ -725,6 +725,14 @@ def fit_boundary(bnd, spans0=8, extra=None, brk=None):
         last = np.where(bad, ratio, np.inf)
         grow = np.maximum(1.5, SAFETY * ratio[bad] ** (1 / RATE))
         pieces[bad] = np.minimum(np.ceil(pieces[bad] * grow), MAX_SPANS).astype(int)
+    # the last pass's design rows, grouped by span, for the second ring's fit
+    # (pole_ring.g2_first_ring: the same knots, the fit's Gauss points)
+    if fitter is not None and fitter.valid is None:
+        bnd.fit_design = (fitter.B, fitter.cols)
+    elif n == 1:
+        bnd.fit_design = space._grouped_rows(B, cols)
+    else:
+        bnd.fit_design = None
     if ne:      # the extra functions lie in the space: their fit is exact to rounding
         e = np.abs(got[:, 9:] - rhs[:, 9:]).max()
         if e > 1e-9 * max(np.abs(rhs[:, 9:]).max(), space.TINY):
@@ -878,7 +886,8 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
         radial_degree = rows.shape[1] - 1
     # rings 1, 2: on the plane, eq. 8 kept; the pole's form is L, M, R by construction (rows 0-2
     # carry it; the quartic correction and the follow change rows 3 and up only)
-    rows = pole_ring.g2_first_ring(rows, N, knots, 6, pole_form=(form, X, Y))[0]
+    rows = pole_ring.g2_first_ring(rows, N, knots, 6, pole_form=(form, X, Y),
+                                  groups=bnd.fit_design)[0]
     surf = Surface.from_homogeneous(6, radial_degree, knots, hermite.bezier_knots(radial_degree),
                                     rows, rational=False, periodic_u=True)
     k1, k2 = eigvalsh(form)[::-1]       # np.linalg.eigvalsh's syevd
