@@ -796,6 +796,7 @@ def fill(hole, continuity=2, pole=None, normal=None, curvatures=None, radial_deg
     t0 = time.perf_counter()
     if continuity not in (1, 2):
         raise FillError(f"continuity must be 1 or 2, got {continuity!r}")
+    space.forget()                      # no rows kept from an earlier fill
     jets = HoleJets(hole)
     multi = hole.n > 1                  # (Hole.n is a property: read once)
     # n > 1: one evaluation of the jets at the samples: points and normals, the pole

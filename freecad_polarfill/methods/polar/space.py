@@ -92,6 +92,15 @@ def _gauss(k):
 
 
 @functools.lru_cache(maxsize=None)
+def _gauss_weights(k):
+    """Gauss-Legendre weights on [0, 1] (summing to 1), shape (k,), read-only
+    (``leggauss`` solves an eigenproblem: ~130 us a call)."""
+    w = np.polynomial.legendre.leggauss(k)[1] / 2
+    w.flags.writeable = False
+    return w
+
+
+@functools.lru_cache(maxsize=None)
 def _wrap_index(m, degree):
     """Pole index of the m + degree unwrapped poles of a periodic space, (m + degree,), cached."""
     idx = np.arange(m + degree) % m
@@ -176,7 +185,7 @@ def basis_at(knots, degree, t, nder):
     Returns
     -------
     cols (r, p + 1) pole indices (wrapped), ders (r, nder + 1, p + 1); read-only arrays
-    (the last space's corners are kept, :data:`_BASIS_CACHE`)
+    (the last space's corners are kept for the rest of the fill, :data:`_BASIS_CACHE`, :func:`forget`)
 
     A cap asks for the basis at its corners three times on one space (the boundary
     fit's fixed poles, :func:`fill._corner_fixed`, to the second derivative; the
@@ -203,6 +212,18 @@ def basis_at(knots, degree, t, nder):
 BASIS_KEEP = 2
 #: The last :func:`basis_at` call's key and result (read-only arrays).
 _BASIS_CACHE = {}
+
+
+def forget():
+    """Drop the kept last space's rows (:data:`_BASIS_CACHE`, :data:`_FAIR_CACHE`).
+
+    :func:`fill.fill` calls it first: the caches serve the stages of one fill that
+    ask for the same space (three corner bases, two or three fairing rows), never a
+    later fill of the same hole (a benchmark's repeats would time a cache hit, not
+    the work a first fill does).
+    """
+    _BASIS_CACHE.clear()
+    _FAIR_CACHE.clear()
 
 
 def _basis_at(knots, p, m, t, nder):
@@ -366,6 +387,12 @@ def design_rows(knots, degree, t):
     t must lie in the domain.
     """
     p, m = degree, knots.size - 2 * degree - 1                     # n_ctrl
+    data, idx = _raw_design(knots, p, t)
+    return data, idx % m
+
+
+def _raw_design(knots, p, t):
+    """:func:`design_rows` before the wrap: values and unwrapped pole indices (k, p + 1)."""
     t = np.ascontiguousarray(t, dtype=float)
     try:        # both ndarrays (as D.data and D.indices below)
         data, idx = deboor.make_design_matrix(t, np.ascontiguousarray(knots, float), p, True,
@@ -373,7 +400,33 @@ def design_rows(knots, degree, t):
     except (ImportError, AttributeError, TypeError, ValueError):
         D = BSpline.design_matrix(t, knots, p, extrapolate=True)
         data, idx = D.data, D.indices
-    return data.reshape(-1, p + 1), idx.reshape(-1, p + 1) % m
+    return data.reshape(-1, p + 1), idx.reshape(-1, p + 1)
+
+
+def first_derivative_rows(knots, p, t):
+    """First derivatives of the p + 1 non-zero degree-p basis functions at t, (k, p + 1),
+    and their unwrapped pole indices (k, p + 1).
+
+    From the degree p - 1 rows of the same knots (scipy's compiled de Boor, one call;
+    NURBS Book eq. 2.9): with ``s`` the knot span of t,
+
+        ``N'_{i,p} = p N_{i,p-1} / (u_{i+p} - u_i) - p N_{i+1,p-1} / (u_{i+p+1} - u_{i+1})``,
+        ``i = s - p .. s``,
+
+    where the degree p - 1 functions ``N_{s-p+1..s, p-1}`` are the only non-zero ones and a
+    zero denominator (a knot of multiplicity p + 1) drops its term.  The same rows as A2.3
+    (:func:`nurbs.basis.basis_derivatives`) to rounding.  t strictly inside the spans
+    (a point on a knot may take the degree p - 1 span to the right of the degree-p one).
+    """
+    kn = np.ascontiguousarray(knots, float)
+    low, idx = _raw_design(kn, p - 1, t)                 # N_{s-p+1 .. s, p-1}, (k, p)
+    i = idx[:, :1] - 1 + np.arange(p + 1)                # (k, p + 1): s - p .. s
+    den0, den1 = kn.take(i + p) - kn.take(i), kn.take(i + p + 1) - kn.take(i + 1)
+    a, b = np.zeros(i.shape), np.zeros(i.shape)
+    a[:, 1:], b[:, :-1] = low, low                       # N_{i,p-1}, N_{i+1,p-1}
+    a = np.divide(a, den0, out=np.zeros(i.shape), where=den0 > 0)
+    b = np.divide(b, den1, out=np.zeros(i.shape), where=den1 > 0)
+    return p * (a - b), i
 
 
 def _grouped_rows(B, cols):
@@ -765,7 +818,7 @@ def fairing_rows(knots, degree, order=1):
     Returns
     -------
     rows (k, p + 1), cols (k, p + 1) int (wrapped pole indices), in span order;
-    the last space's rows are cached (do not modify them).
+    the last space's rows are kept for the rest of the fill (read-only; :func:`forget`).
     """
     key = (np.asarray(knots, float).tobytes(), degree, order)
     if _FAIR_CACHE.get("key") == key:
@@ -774,11 +827,14 @@ def fairing_rows(knots, degree, order=1):
     left, width, _ = span_table(knots, p)
     g = _gauss(p)
     t = (left[:, None] + width[:, None] * g[None]).ravel()
-    wts = np.polynomial.legendre.leggauss(p)[1] / 2
-    span = basis.find_span(knots, p, t, m + p)
-    d = basis.basis_derivatives(knots, p, span, t, order)[:, order]
-    w = np.sqrt((width[:, None] * wts[None]).ravel())
-    out = d * w[:, None], (span[:, None] - p + np.arange(p + 1)) % m
+    if order == 1:          # one compiled call of degree p - 1 (eq. 2.9), not A2.3 in numpy
+        d, first = first_derivative_rows(knots, p, t)
+    else:
+        span = basis.find_span(knots, p, t, m + p)
+        d = basis.basis_derivatives(knots, p, span, t, order)[:, order]
+        first = span[:, None] - p + np.arange(p + 1)
+    w = np.sqrt((width[:, None] * _gauss_weights(p)[None]).ravel())
+    out = d * w[:, None], first % m
     for a in out:
         a.flags.writeable = False
     _FAIR_CACHE.clear()
