@@ -195,6 +195,11 @@ def _iso_of_array(pts):
     lo, hi = pts.min(axis=0).tolist(), pts.max(axis=0).tolist()
     if all(map(math.isfinite, lo + hi)):
         return _iso_of_points(lo, hi)
+    return _iso_by_arrays(pts)
+
+
+def _iso_by_arrays(pts):
+    """:func:`_iso_of_array`'s test in array arithmetic (pts (k, 2), any values)."""
     spread = pts.max(axis=0) - pts.min(axis=0)             # np.ptp without its wrapper
     scale = max(np.abs(pts).max(), spread.max(), 1e-300)
     if spread[0] <= ISO_RTOL * scale:

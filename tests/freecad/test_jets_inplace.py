@@ -82,14 +82,7 @@ def test_in_place_quotient_is_the_plain_rule(seed):
                                                           want.view(np.int64))
 
 
-def _iso_array(pts):
-    spread = pts.max(axis=0) - pts.min(axis=0)
-    scale = max(np.abs(pts).max(), spread.max(), 1e-300)
-    if spread[0] <= ISO_RTOL * scale:
-        return "u"
-    if spread[1] <= ISO_RTOL * scale:
-        return "v"
-    return None
+_iso_array = jet_exact._iso_by_arrays        # the array test (the non-finite fallback)
 
 
 @pytest.mark.parametrize("seed", range(8))
