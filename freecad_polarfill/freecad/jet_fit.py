@@ -12,7 +12,6 @@ import functools
 import itertools
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from ..nurbs import deboor  # scipy's compiled design-matrix routine (see _design_rows)
 from ..nurbs.banded import solve_spd_banded
@@ -244,28 +243,9 @@ def _design_rows(z, knots):
 
     scipy's ``BSpline.design_matrix`` runs a Python ``min``/``max`` over z before
     its compiled routine; that routine is called directly where it exists, the
-    public function otherwise (same numbers)."""
+    public function otherwise (same numbers: :func:`.nurbs.deboor.design_rows`)."""
     k = FIT_DEGREE
-    z = np.ascontiguousarray(z, dtype=float)
-    try:
-        data, idx = deboor.make_design_matrix(z, knots, k, False,
-                                             np.empty(z.size * (k + 1), dtype=np.int32))
-    except (AttributeError, TypeError, ValueError):
-        mat = BSpline.design_matrix(z, knots, k)
-        data, idx = mat.data, mat.indices
-    return np.asarray(data).reshape(-1, k + 1), np.asarray(idx).reshape(-1, k + 1)[:, 0]
-
-
-def _grid_rows(z, knots):
-    """:func:`_design_rows` for a contiguous float64 grid (z from :func:`_grid` or
-    :func:`_refine_nested`): scipy's compiled routine without the conversions (the same
-    numbers); anything else goes through :func:`_design_rows`."""
-    k = FIT_DEGREE
-    try:
-        data, idx = deboor.make_design_matrix(z, knots, k, False,
-                                             np.empty(z.size * (k + 1), dtype=np.int32))
-    except (AttributeError, TypeError, ValueError):
-        return _design_rows(z, knots)
+    data, idx = deboor.design_rows(z, knots, k, False)
     return data.reshape(-1, k + 1), idx[::k + 1]
 
 
@@ -295,7 +275,7 @@ class _Batch:
             key = (id(z), id(kn))                # sides sharing knots and grid: one call
             got = memo.get(key)
             if got is None:
-                got = memo[key] = _grid_rows(z, kn)
+                got = memo[key] = _design_rows(z, kn)
             data.append(got[0])
             base.append(got[1] + o)
         return np.concatenate(data), np.concatenate(base)

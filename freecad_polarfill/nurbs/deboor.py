@@ -16,6 +16,7 @@ C-contiguous float64, x (m,) float64, out (m, d) float64 (written).
 (m (k + 1),) int32; returns the (m (k + 1),) values and indices of the sparse rows.
 ``evaluate_all_bspl(t, k, x, span, nu)``: the k + 1 nonzero basis functions' nu-th
 derivatives at one float x (2k + 2,) (not fused; unchecked, None where missing).
+:func:`design_rows` is ``make_design_matrix`` with the public fallback, for any x.
 """
 import numpy as np
 from scipy.interpolate import BSpline
@@ -58,3 +59,17 @@ evaluate_spline = _checked_evaluate(_specialized("evaluate_spline", "double")) \
 make_design_matrix = _checked_design(_specialized("_make_design_matrix", "npy_int32")) \
     if _bspl is not None else None
 evaluate_all_bspl = getattr(_bspl, "evaluate_all_bspl", None)
+
+
+def design_rows(x, t, k, extrapolate):
+    """Non-zero basis values at x and their pole indices, both flat (m (k + 1),), point
+    by point: :data:`make_design_matrix` where it exists (x and t made contiguous
+    float64 first: a no-op for such arrays), else ``BSpline.design_matrix``'s data and
+    indices (the same numbers)."""
+    x = np.ascontiguousarray(x, dtype=float)
+    try:
+        return make_design_matrix(x, np.ascontiguousarray(t, dtype=float), k, extrapolate,
+                                  np.empty(x.size * (k + 1), dtype=np.int32))
+    except (TypeError, ValueError):          # None (no such routine) or refused arguments
+        D = BSpline.design_matrix(x, t, k, extrapolate=extrapolate)
+        return D.data, D.indices

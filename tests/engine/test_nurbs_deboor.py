@@ -44,3 +44,21 @@ def test_a_float_signature_is_used():
     with pytest.raises((TypeError, ValueError)):        # the specialization takes floats only
         deboor.evaluate_spline(np.r_[0.0, 0, 1, 1], np.ones((2, 1), complex), 1,
                                np.r_[0.5], 0, True, np.empty((1, 1), complex))
+
+
+@pytest.mark.parametrize("extrapolate", [False, True])
+def test_design_rows_is_the_public_design_matrix_with_or_without_the_routine(extrapolate,
+                                                                           monkeypatch):
+    """:func:`deboor.design_rows`: BSpline.design_matrix's data and indices bit for bit,
+    for contiguous and strided x, and through the public fallback where the compiled
+    routine is missing (None)."""
+    rng = np.random.default_rng(41)
+    p = 4
+    t = np.concatenate([np.zeros(p + 1), np.sort(rng.uniform(0, 1, 9)), np.ones(p + 1)])
+    x = np.repeat(np.sort(rng.uniform(0, 1, 50)), 2)[::2]           # strided
+    ref = BSpline.design_matrix(x, t, p, extrapolate=extrapolate)
+    for routine in (deboor.make_design_matrix, None):
+        monkeypatch.setattr(deboor, "make_design_matrix", routine)
+        for xs in (x, np.ascontiguousarray(x)):
+            data, idx = deboor.design_rows(xs, t, p, extrapolate)
+            assert np.array_equal(data, ref.data) and np.array_equal(idx, ref.indices)

@@ -8,6 +8,7 @@ if "/usr/lib/freecad-python3/lib" not in sys.path:
     sys.path.append("/usr/lib/freecad-python3/lib")
 
 import numpy as np  # noqa: E402
+from scipy.interpolate import BSpline  # noqa: E402
 import pytest  # noqa: E402
 
 import FreeCAD  # noqa: E402,F401
@@ -15,7 +16,7 @@ import Part  # noqa: E402,F401
 
 from freecad_polarfill.freecad import jet_fit  # noqa: E402
 
-K = jet_fit.FIT_DEGREE
+K = FIT_DEGREE = jet_fit.FIT_DEGREE
 
 
 def _plain_ends(n, sizes):
@@ -101,16 +102,18 @@ def test_nan_break_keeps_numpy_comparisons():
 
 @pytest.mark.parametrize("seed", range(4))
 def test_grid_rows_are_the_design_rows(seed):
-    """The lean design rows of a grid are :func:`jet_fit._design_rows`' (values and first
-    indices), and a strided parameter array falls back to it."""
+    """The lean design rows of a grid (:func:`jet_fit._design_rows` through
+    :func:`nurbs.deboor.design_rows`) are ``BSpline.design_matrix``'s (values and first
+    indices), and a strided parameter array gives the same rows."""
     rng = np.random.default_rng(seed)
     knots = jet_fit._fit_knots(int(rng.integers(3, 20)), [(float(rng.uniform(0.1, 0.9)), 1)])
     z = jet_fit._grid(knots)
-    want = jet_fit._design_rows(z, knots)
-    got = jet_fit._grid_rows(z, knots)
+    ref = BSpline.design_matrix(z, knots, FIT_DEGREE)
+    want = (ref.data.reshape(-1, FIT_DEGREE + 1), ref.indices[::FIT_DEGREE + 1])
+    got = jet_fit._design_rows(z, knots)
     assert all(np.array_equal(a, b) for a, b in zip(got, want))
     strided = np.repeat(z, 2)[::2]
-    assert all(np.array_equal(a, b) for a, b in zip(jet_fit._grid_rows(strided, knots), want))
+    assert all(np.array_equal(a, b) for a, b in zip(jet_fit._design_rows(strided, knots), want))
 
 
 @pytest.mark.parametrize("seed", range(4))

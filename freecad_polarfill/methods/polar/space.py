@@ -393,13 +393,7 @@ def design_rows(knots, degree, t):
 
 def _raw_design(knots, p, t):
     """:func:`design_rows` before the wrap: values and unwrapped pole indices (k, p + 1)."""
-    t = np.ascontiguousarray(t, dtype=float)
-    try:        # both ndarrays (as D.data and D.indices below)
-        data, idx = deboor.make_design_matrix(t, np.ascontiguousarray(knots, float), p, True,
-                                              np.empty(t.size * (p + 1), dtype=np.int32))
-    except (ImportError, AttributeError, TypeError, ValueError):
-        D = BSpline.design_matrix(t, knots, p, extrapolate=True)
-        data, idx = D.data, D.indices
+    data, idx = deboor.design_rows(t, knots, p, True)
     return data.reshape(-1, p + 1), idx.reshape(-1, p + 1)
 
 
