@@ -27,7 +27,8 @@ def evaluate_raw(knots, coef, degree, x, nu=0, out=None):
 
     Calls scipy's compiled de Boor (``_bspl.evaluate_spline``, its float
     specialization, :mod:`nurbs.deboor`) with the arguments ``BSpline.__call__``
-    passes it (extrapolating), so the numbers are those of ``BSpline.construct_fast(knots, coef, degree)(x, nu)`` bit for bit,
+    passes it (extrapolating), so the numbers are those of
+    ``BSpline.construct_fast(knots, coef, degree)(x, nu)`` bit for bit,
     without its Python-level argument handling; where the private routine does
     not exist it is that call.  An order above the degree is 0 (never asked of
     scipy: scipy 1.10 corrupts the heap there).

@@ -86,18 +86,24 @@ def collocation(knots, degree, t, nder=0):
 
 
 @functools.lru_cache(maxsize=None)
+def _gauss_rule(k):
+    """Gauss-Legendre nodes and weights on [0, 1] (the weights summing to 1), (k,) each,
+    read-only (``leggauss`` solves an eigenproblem: ~130 us a call)."""
+    x, w = np.polynomial.legendre.leggauss(k)
+    out = ((x + 1) / 2, w / 2)
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
 def _gauss(k):
-    """Gauss-Legendre nodes on [0, 1], shape (k,)."""
-    return (np.polynomial.legendre.leggauss(k)[0] + 1) / 2
+    """Gauss-Legendre nodes on [0, 1], shape (k,) (read-only)."""
+    return _gauss_rule(k)[0]
 
 
-@functools.lru_cache(maxsize=None)
 def _gauss_weights(k):
-    """Gauss-Legendre weights on [0, 1] (summing to 1), shape (k,), read-only
-    (``leggauss`` solves an eigenproblem: ~130 us a call)."""
-    w = np.polynomial.legendre.leggauss(k)[1] / 2
-    w.flags.writeable = False
-    return w
+    """Gauss-Legendre weights on [0, 1] (summing to 1), shape (k,) (read-only)."""
+    return _gauss_rule(k)[1]
 
 
 @functools.lru_cache(maxsize=None)
